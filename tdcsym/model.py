@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from math import comb as _BINOMIAL
 
 import numpy as np
 import sympy as sp
@@ -62,7 +63,6 @@ def parameter_symbols() -> dict[str, sp.Symbol]:
 _RING, *_GENS = ring([*s, *c, *qd, *qdd, *m, *l, g], sp.QQ, sp.lex)
 _S, _C, _QD, _QDD = _GENS[0:3], _GENS[3:6], _GENS[6:9], _GENS[9:12]
 _M, _L, _G = _GENS[12:15], _GENS[15:18], _GENS[18]
-_CIRCLE_RING = [_S[i] ** 2 + _C[i] ** 2 - 1 for i in range(3)]
 _ZERO, _ONE = _RING(0), _RING(1)
 
 Mat = list  # a matrix is a list of rows of ring elements
@@ -86,8 +86,30 @@ def _add(A: Mat, B: Mat) -> Mat:
 
 
 def _reduce(p):
-    """Normal form modulo s_i² + c_i² − 1 (a Gröbner basis in lex order s > c: canonical)."""
-    return p.rem(_CIRCLE_RING)
+    """Normal form modulo s_i² + c_i² − 1 (a Gröbner basis in lex order s > c: canonical).
+
+    One pass suffices: each monomial s_i^(2a+b)·… (b ∈ {0, 1}) becomes s_i^b (1 − c_i²)^a …, and
+    that creates no new power of any s. (sympy's generic ``rem`` is quadratic in the term count.)
+    """
+    out: dict[tuple, object] = {}
+    for monom, coeff in p.items():
+        terms = [(list(monom), coeff)]
+        for i in range(3):
+            a, b = divmod(monom[i], 2)
+            if a == 0:
+                continue
+            expanded = []
+            for mon, cf in terms:
+                for k in range(a + 1):
+                    m2 = list(mon)
+                    m2[i] = b
+                    m2[3 + i] += 2 * k
+                    expanded.append((m2, cf * _BINOMIAL(a, k) * (-1) ** k))
+            terms = expanded
+        for mon, cf in terms:
+            key = tuple(mon)
+            out[key] = out.get(key, 0) + cf
+    return _RING.from_dict({k: v for k, v in out.items() if v != 0})
 
 
 def _d_dq(p, i: int):
@@ -328,3 +350,19 @@ def derive(params: ArmParameters | None = None, symbolic: bool = False) -> Symbo
     if not isinstance(params, ArmParameters):
         raise TypeError(f"params must be an ArmParameters, got {type(params).__name__}")
     return SymbolicArm(params, symbolic, _derive(params, symbolic))
+
+
+def to_ring(expr: sp.Expr):
+    """A polynomial expression in c, s, q̇, q̈ and the parameter symbols as an element of the
+    derivation ring (fast exact arithmetic for proofs); ``reduce_ring`` gives its normal form."""
+    return _RING.from_expr(sp.sympify(expr))
+
+
+def d_dt_ring(p):
+    """d/dt of a ring element (the derivation's chain rule)."""
+    return _d_dt(p)
+
+
+def reduce_ring(p):
+    """Normal form of a ring element modulo c_i² + s_i² − 1 (canonical, see ``trig_reduce``)."""
+    return _reduce(p)

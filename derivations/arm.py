@@ -1,0 +1,167 @@
+"""Eqs. (1)–(4) for the actual 3-link arm, proved symbolically (masses, lengths, g as symbols).
+
+Every term is a polynomial in c_i = cos q_i, s_i = sin q_i (over the parameter symbols), or such a
+polynomial over a power of det J. Two trig polynomials are equal as functions iff their normal
+forms modulo c_i² + s_i² − 1 agree (a Gröbner basis), so each check below is a proof, not a test.
+Each check also has a mutant (a sign flipped, a transpose dropped) that must be refuted.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+from tdcsym import ArmParameters, derive
+from tdcsym.model import TO_CS, d_dt_ring, reduce_ring, to_ring
+
+
+def _ring_matrix(M: sp.Matrix) -> list[list]:
+    return [[to_ring(M[i, j]) for j in range(M.shape[1])] for i in range(M.shape[0])]
+
+
+def _mul(A, B):
+    return [[sum((A[i][k] * B[k][j] for k in range(len(B))), 0 * A[0][0]) for j in range(len(B[0]))]
+            for i in range(len(A))]
+
+
+def _T(A):
+    return [list(r) for r in zip(*A)]
+
+
+def _zero(A) -> bool:
+    return all(reduce_ring(e) == 0 for row in A for e in row)
+
+
+def _lin(*pairs):
+    """Σ coefficient·matrix for (coefficient, matrix) pairs of equal shape."""
+    rows, cols = len(pairs[0][1]), len(pairs[0][1][0])
+    return [[sum((c * M[i][j] for c, M in pairs), 0 * pairs[0][1][0][0]) for j in range(cols)]
+            for i in range(rows)]
+
+
+def _model(mass_model: str, symbolic: bool = True):
+    return derive(ArmParameters(mass_model=mass_model), symbolic=symbolic)
+
+
+def skew_symmetry(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """Ḋ − 2C_mat is skew-symmetric (mutant: Ḋ − C_mat; C_matᵀ would not do, Ḋ − 2C_matᵀ is skew too)."""
+    arm = _model(mass_model)
+    D = _ring_matrix(arm.cs["D"])
+    Cm = _ring_matrix(arm.cs["C_mat"])
+    Ddot = [[d_dt_ring(e) for e in row] for row in D]
+    N = _lin((1, Ddot), (-1 if mutant else -2, Cm))
+    return _zero(_lin((1, N), (1, _T(N))))
+
+
+def coriolis_matrix(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """C = C_mat q̇ (mutant: C_matᵀ q̇)."""
+    arm = _model(mass_model)
+    Cm = arm.cs["C_mat"].T if mutant else arm.cs["C_mat"]
+    return _zero(_ring_matrix(arm.cs["C"] - Cm * arm.qd))
+
+
+def inertia_symmetric(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """D = Dᵀ (mutant: D compared with D with its first column negated)."""
+    arm = _model(mass_model)
+    D = arm.cs["D"]
+    other = D.copy()
+    if mutant:
+        other[:, 0] = -other[:, 0]
+    return _zero(_ring_matrix(D - other.T))
+
+
+def inertia_positive_definite(mass_model: str = "rod", mutant: bool = False, n: int = 1000) -> bool:
+    """D ≻ 0 at n random non-singular states (numeric; mutant: −D)."""
+    arm = derive(ArmParameters(mass_model=mass_model))
+    rng = np.random.default_rng(3)
+    for _ in range(n):
+        q = rng.uniform(-np.pi, np.pi, 3)
+        if abs(arm.evaluate("det_J", q)) < 1e-3:
+            continue
+        D = arm.evaluate("D", q) * (-1 if mutant else 1)
+        if np.linalg.eigvalsh(D).min() <= 0:
+            return False
+    return True
+
+
+def jacobian(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """J = ∂fk/∂q, differentiated here in q by SymPy, independently of the ring derivation."""
+    arm = _model(mass_model)
+    Jq = arm.fk.jacobian(arm.q)
+    if mutant:
+        Jq = Jq.T
+    return _zero(_ring_matrix((Jq - arm.J).xreplace(TO_CS)))
+
+
+def cartesian_dynamics(mass_model: str = "rod", mutant: bool = False, symbolic: bool = False) -> bool:
+    """Eq. (3) from (1), (2): D*Ẍ + C* + G* = J⁻ᵀ(Dq̈ + C + G) with Ẍ = Jq̈ + J̇q̇, C* as printed.
+
+    With J⁻¹ = adj/δ (δ = det J), both sides times δ³ are trig polynomials; their difference is
+    reduced to 0. The mutant flips the sign of the Coriolis term −J⁻ᵀDJ⁻¹J̇J⁻¹Ẋ in C*.
+    """
+    arm = _model(mass_model)
+    R = {k: _ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
+    delta = to_ring(arm.cs["det_J"][0])
+    qd = [[to_ring(x)] for x in arm.qd]
+    qdd = [[to_ring(x)] for x in arm.qdd]
+    adjT = _T(R["adj_J"])
+    Xd = _mul(R["J"], qd)
+    Xdd = _lin((1, _mul(R["J"], qdd)), (1, _mul(R["Jdot"], qd)))
+    # δ³·D*Ẍ = δ·adjᵀ D adj Ẍ;  δ³·C* = ∓ adjᵀ D adj J̇ adj Ẋ + δ² adjᵀ C;  δ³·G* = δ² adjᵀ G
+    DA = _mul(_mul(adjT, R["D"]), R["adj_J"])
+    sign = 1 if mutant else -1
+    lhs = _lin((delta, _mul(DA, Xdd)), (sign, _mul(_mul(_mul(DA, R["Jdot"]), R["adj_J"]), Xd)),
+               (delta**2, _mul(adjT, R["C"])), (delta**2, _mul(adjT, R["G"])))
+    rhs = _mul(adjT, _lin((1, _mul(R["D"], qdd)), (1, R["C"]), (1, R["G"])))
+    return _zero(_lin((1, lhs), (-delta**2, rhs)))
+
+
+def stored_cartesian_terms(mass_model: str = "rod", mutant: bool = False, symbolic: bool = False) -> bool:
+    """The model's D*, C*, G* (built with J⁻¹Ẋ = q̇) equal eq. (3)'s literal forms (times δ³).
+
+    Mutant: C* compared with the literal form without its J⁻ᵀC term.
+    """
+    arm = _model(mass_model, symbolic)
+    R = {k: _ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
+    delta_e = arm.cs["det_J"][0]
+    delta = to_ring(delta_e)
+    qd = [[to_ring(x)] for x in arm.qd]
+    adjT = _T(R["adj_J"])
+    DA = _mul(_mul(adjT, R["D"]), R["adj_J"])
+    Cstar_lit = _lin((-1, _mul(_mul(_mul(DA, R["Jdot"]), R["adj_J"]), _mul(R["J"], qd))),
+                     (0 if mutant else delta**2, _mul(adjT, R["C"])))
+    stored = {k: _ring_matrix(arm.cs[k] * delta_e**p) for k, p in
+              (("D_star", 2), ("C_star", 3), ("G_star", 1))}
+    return (_zero(_lin((1, stored["D_star"]), (-1, DA))) and _zero(_lin((1, stored["C_star"]), (-1, Cstar_lit)))
+            and _zero(_lin((1, stored["G_star"]), (-1, _mul(adjT, R["G"])))))
+
+
+def determinant(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """det J = −l2 l3 sin q3 (l2 cos q2 + l3 cos(q2+q3)), from J by cofactors (mutant: + sign)."""
+    arm = _model(mass_model)
+    _, l2, l3 = sp.symbols("l1:4", positive=True)
+    c2, c3 = sp.symbols("c2 c3", real=True)
+    s2, s3 = sp.symbols("s2 s3", real=True)
+    claim = (1 if mutant else -1) * l2 * l3 * s3 * (l2 * c2 + l3 * (c2 * c3 - s2 * s3))
+    return reduce_ring(to_ring(arm.cs["J"].det(method="berkowitz") - claim)) == 0
+
+
+def initial_position(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """fk(q0) = (3/10, 3/10, 1/2) exactly, as the paper states (mutant: q0 with q3 = +π/2)."""
+    arm = derive(ArmParameters(mass_model=mass_model))
+    q0 = (sp.pi / 4, sp.pi / 4, sp.pi / 2 if mutant else -sp.pi / 2)
+    X0 = sp.simplify(arm.fk.subs(dict(zip(arm.q, q0))))
+    return X0 == sp.Matrix([sp.Rational(3, 10), sp.Rational(3, 10), sp.Rational(1, 2)])
+
+
+CHECKS = {
+    "1: D symmetric": ("1", inertia_symmetric, "symbolic (trig-polynomial normal form)"),
+    "1: D positive definite": ("1", inertia_positive_definite, "numeric, 1000 random states"),
+    "1: C = C_mat q̇": ("1", coriolis_matrix, "symbolic (trig-polynomial normal form)"),
+    "1: Ḋ − 2C_mat skew-symmetric": ("1", skew_symmetry, "symbolic (trig-polynomial normal form)"),
+    "2: J = ∂fk/∂q": ("2", jacobian, "symbolic (SymPy diff vs ring derivation)"),
+    "2: det J = −l2 l3 s3 r (singular set)": ("2", determinant, "symbolic (trig-polynomial normal form)"),
+    "2: fk(q0) = (3/10, 3/10, 1/2)": ("2", initial_position, "exact"),
+    "3: D*Ẍ + C* + G* = J⁻ᵀ(Dq̈ + C + G)": ("3", cartesian_dynamics, "symbolic (trig-polynomial normal form)"),
+    "3: stored D*, C*, G* = printed (3)": ("3", stored_cartesian_terms, "symbolic (trig-polynomial normal form)"),
+}

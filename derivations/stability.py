@@ -1,0 +1,84 @@
+"""Section IV.B, stability analysis: eqs. (29)–(41), with the torque constant k_T."""
+
+from .base import (
+    D_bar, D_star, D_star_prev, F, F_eff, F_eff_prev, F_prev, H_bar, H_bar_prev, I, M_KT, M_KT_prev,
+    V, V_prev, X_dd, X_dd_d, X_dd_prev, Assumption, Section, Use, inv, k_T, r, zeta, zeta_prev,
+)
+
+section = Section("stability (29)-(41)")
+add = section.add
+
+A = I - inv(D_star) * D_bar
+R38 = (A * (V_prev - V) - (I - inv(D_star) * D_star_prev) * X_dd_prev
+       + inv(D_star) * (H_bar_prev - H_bar))
+
+add("29", zeta, X_dd - V, "definition", paper="ζ = Ẍ − V")
+add("30a", D_star * zeta, D_star * (inv(D_star) * (F - H_bar) - V), "identity",
+    uses=(Use("29"), Use("22", solve_for=X_dd)), paper="Ẍ from (22) into D*·(29)")
+add("30", D_star * zeta, F - H_bar - D_star * V, "identity",
+    uses=(Use("29"), Use("22", solve_for=X_dd)), paper="D*ζ = F − H̄* − D*V")
+add("31", D_star * zeta, D_bar * V + F_prev - D_bar * X_dd_prev - H_bar - D_star * V, "identity",
+    uses=(Use("30", solve_for=zeta), Use("27"), Use("6", solve_for=X_dd_d)),
+    paper="substituting the TDC law (27) into (30)")
+add("32a", D_star * zeta, D_bar * V + D_star_prev * X_dd_prev + H_bar_prev - D_bar * X_dd_prev - H_bar
+    - D_star * V, "identity", uses=(Use("31", solve_for=zeta), Use("22", solve_for=F_prev, delayed=True)),
+    paper="substituting the delayed (22) for F(t−T) into (31)")
+add("32", D_star * zeta, (D_bar - D_star) * V + (D_star_prev - D_bar) * X_dd_prev + H_bar_prev - H_bar,
+    "identity", uses=(Use("32a", solve_for=zeta),), paper="(32), rearranged")
+add("33", zeta, (inv(D_star) * D_bar - I) * V + inv(D_star) * (D_star_prev - D_bar) * X_dd_prev
+    + inv(D_star) * (H_bar_prev - H_bar), "identity", uses=(Use("32", solve_for=zeta),),
+    paper="dividing (32) by D*")
+add("34", zeta, -A * V + inv(D_star) * (D_star_prev - D_bar) * V_prev
+    + inv(D_star) * (D_star_prev - D_bar) * zeta_prev + inv(D_star) * (H_bar_prev - H_bar), "identity",
+    uses=(Use("33"), Use("29", solve_for=X_dd_prev, delayed=True)),
+    paper="substituting Ẍ(t−T) = V(t−T) + ζ(t−T) into (33)")
+add("35", zeta, -A * V + inv(D_star) * (D_star_prev - D_bar) * V_prev + A * zeta_prev
+    - (I - inv(D_star) * D_star_prev) * zeta_prev + inv(D_star) * (H_bar_prev - H_bar), "identity",
+    uses=(Use("34"),), paper="adding and subtracting ζ(t−T)")
+add("36", zeta, A * zeta_prev + A * (V_prev - V) - (I - inv(D_star) * D_star_prev) * X_dd_prev
+    + inv(D_star) * (H_bar_prev - H_bar), "identity",
+    uses=(Use("35"), Use("29", delayed=True)),
+    paper="substituting ζ(t−T) = Ẍ(t−T) − V(t−T) into (35) (one term only: rewriting modulo (29))")
+add("38", r, R38, "definition", paper="r(t) = [I − D*⁻¹D̄*](V(t−T) − V(t)) − … (38)",
+    note="The paper's last term writes D*⁻¹ without its argument; it is D*⁻¹(t).")
+add("37", zeta, A * zeta_prev + r, "identity", uses=(Use("36"), Use("38")),
+    paper="ζ(t) = [I − D*⁻¹D̄*]ζ(t−T) + r(t)")
+add("37*", zeta, A * zeta_prev + R38, "identity",
+    uses=(Use("29"), Use("22", solve_for=X_dd), Use("27"), Use("6", solve_for=X_dd_d),
+          Use("22", solve_for=F_prev, delayed=True), Use("29", solve_for=X_dd_prev, delayed=True)),
+    paper="(37) end to end from the plant (22), the law (27) and ζ (29) alone")
+SLOW = (
+    Assumption("V(t) ≈ V(t−T)", V_prev, V, "fast sampling"),
+    Assumption("D*(t) ≈ D*(t−T)", D_star_prev, D_star, "fast sampling"),
+    Assumption("H̄*(t) ≈ H̄*(t−T)", H_bar_prev, H_bar, "fast sampling"),
+)
+add("r≈0", r, 0, "approximation", uses=(Use("38"),), assumptions=SLOW,
+    paper="'r(t) can be zero if … V(t) ≈ V(t−T), D*(t) ≈ D*(t−T), H̄*(t) ≈ H̄*(t−T)'")
+add("39", zeta - A * zeta_prev, 0, "approximation", uses=(Use("37"), Use("38")), assumptions=SLOW,
+    paper="ζ(t) − [I − D*⁻¹D̄*]ζ(t−T) = 0")
+add("40", zeta - A * zeta_prev, 0, "approximation", uses=(Use("37"), Use("38")), assumptions=SLOW,
+    paper="ζ(k) − [I − D*⁻¹(k)D̄*]ζ(k−1) = 0 (t = kT: a renaming of (39))", instance=False)
+KT_PLANT = (
+    Assumption("plant driven by J⁻ᵀτ = k_T F (τ = k_T JᵀF)", F_eff, k_T * F),
+    Assumption("the law's memory F(t−T) = F_eff(t−T)/k_T", F_prev, F_eff_prev / k_T),
+)
+add("37k", zeta, (I - k_T * inv(D_star) * D_bar) * zeta_prev + R38.xreplace({D_bar: k_T * D_bar}), "identity",
+    uses=(Use("29"), Use("22k", solve_for=X_dd), Use("27"), Use("6", solve_for=X_dd_d),
+          Use("22k", solve_for=F_eff_prev, delayed=True), Use("29", solve_for=X_dd_prev, delayed=True)),
+    design=KT_PLANT, paper="(Sec. V: τ = K_T JᵀF, K_T = k_T I)",
+    note="Finding: k_T and D̄* enter the recursion only as the product k_T·D̄* (= k_T α* I).")
+add("22k", D_star * X_dd + H_bar, F_eff, "definition", paper="(22) with the force the plant receives",
+    instance=False)
+R_M = (R38.xreplace({D_bar: M_KT * D_bar})
+       + inv(D_star) * (M_KT * inv(M_KT_prev) - I) * (D_star_prev * X_dd_prev + H_bar_prev))
+add("37K", zeta, (I - inv(D_star) * M_KT * D_bar) * zeta_prev + R_M, "identity",
+    uses=(Use("29"), Use("22", solve_for=X_dd), Use("22", solve_for=F_prev, delayed=True),
+          Use("29", solve_for=X_dd_prev, delayed=True)),
+    design=(Assumption("plant force J⁻ᵀK_TJᵀF_c, F_c the law (27)", F,
+                       M_KT * (D_bar * V + inv(M_KT_prev) * F_prev - D_bar * X_dd_prev)),),
+    paper="(diagonal joint-space K_T, M = J⁻ᵀK_TJᵀ)",
+    note="Exact: D̄* becomes M(t)D̄* and r gains D*⁻¹(M(t)M(t−T)⁻¹ − I)(D*(t−T)Ẍ(t−T) + H̄*(t−T)), "
+         "which vanishes only if M is constant (e.g. K_T = k_T I).")
+add("41", A, I, "condition", paper="‖I − D*⁻¹(k)D̄*‖ < 1",
+    note="Checked by the lemmas in derivations.lemmas: sufficient (with r bounded), not necessary.",
+    instance=False)

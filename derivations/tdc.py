@@ -1,0 +1,49 @@
+"""Section IV.A, time-delayed control: eqs. (22)–(28), and the equivalence (21) ≡ (27)."""
+
+from .base import (
+    D_bar, D_hat, D_hat_prev, D_star, D_star_prev, F, F_dis, F_prev, F_u, H_bar, H_bar_hat,
+    H_bar_prev, H_hat, H_hat_prev, H_star, J_T, K_D, K_P, V, X_dd, X_dd_d, X_dd_prev, Assumption,
+    Section, Use, e, e_d, k_T, tau,
+)
+from .model_dob import section as _model_dob
+from .nonmodel_dob import section as _nonmodel_dob
+
+section = Section("TDC (22)-(28)")
+add = section.add
+
+add("22", D_star * X_dd + H_bar, F, "identity", uses=(Use("4", solve_for=F),),
+    design=(Assumption("H̄* := H* + F_u − F_dis (eq. 22, F_d read as F_dis)", H_bar, H_star + F_u - F_dis),),
+    paper="D*Ẍ + H̄* = F, H̄* = H* + F_u − F_d",
+    note="The paper writes F_d; with F_d = F_dis the step follows from (4); with +F_dis it is refuted.")
+add("23", H_bar, F - D_hat * X_dd, "approximation", uses=(Use("22", solve_for=H_bar),),
+    assumptions=(Assumption("D̂*(t) = D*(t)", D_hat, D_star, "model of the inertia exact"),),
+    paper="H̄* = F − D̂*Ẍ",
+    note="Exactly, H̄* = F − D*Ẍ: the 'estimate' is exact only with D̂* = D*; residual (D̂* − D*)Ẍ.")
+add("24", H_bar_hat, F_prev - D_hat_prev * X_dd_prev, "approximation",
+    uses=(Use("22", solve_for=H_bar_prev, delayed=True),),
+    design=(Assumption("Ĥ̄*(t) := H̄*(t−T) (the TDC estimate)", H_bar_hat, H_bar_prev),),
+    assumptions=(Assumption("D̂*(t−T) = D*(t−T)", D_hat_prev, D_star_prev, "model of the inertia exact"),),
+    paper="Ĥ̄*(t) = H̄*(t−T) = F(t−T) − D̂*(t−T)Ẍ(t−T)")
+add("25", F, D_hat * V + F_prev - D_hat_prev * X_dd_prev, "identity", uses=(Use("24"),),
+    design=(Assumption("F := D̂*V + Ĥ̄* (the TDC law, (25) first line)", F, D_hat * V + H_bar_hat),),
+    paper="F = D̂*V + Ĥ̄* = D̂*V + F(t−T) − D̂*(t−T)Ẍ(t−T)")
+add("26", F, D_hat * (X_dd_d + K_D * e_d + K_P * e) + F_prev - D_hat_prev * X_dd_prev, "identity",
+    uses=(Use("25"), Use("6")), paper="substituting (6) into (25)")
+TDC_DESIGN = (
+    Assumption("D̂*(t) := D̄* (design)", D_hat, D_bar, "model free"),
+    Assumption("D̂*(t−T) := D̄* (design)", D_hat_prev, D_bar, "model free"),
+)
+add("27", F, D_bar * (X_dd_d + K_D * e_d + K_P * e) + F_prev - D_bar * X_dd_prev, "identity",
+    uses=(Use("26"),), design=TDC_DESIGN, paper="(26) with D̄* in place of D̂*(t), D̂*(t−T)")
+add("28", tau, J_T * F, "definition", paper="τ = JᵀF",
+    note="The simulations use τ = K_T JᵀF with K_T = k_T I (Sec. V): see 28k.")
+add("28k", tau, k_T * J_T * F, "definition", paper="K_T = k_T I (Sec. V.B)", instance=False)
+
+_eq = {e.number: e for e in _nonmodel_dob.equations + _model_dob.equations + section.equations}
+add("21≡27", _eq["21"].rhs, _eq["27"].rhs, "identity",
+    paper="'the two schemes eventually become the same'",
+    note="Proved with no hypothesis at all: the two right-hand sides are the same expression.")
+add("14 vs 26", _eq["14"].rhs - _eq["26"].rhs, H_hat - H_hat_prev, "identity", uses=(Use("6", solve_for=V),),
+    paper="(model-based DOB (14) vs model-based TDC (26))",
+    note="Finding: they differ by exactly Ĥ*(t) − Ĥ*(t−T); they coincide only if Ĥ* is constant "
+         "between samples (Ĥ* ≡ 0, i.e. the nonmodel case, or a constant gravity-only model at rest).")

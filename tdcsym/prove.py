@@ -1,0 +1,420 @@
+"""``python -m tdcsym.prove``: every equation (1)–(42) of the paper checked, step by step.
+
+Levels: ``generic`` — the step in the free algebra of n×n matrices (holds for every n, wherever
+the inverses exist; ``tdcsym.algebra``); ``instance`` — the same step with the actual 3-link arm's
+D*(q), H*(q, q̇) (Table 1, rods) at exact-rational states; ``arm`` — properties of the arm's
+symbolic model (eqs. 1–4); ``lemma`` — the mathematics behind (41), (42).
+
+Instance checks evaluate both sides exactly at 3 random rational points where every cited
+hypothesis holds (the eliminated signals are computed from their rules). That is conclusive here
+because the generic proof already covers every matrix: the instance check confirms the arm's
+terms are well-typed and invertible where the step needs it, and, as a check on its own, a false
+rational identity of degree d passes at a random point of a set of size S with probability
+≤ d/S (Schwartz–Zippel), so at 3 points with S ~ 10³ a false pass is negligible.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import random
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+
+import sympy as sp
+
+from .algebra import Rule, Verdict, evaluate, normal, prove, rewrite, shape_of
+
+STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked")
+
+
+@dataclass
+class StepResult:
+    number: str
+    section: str
+    kind: str
+    status: str
+    level: str
+    method: str
+    seconds: float
+    detail: str = ""
+    latex: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.status in STATUS_OK
+
+
+@dataclass
+class Report:
+    results: list[StepResult] = field(default_factory=list)
+    findings: list[dict] = field(default_factory=list)
+
+    @property
+    def failed(self) -> list[StepResult]:
+        return [r for r in self.results if not r.ok] + [
+            StepResult(f["id"], "findings", "finding", "failed", "finding", f["method"], 0.0, f["text"])
+            for f in self.findings if not f["confirmed"]]
+
+    def summary(self) -> str:
+        proved = sum(r.status in ("proved", "condition checked") for r in self.results)
+        under = sum(r.status in ("proved under assumptions", "assumed") for r in self.results)
+        return f"{proved} proved, {under} under assumptions, {len(self.failed)} failed"
+
+
+# --- rules from citations -------------------------------------------------------------------------
+
+def rules_for(eq, equations: dict) -> list[Rule]:
+    """The rewrite rules a step may use: its citations, design choices and assumptions."""
+    from derivations.base import SHIFT
+
+    rules = []
+    for use in eq.uses:
+        cited = equations[use.number]
+        lhs, rhs = cited.lhs, cited.rhs
+        if use.delayed:
+            lhs, rhs = lhs.xreplace(SHIFT), rhs.xreplace(SHIFT)
+        label = f"({use.number}){' delayed' if use.delayed else ''}"
+        if use.solve_for is not None:
+            rules.append(Rule.solve(sp.Eq(lhs, rhs, evaluate=False), use.solve_for, label))
+        elif isinstance(lhs, sp.Symbol):
+            rules.append(Rule(lhs, rhs, label))
+        else:
+            raise ValueError(f"equation {eq.number} cites ({use.number}) whose left side {lhs} is not a "
+                             "symbol: give Use(..., solve_for=atom)")
+    rules += [a.rule() for a in eq.design + eq.assumptions]
+    return rules
+
+
+def _inherited(eq, equations: dict) -> list[str]:
+    """Approximations a step leans on through its citations (transitively)."""
+    out, stack, seen = [], [u.number for u in eq.uses], set()
+    while stack:
+        n = stack.pop()
+        if n in seen:
+            continue
+        seen.add(n)
+        cited = equations[n]
+        if cited.kind == "approximation":
+            out.append(n)
+        stack += [u.number for u in cited.uses]
+    return sorted(out)
+
+
+# --- generic level --------------------------------------------------------------------------------
+
+def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
+    from derivations.base import latex
+
+    t0 = time.perf_counter()
+    base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)",
+                latex=eq.latex() if eq.kind != "condition" else rf"\left\|{latex(eq.lhs)}\right\| < 1")
+    if eq.kind == "definition":
+        return StepResult(status="definition", method="by definition", seconds=0.0, detail=eq.note, **base), None
+    if eq.kind == "condition":
+        return StepResult(status="condition checked", method="lemmas (41)", seconds=0.0, detail=eq.note,
+                          **base), None
+    if eq.kind == "approximation" and not eq.uses:
+        names = "; ".join(a.name for a in eq.assumptions)
+        return StepResult(status="assumed", method="hypothesis", seconds=0.0, detail=names, **base), None
+    rules = rules_for(eq, equations)
+    verdict = prove(eq.lhs, eq.rhs, rules)
+    detail = []
+    if eq.kind == "approximation":
+        exact = rewrite(eq.lhs - eq.rhs, [r for r in rules if r.label not in {a.name for a in eq.assumptions}])
+        detail.append("assumptions: " + "; ".join(a.name for a in eq.assumptions))
+        detail.append(f"exact residual without them: {exact}")
+    inherited = _inherited(eq, equations)
+    if inherited and eq.kind == "identity":
+        detail.append("exact given its citations; the paper reached them through the approximation " +
+                      ", ".join(f"({n})" for n in inherited))
+    if eq.design:
+        detail.append("design: " + "; ".join(a.name for a in eq.design))
+    if verdict.holds is True:
+        status = "proved under assumptions" if eq.kind == "approximation" else "proved"
+    elif verdict.holds is False:
+        status = "failed"
+        detail.append(f"counterexample margin {verdict.margin}; residual {verdict.residual}")
+    else:
+        status = "undecided"
+        detail.append(f"residual {verdict.residual}")
+    return StepResult(status=status, method=verdict.method, seconds=time.perf_counter() - t0,
+                      detail=" | ".join(detail), **base), verdict
+
+
+# --- instance level -------------------------------------------------------------------------------
+
+@dataclass
+class ArmPoint:
+    """Exact values of the arm's terms at two rational states (t and t − T)."""
+
+    values: dict
+
+
+def _rational_angle(rng: random.Random) -> tuple[sp.Rational, sp.Rational]:
+    u = sp.Rational(rng.randint(-9, 9), rng.randint(10, 19))
+    return (1 - u**2) / (1 + u**2), 2 * u / (1 + u**2)  # (cos, sin) exactly on the unit circle
+
+
+def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
+    """Exact-rational values of D*, H*, J, … of the Table 1 arm (rods) at random states."""
+    from derivations import base as b
+
+    from . import ArmParameters, derive
+    from .model import c, qd, s
+
+    arm = derive(ArmParameters())
+    rng = random.Random(seed)
+    points = []
+    for _ in range(n_points):
+        vals: dict = {}
+        for x in _all_symbols():
+            vals[x] = _random_value(x, rng)
+        alpha = vals[b.alpha]
+        for suffix, key_D, key_H, key_M in (("", b.D_star, b.H_star, b.M_KT),
+                                            ("_prev", b.D_star_prev, b.H_star_prev, b.M_KT_prev)):
+            sub = {}
+            while True:
+                for i in range(3):
+                    sub[c[i]], sub[s[i]] = _rational_angle(rng)
+                    sub[qd[i]] = sp.Rational(rng.randint(-20, 20), 10)
+                if arm.cs["det_J"][0].xreplace(sub) != 0:
+                    break
+            Dst = arm.cs["D_star"].xreplace(sub)
+            Hst = arm.cs["H_star"].xreplace(sub)
+            J = arm.cs["J"].xreplace(sub)
+            K_T = vals[b.K_T]
+            vals[key_D], vals[key_H] = Dst, Hst
+            vals[key_M] = J.T.inv() * K_T * J.T
+            if suffix == "":
+                vals[b.D_hat], vals[b.H_hat] = Dst, Hst
+                vals[b.J], vals[b.J_T], vals[b.J_dot] = J, J.T, arm.cs["Jdot"].xreplace(sub)
+                vals[b.D] = arm.cs["D"].xreplace(sub)
+            else:
+                vals[b.D_hat_prev], vals[b.H_hat_prev] = Dst, Hst
+        vals[b.D_bar] = alpha * sp.eye(3)
+        vals[b.K_P], vals[b.K_D] = 100 * sp.eye(3), 20 * sp.eye(3)
+        points.append(ArmPoint(vals))
+    return points
+
+
+def _all_symbols() -> list[sp.Symbol]:
+    from derivations import base as b
+
+    return [v for v in vars(b).values() if isinstance(v, sp.Symbol)]
+
+
+def _random_value(x: sp.Symbol, rng: random.Random):
+    from derivations import base as b
+
+    if x.is_commutative:
+        return sp.Rational(rng.randint(1, 30), 10)
+    if x == b.K_T:
+        return sp.diag(*[sp.Rational(rng.randint(5, 30), 10) for _ in range(3)])
+    if shape_of(x) == "matrix":
+        return sp.Matrix(3, 3, lambda i, j: sp.Rational(rng.randint(-9, 9), 4)) + 10 * sp.eye(3)
+    return sp.Matrix(3, 1, lambda i, j: sp.Rational(rng.randint(-50, 50), 10))
+
+
+def check_instance(eq, equations: dict, points: list[ArmPoint]) -> StepResult | None:
+    """Both sides evaluated exactly with the arm's values where the step's hypotheses hold."""
+    if not eq.instance or eq.kind in ("definition", "condition") or not eq.uses:
+        return None
+    t0 = time.perf_counter()
+    rules = rules_for(eq, equations)
+    worst = sp.S.Zero
+    for p in points:
+        vals = dict(p.values)
+        pending = {r.atom: r.expr for r in rules}
+        for atom in pending:
+            vals.pop(atom, None)
+        for _ in range(len(pending) + 1):  # rules are acyclic: each round settles at least one
+            for atom, expr in list(pending.items()):
+                if normal(expr).free_symbols <= set(vals):
+                    zero = sp.zeros(3, 1 if shape_of(atom) == "vector" else 3)
+                    vals[atom] = zero if expr == 0 else evaluate(normal(expr), vals, 3)
+                    del pending[atom]
+        if pending:
+            raise ValueError(f"equation {eq.number}: rules do not resolve {sorted(map(str, pending))}")
+        diff = evaluate(eq.lhs - eq.rhs, vals, 3)  # as written: no symbolic cancellation first
+        worst = max([worst, *[abs(v) for v in diff]])
+    status = ("proved under assumptions" if eq.kind == "approximation" else "proved") if worst == 0 else "failed"
+    return StepResult(eq.number, eq.section, eq.kind, status, "instance (3-link arm)",
+                      f"exact rationals, {len(points)} states (Schwartz–Zippel)", time.perf_counter() - t0,
+                      "" if worst == 0 else f"max |lhs − rhs| = {worst}")
+
+
+# --- mutants ---------------------------------------------------------------------------------------
+
+def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
+    """Mutated statements (label, lhs, rhs): a sign flipped, a term dropped, a factor order swapped,
+    t and t−T swapped. Each must be refuted; mutants identical to the original are skipped."""
+    from derivations.base import SWAP_T
+
+    side_is_rhs = eq.rhs != 0
+    target = normal(eq.rhs if side_is_rhs else eq.lhs)
+    terms = list(sp.Add.make_args(target))
+    out = []
+
+    def emit(label: str, new: sp.Expr) -> None:
+        if normal(new - target) != 0:
+            out.append((label, eq.lhs if side_is_rhs else new, new if side_is_rhs else eq.rhs))
+
+    for i, t in enumerate(terms[:3]):
+        emit(f"sign of term {i + 1} flipped", target - 2 * t)
+        if len(terms) > 1:
+            emit(f"term {i + 1} dropped", target - t)
+    for i, t in enumerate(terms):
+        c_part, nc = t.args_cnc()
+        for j in range(len(nc) - 1):
+            a, b = nc[j], nc[j + 1]
+            if a != b and all(_is_matrix(f) for f in (a, b)):
+                swapped = nc[:j] + [b, a] + nc[j + 2:]
+                emit(f"factor order swapped in term {i + 1}", target - t + sp.Mul(*c_part) * sp.Mul(*swapped))
+                break
+        else:
+            continue
+        break
+    emit("t and t−T swapped", target.xreplace(SWAP_T))
+    return out
+
+
+def _is_matrix(f: sp.Expr) -> bool:
+    base = f.base if isinstance(f, sp.Pow) else f
+    return isinstance(base, sp.Symbol) and not base.is_commutative and shape_of(base) == "matrix"
+
+
+def refute_mutants(eq, equations: dict) -> list[tuple[str, Verdict]]:
+    rules = rules_for(eq, equations)
+    return [(label, prove(lhs, rhs, rules)) for label, lhs, rhs in mutants(eq)]
+
+
+# --- the whole report ------------------------------------------------------------------------------
+
+def _parse_only(only: str | None):
+    if not only:
+        return lambda number: True
+    lo, _, hi = only.partition("-")
+    lo_i, hi_i = int(lo), int(hi or lo)
+
+    def keep(number: str) -> bool:
+        digits = "".join(ch for ch in number.split()[0] if ch.isdigit()) or "0"
+        return lo_i <= int(digits[:2] if len(digits) > 2 else digits) <= hi_i
+    return keep
+
+
+def run(only: str | None = None, instance: bool = True, progress=None) -> Report:
+    """Check every equation (and the arm's properties and the lemmas) and collect the findings."""
+    from derivations import EQUATIONS
+    from derivations.arm import CHECKS
+    from derivations.findings import FINDINGS
+    from derivations.lemmas import LEMMAS
+
+    keep = _parse_only(only)
+    report = Report()
+    points = arm_points() if instance else []
+    for name, (number, fn, method) in CHECKS.items():
+        if not keep(number):
+            continue
+        t0 = time.perf_counter()
+        ok = fn()
+        report.results.append(StepResult(name.split(":", 1)[0], "robot dynamics (1)-(4)", "identity",
+                                         "proved" if ok else "failed", "arm (Table 1, rods)", method,
+                                         time.perf_counter() - t0, name.split(":", 1)[1].strip()))
+    for eq in EQUATIONS.values():
+        if not keep(eq.number):
+            continue
+        res, _ = check_generic(eq, EQUATIONS)
+        report.results.append(res)
+        if instance:
+            inst = check_instance(eq, EQUATIONS, points)
+            if inst is not None:
+                report.results.append(inst)
+        if progress:
+            progress(eq.number)
+    for name, fn in LEMMAS.items():
+        if not keep(name.split(":")[0]):
+            continue
+        t0 = time.perf_counter()
+        ok, method, detail = fn()
+        report.results.append(StepResult(name.split(":")[0], "lemmas", "condition" if name.startswith("41")
+                                         else "definition", "proved" if ok else "failed", "lemma", method,
+                                         time.perf_counter() - t0, name.split(":", 1)[1].strip() + ": " + detail))
+    for f in FINDINGS:
+        if keep(f.equation):
+            report.findings.append(f.evaluate())
+    return report
+
+
+def format_table(report: Report) -> str:
+    rows = [("eq.", "kind", "status", "level", "method", "s", "detail")]
+    for r in report.results:
+        rows.append((r.number, r.kind, r.status, r.level, r.method, f"{r.seconds:.2f}", r.detail[:110]))
+    widths = [max(len(row[i]) for row in rows) for i in range(6)]
+    lines = ["  ".join(v.ljust(w) for v, w in zip(row[:6], widths)) + "  " + row[6] for row in rows]
+    lines.insert(1, "-" * min(160, sum(widths) + 20))
+    return "\n".join(lines)
+
+
+def format_findings(report: Report) -> str:
+    out = ["", "Findings (each checked mechanically where it can be):"]
+    for f in report.findings:
+        mark = "confirmed" if f["confirmed"] else "NOT CONFIRMED"
+        out.append(f"  [{f['id']}] ({f['equation']}) {f['text']}  — {mark} ({f['method']})")
+    return "\n".join(out)
+
+
+def markdown(report: Report) -> str:
+    lines = ["# tdcsym proof report", "", "Generic steps hold for every n×n matrix, every n, wherever the "
+             "inverses exist.", "", "| eq. | kind | status | level | method | s | statement / detail |",
+             "|---|---|---|---|---|---|---|"]
+    for r in report.results:
+        stmt = f"${r.latex}$ " if r.latex else ""
+        detail = (stmt + r.detail).replace("|", "\\|")
+        lines.append(f"| {r.number} | {r.kind} | {r.status} | {r.level} | {r.method} | {r.seconds:.2f} | {detail} |")
+    lines += ["", "## Findings", ""]
+    lines += [f"- **{f['id']}** ({f['equation']}): {f['text']} — *{'confirmed' if f['confirmed'] else 'not confirmed'}*"
+              f" ({f['method']})" for f in report.findings]
+    lines += ["", report.summary()]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m tdcsym.prove", description=__doc__.splitlines()[0])
+    parser.add_argument("--json", action="store_true", help="print the results as JSON")
+    parser.add_argument("--markdown", metavar="FILE", help="also write a Markdown report with LaTeX")
+    parser.add_argument("--only", metavar="A-B", help="only equations numbered A to B, e.g. 29-41")
+    parser.add_argument("--list", action="store_true", help="list the equations and exit")
+    parser.add_argument("--no-instance", action="store_true", help="skip the 3-link instance checks")
+    args = parser.parse_args(argv)
+    if args.only:
+        try:
+            _parse_only(args.only)
+        except ValueError:
+            parser.error(f"--only expects A-B with integers, got {args.only!r}")
+    if args.list:
+        from derivations import EQUATIONS
+
+        for eq in EQUATIONS.values():
+            print(f"({eq.number})  {eq.kind:13s}  {eq.section:32s}  {eq.paper}")
+        return 0
+    t0 = time.perf_counter()
+    report = run(args.only, instance=not args.no_instance)
+    if args.json:
+        print(json.dumps({"results": [asdict(r) for r in report.results], "findings": report.findings,
+                          "summary": report.summary()}, indent=1, default=str))
+    else:
+        print(format_table(report))
+        print(format_findings(report))
+        print(f"\nGeneric steps hold for every n×n matrix, every n, wherever the inverses exist. "
+              f"({time.perf_counter() - t0:.1f} s)")
+        print(report.summary())
+    if args.markdown:
+        with open(args.markdown, "w", encoding="utf-8") as fh:
+            fh.write(markdown(report))
+    return 0 if not report.failed else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
