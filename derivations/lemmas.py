@@ -39,7 +39,7 @@ def norm_bound_lemma(mutant: bool = False) -> tuple[bool, str, str]:
             z = A @ z + rk
             bound = g * bound + (0 if mutant else np.linalg.norm(rk))
             worst = max(worst, np.linalg.norm(z) - bound)
-    holds = recursion and worst <= 1e-12
+    holds = bool(recursion and worst <= 1e-12)
     return holds, "exact recursion k ≤ 12 + 6000 random steps", f"max(‖ζ‖ − bound) = {worst:.3g}"
 
 
@@ -66,7 +66,7 @@ def spd_lemma(mutant: bool = False) -> tuple[bool, str, str]:
         lhs = np.linalg.norm(np.eye(3) - alpha * np.linalg.inv(Dm), 2) < 1
         rhs = 0 < alpha < factor * lams.min()
         disagreements += lhs != rhs
-    return bool(symbolic) and disagreements == 0, "SymPy inequality + 2000 random SPD", \
+    return bool(symbolic and disagreements == 0), "SymPy inequality + 2000 random SPD", \
         f"solution set {sol}; {disagreements} disagreements"
 
 
@@ -84,7 +84,7 @@ def spectral_radius_counterexample(mutant: bool = False) -> tuple[bool, str, str
     m = sp.Symbol("m", positive=True, integer=True)
     P = (A2 * A1) ** m
     grows = sp.limit(P[1, 1], m, sp.oo) == sp.oo
-    holds = rho == [0, 0] and (grows if not mutant else not grows)
+    holds = bool(rho == [0, 0] and (grows if not mutant else not grows))
     return holds, "exact (SymPy)", f"ρ(A₁) = ρ(A₂) = 0, (A₂A₁)^m = {P.tolist()}"
 
 
@@ -98,7 +98,7 @@ def not_necessary_example(mutant: bool = False) -> tuple[bool, str, str]:
     k = sp.Symbol("k", positive=True, integer=True)
     Ak = A**k
     decays = all(sp.limit(e, k, sp.oo) == 0 for e in Ak)
-    holds = norm2 > 1 and (decays if not mutant else not decays)
+    holds = bool(norm2 > 1 and (decays if not mutant else not decays))
     return holds, "exact (SymPy)", f"‖A‖₂ = {sp.nsimplify(norm2)} ≈ {float(norm2):.3f}, Aᵏ = {Ak.tolist()}"
 
 
@@ -114,7 +114,7 @@ def rms_without_mean(mutant: bool = False) -> tuple[bool, str, str]:
     P = sp.sqrt(sp.summation(eps**2, (k, 1, N)))
     claim = eps if mutant else eps * sp.sqrt(N)
     ratio = sp.simplify(P.subs(N, 10000) / P.subs(N, 1000))
-    holds = sp.simplify(P - claim) == 0
+    holds = bool(sp.simplify(P - claim) == 0)
     return holds, "exact (SymPy summation)", f"P_error = {P}; P(N=10⁴)/P(N=10³) = {ratio}"
 
 

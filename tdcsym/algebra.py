@@ -143,6 +143,7 @@ def _as_rule(h: sp.Eq | Rule) -> Rule:
 def rewrite(e: sp.Expr, given: list, max_rounds: int = 50) -> sp.Expr:
     """Normal form of ``e`` after rewriting with every hypothesis until none applies."""
     rules = [_as_rule(h) for h in given]
+    _check_acyclic(rules)
     e = normal(e)
     for _ in range(max_rounds):
         new = e
@@ -154,6 +155,27 @@ def rewrite(e: sp.Expr, given: list, max_rounds: int = 50) -> sp.Expr:
         e = new
     raise ValueError("the hypotheses do not terminate as rewrite rules (a cycle): " +
                      ", ".join(f"{r.atom} -> {r.expr}" for r in rules))
+
+
+def _check_acyclic(rules: list[Rule]) -> None:
+    """Rules atom → expr must not lead back to their atom (else rewriting never ends)."""
+    deps = {r.atom: r.expr.free_symbols for r in rules}
+    state: dict = {}
+
+    def visit(atom, path):
+        if state.get(atom) == "done":
+            return
+        if state.get(atom) == "open":
+            raise ValueError("the hypotheses do not terminate as rewrite rules (a cycle): " +
+                             " -> ".join(map(str, path + [atom])))
+        state[atom] = "open"
+        for nxt in deps.get(atom, ()):
+            if nxt in deps:
+                visit(nxt, path + [atom])
+        state[atom] = "done"
+
+    for atom in deps:
+        visit(atom, [])
 
 
 @dataclass

@@ -217,32 +217,50 @@ def _random_value(x: sp.Symbol, rng: random.Random):
     return sp.Matrix(3, 1, lambda i, j: sp.Rational(rng.randint(-50, 50), 10))
 
 
+def _value_under(rules: list[Rule], values: dict, expr: sp.Expr) -> sp.Matrix:
+    """Exact value of ``expr`` where every rule holds: eliminated atoms are computed from their rules
+    (in dependency order) instead of taking their free values."""
+    vals = dict(values)
+    pending = {r.atom: r.expr for r in rules}
+    for atom in pending:
+        vals.pop(atom, None)
+    for _ in range(len(pending) + 1):  # rules are acyclic: each round settles at least one
+        for atom, rhs in list(pending.items()):
+            if normal(rhs).free_symbols <= set(vals):
+                zero = sp.zeros(3, 1 if shape_of(atom) == "vector" else 3)
+                vals[atom] = zero if rhs == 0 else evaluate(normal(rhs), vals, 3)
+                del pending[atom]
+    if pending:
+        raise ValueError(f"the rules do not resolve {sorted(map(str, pending))}")
+    return evaluate(expr, vals, 3)
+
+
+def _max_abs(M: sp.Matrix) -> sp.Rational:
+    return max((abs(v) for v in M), default=sp.S.Zero)
+
+
 def check_instance(eq, equations: dict, points: list[ArmPoint]) -> StepResult | None:
     """Both sides evaluated exactly with the arm's values where the step's hypotheses hold."""
     if not eq.instance or eq.kind in ("definition", "condition") or not eq.uses:
         return None
     t0 = time.perf_counter()
     rules = rules_for(eq, equations)
-    worst = sp.S.Zero
-    for p in points:
-        vals = dict(p.values)
-        pending = {r.atom: r.expr for r in rules}
-        for atom in pending:
-            vals.pop(atom, None)
-        for _ in range(len(pending) + 1):  # rules are acyclic: each round settles at least one
-            for atom, expr in list(pending.items()):
-                if normal(expr).free_symbols <= set(vals):
-                    zero = sp.zeros(3, 1 if shape_of(atom) == "vector" else 3)
-                    vals[atom] = zero if expr == 0 else evaluate(normal(expr), vals, 3)
-                    del pending[atom]
-        if pending:
-            raise ValueError(f"equation {eq.number}: rules do not resolve {sorted(map(str, pending))}")
-        diff = evaluate(eq.lhs - eq.rhs, vals, 3)  # as written: no symbolic cancellation first
-        worst = max([worst, *[abs(v) for v in diff]])
+    # lhs − rhs as written: evaluated with no symbolic cancellation first
+    worst = max(_max_abs(_value_under(rules, p.values, eq.lhs - eq.rhs)) for p in points)
     status = ("proved under assumptions" if eq.kind == "approximation" else "proved") if worst == 0 else "failed"
     return StepResult(eq.number, eq.section, eq.kind, status, "instance (3-link arm)",
                       f"exact rationals, {len(points)} states (Schwartz–Zippel)", time.perf_counter() - t0,
                       "" if worst == 0 else f"max |lhs − rhs| = {worst}")
+
+
+def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_points: int = 3) -> bool:
+    """Independent of the rewriting: lhs − rhs is 0 at random exact 3×3 values where the rules hold."""
+    rng = random.Random(11)
+    for _ in range(n_points):
+        values = {x: _random_value(x, rng) for x in _all_symbols()}
+        if _max_abs(_value_under(rules, values, lhs - rhs)) != 0:
+            return False
+    return True
 
 
 # --- mutants ---------------------------------------------------------------------------------------
@@ -286,8 +304,21 @@ def _is_matrix(f: sp.Expr) -> bool:
 
 
 def refute_mutants(eq, equations: dict) -> list[tuple[str, Verdict]]:
+    """Each mutant's verdict. A mutant that is the same statement under the step's hypotheses (e.g.
+    (17) with D̂*(t−T) for D̂*(t) in front of a bracket the hypotheses make 0) is not a mutant: it is
+    dropped only if random exact evaluation, independent of the rewriting, confirms the equivalence."""
     rules = rules_for(eq, equations)
-    return [(label, prove(lhs, rhs, rules)) for label, lhs, rhs in mutants(eq)]
+    cases = [(label, lhs, rhs, rules) for label, lhs, rhs in mutants(eq)]
+    # an approximation must need each of its assumptions: without one, the step must be refuted
+    for a in eq.assumptions if eq.uses else ():
+        cases.append((f"assumption dropped: {a.name}", eq.lhs, eq.rhs, [r for r in rules if r.label != a.name]))
+    out = []
+    for label, lhs, rhs, rules in cases:
+        verdict = prove(lhs, rhs, rules)
+        if verdict.holds is True and equivalent_numerically(lhs, rhs, rules):
+            continue
+        out.append((label, verdict))
+    return out
 
 
 # --- the whole report ------------------------------------------------------------------------------
