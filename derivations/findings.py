@@ -6,8 +6,8 @@ Each finding cites the text and, where it can be checked, carries the check that
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import sympy as sp
 
@@ -15,8 +15,24 @@ from tdcsym.algebra import Rule, prove
 
 from . import EQUATIONS
 from .base import (
-    D_bar, D_hat, D_hat_prev, D_star, F, F_dis, F_est, F_hat_ud, F_u, F_ud, H_bar, H_hat, H_hat_prev,
-    H_star, X_dd, Assumption, Use, k_T,
+    Assumption,
+    D_bar,
+    D_hat,
+    D_hat_prev,
+    D_star,
+    F,
+    F_dis,
+    F_est,
+    F_hat_ud,
+    F_u,
+    F_ud,
+    H_bar,
+    H_hat,
+    H_hat_prev,
+    H_star,
+    Use,
+    X_dd,
+    k_T,
 )
 
 

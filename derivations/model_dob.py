@@ -1,9 +1,35 @@
 """Section III.A, model-based disturbance observer: eqs. (5)–(17)."""
 
 from .base import (
-    D_hat, D_hat_prev, D_star, F, F_bar, F_dis, F_est, F_est_prev, F_hat_ud, F_hat_ud_prev, F_prev,
-    F_tilde, F_u, F_ud, H_hat, H_hat_prev, H_star, K_D, K_P, V, X_dd, X_dd_d, X_dd_prev, Assumption,
-    Section, Use, e, e_d, e_dd,
+    K_D,
+    K_P,
+    Assumption,
+    D_hat,
+    D_hat_prev,
+    D_star,
+    F,
+    F_bar,
+    F_dis,
+    F_est,
+    F_est_prev,
+    F_hat_ud,
+    F_hat_ud_prev,
+    F_prev,
+    F_tilde,
+    F_u,
+    F_ud,
+    H_hat,
+    H_hat_prev,
+    H_star,
+    Section,
+    Use,
+    V,
+    X_dd,
+    X_dd_d,
+    X_dd_prev,
+    e,
+    e_d,
+    e_dd,
 )
 
 section = Section("model-based DOB (5)-(17)")

@@ -1,8 +1,25 @@
 """Section III.B, nonmodel-based disturbance observer: eqs. (18)–(21)."""
 
 from .base import (
-    D_bar, D_hat, F, F_est, F_est_prev, F_hat_ud_prev, F_prev, H_hat, K_D, K_P, V, X_dd, X_dd_d,
-    X_dd_prev, Assumption, Section, Use, e, e_d,
+    K_D,
+    K_P,
+    Assumption,
+    D_bar,
+    D_hat,
+    F,
+    F_est,
+    F_est_prev,
+    F_hat_ud_prev,
+    F_prev,
+    H_hat,
+    Section,
+    Use,
+    V,
+    X_dd,
+    X_dd_d,
+    X_dd_prev,
+    e,
+    e_d,
 )
 
 section = Section("nonmodel-based DOB (18)-(21)")

@@ -1,8 +1,30 @@
 """Section II, robot dynamics: eqs. (1)–(4)."""
 
 from .base import (
-    C, C_star, D, D_star, F, F_dis, F_u, G, G_star, H_star, J, J_dot, J_T, Assumption, Section, Use, X_d,
-    X_dd, inv, q_d, q_dd, tau, tau_dis, tau_u,
+    J_T,
+    Assumption,
+    C,
+    C_star,
+    D,
+    D_star,
+    F,
+    F_dis,
+    F_u,
+    G,
+    G_star,
+    H_star,
+    J,
+    J_dot,
+    Section,
+    Use,
+    X_d,
+    X_dd,
+    inv,
+    q_d,
+    q_dd,
+    tau,
+    tau_dis,
+    tau_u,
 )
 
 section = Section("robot dynamics (1)-(4)")

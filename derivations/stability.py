@@ -1,8 +1,31 @@
 """Section IV.B, stability analysis: eqs. (29)–(41), with the torque constant k_T."""
 
 from .base import (
-    D_bar, D_star, D_star_prev, F, F_eff, F_eff_prev, F_prev, H_bar, H_bar_prev, I, M_KT, M_KT_prev,
-    V, V_prev, X_dd, X_dd_d, X_dd_prev, Assumption, Section, Use, inv, k_T, r, zeta, zeta_prev,
+    M_KT,
+    Assumption,
+    D_bar,
+    D_star,
+    D_star_prev,
+    F,
+    F_eff,
+    F_eff_prev,
+    F_prev,
+    H_bar,
+    H_bar_prev,
+    I,
+    M_KT_prev,
+    Section,
+    Use,
+    V,
+    V_prev,
+    X_dd,
+    X_dd_d,
+    X_dd_prev,
+    inv,
+    k_T,
+    r,
+    zeta,
+    zeta_prev,
 )
 
 section = Section("stability (29)-(41)")

@@ -1,9 +1,35 @@
 """Section IV.A, time-delayed control: eqs. (22)–(28), and the equivalence (21) ≡ (27)."""
 
 from .base import (
-    D_bar, D_hat, D_hat_prev, D_star, D_star_prev, F, F_dis, F_prev, F_u, H_bar, H_bar_hat,
-    H_bar_prev, H_hat, H_hat_prev, H_star, J_T, K_D, K_P, V, X_dd, X_dd_d, X_dd_prev, Assumption,
-    Section, Use, e, e_d, k_T, tau,
+    J_T,
+    K_D,
+    K_P,
+    Assumption,
+    D_bar,
+    D_hat,
+    D_hat_prev,
+    D_star,
+    D_star_prev,
+    F,
+    F_dis,
+    F_prev,
+    F_u,
+    H_bar,
+    H_bar_hat,
+    H_bar_prev,
+    H_hat,
+    H_hat_prev,
+    H_star,
+    Section,
+    Use,
+    V,
+    X_dd,
+    X_dd_d,
+    X_dd_prev,
+    e,
+    e_d,
+    k_T,
+    tau,
 )
 from .model_dob import section as _model_dob
 from .nonmodel_dob import section as _nonmodel_dob

@@ -21,18 +21,17 @@ def pinocchio_arm(params: ArmParameters):
     if params.mass_model == "rod":
         rod_x = lambda m, ln: np.diag([0.0, m * ln**2 / 12, m * ln**2 / 12])  # noqa: E731
         inertias = [
-            pin.Inertia(m1, np.array([0, 0, -l1 / 2]), np.diag([m1 * l1**2 / 12, m1 * l1**2 / 12, 0.0])),
+            pin.Inertia(m1, np.array([0, 0, l1 / 2]), np.diag([m1 * l1**2 / 12, m1 * l1**2 / 12, 0.0])),
             pin.Inertia(m2, np.array([l2 / 2, 0, 0]), rod_x(m2, l2)),
             pin.Inertia(m3, np.array([l3 / 2, 0, 0]), rod_x(m3, l3)),
         ]
     else:
         inertias = [
-            pin.Inertia(m1, np.zeros(3), np.zeros((3, 3))),  # at the shoulder, on the joint-1 axis
+            pin.Inertia(m1, np.array([0, 0, l1]), np.zeros((3, 3))),  # at the shoulder, on the joint-1 axis
             pin.Inertia(m2, np.array([l2, 0, 0]), np.zeros((3, 3))),
             pin.Inertia(m3, np.array([l3, 0, 0]), np.zeros((3, 3))),
         ]
-    # link 1 is carried by joint 1; its frame sits at the base, the column rises to the shoulder
-    inertias[0] = pin.Inertia(inertias[0].mass, inertias[0].lever + np.array([0, 0, l1]), inertias[0].inertia)
+    # link 1 is carried by joint 1, whose frame sits at the base: the column rises from it to the shoulder
     for j, inertia in zip((j1, j2, j3), inertias):
         model.appendBodyToJoint(j, inertia, pin.SE3.Identity())
     tip = model.addFrame(pin.Frame("tip", j3, 0, pin.SE3(np.eye(3), np.array([l3, 0, 0])), pin.FrameType.OP_FRAME))

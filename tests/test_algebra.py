@@ -55,7 +55,7 @@ def test_rule_solve_left_coefficient():
     r = Rule.solve(sp.Eq(Dm * x + y, zt), x)
     assert normal(r.expr - inv(Dm) * (zt - y)) == 0
     with pytest.raises(ValueError, match="not a right factor"):
-        Rule.solve(sp.Eq(x.T if False else A * x * a + B, zt * 0 + A), A)
+        Rule.solve(sp.Eq(A * x, zt), A)  # A is a left factor of x, not a right factor
     with pytest.raises(ValueError, match="does not occur"):
         Rule.solve(sp.Eq(Dm * x, y), zt)
 
