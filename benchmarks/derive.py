@@ -18,7 +18,7 @@ def naive(budget_s: float) -> tuple[float, dict, bool]:
     """The naive derivation; returns (seconds, count_ops per term, finished within budget)."""
     q = sp.Matrix(sp.symbols("q1:4", real=True))
     qd = sp.Matrix(sp.symbols("qd1:4", real=True))
-    m1, m2, m3 = 10, 3, 3
+    m2, m3 = 3, 3  # link 1 (10 kg) spins about its own axis: no kinetic energy, constant potential
     l1, l2, l3 = sp.Rational(1, 2), sp.Rational(3, 10), sp.Rational(3, 10)
     g = sp.Rational(981, 100)
     t0 = time.perf_counter()

@@ -17,9 +17,11 @@ Derivations are cached on disk (``tdcsym.cache``) keyed by the parameters and pa
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from math import comb as _BINOMIAL
+from pathlib import Path
 
 import numpy as np
 import sympy as sp
@@ -247,20 +249,36 @@ def _numeric_values(params: ArmParameters) -> dict[sp.Symbol, sp.Rational]:
     return {s: sp.Rational(repr(float(v))) for s, v in zip([*m, *l, g, f_c, f_v], vals)}
 
 
-def _derive(params: ArmParameters, symbolic: bool) -> dict[str, sp.Matrix]:
+# the derivation code itself is part of every cache key, so an edited model never meets a stale entry
+_CODE_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
+
+
+def _cache_key(params: ArmParameters, symbolic: bool) -> str:
     from . import __version__
 
-    key = cache.digest(__version__, sp.__version__, params.mass_model, "symbolic")
-    exprs = cache.cached("derive", key, lambda: _derive_symbolic(params.mass_model))
+    what = ("symbolic", params.mass_model) if symbolic else ("numeric", params.key())
+    return cache.digest(__version__, sp.__version__, _CODE_HASH, *what)
+
+
+@lru_cache(maxsize=16)
+def _derive(params: ArmParameters, symbolic: bool) -> dict[str, sp.Matrix]:
     if symbolic:
-        return exprs
-    nkey = cache.digest(__version__, sp.__version__, params.key(), "numeric")
+        return cache.cached("derive", _cache_key(params, True), lambda: _derive_symbolic(params.mass_model))
 
     def build() -> dict[str, sp.Matrix]:
         vals = _numeric_values(params)
-        return {k: v.xreplace(vals) for k, v in exprs.items()}
+        return {k: v.xreplace(vals) for k, v in _derive(params, True).items()}
 
-    return cache.cached("derive", nkey, build)
+    return cache.cached("derive", _cache_key(params, False), build)
+
+
+def derivation_digest(params: ArmParameters) -> str:
+    """SHA-256 of the numeric derivation of ``params`` as stored (deriving it first if needed)."""
+    _derive(params, False)
+    path = cache.cache_dir() / f"derive-{_cache_key(params, False)}.pkl"
+    if not path.exists():  # the cache directory was changed or emptied since: store it again
+        cache.store(path, _derive(params, False))
+    return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,263 @@
+"""Compiled numeric dynamics: the SymbolicArm's terms as CasADi functions, compiled to C and cached.
+
+``casadi_functions(params)`` builds the ``casadi.Function`` objects (named inputs and outputs) from
+the symbolic model — the single core that ``numeric()`` and the simulator share. ``numeric(params)``
+compiles them with the system C compiler (``-O3``) into one shared object, cached on disk under
+``cache_dir()/codegen`` keyed by a hash of the expressions, the CasADi version and the compiler
+flags, and returns a ``NumericArm`` whose methods take and return numpy arrays: ``(3,)`` vectors and
+``(3, 3)`` matrices for one state, ``(N, 3)`` → ``(N, 3)`` / ``(N, 3, 3)`` for batches (CasADi
+``map``). Single calls go through a ``casadi.FunctionBuffer`` (~0.1 µs for the compiled code plus
+the copy in and out), not the ~15 µs generic call path.
+
+Without a C compiler the functions run in CasADi's virtual machine, with one warning.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from . import cache
+from .casadi_backend import to_casadi
+from .model import c, derivation_digest, derive, qd, s
+from .params import ArmParameters
+
+__all__ = ["NumericArm", "casadi_functions", "numeric", "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
+
+CFLAGS = ("-O3", "-fPIC", "-shared")
+FUNCTION_NAMES = ("fk", "J", "Jdot", "D", "C", "G", "friction", "D_star", "H_star", "forward_dynamics",
+                  "stability")
+
+
+def sym_eig3(M: ca.SX) -> list[ca.SX]:
+    """Eigenvalues of a symmetric 3×3 SX matrix in closed form (trigonometric method), ascending."""
+    p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
+    qm = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
+    p2 = (M[0, 0] - qm) ** 2 + (M[1, 1] - qm) ** 2 + (M[2, 2] - qm) ** 2 + 2 * p1
+    p = ca.sqrt(p2 / 6)
+    safe_p = ca.if_else(p > 0, p, 1)  # p = 0: M = qm·I, all eigenvalues qm
+    B = (M - qm * ca.SX.eye(3)) / safe_p
+    r = ca.fmin(1, ca.fmax(-1, ca.det(B) / 2))
+    phi = ca.acos(r) / 3
+    big = ca.if_else(p > 0, qm + 2 * p * ca.cos(phi), qm)
+    small = ca.if_else(p > 0, qm + 2 * p * ca.cos(phi + 2 * np.pi / 3), qm)
+    return [small, 3 * qm - big - small, big]
+
+
+def casadi_terms(params: ArmParameters | None = None) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
+    """(inputs, terms): SX symbols q, qd, tau and the model's terms as SX expressions."""
+    arm = derive(params)
+    q_sx, qd_sx, tau_sx = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("tau", 3)
+    inputs = {c[i]: ca.cos(q_sx[i]) for i in range(3)} | {s[i]: ca.sin(q_sx[i]) for i in range(3)}
+    inputs |= {qd[i]: qd_sx[i] for i in range(3)}
+    names = ("fk", "J", "Jdot", "D", "C", "G", "friction", "D_star", "H_star")
+    flat, shapes = [], {}
+    for name in names:
+        M = arm.cs[name]
+        shapes[name] = M.shape
+        flat += [M[i, j] for j in range(M.shape[1]) for i in range(M.shape[0])]  # column-major, as CasADi
+    sx = to_casadi(flat, inputs)
+    terms, k = {}, 0
+    for name in names:
+        n_rows, n_cols = shapes[name]
+        terms[name] = ca.reshape(ca.vertcat(*sx[k:k + n_rows * n_cols]), n_rows, n_cols)
+        k += n_rows * n_cols
+    return {"q": q_sx, "qd": qd_sx, "tau": tau_sx}, terms
+
+
+def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Function]:
+    """The model's numeric functions as ``casadi.Function`` objects with named inputs and outputs."""
+    inp, t = casadi_terms(params)
+    q_sx, qd_sx, tau_sx = inp["q"], inp["qd"], inp["tau"]
+    alpha, kT = ca.SX.sym("alpha"), ca.SX.sym("kT")
+    # D*⁻¹ = J D⁻¹ Jᵀ is smooth where det J = 0; its eigenvalues μ give λ(D*) = 1/μ and those of
+    # A = I − k_T α D*⁻¹ (symmetric): 1 − k_T α μ, so ‖A‖₂ = ρ(A) = max |1 − k_T α μ_i|.
+    mobility = t["J"] @ ca.solve(t["D"], t["J"].T)
+    mu = sym_eig3((mobility + mobility.T) / 2)
+    rho = ca.fmax(ca.fmax(ca.fabs(1 - kT * alpha * mu[0]), ca.fabs(1 - kT * alpha * mu[1])),
+                  ca.fabs(1 - kT * alpha * mu[2]))
+    qdd = ca.solve(t["D"], tau_sx - t["C"] - t["G"] - t["friction"])
+    F = ca.Function
+    return {
+        "fk": F("fk", [q_sx], [t["fk"]], ["q"], ["X"]),
+        "J": F("J", [q_sx], [t["J"]], ["q"], ["J"]),
+        "Jdot": F("Jdot", [q_sx, qd_sx], [t["Jdot"]], ["q", "qd"], ["Jdot"]),
+        "D": F("D", [q_sx], [t["D"]], ["q"], ["D"]),
+        "C": F("C", [q_sx, qd_sx], [t["C"]], ["q", "qd"], ["C"]),
+        "G": F("G", [q_sx], [t["G"]], ["q"], ["G"]),
+        "friction": F("friction", [qd_sx], [t["friction"]], ["qd"], ["friction"]),
+        "D_star": F("D_star", [q_sx], [t["D_star"]], ["q"], ["D_star"]),
+        "H_star": F("H_star", [q_sx, qd_sx], [t["H_star"]], ["q", "qd"], ["H_star"]),
+        "forward_dynamics": F("forward_dynamics", [q_sx, qd_sx, tau_sx], [qdd], ["q", "qd", "tau"], ["qdd"]),
+        "stability": F("stability", [q_sx, alpha, kT], [rho, rho, 1 / mu[2]], ["q", "alpha", "kT"],
+                       ["norm2", "spectral_radius", "lambda_min_D_star"]),
+    }
+
+
+# --- compilation and its cache ----------------------------------------------------------------------
+
+def compiler() -> str | None:
+    """The C compiler: $CC if set, else cc/gcc/clang on PATH, else None."""
+    for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if cand and shutil.which(cand):
+            return shutil.which(cand)
+    return None
+
+
+def _source(functions: dict[str, ca.Function], name: str) -> str:
+    with tempfile.TemporaryDirectory() as tmp:
+        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        for f in functions.values():
+            cg.add(f)
+        cg.generate(tmp + os.sep)
+        return Path(tmp, f"{name}.c").read_text()
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+_CODE_HASH = hashlib.sha256(b"".join(Path(__file__).with_name(m).read_bytes()
+                                     for m in ("numeric.py", "casadi_backend.py"))).hexdigest()
+
+
+def expressions_key(params: ArmParameters) -> str:
+    """Hash of the symbolic expressions the compiled code is generated from (and of the generator)."""
+    return cache.digest(derivation_digest(params), _CODE_HASH)
+
+
+def compile_shared(build, name: str, key: str, cc: str) -> Path:
+    """The shared object ``name-key.so`` from the cache, or generated by ``build()`` (a dict of
+    casadi.Function) and compiled into it. The build goes to a private temporary folder and is
+    renamed into place (atomic); a manifest with its SHA-256 marks it complete and uncorrupted."""
+    key = cache.digest(key, ca.__version__, CFLAGS, cc)
+    folder = cache.cache_dir() / "codegen"
+    so, manifest = folder / f"{name}-{key}.so", folder / f"{name}-{key}.sha256"
+    if so.exists() and manifest.exists() and manifest.read_text().strip() == _sha256(so):
+        return so
+    folder.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=folder) as tmp:
+        c_file = Path(tmp, f"{name}.c")
+        c_file.write_text(_source(build(), name))
+        out = Path(tmp, f"{name}.so")
+        proc = subprocess.run([cc, *CFLAGS, str(c_file), "-o", str(out), "-lm"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise RuntimeError(f"C compiler {cc} failed on the generated code:\n{proc.stderr[-2000:]}")
+        digest = _sha256(out)
+        os.replace(out, so)  # atomic: concurrent builders each rename a complete file
+        cache.atomic_write_bytes(manifest, digest.encode())
+    return so
+
+
+# --- the numpy-facing wrapper -------------------------------------------------------------------------
+
+class _Fast:
+    """One compiled function with preallocated buffers: about a microsecond per call from Python."""
+
+    def __init__(self, f: ca.Function):
+        self.f = f
+        self.name = f.name()
+        self.n_in, self.n_out = f.n_in(), f.n_out()
+        self.in_shapes = [(f.size1_in(i), f.size2_in(i)) for i in range(self.n_in)]
+        self.out_shapes = [(f.size1_out(i), f.size2_out(i)) for i in range(self.n_out)]
+        self.args = [np.zeros(r * c_) for r, c_ in self.in_shapes]
+        flat = [np.zeros(r * c_) for r, c_ in self.out_shapes]
+        self.buffer, self.eval = f.buffer()
+        for i, a in enumerate(self.args):
+            self.buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(flat):
+            self.buffer.set_res(i, memoryview(r))
+        # numpy views of the result buffers in the caller's layout (CasADi is column-major)
+        self.views = [f_.reshape(c_, r).T if c_ > 1 else (f_ if r > 1 else f_[:1])
+                      for f_, (r, c_) in zip(flat, self.out_shapes)]
+        self.scalar_out = [r == c_ == 1 for r, c_ in self.out_shapes]
+        self._maps: dict[int, ca.Function] = {}
+
+    def __call__(self, *args):
+        if len(args) != self.n_in:
+            raise TypeError(f"{self.name} takes {self.n_in} arguments ({', '.join(self.f.name_in())}), "
+                            f"got {len(args)}")
+        try:
+            for buf, a in zip(self.args, args):
+                buf[:] = a
+        except ValueError:
+            arrays = [np.asarray(a, dtype=float) for a in args]
+            if any(a.ndim == 2 for a in arrays):
+                return self._batch(arrays)
+            bad = next(i for i, (a, (r, c_)) in enumerate(zip(arrays, self.in_shapes)) if a.size != r * c_)
+            raise ValueError(f"{self.name}: input {self.f.name_in(bad)} must have {self.in_shapes[bad]} entries, "
+                             f"got shape {arrays[bad].shape}") from None
+        self.eval()
+        if self.n_out == 1:
+            return float(self.views[0][0]) if self.scalar_out[0] else self.views[0].copy()
+        return tuple(float(v[0]) if sc else v.copy() for v, sc in zip(self.views, self.scalar_out))
+
+    def _batch(self, arrays: list[np.ndarray]):
+        lengths = {a.shape[0] for a in arrays if a.ndim == 2}
+        if len(lengths) != 1:
+            raise ValueError(f"{self.name}: batched inputs must all have the same length, got {sorted(lengths)}")
+        n = lengths.pop()
+        if n not in self._maps:
+            self._maps[n] = self.f.map(n, "thread", 2)
+        cols = []
+        for i, (a, (r, _)) in enumerate(zip(arrays, self.in_shapes)):
+            if a.ndim == 2:
+                if a.shape[1] != r:
+                    raise ValueError(f"{self.name}: input {self.f.name_in(i)} must be (N, {r}), got {a.shape}")
+                cols.append(a.T)
+            else:
+                cols.append(np.broadcast_to(np.reshape(a, (r, 1)), (r, n)))  # shared by all N
+        out = self._maps[n](*cols)
+        out = out if isinstance(out, tuple) else (out,)
+        res = []
+        for o, (r, c_) in zip(out, self.out_shapes):
+            o = np.asarray(o)  # (r, c·N): the N blocks side by side
+            if c_ > 1:
+                res.append(o.reshape(r, n, c_).transpose(1, 0, 2).copy())
+            else:
+                res.append(o.T.copy() if r > 1 else o.reshape(-1).copy())
+        return res[0] if len(res) == 1 else tuple(res)
+
+
+@dataclass(frozen=True, eq=False)
+class NumericArm:
+    """Compiled numeric functions of the arm: ``fk, J, Jdot, D, C, G, friction, D_star, H_star,
+    forward_dynamics, stability`` (numpy in, numpy out; (N, 3) batches). ``functions`` holds the
+    underlying ``casadi.Function`` objects (compiled, or the VM fallback); ``library`` the .so."""
+
+    params: ArmParameters
+    functions: dict
+    library: Path | None
+
+    def __post_init__(self) -> None:
+        for name in FUNCTION_NAMES:
+            object.__setattr__(self, name, _Fast(self.functions[name]))
+
+
+def numeric(params: ArmParameters | None = None) -> NumericArm:
+    """Compile (or load from the cache) the numeric dynamics of ``params`` (default Table 1)."""
+    params = params if params is not None else ArmParameters()
+    cc = compiler()
+    if cc is None:
+        warnings.warn("no C compiler found: tdcsym.numeric() runs in the CasADi virtual machine (slower)",
+                      RuntimeWarning, stacklevel=2)
+        return NumericArm(params, casadi_functions(params), None)
+    name = "tdcsym_arm_" + params.mass_model
+    key = expressions_key(params)
+    so = compile_shared(lambda: casadi_functions(params), name, key, cc)
+    try:
+        funcs = {k: ca.external(k, str(so)) for k in FUNCTION_NAMES}
+    except RuntimeError:  # unloadable although its checksum matched: rebuild, never trust it
+        so.unlink(missing_ok=True)
+        so = compile_shared(lambda: casadi_functions(params), name, key, cc)
+        funcs = {k: ca.external(k, str(so)) for k in FUNCTION_NAMES}
+    return NumericArm(params, funcs, so)

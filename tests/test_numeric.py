@@ -1,0 +1,150 @@
+"""Compiled CasADi functions against the SymPy expressions; batches; the compile cache."""
+
+import subprocess
+import sys
+import textwrap
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy as sp
+
+from tdcsym import ArmParameters, derive
+from tdcsym import numeric as num
+from tdcsym.casadi_backend import UnsupportedExpression, to_casadi
+
+
+@pytest.fixture(scope="module", params=["rod", "point"])
+def pair(request):
+    p = ArmParameters(mass_model=request.param)
+    return derive(p), num.numeric(p)
+
+
+def states(n=60, seed=2):
+    rng = np.random.default_rng(seed)
+    a = derive()
+    out = []
+    while len(out) < n:
+        q = rng.uniform(-np.pi, np.pi, 3)
+        if abs(a.evaluate("det_J", q)) > 1e-2:
+            out.append((q, rng.uniform(-3, 3, 3), rng.uniform(-40, 40, 3)))
+    return out
+
+
+def rel(a, b):
+    return np.abs(a - b).max() / max(1.0, np.abs(b).max())
+
+
+def test_compiled_functions_match_sympy(pair):
+    sym, arm = pair
+    assert arm.library is not None and arm.library.exists()
+    worst = 0.0
+    for q, qd, tau in states():
+        for name, args in [("fk", (q,)), ("J", (q,)), ("Jdot", (q, qd)), ("D", (q,)), ("C", (q, qd)), ("G", (q,)),
+                           ("friction", (qd,)), ("D_star", (q,)), ("H_star", (q, qd))]:
+            ours = getattr(arm, name)(*args)
+            ref = sym.evaluate(name, q, qd)
+            worst = max(worst, rel(np.asarray(ours), ref))
+        qdd = arm.forward_dynamics(q, qd, tau)
+        lhs = sym.evaluate("D", q) @ qdd + sym.evaluate("C", q, qd) + sym.evaluate("G", q) + sym.evaluate(
+            "friction", q, qd)
+        worst = max(worst, rel(lhs, tau))
+    assert worst < 1e-12
+
+
+def test_stability_function(pair):
+    sym, arm = pair
+    for q, _, _ in states(20):
+        Ds = sym.evaluate("D_star", q)
+        for alpha, kT in [(0.5, 1.0), (1.1, 1.0), (0.1, 10.0), (3.0, 2.0)]:
+            A = np.eye(3) - kT * alpha * np.linalg.inv(Ds)
+            norm2, rho, lam = arm.stability(q, alpha, kT)
+            assert norm2 == pytest.approx(np.linalg.norm(A, 2), rel=1e-9)
+            assert rho == pytest.approx(max(abs(np.linalg.eigvals(A))), rel=1e-9)
+            assert lam == pytest.approx(np.linalg.eigvalsh(Ds).min(), rel=1e-9)
+
+
+def test_bound_at_X0_rods():
+    arm = num.numeric()
+    q0 = ArmParameters().q0
+    assert arm.stability(q0, 1.0, 1.0)[2] == pytest.approx(1.0, rel=1e-12)  # λ_min(D*) = 1 kg
+    assert arm.stability(q0, 1.99, 1.0)[0] < 1 < arm.stability(q0, 2.01, 1.0)[0]
+
+
+def test_batch_equals_single_bit_for_bit(pair):
+    _, arm = pair
+    S = states(17, seed=4)
+    Q = np.array([s[0] for s in S])
+    QD = np.array([s[1] for s in S])
+    T = np.array([s[2] for s in S])
+    for name, args in [("D", (Q,)), ("H_star", (Q, QD)), ("fk", (Q,)), ("forward_dynamics", (Q, QD, T))]:
+        batch = getattr(arm, name)(*args)
+        for i in range(len(Q)):
+            single = getattr(arm, name)(*(a[i] for a in args))
+            assert np.array_equal(batch[i], single), name
+    n2, rho, lam = arm.stability(Q, 1.0, 2.0)
+    for i in range(len(Q)):
+        assert (n2[i], rho[i], lam[i]) == arm.stability(Q[i], 1.0, 2.0)
+
+
+def test_bad_inputs_named():
+    arm = num.numeric()
+    with pytest.raises(ValueError, match="input q"):
+        arm.D([1.0, 2.0])
+    with pytest.raises(TypeError, match="takes 2 arguments"):
+        arm.C([0, 0, 0])
+    with pytest.raises(ValueError, match="same length"):
+        arm.C(np.zeros((4, 3)), np.zeros((5, 3)))
+
+
+def test_translator_names_unsupported():
+    x = sp.Symbol("x")
+    with pytest.raises(UnsupportedExpression, match="besselj"):
+        to_casadi([sp.besselj(0, x)], {x: ca.SX.sym("x")})
+    with pytest.raises(UnsupportedExpression, match="free symbol y"):
+        to_casadi([sp.Symbol("y") + x], {x: ca.SX.sym("x")})
+    f = ca.Function("f", [xs := ca.SX.sym("x")], to_casadi([sp.sqrt(x) + x**3 + sp.sign(x) + sp.Abs(x) / 2], {x: xs}))
+    assert float(f(4.0)) == pytest.approx(2 + 64 + 1 + 2)
+
+
+LOAD_AND_EVAL = textwrap.dedent("""
+    import numpy as np, tdcsym.numeric as n
+    a = n.numeric()
+    print(a.library, repr(a.D(np.array([0.3, 0.5, -1.0])).tolist()))
+""")
+
+
+def _run(code: str, cache_dir) -> subprocess.Popen:
+    import os
+
+    return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env={**os.environ, "TDCSYM_CACHE_DIR": str(cache_dir)}, text=True)
+
+
+def test_cache_reuse_and_corruption(tmp_path):
+    # separate processes: a process must never rewrite a shared object it has mapped
+    first = _run(LOAD_AND_EVAL, tmp_path).communicate(timeout=300)[0]
+    so = next((tmp_path / "codegen").glob("*.so"))
+    mtime = so.stat().st_mtime_ns
+    assert _run(LOAD_AND_EVAL, tmp_path).communicate(timeout=300)[0] == first
+    assert so.stat().st_mtime_ns == mtime  # warm: reused, not rebuilt
+    so.write_bytes(so.read_bytes()[:1000])  # truncated: the checksum no longer matches
+    assert _run(LOAD_AND_EVAL, tmp_path).communicate(timeout=300)[0] == first  # rebuilt, same result
+    assert so.stat().st_size > 1000
+
+
+def test_vm_fallback_warns_once_and_agrees(monkeypatch):
+    q = np.array([0.3, 0.5, -1.0])
+    compiled = num.numeric()
+    monkeypatch.setattr(num, "compiler", lambda: None)
+    with pytest.warns(RuntimeWarning, match="no C compiler"):
+        vm = num.numeric()
+    assert vm.library is None and np.allclose(vm.D(q), compiled.D(q), rtol=1e-14)
+
+
+def test_concurrent_builds_do_not_corrupt(tmp_path):
+    procs = [_run(LOAD_AND_EVAL, tmp_path) for _ in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1][-500:] for o in outs]
+    assert outs[0][0] == outs[1][0]
+    assert not [p for p in (tmp_path / "codegen").iterdir() if p.is_dir()]  # no half-written leftovers
