@@ -73,3 +73,5 @@ add("14 vs 26", _eq["14"].rhs - _eq["26"].rhs, H_hat - H_hat_prev, "identity", u
     paper="(model-based DOB (14) vs model-based TDC (26))",
     note="Finding: they differ by exactly Ĥ*(t) − Ĥ*(t−T); they coincide only if Ĥ* is constant "
          "between samples (Ĥ* ≡ 0, i.e. the nonmodel case, or a constant gravity-only model at rest).")
+add("PD", F, K_P * e + K_D * e_d, "definition", paper="Cartesian PD (Sec. V.B), K_D = 20I, K_P = 100I",
+    note="The baseline of Table 2; with τ = K_T JᵀF (28k).")

@@ -23,3 +23,8 @@ __all__ = [
     "parameter_symbols",
     "__version__",
 ]
+
+from .compiled import NumericArm, numeric  # noqa: E402
+from .simulate import SimConfig, SimResult, simulate, simulate_many  # noqa: E402
+
+__all__ += ["NumericArm", "numeric", "SimConfig", "SimResult", "simulate", "simulate_many"]

@@ -205,40 +205,61 @@ def _random_value(x: sp.Symbol, n: int, rng: random.Random) -> sp.Matrix | sp.Ra
             return M
 
 
-def evaluate(e: sp.Expr, values: dict, n: int) -> sp.Matrix:
-    """Exact value of a matrix expression with symbols replaced by ``values`` (opaque inverses too)."""
-    if e.is_Number:
-        return sp.eye(n) * e
-    if isinstance(e, sp.Symbol):
-        v = values[e]
-        return v if isinstance(v, sp.MatrixBase) else sp.eye(n) * v
-    if isinstance(e, sp.Add):
-        parts = [evaluate(a, values, n) for a in e.args]
-        shapes = {p.shape for p in parts}
-        if len(shapes) > 1:
-            raise ValueError(f"adding terms of different shapes in {e}")
-        return sum(parts[1:], parts[0])
-    if isinstance(e, sp.Mul):
-        out = None
-        for a in e.args:
-            v = evaluate(a, values, n)
-            if out is None:
-                out = v
-            elif out.shape[1] != v.shape[0]:
-                raise ValueError(f"shape mismatch in {e}")  # Mul puts scalars first: a real mismatch
-            else:
-                out = out * v
-        return out
-    if isinstance(e, sp.Pow) and e.exp.is_Integer:
-        b = evaluate(e.base, values, n)
-        if e.exp < 0:
-            if b.det() == 0:
-                raise ZeroDivisionError(str(e.base))
-            b = b.inv()
-        return b ** abs(int(e.exp))
-    if e.is_commutative and not e.free_symbols - set(values):
-        return sp.eye(n) * e.xreplace(values)
-    raise ValueError(f"cannot evaluate {e!r} numerically")
+@dataclass(frozen=True)
+class Backend:
+    """How to evaluate a matrix expression: exact SymPy matrices (``EXACT``) or, e.g., CasADi SX."""
+
+    eye: object
+    inv: object
+    number: object
+    is_singular: object
+
+    def shape(self, M) -> tuple[int, int]:
+        return tuple(M.shape)
+
+
+EXACT = Backend(eye=sp.eye, inv=lambda M: M.inv(), number=lambda x: x, is_singular=lambda M: M.det() == 0)
+
+
+def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
+    """Value of a matrix expression with its symbols replaced by ``values`` (opaque inverses too).
+
+    With the default backend the result is exact (SymPy rationals); the laws the simulator runs
+    are evaluated by the same function with a CasADi backend, so each equation is written once."""
+    def ev(x: sp.Expr):
+        if x.is_Number:
+            return backend.eye(n) * backend.number(x)
+        if isinstance(x, sp.Symbol):
+            v = values[x]
+            return backend.eye(n) * v if x.is_commutative else v
+        if isinstance(x, sp.Add):
+            parts = [ev(a) for a in x.args]
+            if len({backend.shape(p) for p in parts}) > 1:
+                raise ValueError(f"adding terms of different shapes in {x}")
+            return sum(parts[1:], parts[0])
+        if isinstance(x, sp.Mul):
+            out = None
+            for a in x.args:
+                v = ev(a)
+                if out is not None and backend.shape(out)[1] != backend.shape(v)[0]:
+                    raise ValueError(f"shape mismatch in {x}")  # Mul puts scalars first: a real mismatch
+                out = v if out is None else out @ v
+            return out
+        if isinstance(x, sp.Pow) and x.exp.is_Integer:
+            b = ev(x.base)
+            if x.exp < 0:
+                if backend.is_singular(b):
+                    raise ZeroDivisionError(str(x.base))
+                b = backend.inv(b)
+            out = b
+            for _ in range(abs(int(x.exp)) - 1):
+                out = out @ b
+            return out
+        if x.is_commutative and not x.free_symbols - set(values):
+            return backend.eye(n) * backend.number(x.xreplace(values))
+        raise ValueError(f"cannot evaluate {x!r} numerically")
+
+    return ev(sp.sympify(e))
 
 
 def counterexample(residual: sp.Expr, n: int = 3, tries: int = 4, seed: int = 1) -> tuple[dict, Fraction] | None:

@@ -51,7 +51,7 @@ TO_Q = {**{c[i]: sp.cos(q[i]) for i in range(3)}, **{s[i]: sp.sin(q[i]) for i in
 TO_CS = {v: k for k, v in TO_Q.items()}
 
 _CARTESIAN = ("D_star", "C_star", "G_star", "H_star")
-_FIELDS = ("D", "C", "C_mat", "G", "friction", "fk", "J", "Jdot", "det_J", "adj_J") + _CARTESIAN
+_FIELDS = ("D", "C", "C_mat", "G", "potential", "friction", "fk", "J", "Jdot", "det_J", "adj_J") + _CARTESIAN
 
 
 def parameter_symbols() -> dict[str, sp.Symbol]:
@@ -183,7 +183,7 @@ def _lagrangian_dynamics(mass_model: str) -> dict[str, Mat]:
     # Coriolis matrix from the Christoffel symbols of D: C_mat[k][j] = Σ_i c_ijk q̇_i
     C_mat = [[_reduce(sum(((_d_dq(D[k][j], i) + _d_dq(D[k][i], j) - _d_dq(D[i][j], k)) * _QD[i] / 2
                            for i in range(3)), _ZERO)) for j in range(3)] for k in range(3)]
-    return {"D": D, "C": C, "C_mat": C_mat, "G": G}
+    return {"D": D, "C": C, "C_mat": C_mat, "G": G, "potential": [[_reduce(V)]]}
 
 
 def _adjugate(A: Mat) -> Mat:
@@ -286,7 +286,7 @@ class SymbolicArm:
     """Symbolic dynamics of the 3-link arm (eqs. 1–4) as SymPy matrices in q, q̇, q̈.
 
     Attributes: ``q, qd, qdd`` (3×1 symbols), ``D`` (3×3), ``C`` (3×1, eq. 1) and ``C_mat`` with
-    ``C = C_mat·qd``, ``G``, ``friction`` (Table 1), ``fk``, ``J``, ``Jdot``, ``det_J`` (scalar),
+    ``C = C_mat·qd``, ``G``, ``potential`` (V, with G = ∂V/∂q), ``friction`` (Table 1), ``fk``, ``J``, ``Jdot``, ``det_J`` (scalar),
     ``adj_J``, and the Cartesian terms of eqs. (3)–(4): ``D_star``, ``C_star``, ``G_star``,
     ``H_star``. ``cs[name]`` is the same term as a polynomial (ratio) in ``c_i = cos q_i``,
     ``s_i = sin q_i``, the form the proofs reduce modulo c_i² + s_i² − 1. ``symbolic`` tells whether
@@ -309,7 +309,7 @@ class SymbolicArm:
     def __getattr__(self, name: str):
         if name in _FIELDS:
             expr = self._in_q[name]
-            return expr[0] if name == "det_J" else expr
+            return expr[0] if name in ("det_J", "potential") else expr
         raise AttributeError(f"{type(self).__name__!s} has no attribute {name!r}")
 
     def subs_params(self, params: ArmParameters | None = None) -> SymbolicArm:
@@ -343,7 +343,7 @@ class SymbolicArm:
             if abs(det) < SINGULAR_TOL:
                 raise SingularConfigurationError(vals[0], det)
         out = np.asarray(self._functions[name](*args), dtype=float)
-        if name == "det_J":
+        if name in ("det_J", "potential"):
             return out.reshape(())
         return out.reshape(3) if out.shape[1] == 1 else out
 

@@ -10,7 +10,7 @@ import pytest
 import sympy as sp
 
 from tdcsym import ArmParameters, derive
-from tdcsym import numeric as num
+import tdcsym.compiled as num
 from tdcsym.casadi_backend import UnsupportedExpression, to_casadi
 
 
@@ -108,7 +108,7 @@ def test_translator_names_unsupported():
 
 
 LOAD_AND_EVAL = textwrap.dedent("""
-    import numpy as np, tdcsym.numeric as n
+    import numpy as np, tdcsym.compiled as n
     a = n.numeric()
     print(a.library, repr(a.D(np.array([0.3, 0.5, -1.0])).tolist()))
 """)
@@ -148,3 +148,26 @@ def test_concurrent_builds_do_not_corrupt(tmp_path):
     assert all(p.returncode == 0 for p in procs), [o[1][-500:] for o in outs]
     assert outs[0][0] == outs[1][0]
     assert not [p for p in (tmp_path / "codegen").iterdir() if p.is_dir()]  # no half-written leftovers
+
+
+def test_spectral_radius3_against_numpy():
+    A = ca.SX.sym("A", 3, 3)
+    f = ca.Function("rho", [A], [num.spectral_radius3(A)])
+    rng = np.random.default_rng(9)
+    cases = [rng.normal(size=(3, 3)) for _ in range(300)] + [np.diag([0.5, -2.0, 1.0]),
+                                                             np.array([[0, -1, 0], [1, 0, 0], [0, 0, 0.2]])]
+    for M in cases:
+        assert float(f(M)) == pytest.approx(max(abs(np.linalg.eigvals(M))), rel=1e-7, abs=1e-9)
+    # a triple root is ill-conditioned for any cubic formula (error ~ ε^(1/3)): 1e-5 there
+    assert float(f(0.3 * np.eye(3))) == pytest.approx(0.3, rel=1e-5)
+
+
+def test_sym_eig3_against_numpy():
+    S = ca.SX.sym("S", 3, 3)
+    f = ca.Function("eig", [S], [ca.vertcat(*num.sym_eig3(S))])
+    rng = np.random.default_rng(10)
+    for _ in range(300):
+        M = rng.normal(size=(3, 3))
+        M = M + M.T
+        assert np.allclose(np.asarray(f(M)).ravel(), np.linalg.eigvalsh(M), rtol=1e-8, atol=1e-9)
+    assert np.allclose(np.asarray(f(2 * np.eye(3))).ravel(), [2, 2, 2])

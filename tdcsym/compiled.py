@@ -1,4 +1,4 @@
-"""Compiled numeric dynamics: the SymbolicArm's terms as CasADi functions, compiled to C and cached.
+"""Compiled numeric dynamics (``tdcsym.numeric``): the SymbolicArm's terms as CasADi functions, compiled to C and cached.
 
 ``casadi_functions(params)`` builds the ``casadi.Function`` objects (named inputs and outputs) from
 the symbolic model — the single core that ``numeric()`` and the simulator share. ``numeric(params)``
@@ -31,11 +31,11 @@ from .casadi_backend import to_casadi
 from .model import c, derivation_digest, derive, qd, s
 from .params import ArmParameters
 
-__all__ = ["NumericArm", "casadi_functions", "numeric", "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
+__all__ = ["NumericArm", "casadi_functions", "numeric", "spectral_radius3", "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
 
 CFLAGS = ("-O3", "-fPIC", "-shared")
-FUNCTION_NAMES = ("fk", "J", "Jdot", "D", "C", "G", "friction", "D_star", "H_star", "forward_dynamics",
-                  "stability")
+FUNCTION_NAMES = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star",
+                  "forward_dynamics", "stability")
 
 
 def sym_eig3(M: ca.SX) -> list[ca.SX]:
@@ -53,13 +53,46 @@ def sym_eig3(M: ca.SX) -> list[ca.SX]:
     return [small, 3 * qm - big - small, big]
 
 
+def spectral_radius3(A: ca.SX) -> ca.SX:
+    """max |eigenvalue| of a real 3×3 SX matrix, from its characteristic cubic in closed form.
+
+    λ³ + aλ² + bλ + c with a = −tr A, b = Σ principal 2×2 minors, c = −det A; with λ = t − a/3,
+    t³ + pt + q = 0. Three real roots (4p³ + 27q² ≤ 0): the trigonometric form. Otherwise one real
+    root r (Cardano) and a complex pair of modulus √(−c/r), since the product of the roots is −c.
+    """
+    a = -(A[0, 0] + A[1, 1] + A[2, 2])
+    b = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0] + A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]
+         + A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1])
+    c = -ca.det(A)
+    p = b - a**2 / 3
+    q = 2 * a**3 / 27 - a * b / 3 + c
+    disc = 4 * p**3 + 27 * q**2
+    # three real roots (p < 0 there)
+    m = 2 * ca.sqrt(ca.fmax(-p / 3, 0))
+    safe_p = ca.if_else(p < 0, p, -1)
+    arg = ca.fmin(1, ca.fmax(-1, 3 * q / (2 * safe_p) * ca.sqrt(-3 / safe_p)))
+    th = ca.acos(arg) / 3
+    real3 = [ca.fabs(m * ca.cos(th - 2 * np.pi * k / 3) - a / 3) for k in range(3)]
+    rho_real = ca.fmax(ca.fmax(real3[0], real3[1]), real3[2])
+    # one real root and a complex pair
+    root = ca.sqrt(ca.fmax(q**2 / 4 + p**3 / 27, 0))
+
+    def cbrt(x):
+        return ca.sign(x) * ca.fabs(x) ** (1.0 / 3)
+
+    r = cbrt(-q / 2 + root) + cbrt(-q / 2 - root) - a / 3
+    pair = ca.sqrt(ca.fabs(ca.if_else(r != 0, -c / r, 0)))
+    rho_complex = ca.fmax(ca.fabs(r), pair)
+    return ca.if_else(disc <= 0, rho_real, rho_complex)
+
+
 def casadi_terms(params: ArmParameters | None = None) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
     """(inputs, terms): SX symbols q, qd, tau and the model's terms as SX expressions."""
     arm = derive(params)
     q_sx, qd_sx, tau_sx = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("tau", 3)
     inputs = {c[i]: ca.cos(q_sx[i]) for i in range(3)} | {s[i]: ca.sin(q_sx[i]) for i in range(3)}
     inputs |= {qd[i]: qd_sx[i] for i in range(3)}
-    names = ("fk", "J", "Jdot", "D", "C", "G", "friction", "D_star", "H_star")
+    names = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star")
     flat, shapes = [], {}
     for name in names:
         M = arm.cs[name]
@@ -94,6 +127,7 @@ def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Functi
         "D": F("D", [q_sx], [t["D"]], ["q"], ["D"]),
         "C": F("C", [q_sx, qd_sx], [t["C"]], ["q", "qd"], ["C"]),
         "G": F("G", [q_sx], [t["G"]], ["q"], ["G"]),
+        "potential": F("potential", [q_sx], [t["potential"]], ["q"], ["V"]),
         "friction": F("friction", [qd_sx], [t["friction"]], ["qd"], ["friction"]),
         "D_star": F("D_star", [q_sx], [t["D_star"]], ["q"], ["D_star"]),
         "H_star": F("H_star", [q_sx, qd_sx], [t["H_star"]], ["q", "qd"], ["H_star"]),
@@ -127,7 +161,7 @@ def _sha256(path: Path) -> str:
 
 
 _CODE_HASH = hashlib.sha256(b"".join(Path(__file__).with_name(m).read_bytes()
-                                     for m in ("numeric.py", "casadi_backend.py"))).hexdigest()
+                                     for m in ("compiled.py", "casadi_backend.py"))).hexdigest()
 
 
 def expressions_key(params: ArmParameters) -> str:
@@ -230,8 +264,8 @@ class _Fast:
 
 @dataclass(frozen=True, eq=False)
 class NumericArm:
-    """Compiled numeric functions of the arm: ``fk, J, Jdot, D, C, G, friction, D_star, H_star,
-    forward_dynamics, stability`` (numpy in, numpy out; (N, 3) batches). ``functions`` holds the
+    """Compiled numeric functions of the arm: ``fk, J, Jdot, D, C, G, potential, friction, D_star,
+    H_star, forward_dynamics, stability`` (numpy in, numpy out; (N, 3) batches). ``functions`` holds the
     underlying ``casadi.Function`` objects (compiled, or the VM fallback); ``library`` the .so."""
 
     params: ArmParameters

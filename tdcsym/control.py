@@ -1,0 +1,54 @@
+"""The paper's control laws as CasADi expressions, evaluated from the ``derivations/`` entries.
+
+Nothing here retypes an equation: each law is the right-hand side of its entry, with the matrix
+symbols bound to SX values and evaluated by ``tdcsym.algebra.evaluate`` with a CasADi backend.
+
+- ``pd``: F = K_P e + K_D ė (Sec. V.B)
+- ``tdc``: (27) F = D̄*(Ẍ_d + K_D ė + K_P e) + F(t−T) − D̄*Ẍ(t−T)
+- ``dob_nonmodel``: (19) F_est(t−T) = D̄*Ẍ(t−T), (10) F̂_ud(t−T) = F_est(t−T) − F(t−T),
+  (6) V, (18a) F = D̄*V − F̂_ud(t−T): the DOB as the paper builds it, not (27) reused
+- ``dob_model``: (14) with the model D̂*, Ĥ* at t and t−T
+- ``tdc_model``: (26) with the model D̂* at t and t−T
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import sympy as sp
+
+from derivations import EQUATIONS
+from derivations import base as b
+from derivations.base import delayed
+
+from .algebra import Backend, evaluate
+
+__all__ = ["CONTROLLERS", "MODEL_BASED", "SX", "law"]
+
+CONTROLLERS = ("pd", "tdc", "dob_nonmodel", "dob_model", "tdc_model")
+MODEL_BASED = ("dob_model", "tdc_model")
+
+SX = Backend(eye=ca.SX.eye, inv=ca.inv, number=lambda x: float(x), is_singular=lambda M: False)
+
+
+def _rhs(number: str, values: dict) -> ca.SX:
+    return evaluate(EQUATIONS[number].rhs, values, 3, SX)
+
+
+def law(controller: str, signals: dict[sp.Symbol, ca.SX]) -> ca.SX:
+    """The Cartesian force F(t) of ``controller`` from the signals (keys: derivations.base symbols)."""
+    v = dict(signals)
+    if controller == "pd":
+        return _rhs("PD", v)
+    if controller == "tdc":
+        return _rhs("27", v)
+    if controller == "tdc_model":
+        return _rhs("26", v)
+    if controller == "dob_model":
+        v[b.V] = _rhs("6", v)
+        return _rhs("14", v)
+    if controller == "dob_nonmodel":
+        v[b.F_est_prev] = evaluate(delayed(EQUATIONS["19"].rhs), v, 3, SX)
+        v[b.F_hat_ud_prev] = evaluate(delayed(EQUATIONS["10"].rhs), v, 3, SX)
+        v[b.V] = _rhs("6", v)
+        return _rhs("18a", v)
+    raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")

@@ -1,0 +1,131 @@
+"""The simulator: energy, equivalence TDC ≡ nonmodel DOB, the recursion (37), instability, validation."""
+
+import dataclasses
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from tdcsym import ArmParameters, SimConfig, numeric, simulate
+from tdcsym.simulate import plant_rk4, trajectory
+
+
+def test_energy_conserved_without_friction_and_torque():
+    p = ArmParameters(coulomb=0.0, viscous=0.0)
+    arm = numeric(p)
+    h, steps = 1e-4, 20000  # 2 s
+    run = plant_rk4(p, h).mapaccum(steps)
+    x0 = np.array([0.3, 0.9, -1.2, 0.5, -0.4, 0.8])
+    xs = np.asarray(run(x0, np.zeros((3, steps))))
+
+    def energy(x):
+        return 0.5 * x[3:] @ arm.D(x[:3]) @ x[3:] + arm.potential(x[:3])
+
+    E0 = energy(x0)
+    drift = max(abs(energy(xs[:, k]) - E0) for k in range(0, steps, 500))
+    assert drift / abs(E0) < 1e-6
+
+
+@pytest.mark.parametrize("T", [0.01, 0.001])
+def test_tdc_and_nonmodel_dob_give_the_same_trajectory(T):
+    a = simulate(SimConfig(controller="tdc", T=T, alpha=1.1, period=2.0))
+    b = simulate(SimConfig(controller="dob_nonmodel", T=T, alpha=1.1, period=2.0))
+    assert a.stable and b.stable
+    assert np.abs(a.X - b.X).max() < 1e-12 and np.abs(a.tau - b.tau).max() < 1e-9
+
+
+def test_recursion_37_holds_at_every_sample_with_exact_acceleration():
+    """ζ_k = (I − k_T D*⁻¹D̄*)ζ_{k−1} + r_k (37k) with r from (38), H̄* = H* + J⁻ᵀ friction, exact Ẍ."""
+    kT, alpha = 1.5, 0.8
+    cfg = SimConfig(controller="tdc", T=0.01, alpha=alpha, kT=kT, period=3.0, accel="exact")
+    res = simulate(cfg)
+    arm = numeric(cfg.params)
+    assert res.stable and res.saturation == 0.0  # no saturation: the law's force is the applied one
+    _, Xd_d, Xd_dd = trajectory(cfg, res.t)
+    Dbar = kT * alpha * np.eye(3)
+    zeta, V, Dst, Hb, Xdd = [], [], [], [], []
+    for k in range(len(res.t)):
+        q, qd, tau = res.q[k], res.qd[k], res.tau[k]
+        J = arm.J(q)
+        e, e_d = res.X_d[k] - res.X[k], Xd_d[k] - J @ qd
+        V.append(Xd_dd[k] + 20 * e_d + 100 * e)
+        Xdd.append(J @ arm.forward_dynamics(q, qd, tau) + arm.Jdot(q, qd) @ qd)
+        Dst.append(arm.D_star(q))
+        Hb.append(arm.H_star(q, qd) + np.linalg.solve(J.T, arm.friction(qd)))
+        zeta.append(Xdd[-1] - V[-1])
+    worst = 0.0
+    for k in range(1, len(res.t)):
+        Di = np.linalg.inv(Dst[k])
+        A = np.eye(3) - Di @ Dbar
+        r = A @ (V[k - 1] - V[k]) - (np.eye(3) - Di @ Dst[k - 1]) @ Xdd[k - 1] + Di @ (Hb[k - 1] - Hb[k])
+        worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r).max() / max(1, np.abs(zeta[k]).max()))
+    assert worst < 1e-9
+
+
+def test_obviously_unstable_setting_is_reported_not_numbered():
+    res = simulate(SimConfig(controller="tdc", T=0.01, alpha=0.01))
+    assert res.stable is False
+    assert res.reason in ("tracking error > 0.5 m", "joint speed > 50 rad/s", "non-finite state")
+    assert res.t_unstable is not None and 0 <= res.t_unstable < 10
+    assert res.rms_paper is None and res.rms is None and res.chatter is None
+
+
+def test_metrics_definitions():
+    res = simulate(SimConfig(controller="tdc", T=0.01, alpha=1.0, period=2.0))
+    err = res.X_d - res.X
+    assert res.rms_paper == pytest.approx(np.sqrt(np.sum(err**2)))  # (42), no 1/N
+    assert res.rms == pytest.approx(res.rms_paper / np.sqrt(len(res.t)))
+    assert res.X_d[0] == pytest.approx(np.array([0.3, 0.3, 0.5]))
+    assert res.bound["norm2"].shape == (len(res.t),) and res.bound_max == pytest.approx(res.bound["norm2"].max())
+    assert res.alpha_range[1] == pytest.approx(2 * res.bound["lambda_min_D_star"].min())
+
+
+def test_bound_matches_numeric_stability_function():
+    cfg = SimConfig(controller="tdc", T=0.01, alpha=1.3, kT=2.0, period=1.0)
+    res = simulate(cfg)
+    arm = numeric()
+    for k in (0, 50, 99):
+        n2, rho, lam = arm.stability(res.q[k], 1.3, 2.0)
+        assert res.bound["norm2"][k] == pytest.approx(n2, rel=1e-9)
+        assert res.bound["spectral_radius"][k] == pytest.approx(rho, rel=1e-9)
+        assert res.bound["lambda_min_D_star"][k] == pytest.approx(lam, rel=1e-9)
+
+
+def test_per_joint_kT_bound_is_exact_2_norm():
+    cfg = SimConfig(controller="tdc", T=0.01, alpha=0.7, kT=(1.0, 2.0, 3.0), period=0.5)
+    res = simulate(cfg)
+    arm = numeric()
+    q = res.q[10]
+    J = arm.J(q)
+    A = np.eye(3) - 0.7 * np.linalg.inv(arm.D_star(q)) @ np.linalg.solve(J.T, np.diag([1, 2, 3]) @ J.T)
+    assert res.bound["norm2"][10] == pytest.approx(np.linalg.norm(A, 2), rel=1e-8)
+    assert res.bound["spectral_radius"][10] == pytest.approx(max(abs(np.linalg.eigvals(A))), rel=1e-8)
+
+
+def test_model_based_controllers_and_options_run():
+    for kwargs in [dict(controller="dob_model"), dict(controller="tdc_model", mass_error=0.2),
+                   dict(controller="pd", kT=21.0), dict(memory="applied"), dict(start="gravity"),
+                   dict(ramp=0.5), dict(accel="exact")]:
+        res = simulate(SimConfig(T=0.01, period=1.0, **kwargs))
+        assert res.stable, kwargs
+    dm = simulate(SimConfig(controller="dob_model", T=0.01, period=1.0))
+    tm = simulate(SimConfig(controller="tdc_model", T=0.01, period=1.0))
+    assert np.abs(dm.X - tm.X).max() > 1e-9  # they differ by Ĥ*(t) − Ĥ*(t−T)
+
+
+@pytest.mark.parametrize("kwargs, needle", [
+    (dict(T=-0.01), "T"), (dict(alpha=0), "alpha"), (dict(kT=-1), "kT"), (dict(period=0), "period"),
+    (dict(T=0.00015), "whole multiple"), (dict(controller="lqr"), "controller"), (dict(accel="fd"), "accel"),
+    (dict(kT=(1, 2)), "kT"), (dict(normal=(0, 0, 0)), "normal"), (dict(memory="x"), "memory"),
+    (dict(alpha=float("nan")), "alpha"),
+])
+def test_bad_configs_raise_naming_the_field(kwargs, needle):
+    with pytest.raises(ValueError) as err:
+        SimConfig(**kwargs)
+    assert needle in str(err.value)
+
+
+def test_config_is_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        SimConfig().T = 1.0  # type: ignore[misc]
+    assert isinstance(ca.__version__, str)
