@@ -1,4 +1,4 @@
-"""Compiled numeric dynamics (``tdcsym.numeric``): the SymbolicArm's terms as CasADi functions, compiled to C and cached.
+"""Compiled numeric dynamics (``tdcsym.numeric``): the model's terms as CasADi functions, compiled, cached.
 
 ``casadi_functions(params)`` builds the ``casadi.Function`` objects (named inputs and outputs) from
 the symbolic model — the single core that ``numeric()`` and the simulator share. ``numeric(params)``

@@ -286,10 +286,11 @@ class SymbolicArm:
     """Symbolic dynamics of the 3-link arm (eqs. 1–4) as SymPy matrices in q, q̇, q̈.
 
     Attributes: ``q, qd, qdd`` (3×1 symbols), ``D`` (3×3), ``C`` (3×1, eq. 1) and ``C_mat`` with
-    ``C = C_mat·qd``, ``G``, ``potential`` (V, with G = ∂V/∂q), ``friction`` (Table 1), ``fk``, ``J``, ``Jdot``, ``det_J`` (scalar),
-    ``adj_J``, and the Cartesian terms of eqs. (3)–(4): ``D_star``, ``C_star``, ``G_star``,
-    ``H_star``. ``cs[name]`` is the same term as a polynomial (ratio) in ``c_i = cos q_i``,
-    ``s_i = sin q_i``, the form the proofs reduce modulo c_i² + s_i² − 1. ``symbolic`` tells whether
+    ``C = C_mat·qd``, ``G``, ``potential`` (V, with G = ∂V/∂q), ``friction`` (Table 1), ``fk``,
+    ``J``, ``Jdot``, ``det_J`` (scalar), ``adj_J``, and the Cartesian terms of eqs. (3)–(4):
+    ``D_star``, ``C_star``, ``G_star``, ``H_star``. ``cs[name]`` is the same term as a polynomial
+    (ratio) in ``c_i = cos q_i``, ``s_i = sin q_i``, the form the proofs reduce modulo
+    c_i² + s_i² − 1. ``symbolic`` tells whether
     masses, lengths, g and friction are symbols (``parameter_symbols()``) or numbers.
     """
 

@@ -51,8 +51,8 @@ import numpy as np
 
 from derivations import base as b
 
-from .control import CONTROLLERS, MODEL_BASED, law
 from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
+from .control import CONTROLLERS, MODEL_BASED, law
 from .params import ArmParameters
 
 __all__ = ["SimConfig", "SimResult", "simulate", "simulate_many", "trajectory", "MAX_QD", "MAX_ERROR", "MIN_DET"]

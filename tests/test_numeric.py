@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from tdcsym import ArmParameters, derive
 import tdcsym.compiled as num
+from tdcsym import ArmParameters, derive
 from tdcsym.casadi_backend import UnsupportedExpression, to_casadi
 
 
