@@ -25,6 +25,6 @@ __all__ = [
 ]
 
 from .compiled import NumericArm, numeric  # noqa: E402
-from .simulate import SimConfig, SimResult, simulate, simulate_many  # noqa: E402
+from .simulator import SimConfig, SimResult, simulate, simulate_many  # noqa: E402
 
 __all__ += ["NumericArm", "numeric", "SimConfig", "SimResult", "simulate", "simulate_many"]

@@ -22,7 +22,7 @@ from derivations.base import delayed
 
 from .algebra import Backend, evaluate
 
-__all__ = ["CONTROLLERS", "MODEL_BASED", "SX", "law"]
+__all__ = ["CONTROLLERS", "MODEL_BASED", "SX", "law", "sample"]
 
 CONTROLLERS = ("pd", "tdc", "dob_nonmodel", "dob_model", "tdc_model")
 MODEL_BASED = ("dob_model", "tdc_model")
@@ -52,3 +52,17 @@ def law(controller: str, signals: dict[sp.Symbol, ca.SX]) -> ca.SX:
         v[b.V] = _rhs("6", v)
         return _rhs("18a", v)
     raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
+
+
+def sample(controller: str, J: ca.SX, X: ca.SX, Xdot: ca.SX, ref: ca.SX, Xdd_prev: ca.SX, F_prev: ca.SX,
+           alpha: ca.SX, kT: ca.SX, Kp: ca.SX, Kd: ca.SX, tau_max: ca.SX, model: dict | None = None):
+    """One controller sample at t_k: (τ_k, F_k, e_k). ``ref`` = (X_d, Ẋ_d, Ẍ_d) stacked; ``model`` the
+    D̂*, Ĥ* at t and t − T for the model-based laws. τ_k = sat(K_T Jᵀ F_k, ±τ_max) with K_T = diag(kT) (28k)."""
+    Xd, Xd_d, Xd_dd = ref[0:3], ref[3:6], ref[6:9]
+    e, e_d = Xd - X, Xd_d - Xdot
+    eye = ca.SX.eye(3)
+    signals = {b.e: e, b.e_d: e_d, b.X_dd_d: Xd_dd, b.X_dd_prev: Xdd_prev, b.F_prev: F_prev,
+               b.D_bar: alpha * eye, b.K_P: Kp * eye, b.K_D: Kd * eye, **(model or {})}
+    F = law(controller, signals)
+    tau = ca.fmin(tau_max, ca.fmax(-tau_max, ca.diag(kT) @ J.T @ F))
+    return tau, F, e

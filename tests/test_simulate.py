@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tdcsym import ArmParameters, SimConfig, numeric, simulate
-from tdcsym.simulate import plant_rk4, trajectory
+from tdcsym.simulator import plant_rk4, trajectory
 
 
 def test_energy_conserved_without_friction_and_torque():

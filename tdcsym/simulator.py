@@ -1,0 +1,502 @@
+"""The closed-loop simulator: PD, TDC and both DOBs in Cartesian space, with the bound (41) along the run.
+
+Semantics (every choice a named option of ``SimConfig``, default first):
+
+- **Plant**, continuous: D(q)q̈ + C(q, q̇) + G(q) + friction(q̇) = τ_applied, friction
+  0.5 sgn(q̇) + 0.3 q̇ per joint (Table 1); fixed-step RK4 with ``plant_dt`` = 1e-4 s (T must be a
+  whole multiple of it); τ held constant between samples (zero-order hold). Starts at rest at q0.
+- **Controller**, at t_k = kT, from exact measurements q_k, q̇_k: X_k = fk(q_k), Ẋ_k = J q̇_k,
+  e_k = X_d(t_k) − X_k, ė_k = Ẋ_d(t_k) − Ẋ_k, V_k = Ẍ_d(t_k) + K_D ė_k + K_P e_k (eq. 6), K_P = 100 I,
+  K_D = 20 I. Laws (``controller``): ``pd``, ``tdc`` (27), ``dob_nonmodel`` (18)–(20), ``dob_model``
+  (14) and ``tdc_model`` (26) with the nominal model (optionally with a relative mass error), all
+  evaluated from the ``derivations/`` entries (``tdcsym.control``).
+- **Acceleration** Ẍ_{k−1} (``accel``): ``"difference"``: (Ẋ_k − Ẋ_{k−1})/T; ``"exact"``: the plant's
+  true Cartesian acceleration J q̈ + J̇ q̇ just after t_{k−1}. Start (``start``): ``"zero"``:
+  F_{−1} = 0, Ẍ_{−1} = 0; ``"gravity"``: F_{−1} = J⁻ᵀ K_T⁻¹ G(q0).
+- **Torque**: τ_k = sat(K_T J(q_k)ᵀ F_k, ±τ_max), K_T = k_T I (scalar or per-joint vector). The F_{k−1}
+  the law remembers (``memory``): ``"commanded"`` (the law's own F) or ``"applied"``
+  (J⁻ᵀ K_T⁻¹ τ_applied, anti-windup).
+- **Trajectory**: circle of radius ρ through X0 at t = 0 in the plane with unit normal ``normal``
+  (default (1, 1, 1)/√3), ``period`` P, one full turn. With the shoulder p_s = (0, 0, l1),
+  u = normalize((X0 − p_s) − ((X0 − p_s)·n) n), w = n × u, centre c = X0 − ρu (or ``center``),
+  θ(t) = 2πt/P, X_d = c + ρ(cos θ u + sin θ w); ``ramp`` seconds of constant angular acceleration
+  at the start (then the turn lasts P + ramp/2).
+- **Samples**: k = 0, …, N−1, N = round(duration/T); e_k is taken at t_k before the new torque acts.
+- **Metrics**: ``rms_paper`` = √Σ‖e_k‖² exactly as (42) is printed (no 1/N); ``rms`` the true root
+  mean square; ``max_error``; per-axis errors; ``chatter`` = mean |τ_k − τ_{k−1}| / τ_max;
+  ``saturation`` = fraction of joint samples at ±τ_max.
+- **Instability**: ``stable=False`` (metrics None) when a state is non-finite, ‖q̇‖ > 50 rad/s, the
+  tracking error exceeds 0.5 m, or |det J| < 1e-6; ``reason`` says which and ``t_unstable`` when.
+  The state is frozen from then on, so the compiled loop never runs on garbage.
+- **Bound (41)** at every sample: A_k = I − D*⁻¹ J⁻ᵀ K_T Jᵀ D̄* (= I − k_T α D*⁻¹ for scalar k_T),
+  ‖A_k‖₂, ρ(A_k), λ_min(D*), and the admissible interval 0 < α < 2 λ_min(D*)/k_T.
+
+The whole run is one compiled CasADi function: a closed-loop sample step (controller + a ``fold`` of
+T/plant_dt RK4 sub-steps), iterated by ``mapaccum`` and compiled through the codegen cache.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field, replace
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from derivations import base as b
+
+from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
+from .control import CONTROLLERS, MODEL_BASED, sample
+from .params import ArmParameters
+
+__all__ = ["SimConfig", "SimResult", "simulate", "simulate_many", "trajectory", "MAX_QD", "MAX_ERROR", "MIN_DET"]
+
+MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
+REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
+           4: f"|det J| < {MIN_DET:g} (singular)"}
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """One simulation; validated on construction (a bad value raises ValueError naming it)."""
+
+    controller: str = "tdc"
+    T: float = 0.001
+    alpha: float = 1.0
+    kT: float | tuple[float, float, float] = 1.0
+    Kp: float = 100.0
+    Kd: float = 20.0
+    period: float = 10.0
+    radius: float = 0.2
+    normal: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    center: tuple[float, float, float] | None = None
+    ramp: float = 0.0
+    plant_dt: float = 1e-4
+    accel: str = "difference"
+    memory: str = "commanded"
+    start: str = "zero"
+    mass_error: float = 0.0
+    params: ArmParameters = field(default_factory=ArmParameters)
+
+    def __post_init__(self) -> None:
+        def positive(name: str, v) -> None:
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+                raise ValueError(f"SimConfig.{name} must be a positive finite number, got {v!r}")
+
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"SimConfig.controller must be one of {CONTROLLERS}, got {self.controller!r}")
+        for name in ("T", "alpha", "Kp", "Kd", "period", "radius", "plant_dt"):
+            positive(name, getattr(self, name))
+        kT = self.kT if isinstance(self.kT, tuple) else (self.kT,)
+        if isinstance(self.kT, list):
+            object.__setattr__(self, "kT", tuple(self.kT))
+            kT = self.kT
+        if len(kT) not in (1, 3):
+            raise ValueError(f"SimConfig.kT must be a number or 3 numbers, got {self.kT!r}")
+        for v in kT:
+            positive("kT", v)
+        ratio = self.T / self.plant_dt
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ValueError(f"SimConfig.T = {self.T!r} must be a whole multiple of plant_dt = {self.plant_dt!r}")
+        n = np.asarray(self.normal, dtype=float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
+            raise ValueError(f"SimConfig.normal must be a nonzero 3-vector, got {self.normal!r}")
+        if self.center is not None and (len(self.center) != 3 or not np.all(np.isfinite(self.center))):
+            raise ValueError(f"SimConfig.center must be 3 finite numbers, got {self.center!r}")
+        if not isinstance(self.ramp, (int, float)) or not math.isfinite(self.ramp) or self.ramp < 0:
+            raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
+        for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied")),
+                              ("start", ("zero", "gravity"))):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if not isinstance(self.mass_error, (int, float)) or not -1 < self.mass_error < 10:
+            raise ValueError(f"SimConfig.mass_error must be a relative error in (-1, 10), got {self.mass_error!r}")
+        if not isinstance(self.params, ArmParameters):
+            raise ValueError(f"SimConfig.params must be an ArmParameters, got {type(self.params).__name__}")
+
+    @property
+    def kT_vector(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.kT, dtype=float), (3,)).copy()
+
+    @property
+    def substeps(self) -> int:
+        return round(self.T / self.plant_dt)
+
+    @property
+    def duration(self) -> float:
+        return self.period + self.ramp / 2
+
+    @property
+    def samples(self) -> int:
+        return round(self.duration / self.T)
+
+
+@dataclass
+class SimResult:
+    """Arrays per sample k (t, X, X_d, q, qd, tau, F, bound) and the metrics (None if unstable)."""
+
+    config: SimConfig
+    t: np.ndarray
+    X: np.ndarray
+    X_d: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    F: np.ndarray
+    bound: dict
+    stable: bool
+    reason: str
+    t_unstable: float | None
+    rms_paper: float | None
+    rms: float | None
+    max_error: float | None
+    axis_rms: np.ndarray | None
+    chatter: float | None
+    saturation: float | None
+    bound_max: float
+    alpha_range: tuple[float, float]
+
+    def summary(self) -> dict:
+        keys = ("stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "chatter", "saturation",
+                "bound_max", "alpha_range")
+        out = {k: getattr(self, k) for k in keys}
+        out["config"] = {k: v for k, v in asdict(self.config).items() if k != "params"}
+        return out
+
+
+def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """X_d, Ẋ_d, Ẍ_d at times ``t`` (arrays (N, 3)), exactly as the module docstring defines them."""
+    p = config.params
+    q0 = np.asarray(p.q0)
+    l1, l2, l3 = p.lengths
+    r = l2 * math.cos(q0[1]) + l3 * math.cos(q0[1] + q0[2])
+    X0 = np.array([r * math.cos(q0[0]), r * math.sin(q0[0]), l1 + l2 * math.sin(q0[1]) + l3 * math.sin(q0[1] + q0[2])])
+    n = np.asarray(config.normal, dtype=float) / np.linalg.norm(config.normal)
+    rel = X0 - np.array([0.0, 0.0, l1])
+    u = rel - (rel @ n) * n
+    if np.linalg.norm(u) < 1e-12:
+        raise ValueError(f"SimConfig.normal = {config.normal!r} is parallel to X0 − shoulder: no circle direction")
+    u /= np.linalg.norm(u)
+    w = np.cross(n, u)
+    rho = config.radius
+    c = np.asarray(config.center, dtype=float) if config.center is not None else X0 - rho * u
+    omega = 2 * math.pi / config.period
+    t = np.asarray(t, dtype=float)
+    if config.ramp > 0:
+        a = omega / config.ramp
+        in_ramp = t < config.ramp
+        th = np.where(in_ramp, a * t**2 / 2, omega * (t - config.ramp / 2))
+        thd = np.where(in_ramp, a * t, omega)
+        thdd = np.where(in_ramp, a, 0.0)
+    else:
+        th, thd, thdd = omega * t, np.full_like(t, omega), np.zeros_like(t)
+    cs, sn = np.cos(th)[:, None], np.sin(th)[:, None]
+    Xd = c + rho * (cs * u + sn * w)
+    Xd_d = rho * thd[:, None] * (-sn * u + cs * w)
+    Xd_dd = rho * thdd[:, None] * (-sn * u + cs * w) - rho * (thd**2)[:, None] * (cs * u + sn * w)
+    return Xd, Xd_d, Xd_dd
+
+
+# --- the compiled closed loop ----------------------------------------------------------------------
+
+STATE = (("q", 3), ("qd", 3), ("F_prev", 3), ("Xdot_prev", 3), ("Xdd_exact", 3), ("Dhat_prev", 9),
+         ("Hhat_prev", 3), ("halted", 1))
+OUTPUT = (("X", 3), ("q", 3), ("qd", 3), ("tau", 3), ("F", 3), ("norm2", 1), ("rho", 1), ("lam_min", 1),
+          ("det_J", 1), ("flag", 1))
+PARAMS = (("alpha", 1), ("kT", 3), ("Kp", 1), ("Kd", 1), ("tau_max", 1))
+
+
+def _split(x: ca.SX, layout) -> dict[str, ca.SX]:
+    out, k = {}, 0
+    for name, n in layout:
+        out[name] = x[k:k + n]
+        k += n
+    return out
+
+
+def _size(layout) -> int:
+    return sum(n for _, n in layout)
+
+
+def _structure(config: SimConfig) -> tuple:
+    """What the compiled loop depends on (everything else is a runtime parameter)."""
+    model = (replace(config.params, masses=tuple(m * (1 + config.mass_error) for m in config.params.masses))
+             if config.controller in MODEL_BASED else None)
+    return (config.controller, config.T, config.plant_dt, config.samples, config.accel, config.memory,
+            config.params, model)
+
+
+def plant_rk4(params: ArmParameters, h: float) -> ca.Function:
+    """One RK4 step of length h of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by
+    a linear solve, not an inverse)."""
+    inp, t = casadi_terms(params)
+    q, qd, tau = inp["q"], inp["qd"], inp["tau"]
+    f_dyn = ca.Function("plant", [q, qd, tau], [ca.solve(t["D"], tau - t["C"] - t["G"] - t["friction"])])
+    x = ca.SX.sym("x", 6)
+
+    def deriv(xx):
+        return ca.vertcat(xx[3:], f_dyn(xx[:3], xx[3:], tau))
+
+    k1 = deriv(x)
+    k2 = deriv(x + h / 2 * k1)
+    k3 = deriv(x + h / 2 * k2)
+    k4 = deriv(x + h * k3)
+    return ca.Function("rk4", [x, tau], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "tau"], ["x_next"])
+
+
+@lru_cache(maxsize=16)
+def _loop(structure: tuple) -> ca.Function:
+    controller, T, plant_dt, N, accel, memory, plant_params, model_params = structure
+    inp, t = casadi_terms(plant_params)
+    fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
+    qd = inp["qd"]
+    rk4 = plant_rk4(plant_params, plant_dt)
+    n_sub = round(T / plant_dt)
+    hold = rk4.fold(n_sub)  # called from an MX graph below: a loop in the generated C, not n_sub copies
+    if model_params is not None:
+        minp, mt = casadi_terms(model_params)
+        model = ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
+
+    xs = ca.SX.sym("state", _size(STATE))
+    ref = ca.SX.sym("ref", 9)
+    par = ca.SX.sym("par", _size(PARAMS))
+    s, p = _split(xs, STATE), _split(par, PARAMS)
+    J = fun["J"](s["q"], s["qd"])
+    X = fun["fk"](s["q"], s["qd"])
+    Xdot = J @ s["qd"]
+    Xdd_prev = (Xdot - s["Xdot_prev"]) / T if accel == "difference" else s["Xdd_exact"]
+    I3 = ca.SX.eye(3)
+    models = None
+    if model_params is not None:
+        Dhat, Hhat = model(s["q"], s["qd"])
+        models = {b.D_hat: Dhat, b.H_hat: Hhat, b.D_hat_prev: ca.reshape(s["Dhat_prev"], 3, 3),
+                  b.H_hat_prev: s["Hhat_prev"]}
+    else:
+        Dhat, Hhat = ca.SX.zeros(3, 3), ca.SX.zeros(3, 1)
+    tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
+                         p["Kd"], p["tau_max"], models)
+    KT = ca.diag(p["kT"])
+    F_mem = F if memory == "commanded" else ca.solve(J.T, tau_k / p["kT"])
+    D = fun["D"](s["q"], s["qd"])
+    qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
+                       - ca.Function("fr", [qd], [t["friction"]])(s["qd"]))
+    Xdd_now = J @ qdd_now + fun["Jdot"](s["q"], s["qd"]) @ s["qd"]
+    # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it); ‖A‖₂ from the
+    # eigenvalues of AᵀA, ρ(A) from the characteristic cubic, λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ)
+    mobility = J @ ca.solve(D, J.T)
+    lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
+    A = I3 - p["alpha"] * (J @ ca.solve(D, KT @ J.T))
+    rho = spectral_radius3(A)
+    ATA = A.T @ A
+    norm2 = ca.sqrt(ca.fmax(0, sym_eig3((ATA + ATA.T) / 2)[2]))
+    det_J = ca.det(J)
+    # instability, checked on the state at t_k (before the new torque acts)
+    finite = ca.logic_and(ca.sum1(ca.fabs(xs[:6])) < 1e12, ca.sum1(ca.fabs(xs[:6])) == ca.sum1(ca.fabs(xs[:6])))
+    flag = ca.if_else(ca.logic_not(finite), 1,
+                      ca.if_else(ca.norm_2(s["qd"]) > MAX_QD, 2,
+                                 ca.if_else(ca.norm_2(e) > MAX_ERROR, 3,
+                                            ca.if_else(ca.fabs(det_J) < MIN_DET, 4, 0))))
+    halted = ca.logic_or(s["halted"] > 0, flag > 0)
+    memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, 9, 1), Hhat)
+    out = ca.vertcat(X, s["q"], s["qd"], tau_k, F, norm2, rho, lam_min, det_J, ca.if_else(s["halted"] > 0, 9, flag))
+    ctrl = ca.Function("ctrl", [xs, ref, par], [tau_k, memory_next, halted, out])
+    # the sample step as an MX graph, so that ctrl and the RK4 fold stay function calls
+    xm, rm, pm = ca.MX.sym("state", _size(STATE)), ca.MX.sym("ref", 9), ca.MX.sym("par", _size(PARAMS))
+    tau_m, mem_m, halt_m, out_m = ctrl(xm, rm, pm)
+    x_next = hold(xm[:6], ca.repmat(tau_m, 1, n_sub))  # zero-order hold: the same τ at every sub-step
+    new_state = ca.vertcat(x_next, mem_m, halt_m)
+    frozen = ca.if_else(halt_m, ca.vertcat(xm[:-1], 1), new_state)
+    step = ca.Function("step", [xm, rm, pm], [frozen, out_m], ["state", "ref", "par"], ["state_next", "out"])
+    acc = step.mapaccum("acc", N)
+    x0, refs, pars = ca.MX.sym("x0", _size(STATE)), ca.MX.sym("refs", 9, N), ca.MX.sym("pars", _size(PARAMS), N)
+    return ca.Function("loop", [x0, refs, pars], [acc(x0, refs, pars)[1]], ["x0", "ref", "par"], ["out"])
+
+
+# the generator's own code is part of the key: an edited law or loop never meets a stale object
+_CODE_HASH = hashlib.sha256(b"".join(
+    f.read_bytes() for f in sorted([*Path(__file__).parent.glob("*.py"),
+                                    *(Path(__file__).parent.parent / "derivations").glob("*.py")]))).hexdigest()
+
+
+def _compiled(config: SimConfig):
+    structure = _structure(config)
+    cc = compiler()
+    if cc is None:
+        return _loop(structure)
+    key = "|".join(map(str, (_CODE_HASH, expressions_key(config.params), structure,
+                             expressions_key(structure[-1]) if structure[-1] else "")))
+    name = f"tdcsym_sim_{config.controller}"
+    so = compile_shared(lambda: {"loop": _loop(structure)}, name, key, cc)
+    return _load(str(so))
+
+
+@lru_cache(maxsize=32)
+def _load(path: str) -> ca.Function:
+    return ca.external("loop", path)
+
+
+def _initial_state(config: SimConfig) -> np.ndarray:
+    from .compiled import numeric
+
+    arm = numeric(config.params)
+    q0 = np.asarray(config.params.q0, dtype=float)
+    F0 = np.zeros(3)
+    if config.start == "gravity":
+        F0 = np.linalg.solve(arm.J(q0).T, arm.G(q0) / config.kT_vector)
+    Dhat0, Hhat0 = np.zeros(9), np.zeros(3)
+    if config.controller in MODEL_BASED:
+        model = numeric(_structure(config)[-1])
+        Dhat0 = model.D_star(q0).reshape(-1, order="F")
+        Hhat0 = model.H_star(q0, np.zeros(3))
+    return np.concatenate([q0, np.zeros(3), F0, np.zeros(3), np.zeros(3), Dhat0, Hhat0, [0.0]])
+
+
+def simulate(config: SimConfig) -> SimResult:
+    """Run one closed-loop simulation (compiled; cached per structure)."""
+    if not isinstance(config, SimConfig):
+        raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
+    loop = _compiled(config)
+    N = config.samples
+    t = np.arange(N) * config.T
+    Xd, Xd_d, Xd_dd = trajectory(config, t)
+    ref = np.hstack([Xd, Xd_d, Xd_dd]).T
+    par = np.concatenate([[config.alpha], config.kT_vector, [config.Kp, config.Kd, config.params.tau_max]])
+    out = loop(_initial_state(config), ref, np.tile(par[:, None], (1, N)))
+    y = _split_rows(np.asarray(out))
+    flags = y["flag"][:, 0].astype(int)
+    bad = np.nonzero(flags)[0]
+    stable = bad.size == 0
+    k_bad = int(bad[0]) if bad.size else N
+    kT = config.kT_vector
+    lam = y["lam_min"][:, 0]
+    bound = {"norm2": y["norm2"][:, 0], "spectral_radius": y["rho"][:, 0], "lambda_min_D_star": lam,
+             "alpha_max": 2 * lam / kT.max(), "det_J": y["det_J"][:, 0]}
+    valid = slice(0, k_bad)
+    alpha_range = (0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan"))
+    err = Xd - y["X"]
+    metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None)
+    if stable:
+        sq = np.sum(err**2, axis=1)
+        dtau = np.abs(np.diff(y["tau"], axis=0))
+        metrics = dict(rms_paper=float(np.sqrt(sq.sum())), rms=float(np.sqrt(sq.mean())),
+                       max_error=float(np.sqrt(sq.max())), axis_rms=np.sqrt(np.mean(err**2, axis=0)),
+                       chatter=float(dtau.mean() / config.params.tau_max),
+                       saturation=float(np.mean(np.abs(y["tau"]) >= config.params.tau_max * (1 - 1e-12))))
+    return SimResult(config=config, t=t, X=y["X"], X_d=Xd, q=y["q"], qd=y["qd"], tau=y["tau"], F=y["F"],
+                     bound=bound, stable=stable,
+                     reason="stable" if stable else REASONS[int(flags[k_bad])],
+                     t_unstable=None if stable else float(t[k_bad]),
+                     bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
+                     alpha_range=alpha_range, **metrics)
+
+
+def _split_rows(out: np.ndarray) -> dict[str, np.ndarray]:
+    res, k = {}, 0
+    for name, n in OUTPUT:
+        res[name] = out[k:k + n].T.copy()
+        k += n
+    return res
+
+
+def _progress(iterable, total: int, desc: str):
+    try:
+        from tqdm import tqdm
+
+        return tqdm(iterable, total=total, desc=desc, file=sys.stderr, disable=None)
+    except ImportError:  # tqdm is optional: plain counter on stderr
+        def gen():
+            for i, item in enumerate(iterable, 1):
+                print(f"\r{desc}: {i}/{total}", end="" if i < total else "\n", file=sys.stderr)
+                yield item
+        return gen()
+
+
+def simulate_many(configs: list[SimConfig], workers: int | None = None, desc: str = "simulate") -> list[SimResult]:
+    """Run many simulations with a progress bar; ``workers`` > 1 uses a process pool."""
+    configs = list(configs)
+    for representative in {_structure(c): c for c in configs}.values():
+        _compiled(representative)  # compile each structure once, before forking
+    workers = workers if workers is not None else (1 if len(configs) < 8 else min(2, os.cpu_count() or 1))
+    if workers <= 1:
+        return list(_progress(map(simulate, configs), len(configs), desc))
+    with ProcessPoolExecutor(workers) as pool:
+        return list(_progress(pool.map(simulate, configs, chunksize=4), len(configs), desc))
+
+
+# --- command line ----------------------------------------------------------------------------------
+
+def plot(result: SimResult, path: str) -> None:
+    """The paper's Figs. 6/7/11 for one run: circle tracking, joint torques, axis errors."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    c = result.config
+    fig = plt.figure(figsize=(13, 4.2))
+    ax = fig.add_subplot(1, 3, 1, projection="3d")
+    ax.plot(*result.X_d.T, "k--", lw=1, label="desired")
+    ax.plot(*result.X.T, "C0", lw=1.2, label="actual")
+    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="circle tracking")
+    ax.legend(fontsize=8)
+    ax2 = fig.add_subplot(1, 3, 2)
+    ax2.plot(result.t, result.tau, lw=0.8)
+    ax2.set(xlabel="t (s)", ylabel="τ (Nm)", title="joint torques")
+    ax2.legend(["τ1", "τ2", "τ3"], fontsize=8)
+    ax3 = fig.add_subplot(1, 3, 3)
+    ax3.plot(result.t, result.X_d - result.X, lw=0.8)
+    ax3.set(xlabel="t (s)", ylabel="error (m)", title="axis errors")
+    ax3.legend(["x", "y", "z"], fontsize=8)
+    status = (f"rms_paper = {result.rms_paper:.4f}" if result.stable
+              else f"UNSTABLE at t = {result.t_unstable:.2f} s ({result.reason})")
+    fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha:g}, k_T = {c.kT}; {status}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(prog="python -m tdcsym.simulate", description="Run one closed-loop simulation.")
+    ap.add_argument("--controller", default="tdc", choices=CONTROLLERS)
+    ap.add_argument("--T", type=float, default=0.001, help="sampling time (s)")
+    ap.add_argument("--alpha", type=float, default=1.0, help="constant inertia α*")
+    ap.add_argument("--kT", type=float, nargs="+", default=[1.0], help="torque constant (1 or 3 values)")
+    ap.add_argument("--period", type=float, default=10.0)
+    ap.add_argument("--accel", default="difference", choices=("difference", "exact"))
+    ap.add_argument("--memory", default="commanded", choices=("commanded", "applied"))
+    ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
+    ap.add_argument("--plot", metavar="FILE.png")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    try:
+        cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha,
+                        kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), period=a.period, accel=a.accel,
+                        memory=a.memory, params=ArmParameters(mass_model=a.mass_model))
+    except ValueError as err:
+        ap.error(str(err))
+    res = simulate(cfg)
+    summary = res.summary()
+    if a.json:
+        print(json.dumps(summary, default=float, indent=1))
+    else:
+        if res.stable:
+            print(f"stable: rms_paper (42) = {res.rms_paper:.5f}, rms = {res.rms:.6f} m, "
+                  f"max error = {res.max_error:.5f} m, chatter = {res.chatter:.5f}, saturation = {res.saturation:.3f}")
+        else:
+            print(f"UNSTABLE: {res.reason} at t = {res.t_unstable:.3f} s")
+        print(f"bound (41): max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ = {res.bound_max:.4f} "
+              f"({'< 1' if res.bound_max < 1 else '≥ 1'}); "
+              f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}")
+    if a.plot:
+        plot(res, a.plot)
+        print(f"wrote {a.plot}")
+    return 0
