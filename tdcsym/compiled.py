@@ -241,24 +241,40 @@ class _Fast:
             raise ValueError(f"{self.name}: batched inputs must all have the same length, got {sorted(lengths)}")
         n = lengths.pop()
         if n not in self._maps:
-            self._maps[n] = self.f.map(n, "thread", 2)
-        cols = []
-        for i, (a, (r, _)) in enumerate(zip(arrays, self.in_shapes)):
+            self._maps[n] = _Batch(self.f.map(n, "thread", 2), self.in_shapes, self.out_shapes, n)
+        return self._maps[n](self, arrays)
+
+
+class _Batch:
+    """A mapped function over N states behind a FunctionBuffer: (N, 3) C-ordered numpy arrays are
+    exactly CasADi's column-major (3, N) matrices, so inputs and outputs need no transposition."""
+
+    def __init__(self, fmap: ca.Function, in_shapes, out_shapes, n: int):
+        self.n, self.in_shapes, self.out_shapes = n, in_shapes, out_shapes
+        self.args = [np.zeros(r * c_ * n) for r, c_ in in_shapes]
+        self.res = [np.zeros(r * c_ * n) for r, c_ in out_shapes]
+        self.buffer, self.eval = fmap.buffer()
+        for i, a in enumerate(self.args):
+            self.buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self.res):
+            self.buffer.set_res(i, memoryview(r))
+
+    def __call__(self, fast: _Fast, arrays: list[np.ndarray]):
+        n = self.n
+        for i, (a, (r, c_)) in enumerate(zip(arrays, self.in_shapes)):
             if a.ndim == 2:
                 if a.shape[1] != r:
-                    raise ValueError(f"{self.name}: input {self.f.name_in(i)} must be (N, {r}), got {a.shape}")
-                cols.append(a.T)
+                    raise ValueError(f"{fast.name}: input {fast.f.name_in(i)} must be (N, {r}), got {a.shape}")
+                self.args[i].reshape(n, r)[:] = a
             else:
-                cols.append(np.broadcast_to(np.reshape(a, (r, 1)), (r, n)))  # shared by all N
-        out = self._maps[n](*cols)
-        out = out if isinstance(out, tuple) else (out,)
+                self.args[i].reshape(n, r * c_)[:] = np.reshape(a, -1)  # shared by all N
+        self.eval()
         res = []
-        for o, (r, c_) in zip(out, self.out_shapes):
-            o = np.asarray(o)  # (r, c·N): the N blocks side by side
+        for flat, (r, c_) in zip(self.res, self.out_shapes):
             if c_ > 1:
-                res.append(o.reshape(r, n, c_).transpose(1, 0, 2).copy())
+                res.append(flat.reshape(n, c_, r).transpose(0, 2, 1).copy())  # each block column-major
             else:
-                res.append(o.T.copy() if r > 1 else o.reshape(-1).copy())
+                res.append(flat.reshape(n, r).copy() if r > 1 else flat.copy())
         return res[0] if len(res) == 1 else tuple(res)
 
 
