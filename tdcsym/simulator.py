@@ -14,15 +14,17 @@ Semantics (every choice a named option of ``SimConfig``, default first):
   true Cartesian acceleration J q̈ + J̇ q̇ just after t_{k−1}. Start (``start``): ``"zero"``:
   F_{−1} = 0, Ẍ_{−1} = 0; ``"gravity"``: F_{−1} = J⁻ᵀ K_T⁻¹ G(q0).
 - **Torque**: τ_k = sat(K_T J(q_k)ᵀ F_k, ±τ_max), K_T = k_T I (scalar or per-joint vector). The F_{k−1}
-  the law remembers (``memory``): ``"commanded"`` (the law's own F) or ``"applied"``
-  (J⁻ᵀ K_T⁻¹ τ_applied, anti-windup).
+  the law remembers (``memory``): ``"commanded"`` (the law's own F), ``"applied"``
+  (J⁻ᵀ K_T⁻¹ τ_applied, anti-windup) or ``"torque"`` (J⁻ᵀ τ_applied: the applied force by (28),
+  k_T included, so that k_T compounds through the memory).
 - **Trajectory**: circle of radius ρ through X0 at t = 0 in the plane with unit normal ``normal``
   (default (1, 1, 1)/√3), ``period`` P, one full turn. With the shoulder p_s = (0, 0, l1),
   u = normalize((X0 − p_s) − ((X0 − p_s)·n) n), w = n × u, centre c = X0 − ρu (or ``center``),
   θ(t) = 2πt/P, X_d = c + ρ(cos θ u + sin θ w); ``ramp`` seconds of constant angular acceleration
   at the start (then the turn lasts P + ramp/2).
 - **Samples**: k = 0, …, N−1, N = round(duration/T); e_k is taken at t_k before the new torque acts.
-- **Metrics**: ``rms_paper`` = √Σ‖e_k‖² exactly as (42) is printed (no 1/N); ``rms`` the true root
+- **Metrics**: ``rms_paper`` = √Σ‖e_k‖² exactly as (42) is printed (no 1/N), over every sample or,
+  with ``metric_dt``, over the samples on that coarser grid (a logging rate); ``rms`` the true root
   mean square; ``max_error``; per-axis errors; ``chatter`` = mean |τ_k − τ_{k−1}| / τ_max;
   ``saturation`` = fraction of joint samples at ±τ_max.
 - **Instability**: ``stable=False`` (metrics None) when a state is non-finite, ‖q̇‖ > 50 rad/s, the
@@ -82,6 +84,7 @@ class SimConfig:
     memory: str = "commanded"
     start: str = "zero"
     mass_error: float = 0.0
+    metric_dt: float | None = None
     params: ArmParameters = field(default_factory=ArmParameters)
 
     def __post_init__(self) -> None:
@@ -111,12 +114,17 @@ class SimConfig:
             raise ValueError(f"SimConfig.center must be 3 finite numbers, got {self.center!r}")
         if not isinstance(self.ramp, (int, float)) or not math.isfinite(self.ramp) or self.ramp < 0:
             raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
-        for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied")),
+        for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied", "torque")),
                               ("start", ("zero", "gravity"))):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if not isinstance(self.mass_error, (int, float)) or not -1 < self.mass_error < 10:
             raise ValueError(f"SimConfig.mass_error must be a relative error in (-1, 10), got {self.mass_error!r}")
+        if self.metric_dt is not None:
+            positive("metric_dt", self.metric_dt)
+            r = self.metric_dt / self.T
+            if abs(r - round(r)) > 1e-9 * r or round(r) < 1:
+                raise ValueError(f"SimConfig.metric_dt = {self.metric_dt!r} must be a whole multiple of T = {self.T!r}")
         if not isinstance(self.params, ArmParameters):
             raise ValueError(f"SimConfig.params must be an ArmParameters, got {type(self.params).__name__}")
 
@@ -282,7 +290,7 @@ def _loop(structure: tuple) -> ca.Function:
     tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
                          p["Kd"], p["tau_max"], models)
     KT = ca.diag(p["kT"])
-    F_mem = F if memory == "commanded" else ca.solve(J.T, tau_k / p["kT"])
+    F_mem = {"commanded": F, "applied": ca.solve(J.T, tau_k / p["kT"]), "torque": ca.solve(J.T, tau_k)}[memory]
     D = fun["D"](s["q"], s["qd"])
     qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
                        - ca.Function("fr", [qd], [t["friction"]])(s["qd"]))
@@ -384,7 +392,8 @@ def simulate(config: SimConfig) -> SimResult:
     if stable:
         sq = np.sum(err**2, axis=1)
         dtau = np.abs(np.diff(y["tau"], axis=0))
-        metrics = dict(rms_paper=float(np.sqrt(sq.sum())), rms=float(np.sqrt(sq.mean())),
+        every = 1 if config.metric_dt is None else round(config.metric_dt / config.T)
+        metrics = dict(rms_paper=float(np.sqrt(sq[::every].sum())), rms=float(np.sqrt(sq.mean())),
                        max_error=float(np.sqrt(sq.max())), axis_rms=np.sqrt(np.mean(err**2, axis=0)),
                        chatter=float(dtau.mean() / config.params.tau_max),
                        saturation=float(np.mean(np.abs(y["tau"]) >= config.params.tau_max * (1 - 1e-12))))
@@ -472,7 +481,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kT", type=float, nargs="+", default=[1.0], help="torque constant (1 or 3 values)")
     ap.add_argument("--period", type=float, default=10.0)
     ap.add_argument("--accel", default="difference", choices=("difference", "exact"))
-    ap.add_argument("--memory", default="commanded", choices=("commanded", "applied"))
+    ap.add_argument("--memory", default="commanded", choices=("commanded", "applied", "torque"))
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
     ap.add_argument("--plot", metavar="FILE.png")
     ap.add_argument("--json", action="store_true")

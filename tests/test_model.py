@@ -153,11 +153,15 @@ def test_cache_roundtrip_and_corruption(tmp_path, monkeypatch):
 
 
 def test_derive_uses_cache(tmp_path, monkeypatch):
+    from tdcsym import model
+
     monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path))
+    model._derive.cache_clear()  # derive() is also memoised in-process
     a = derive()
     files = sorted(p.name for p in tmp_path.iterdir())
     assert len(files) == 2  # the symbolic and the Table 1 numeric derivation
-    b = derive()
+    model._derive.cache_clear()
+    b = derive()  # from disk this time
     assert a.D == b.D and a.H_star == b.H_star
 
 

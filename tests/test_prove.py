@@ -15,7 +15,8 @@ STEPS = [n for n, e in EQUATIONS.items() if e.kind in ("identity", "approximatio
 
 
 def test_every_number_1_to_42_is_covered():
-    numbers = {int("".join(ch for ch in n.split()[0] if ch.isdigit())[:2]) for n in EQUATIONS}
+    digits = ["".join(ch for ch in n.split()[0] if ch.isdigit())[:2] for n in EQUATIONS]
+    numbers = {int(d) for d in digits if d}
     assert set(range(1, 43)) <= numbers
 
 

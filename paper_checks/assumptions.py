@@ -1,0 +1,88 @@
+"""What the paper leaves unspecified, the candidates for each, and how a table cell becomes a SimConfig.
+
+One ``Assumptions`` instance is used for every table; ``CANDIDATES`` lists the alternatives that
+``decide`` weighs on evidence and that the sensitivity analysis re-runs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+from tdcsym import ArmParameters, SimConfig, SimResult
+
+FOLLOW_MAX_ERROR = 0.05  # m: "the robot follows the circle" = stable and never more than ¼ radius off
+CHATTER_THRESHOLD = 0.01  # mean |Δτ| / τ_max per sample: smooth runs are ~1e-4, chattering ones ≥ 0.1
+
+
+@dataclass(frozen=True)
+class Assumptions:
+    """One documented reading of the paper's simulation set-up (defaults: the pre-evidence baseline)."""
+
+    mass_model: str = "rod"
+    normal: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    period: float = 10.0
+    accel: str = "difference"
+    memory: str = "commanded"
+    plant_dt: float = 1e-4
+    metric: str = "every"  # (42) over every control sample | "grid" every 10 ms | "mean" with 1/N
+    kT_placement: str = "torque"  # τ = k_T JᵀF | "feedback": k_T scales K_P, K_D
+    pd_T: float = 0.001
+
+    def config(self, controller: str, T: float, alpha: float, kT: float) -> SimConfig:
+        gains = dict(Kp=100.0, Kd=20.0)
+        if self.kT_placement == "feedback":
+            gains = dict(Kp=100.0 * kT, Kd=20.0 * kT)
+            kT = 1.0
+        plant_dt = min(self.plant_dt, T)
+        return SimConfig(controller=controller, T=T, alpha=alpha, kT=kT, period=self.period,
+                         normal=self.normal, accel=self.accel, memory=self.memory, plant_dt=plant_dt,
+                         metric_dt=0.01 if self.metric == "grid" and T <= 0.01 else None,
+                         params=ArmParameters(mass_model=self.mass_model), **gains)
+
+    def value(self, res: SimResult) -> float | None:
+        """The number to set beside the paper's: (42) as this reading computes it; None = 'Unstable'."""
+        if not follows(res):
+            return None
+        return res.rms if self.metric == "mean" else res.rms_paper
+
+
+def follows(res: SimResult) -> bool:
+    """The paper's 'the robot can follow the circular trajectory' (Table 7's lower limit), made explicit."""
+    return res.stable and res.max_error is not None and res.max_error < FOLLOW_MAX_ERROR
+
+
+def chatters(res: SimResult) -> bool:
+    return res.stable and res.chatter is not None and res.chatter > CHATTER_THRESHOLD
+
+
+CANDIDATES: dict[str, list] = {
+    "mass_model": ["rod", "point"],
+    "normal": [(1.0, 1.0, 1.0), (1.0, -1.0, 0.0), (0.0, 0.0, 1.0)],
+    "period": [5.0, 10.0, 20.0],
+    "accel": ["difference", "exact"],
+    "memory": ["commanded", "applied"],
+    "plant_dt": [1e-4, 1e-3],
+    "metric": ["every", "grid", "mean"],
+    "kT_placement": ["torque", "feedback"],
+    "pd_T": [0.001, 0.01],
+}
+
+WHY = {
+    "mass_model": "rods (m l²/12) or point masses at the link ends: the paper gives masses and lengths only",
+    "normal": "'a circle … configured in the xyz-plane so that the robot is controlled in all the axes'",
+    "period": "the time for one turn is not given",
+    "accel": "Ẍ(t−T): 'measured by sensors or estimated by suitable filters'",
+    "memory": "what F(t−T) is when the torque saturates at ±50 Nm",
+    "plant_dt": "the plant integrator (RK4 at 0.1 ms, or one RK4 step per 1 ms sample)",
+    "metric": "(42) has no 1/N; over which samples is it summed?",
+    "kT_placement": "'torque constant K_T = k_T I': on the torque (τ = K_T JᵀF) or as a feedback gain",
+    "pd_T": "the PD runs' sampling time",
+}
+
+# which tables are evidence for which item (Tables 3 and 5, the k_T = 1 cases, unless k_T itself matters)
+EVIDENCE = {"kT_placement": ("table4", "table6", "table8", "table9"), "pd_T": ("table2",)}
+DEFAULT_EVIDENCE = ("table3", "table5")
+
+
+def with_choice(a: Assumptions, item: str, value) -> Assumptions:
+    return replace(a, **{item: value})
