@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from tdcsym import ArmParameters, SimConfig, SimResult
 
 FOLLOW_MAX_ERROR = 0.05  # m: "the robot follows the circle" = stable and never more than ¼ radius off
@@ -36,14 +38,20 @@ class Assumptions:
         plant_dt = min(self.plant_dt, T)
         return SimConfig(controller=controller, T=T, alpha=alpha, kT=kT, period=self.period,
                          normal=self.normal, accel=self.accel, memory=self.memory, plant_dt=plant_dt,
-                         metric_dt=0.01 if self.metric == "grid" and T <= 0.01 else None,
                          params=ArmParameters(mass_model=self.mass_model), **gains)
 
     def value(self, res: SimResult) -> float | None:
-        """The number to set beside the paper's: (42) as this reading computes it; None = 'Unstable'."""
-        if not follows(res):
+        """The number to set beside the paper's: (42) as this reading computes it; None = 'Unstable'
+        (the simulator's verdict: diverged, > 0.5 m off, too fast or singular).
+
+        The metric needs no new simulation: "every" is ``rms_paper``, "grid" sums the same squared
+        errors on the 10 ms grid only, "mean" is the true RMS."""
+        if not res.stable:
             return None
-        return res.rms if self.metric == "mean" else res.rms_paper
+        if self.metric == "mean":
+            return res.rms
+        every = max(1, round(0.01 / res.config.T)) if self.metric == "grid" else 1
+        return float(np.sqrt(np.sum((res.X_d - res.X)[::every] ** 2)))
 
 
 def follows(res: SimResult) -> bool:
@@ -58,7 +66,7 @@ def chatters(res: SimResult) -> bool:
 CANDIDATES: dict[str, list] = {
     "mass_model": ["rod", "point"],
     "normal": [(1.0, 1.0, 1.0), (1.0, -1.0, 0.0), (0.0, 0.0, 1.0)],
-    "period": [5.0, 10.0, 20.0],
+    "period": [10.0, 5.0, 20.0],
     "accel": ["difference", "exact"],
     "memory": ["commanded", "applied"],
     "plant_dt": [1e-4, 1e-3],
@@ -78,6 +86,9 @@ WHY = {
     "kT_placement": "'torque constant K_T = k_T I': on the torque (τ = K_T JᵀF) or as a feedback gain",
     "pd_T": "the PD runs' sampling time",
 }
+
+# items that shape the k_T = 1 tables together: searched jointly (metric costs no simulation)
+JOINT = ("mass_model", "normal", "period", "accel", "metric")
 
 # which tables are evidence for which item (Tables 3 and 5, the k_T = 1 cases, unless k_T itself matters)
 EVIDENCE = {"kT_placement": ("table4", "table6", "table8", "table9"), "pd_T": ("table2",)}

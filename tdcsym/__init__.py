@@ -1,7 +1,9 @@
 """tdcsym: symbolic derivation and verification of TDC and DOB for manipulators in Cartesian space.
 
 Architecture, in the order data flows: ``params`` and ``model`` (symbolic dynamics, eqs. 1–4) →
-``algebra`` and ``derivations/`` (proofs, eqs. 1–42) → ``prove`` (the report).
+``algebra`` and ``derivations/`` (proofs, eqs. 1–42) → ``prove`` (the report) → ``casadi_backend``
+and ``compiled`` (code generation, ``numeric``) → ``control`` and ``simulator`` (``simulate``) →
+``paper_checks/`` (the paper's tables).
 """
 
 from importlib.metadata import PackageNotFoundError, version
@@ -24,7 +26,18 @@ __all__ = [
     "__version__",
 ]
 
-from .compiled import NumericArm, numeric  # noqa: E402
-from .simulator import SimConfig, SimResult, simulate, simulate_many  # noqa: E402
+# The compiled and simulation layers load on first use: they build on derivations/, which itself
+# builds on tdcsym.algebra, so importing them here would make the package import circular.
+_LAZY = {"NumericArm": "compiled", "numeric": "compiled", "SimConfig": "simulator", "SimResult": "simulator",
+         "simulate": "simulator", "simulate_many": "simulator"}
+__all__ += list(_LAZY)
 
-__all__ += ["NumericArm", "numeric", "SimConfig", "SimResult", "simulate", "simulate_many"]
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        from importlib import import_module
+
+        value = getattr(import_module(f".{_LAZY[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'tdcsym' has no attribute {name!r}")

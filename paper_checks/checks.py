@@ -1,0 +1,195 @@
+"""The reproduction: cells, the decision among assumptions, sweeps, the bound against simulations.
+
+Everything here is computed; the paper's numbers come only from ``paper_values.toml``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from tdcsym import SimResult, simulate_many
+
+from .assumptions import CANDIDATES, DEFAULT_EVIDENCE, EVIDENCE, JOINT, Assumptions, chatters, follows, with_choice
+
+PAPER = tomllib.loads((Path(__file__).with_name("paper_values.toml")).read_text())
+TABLES = ("table2", "table3", "table4", "table5", "table6", "table8", "table9")
+MISS = math.log(10)  # a verdict mismatch (one unstable, one not) counts as a factor-10 miss
+
+
+@dataclass(frozen=True)
+class Cell:
+    table: str
+    key: str  # the column header value as printed
+    controller: str
+    T: float
+    alpha: float
+    kT: float
+    paper: float | None  # None: printed "Unstable"
+
+
+def cells(tables=TABLES, reduced: bool = False, pd_T: float = 0.001) -> list[Cell]:
+    out = []
+    for name in tables:
+        t = PAPER[name]
+        items = list(t["values"].items())
+        if reduced:
+            items = items[:: max(1, len(items) // 3)]
+        for key, v in items:
+            x = float(key)
+            alpha = t.get("alpha", x if t["axis"] == "alpha" else 1.0)
+            kT = t.get("kT", x if t["axis"] == "kT" else 1.0)
+            T = t.get("T", pd_T)
+            out.append(Cell(name, key, t["controller"], T, alpha, kT, None if v == "Unstable" else float(v)))
+    return out
+
+
+def run_cells(cs: list[Cell], a: Assumptions, desc: str = "cells") -> list[SimResult]:
+    return simulate_many([a.config(c.controller, c.T if c.table != "table2" else a.pd_T, c.alpha, c.kT)
+                          for c in cs], desc=desc)
+
+
+def cell_miss(c: Cell, ours: float | None) -> float:
+    """|ln(ours/paper)|, or ln 10 for a verdict mismatch, 0 when both are 'Unstable'."""
+    if c.paper is None or ours is None:
+        return 0.0 if c.paper is None and ours is None else MISS
+    return abs(math.log(ours / c.paper))
+
+
+def score(cs: list[Cell], results: list[SimResult], a: Assumptions) -> float:
+    return float(np.mean([cell_miss(c, a.value(r)) for c, r in zip(cs, results)]))
+
+
+@dataclass
+class Decision:
+    chosen: Assumptions
+    scores: dict = field(default_factory=dict)  # item -> {candidate: score}
+    evidence: dict = field(default_factory=dict)  # item -> tables used
+    moves: dict = field(default_factory=dict)  # item -> {candidate: {table3: [...], table5: [...]}}
+
+
+def decide(reduced: bool = False) -> Decision:
+    """Choose the unspecified items on evidence, once, for all tables.
+
+    The items that shape the k_T = 1 Tables 3 and 5 (``JOINT``) are searched jointly over all their
+    combinations (the metric needs no extra run); the rest are then chosen one at a time, each on
+    its own evidence (``EVIDENCE``), with the joint choice fixed. Ties keep the earlier candidate."""
+    import itertools
+
+    d = Decision(Assumptions())
+    cs = cells(DEFAULT_EVIDENCE, reduced)
+    sims = [i for i in JOINT if i != "metric"]
+    joint = {}
+    for combo in itertools.product(*(CANDIDATES[i] for i in sims)):
+        base = Assumptions(**dict(zip(sims, combo)))
+        res = run_cells(cs, base, desc="decide " + ", ".join(f"{i}={v}" for i, v in zip(sims, combo)))
+        for metric in CANDIDATES["metric"]:
+            trial = with_choice(base, "metric", metric)
+            joint[(*combo, metric)] = (score(cs, res, trial), {(c.table, c.key): trial.value(r)
+                                                               for c, r in zip(cs, res)})
+    best = min(joint, key=lambda k: joint[k][0])
+    a = Assumptions(**dict(zip((*sims, "metric"), best)))
+    for item in JOINT:  # each joint item's candidates with the others at the chosen values
+        idx = (*sims, "metric").index(item)
+        d.evidence[item] = DEFAULT_EVIDENCE
+        d.scores[item] = {o: joint[tuple(o if j == idx else v for j, v in enumerate(best))][0]
+                          for o in CANDIDATES[item]}
+        d.moves[item] = {o: joint[tuple(o if j == idx else v for j, v in enumerate(best))][1]
+                         for o in CANDIDATES[item]}
+    for item, options in CANDIDATES.items():
+        if item in JOINT:
+            continue
+        tables = EVIDENCE.get(item, DEFAULT_EVIDENCE)
+        ecs = cells(tables, reduced)
+        d.evidence[item] = tables
+        d.scores[item], d.moves[item] = {}, {}
+        for option in options:
+            trial = with_choice(a, item, option)
+            res = run_cells(ecs, trial, desc=f"decide {item}={option}")
+            d.scores[item][option] = score(ecs, res, trial)
+            d.moves[item][option] = {(c.table, c.key): trial.value(r) for c, r in zip(ecs, res)}
+        best_option = min(options, key=lambda o: d.scores[item][o])
+        # keep the baseline unless another candidate is better by more than noise
+        if d.scores[item][options[0]] - d.scores[item][best_option] > 1e-3:
+            a = with_choice(a, item, best_option)
+    d.chosen = a
+    d.joint_best = joint[best][0]
+    return d
+
+
+def alpha_grid(reduced: bool = False) -> np.ndarray:
+    """α* from 0.01 to 8 (beyond 2 λ_min(D*) for both mass models at k_T = 1), log-spaced."""
+    n = 12 if reduced else 72
+    return np.round(np.geomspace(0.01, 8.0, n), 4)
+
+
+CASES = {"case1": (0.001, 1.0), "case2": (0.001, 10.0), "case3": (0.01, 1.0), "case4": (0.01, 10.0)}
+
+
+def sweep(a: Assumptions, reduced: bool = False) -> dict:
+    """For each case of Table 7, a fine α* grid: our value, follows, chatters, the bound along the run."""
+    grid = alpha_grid(reduced)
+    out = {}
+    for case, (T, kT) in CASES.items():
+        res = simulate_many([a.config("tdc", T, float(al), kT) for al in grid], desc=f"sweep {case}")
+        out[case] = {"alpha": grid, "results": res, "T": T, "kT": kT}
+    return out
+
+
+def table7_from_sweep(sw: dict, a: Assumptions) -> dict:
+    """The paper's rule: lower limit = smallest α* that follows the circle; upper = last α* before chattering."""
+    rows = {}
+    for case, s in sw.items():
+        ok = [follows(r) and not chatters(r) for r in s["results"]]
+        alphas = s["alpha"]
+        vals = [a.value(r) if o else None for r, o in zip(s["results"], ok)]
+        good = [i for i, o in enumerate(ok) if o]
+        if not good:
+            rows[case] = dict(best_alpha=None, rms=None, lower=None, upper=None)
+            continue
+        first = good[0]
+        last = first
+        while last + 1 < len(ok) and ok[last + 1]:
+            last += 1
+        best = min(range(first, last + 1), key=lambda i: vals[i])
+        rows[case] = dict(best_alpha=float(alphas[best]), rms=vals[best], lower=float(alphas[first]),
+                          upper=float(alphas[last]), upper_is_grid_end=last == len(ok) - 1)
+    return rows
+
+
+def bound_intervals(sw: dict) -> dict:
+    """Per case: the α* set where (41) holds along the run (max‖A_k‖₂ < 1) vs where the run is good."""
+    out = {}
+    for case, s in sw.items():
+        alphas = s["alpha"]
+        bound = np.array([r.bound_max for r in s["results"]])
+        pred = bound < 1
+        good = np.array([follows(r) and not chatters(r) for r in s["results"]])
+        lam = [float(np.min(r.bound["lambda_min_D_star"])) for r in s["results"] if r.stable]
+
+        def interval(mask, alphas=alphas):
+            idx = np.nonzero(mask)[0]
+            return (float(alphas[idx[0]]), float(alphas[idx[-1]])) if idx.size else None
+
+        out[case] = dict(predicted=interval(pred), simulated=interval(good), bound=bound,
+                         lam_min=min(lam) if lam else float("nan"), kT=s["kT"],
+                         agree=float(np.mean(pred == good)))
+    return out
+
+
+def sensitivity(cs: list[Cell], a: Assumptions, reduced: bool = False) -> dict:
+    """Each cell's value under every single-item alternative to the chosen set: an error bar."""
+    spread = {(c.table, c.key): [] for c in cs}
+    for item, options in CANDIDATES.items():
+        for option in options:
+            if option == getattr(a, item):
+                continue
+            trial = with_choice(a, item, option)
+            res = run_cells(cs, trial, desc=f"sensitivity {item}={option}")
+            for c, r in zip(cs, res):
+                spread[(c.table, c.key)].append((item, option, trial.value(r)))
+    return spread
