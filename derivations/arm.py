@@ -70,18 +70,16 @@ def inertia_symmetric(mass_model: str = "rod", mutant: bool = False) -> bool:
     return _zero(_ring_matrix(D - other.T))
 
 
-def inertia_positive_definite(mass_model: str = "rod", mutant: bool = False, n: int = 1000) -> bool:
-    """D ≻ 0 at n random non-singular states (numeric; mutant: −D)."""
+def inertia_positive_definite(mass_model: str = "rod", mutant: bool = False, n: int = 2000) -> bool:
+    """D ≻ 0 at n random non-singular states (numeric, vectorised; mutant: −D)."""
     arm = derive(ArmParameters(mass_model=mass_model))
-    rng = np.random.default_rng(3)
-    for _ in range(n):
-        q = rng.uniform(-np.pi, np.pi, 3)
-        if abs(arm.evaluate("det_J", q)) < 1e-3:
-            continue
-        D = arm.evaluate("D", q) * (-1 if mutant else 1)
-        if np.linalg.eigvalsh(D).min() <= 0:
-            return False
-    return True
+    q = sp.symbols("q1:4", real=True)
+    entries = sp.lambdify(q, list(arm.D) + [arm.det_J], modules="numpy")
+    Q = np.random.default_rng(3).uniform(-np.pi, np.pi, (n, 3))
+    values = [np.broadcast_to(np.asarray(v, dtype=float), (n,)) for v in entries(*Q.T)]
+    D = np.stack(values[:9], axis=-1).reshape(n, 3, 3) * (-1 if mutant else 1)
+    regular = np.abs(values[9]) > 1e-3
+    return bool(np.all(np.linalg.eigvalsh(D[regular])[:, 0] > 0))
 
 
 def jacobian(mass_model: str = "rod", mutant: bool = False) -> bool:
@@ -156,7 +154,7 @@ def initial_position(mass_model: str = "rod", mutant: bool = False) -> bool:
 
 CHECKS = {
     "1: D symmetric": ("1", inertia_symmetric, "symbolic (trig-polynomial normal form)"),
-    "1: D positive definite": ("1", inertia_positive_definite, "numeric, 1000 random states"),
+    "1: D positive definite": ("1", inertia_positive_definite, "numeric, 2000 random states"),
     "1: C = C_mat q̇": ("1", coriolis_matrix, "symbolic (trig-polynomial normal form)"),
     "1: Ḋ − 2C_mat skew-symmetric": ("1", skew_symmetry, "symbolic (trig-polynomial normal form)"),
     "2: J = ∂fk/∂q": ("2", jacobian, "symbolic (SymPy diff vs ring derivation)"),

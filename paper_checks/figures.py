@@ -18,7 +18,7 @@ def _label(r, key: str) -> str:
     tag = f"α* = {c.alpha:g}" if key == "alpha" else f"k_T = {c.kT:g}"
     if not r.stable:
         return f"{tag}: unstable ({r.reason})"
-    return f"{tag}: P = {r.rms_paper:.4f}" + (" (chatter)" if r.chatter > CHATTER_THRESHOLD else "")
+    return f"{tag}: RMS = {1e3 * r.rms:.2f} mm" + (" (chatter)" if r.chatter > CHATTER_THRESHOLD else "")
 
 
 def tracking(results: list, key: str, title: str, path: Path) -> None:

@@ -143,8 +143,8 @@ def claims(rows: list[dict], t7: dict, intervals: dict) -> list[tuple[str, str, 
                 ", ".join(f"{c} {x:.2f}" for c, x in agree.items()),
                 "supported" if min(agree.values()) > 0.9 else "not supported"))
     r01 = by.get(("table3", "0.01"))
-    out.append(("α* = 0.01 is unstable at T = 0.001 s, k_T = 1", f"ours: {fmt(r01['ours']) if r01 else '—'}"
-                f" ({r01['reason'] if r01 else ''}, max error {fmt(r01['max_error']) if r01 else ''} m)",
+    out.append(("α* = 0.01 is unstable at T = 0.001 s, k_T = 1",
+                f"ours: {fmt(r01['ours']) if r01 else 'not run'} ({r01['reason'] if r01 else ''})",
                 "supported" if r01 and r01["ours"] is None else "not supported"))
     out.append(("Experiment: TDC RMS 0.0841 on the two-arm mobile manipulator (Sec. VI)", "hardware",
                 "not testable here"))
