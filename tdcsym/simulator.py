@@ -57,7 +57,8 @@ from .compiled import casadi_terms, compile_shared, compiler, expressions_key, s
 from .control import CONTROLLERS, MODEL_BASED, sample
 from .params import ArmParameters
 
-__all__ = ["SimConfig", "SimResult", "simulate", "simulate_many", "trajectory", "MAX_QD", "MAX_ERROR", "MIN_DET"]
+__all__ = ["SimConfig", "SimResult", "simulate", "simulate_batch", "simulate_many", "trajectory", "MAX_QD", "MAX_ERROR",
+           "MIN_DET"]
 
 MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
 REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
@@ -365,18 +366,58 @@ def _initial_state(config: SimConfig) -> np.ndarray:
     return np.concatenate([q0, np.zeros(3), F0, np.zeros(3), np.zeros(3), Dhat0, Hhat0, [0.0]])
 
 
-def simulate(config: SimConfig) -> SimResult:
-    """Run one closed-loop simulation (compiled; cached per structure)."""
-    if not isinstance(config, SimConfig):
-        raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
-    loop = _compiled(config)
+def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t, X_d, ref, par, x0): what the compiled loop is fed for one run."""
     N = config.samples
     t = np.arange(N) * config.T
     Xd, Xd_d, Xd_dd = trajectory(config, t)
     ref = np.hstack([Xd, Xd_d, Xd_dd]).T
     par = np.concatenate([[config.alpha], config.kT_vector, [config.Kp, config.Kd, config.params.tau_max]])
-    out = loop(_initial_state(config), ref, np.tile(par[:, None], (1, N)))
-    y = _split_rows(np.asarray(out))
+    return t, Xd, ref, np.tile(par[:, None], (1, N)), _initial_state(config)
+
+
+def simulate(config: SimConfig) -> SimResult:
+    """Run one closed-loop simulation (compiled; cached per structure)."""
+    if not isinstance(config, SimConfig):
+        raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
+    t, Xd, ref, par, x0 = _inputs(config)
+    return _result(config, t, Xd, np.asarray(_compiled(config)(x0, ref, par)))
+
+
+def simulate_batch(configs: list[SimConfig]) -> list[SimResult]:
+    """Runs that share one structure (controller, T, plant_dt, samples, options, arm) in one compiled
+    call: the loop mapped over the runs with CasADi's thread parallelism (2 threads)."""
+    configs = list(configs)
+    if not configs:
+        return []
+    structures = {_structure(c) for c in configs}
+    if len(structures) != 1:
+        raise ValueError(f"simulate_batch needs runs of one structure, got {len(structures)}")
+    feeds = [_inputs(c) for c in configs]
+    M = len(configs)
+    loop = _compiled(configs[0])
+    if M == 1:
+        return [simulate(configs[0])]
+    mapped = _mapped(loop, M)
+    out = np.asarray(mapped(np.column_stack([f[4] for f in feeds]), np.hstack([f[2] for f in feeds]),
+                            np.hstack([f[3] for f in feeds])))
+    N = configs[0].samples
+    return [_result(c, f[0], f[1], out[:, i * N:(i + 1) * N]) for i, (c, f) in enumerate(zip(configs, feeds))]
+
+
+_MAPS: dict = {}
+
+
+def _mapped(loop: ca.Function, M: int) -> ca.Function:
+    key = (id(loop), M)
+    if key not in _MAPS:
+        _MAPS[key] = (loop, loop.map(M, "thread", 2))  # keep loop alive: id() stays unique
+    return _MAPS[key][1]
+
+
+def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
+    N = config.samples
+    y = _split_rows(out)
     flags = y["flag"][:, 0].astype(int)
     bad = np.nonzero(flags)[0]
     stable = bad.size == 0
