@@ -75,7 +75,7 @@ SLOW = (
     Assumption("D*(t) ≈ D*(t−T)", D_star_prev, D_star, "fast sampling"),
     Assumption("H̄*(t) ≈ H̄*(t−T)", H_bar_prev, H_bar, "fast sampling"),
 )
-add("r≈0", r, 0, "approximation", uses=(Use("38"),), assumptions=SLOW,
+add("39a", r, 0, "approximation", uses=(Use("38"),), assumptions=SLOW,
     paper="'r(t) can be zero if … V(t) ≈ V(t−T), D*(t) ≈ D*(t−T), H̄*(t) ≈ H̄*(t−T)'")
 add("39", zeta - A * zeta_prev, 0, "approximation", uses=(Use("37"), Use("38")), assumptions=SLOW,
     paper="ζ(t) − [I − D*⁻¹D̄*]ζ(t−T) = 0")

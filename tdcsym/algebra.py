@@ -30,7 +30,7 @@ import sympy as sp
 
 __all__ = [
     "I", "Rule", "Verdict", "inv", "matrices", "vectors", "scalars", "normal", "prove", "rewrite",
-    "shape_of",
+    "shape_of", "evaluate", "random_value", "counterexample",
 ]
 
 I = sp.S.One
@@ -193,7 +193,8 @@ class Verdict:
         return self.holds is True
 
 
-def _random_value(x: sp.Symbol, n: int, rng: random.Random) -> sp.Matrix | sp.Rational:
+def random_value(x: sp.Symbol, n: int, rng: random.Random) -> sp.Matrix | sp.Rational:
+    """A random exact value for ``x``: a nonzero rational, an invertible n×n or an n×1 rational matrix."""
     shape = shape_of(x)
     if shape == "scalar":
         return sp.Rational(rng.randint(1, 9), rng.randint(1, 9)) * rng.choice((1, -1))
@@ -267,7 +268,7 @@ def counterexample(residual: sp.Expr, n: int = 3, tries: int = 4, seed: int = 1)
     rng = random.Random(seed)
     syms = sorted((x for x in residual.free_symbols), key=str)
     for _ in range(tries):
-        values = {x: _random_value(x, n, rng) for x in syms}
+        values = {x: random_value(x, n, rng) for x in syms}
         try:
             val = evaluate(residual, values, n)
         except ZeroDivisionError:

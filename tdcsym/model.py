@@ -46,7 +46,6 @@ f_c, f_v = sp.symbols("f_c f_v", nonnegative=True)
 # c_i = cos q_i, s_i = sin q_i: the model is built as polynomials in these (see trig_reduce)
 c = sp.symbols("c1:4", real=True)
 s = sp.symbols("s1:4", real=True)
-_CIRCLE = [s[i] ** 2 + c[i] ** 2 - 1 for i in range(3)]
 TO_Q = {**{c[i]: sp.cos(q[i]) for i in range(3)}, **{s[i]: sp.sin(q[i]) for i in range(3)}}
 TO_CS = {v: k for k, v in TO_Q.items()}
 
@@ -236,11 +235,9 @@ def trig_reduce(expr: sp.Expr) -> sp.Expr:
 
     {s_i² + c_i² − 1} is a Gröbner basis in lex order s > c (leading terms s_i² are coprime), so the
     remainder is canonical: two trig polynomials are equal as functions iff their normal forms are.
+    The expression may contain q̇, q̈ and the parameter symbols; it is reduced in the derivation ring.
     """
-    expr = sp.expand(expr)
-    if expr == 0:
-        return sp.S.Zero
-    return sp.reduced(expr, _CIRCLE, *s, *c, order="lex")[1]
+    return _reduce(to_ring(expr)).as_expr()
 
 
 def _numeric_values(params: ArmParameters) -> dict[sp.Symbol, sp.Rational]:
@@ -374,7 +371,14 @@ def derive(params: ArmParameters | None = None, symbolic: bool = False) -> Symbo
 def to_ring(expr: sp.Expr):
     """A polynomial expression in c, s, q̇, q̈ and the parameter symbols as an element of the
     derivation ring (fast exact arithmetic for proofs); ``reduce_ring`` gives its normal form."""
-    return _RING.from_expr(sp.sympify(expr))
+    expr = sp.sympify(expr)
+    extra = expr.free_symbols - set(_RING.symbols)
+    if extra:
+        raise ValueError(f"not a polynomial of the model's ring: unknown symbols {sorted(map(str, extra))}")
+    try:
+        return _RING.from_expr(expr)
+    except ValueError:
+        raise ValueError(f"not a polynomial in c, s, q̇, q̈ and the parameters: {expr}") from None
 
 
 def d_dt_ring(p):

@@ -18,13 +18,14 @@ from __future__ import annotations
 import argparse
 import json
 import random
+import re
 import sys
 import time
 from dataclasses import asdict, dataclass, field
 
 import sympy as sp
 
-from .algebra import Rule, Verdict, evaluate, normal, prove, rewrite, shape_of
+from .algebra import Rule, Verdict, evaluate, normal, prove, random_value, rewrite, shape_of
 
 STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked")
 
@@ -206,15 +207,12 @@ def _all_symbols() -> list[sp.Symbol]:
 
 
 def _random_value(x: sp.Symbol, rng: random.Random):
+    """As ``algebra.random_value``, but K_T is a joint-space diagonal (positive) matrix."""
     from derivations import base as b
 
-    if x.is_commutative:
-        return sp.Rational(rng.randint(1, 30), 10)
     if x == b.K_T:
         return sp.diag(*[sp.Rational(rng.randint(5, 30), 10) for _ in range(3)])
-    if shape_of(x) == "matrix":
-        return sp.Matrix(3, 3, lambda i, j: sp.Rational(rng.randint(-9, 9), 4)) + 10 * sp.eye(3)
-    return sp.Matrix(3, 1, lambda i, j: sp.Rational(rng.randint(-50, 50), 10))
+    return random_value(x, 3, rng)
 
 
 def _value_under(rules: list[Rule], values: dict, expr: sp.Expr) -> sp.Matrix:
@@ -330,8 +328,9 @@ def _parse_only(only: str | None):
     lo_i, hi_i = int(lo), int(hi or lo)
 
     def keep(number: str) -> bool:
-        digits = "".join(ch for ch in number.split()[0] if ch.isdigit()) or "0"
-        return lo_i <= int(digits[:2] if len(digits) > 2 else digits) <= hi_i
+        """Entries go by their first equation number ("13a" → 13, "21≡27" → 21; "PD" has none)."""
+        first = re.match(r"\D*(\d+)", number)
+        return first is not None and lo_i <= int(first.group(1)) <= hi_i
     return keep
 
 

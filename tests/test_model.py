@@ -167,3 +167,15 @@ def test_derive_uses_cache(tmp_path, monkeypatch):
 
 def test_version_exposed():
     assert isinstance(tdcsym.__version__, str)
+
+
+def test_trig_reduce_is_canonical():
+    from tdcsym.model import c, s, trig_reduce
+
+    assert trig_reduce(s[0] ** 2 + c[0] ** 2) == 1
+    assert trig_reduce(s[1] ** 4 - (1 - c[1] ** 2) ** 2) == 0
+    assert trig_reduce(s[2] ** 3) == s[2] - s[2] * c[2] ** 2
+    with pytest.raises(ValueError, match="unknown symbols"):
+        trig_reduce(sp.Symbol("w") * s[0])
+    with pytest.raises(ValueError, match="not a polynomial"):
+        trig_reduce(1 / s[0])
