@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
 import time
@@ -182,6 +183,7 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
                        max_error=r.max_error, rms=r.rms, bound_max=r.bound_max)
                   for case, s in sw.items() for al, r in zip(s["alpha"], s["results"])]
     write_csv(out / "results.csv", rows + sweep_rows)
+    (out / "chosen.json").write_text(json.dumps(asdict(a), indent=1) + "\n")
     extra = dict(other=other, t7_other=t7_other, intervals_other=intervals_other)
     (out / "REPORT.md").write_text(markdown(a, d, rows, t7, intervals, figs, reduced, time.perf_counter() - t0,
                                             extra))
@@ -268,9 +270,13 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, seconds, extra) -> str:
           "- **k_T**: proved (37k) that k_T and α* enter the recursion only as the product k_T·α*; our "
           "simulations obey it, the paper's tables do not (see the consistency list), so the k_T = 10 tables "
           "(4, 6) and the k_T sweeps (8, 9) cannot be reproduced by any reading in which k_T multiplies the torque.",
-          "- **Bound (41)**: see 'The stability bound against the simulations'. It predicts an *upper* limit "
-          "α* < 2 λ_min(D*)/k_T (along the run); it has no counterpart for the *lower* limit, where the "
-          "simulations fail although ‖A‖₂ < 1, because r(t) of (38) is not small there.", "",
+          "- **Bound (41)**: upper end of the simulated good α* range / upper end of the (41) range: " + ", ".join(
+              f"{c} {i['simulated'][1] / i['predicted'][1]:.2f}" for c, i in intervals.items()
+              if i["simulated"] and i["predicted"]) + " (1 = the bound predicts the upper limit to grid "
+          "resolution); lower ends: simulated " + ", ".join(
+              f"{c} {i['simulated'][0]:g}" for c, i in intervals.items() if i["simulated"]) +
+          " vs (41) " + ", ".join(f"{c} {i['predicted'][0]:g}" for c, i in intervals.items() if i["predicted"]) +
+          " — (41) has no lower limit: there ‖A‖₂ → 1⁻ and r(t) of (38), which (41) drops, dominates.", "",
           f"Run time {seconds:.0f} s.", ""]
     L += ["## 1. The unspecified parts, decided once on evidence", "",
           "Score = mean over the evidence cells of |ln(ours/paper)| (a verdict mismatch counts as ln 10). The "
