@@ -64,6 +64,9 @@ def ours() -> tuple[float, float, dict]:
         t0 = time.perf_counter()
         arm = tdcsym.derive()
         cold = time.perf_counter() - t0
+        from tdcsym import model
+
+        model._derive.cache_clear()  # warm = from the disk cache, not the in-process memo
         t0 = time.perf_counter()
         tdcsym.derive()
         warm = time.perf_counter() - t0
@@ -77,7 +80,7 @@ def ours() -> tuple[float, float, dict]:
 
 def main() -> None:
     cold, warm, sizes = ours()
-    print(f"tdcsym.derive(): cold {cold:.2f} s, warm {warm * 1000:.1f} ms (cache)")
+    print(f"tdcsym.derive(): cold {cold:.2f} s, warm {warm * 1000:.1f} ms (disk cache)")
     print("count_ops (expression / after CSE):", {k: f"{a}/{b}" for k, (a, b) in sizes.items()})
     budget = 240.0
     t_naive, naive_sizes, finished = naive(budget)

@@ -20,7 +20,8 @@ def _ring_matrix(M: sp.Matrix) -> list[list]:
 
 
 def _mul(A, B):
-    return [[sum((A[i][k] * B[k][j] for k in range(len(B))), 0 * A[0][0]) for j in range(len(B[0]))]
+    """Matrix product, each entry reduced at once (smaller operands for the next product)."""
+    return [[reduce_ring(sum((A[i][k] * B[k][j] for k in range(len(B))), 0 * A[0][0])) for j in range(len(B[0]))]
             for i in range(len(A))]
 
 

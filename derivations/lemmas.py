@@ -27,18 +27,18 @@ def norm_bound_lemma(mutant: bool = False) -> tuple[bool, str, str]:
 
     recursion = all(sp.expand(B(k) - gamma * B(k - 1) - rho[k - 1]) == 0 for k in range(1, 13))
     rng = np.random.default_rng(0)
+    n = 200  # sequences, run side by side
+    g = rng.uniform(0.1, 0.99, n)
+    z = rng.normal(size=(n, 3))
+    bound = np.linalg.norm(z, axis=1)
     worst = -np.inf
-    for _ in range(200):
-        g = rng.uniform(0.1, 0.99)
-        z = rng.normal(size=3)
-        bound = np.linalg.norm(z)
-        for _k in range(30):
-            A = rng.normal(size=(3, 3))
-            A *= g / np.linalg.norm(A, 2)
-            rk = rng.normal(size=3) * rng.uniform(0, 1)
-            z = A @ z + rk
-            bound = g * bound + (0 if mutant else np.linalg.norm(rk))
-            worst = max(worst, np.linalg.norm(z) - bound)
+    for _k in range(30):
+        A = rng.normal(size=(n, 3, 3))
+        A *= (g / np.linalg.norm(A, 2, axis=(1, 2)))[:, None, None]
+        rk = rng.normal(size=(n, 3)) * rng.uniform(0, 1, (n, 1))
+        z = np.einsum("nij,nj->ni", A, z) + rk
+        bound = g * bound + (0 if mutant else np.linalg.norm(rk, axis=1))
+        worst = max(worst, float(np.max(np.linalg.norm(z, axis=1) - bound)))
     holds = bool(recursion and worst <= 1e-12)
     return holds, "exact recursion k ≤ 12 + 6000 random steps", f"max(‖ζ‖ − bound) = {worst:.3g}"
 
@@ -57,15 +57,15 @@ def spd_lemma(mutant: bool = False) -> tuple[bool, str, str]:
     factor = 1 if mutant else 2
     symbolic = sol == sp.Interval.open(0, 2 * lam) if not mutant else sol == sp.Interval.open(0, lam)
     rng = np.random.default_rng(1)
-    disagreements = 0
-    for _ in range(2000):
-        Q = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-        lams = rng.uniform(0.2, 5, 3)
-        Dm = Q @ np.diag(lams) @ Q.T
-        alpha = rng.uniform(0, 3 * lams.min())
-        lhs = np.linalg.norm(np.eye(3) - alpha * np.linalg.inv(Dm), 2) < 1
-        rhs = 0 < alpha < factor * lams.min()
-        disagreements += lhs != rhs
+    n = 2000
+    Q = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    lams = rng.uniform(0.2, 5, (n, 3))
+    Dm = Q @ (lams[:, :, None] * np.transpose(Q, (0, 2, 1)))
+    alpha = rng.uniform(0, 3 * lams.min(axis=1))
+    A = np.eye(3) - alpha[:, None, None] * np.linalg.inv(Dm)
+    lhs = np.linalg.norm(A, 2, axis=(1, 2)) < 1
+    rhs = (0 < alpha) & (alpha < factor * lams.min(axis=1))
+    disagreements = int(np.sum(lhs != rhs))
     return bool(symbolic and disagreements == 0), "SymPy inequality + 2000 random SPD", \
         f"solution set {sol}; {disagreements} disagreements"
 
