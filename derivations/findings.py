@@ -9,16 +9,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import sympy as sp
-
 from tdcsym.algebra import Rule, prove
 
 from . import EQUATIONS
 from .base import (
     Assumption,
-    D_bar,
     D_hat,
-    D_hat_prev,
     D_star,
     F,
     F_dis,
@@ -30,8 +26,6 @@ from .base import (
     H_hat,
     H_hat_prev,
     H_star,
-    Use,
-    X_dd,
     k_T,
 )
 
@@ -105,8 +99,6 @@ def _model_dob_approx_needs_F() -> bool:
     rules = [r for r in rules_for(eq, EQUATIONS) if "F(t)" not in r.label]
     return prove(eq.lhs, eq.rhs, rules).holds is False
 
-
-del D_bar, D_hat_prev, X_dd, Use, sp  # imported for readers of this module's namespace only
 
 FINDINGS = [
     Finding("sign-Fud", "9-10",

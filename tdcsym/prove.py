@@ -172,6 +172,8 @@ def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
         vals: dict = {}
         for x in _all_symbols():
             vals[x] = _random_value(x, rng)
+        # physical signs: α* > 0, k_T > 0 (the identities hold for any sign; the instance is the arm's)
+        vals[b.alpha], vals[b.k_T] = abs(vals[b.alpha]), abs(vals[b.k_T])
         alpha = vals[b.alpha]
         for suffix, key_D, key_H, key_M in (("", b.D_star, b.H_star, b.M_KT),
                                             ("_prev", b.D_star_prev, b.H_star_prev, b.M_KT_prev)):
