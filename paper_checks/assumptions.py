@@ -29,6 +29,7 @@ class Assumptions:
     metric: str = "every"  # (42) over every control sample | "grid" every 10 ms | "mean" with 1/N
     kT_placement: str = "torque"  # τ = k_T JᵀF | "feedback": k_T scales K_P, K_D
     pd_T: float = 0.001
+    center: str = "start"  # X0 on the circle | "X0": the circle centred at X0 (the arm starts 0.2 m off it)
 
     def config(self, controller: str, T: float, alpha: float, kT: float) -> SimConfig:
         gains = dict(Kp=100.0, Kd=20.0)
@@ -36,9 +37,11 @@ class Assumptions:
             gains = dict(Kp=100.0 * kT, Kd=20.0 * kT)
             kT = 1.0
         plant_dt = min(self.plant_dt, T)
+        params = ArmParameters(mass_model=self.mass_model)
+        center = None if self.center == "start" else _X0
         return SimConfig(controller=controller, T=T, alpha=alpha, kT=kT, period=self.period,
                          normal=self.normal, accel=self.accel, memory=self.memory, plant_dt=plant_dt,
-                         params=ArmParameters(mass_model=self.mass_model), **gains)
+                         center=center, params=params, **gains)
 
     def value(self, res: SimResult) -> float | None:
         """The number to set beside the paper's: (42) as this reading computes it; None = 'Unstable'
@@ -63,6 +66,8 @@ def chatters(res: SimResult) -> bool:
     return res.stable and res.chatter is not None and res.chatter > CHATTER_THRESHOLD
 
 
+_X0 = (0.3, 0.3, 0.5)  # fk(q0), Sec. V.A
+
 CANDIDATES: dict[str, list] = {
     "mass_model": ["rod", "point"],
     "normal": [(1.0, 1.0, 1.0), (1.0, -1.0, 0.0), (0.0, 0.0, 1.0)],
@@ -73,6 +78,7 @@ CANDIDATES: dict[str, list] = {
     "metric": ["every", "grid", "mean"],
     "kT_placement": ["torque", "feedback"],
     "pd_T": [0.001, 0.01],
+    "center": ["start", "X0"],
 }
 
 WHY = {
@@ -85,6 +91,7 @@ WHY = {
     "metric": "(42) has no 1/N; over which samples is it summed?",
     "kT_placement": "'torque constant K_T = k_T I': on the torque (τ = K_T JᵀF) or as a feedback gain",
     "pd_T": "the PD runs' sampling time",
+    "center": "'initially located at X0' … 'a circular trajectory with a radius of 0.2m': X0 on it, or its centre?",
 }
 
 # items that shape the k_T = 1 tables together: searched jointly (metric costs no simulation)
