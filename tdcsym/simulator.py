@@ -384,9 +384,9 @@ def simulate(config: SimConfig) -> SimResult:
     return _result(config, t, Xd, np.asarray(_compiled(config)(x0, ref, par)))
 
 
-def simulate_batch(configs: list[SimConfig]) -> list[SimResult]:
+def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult]:
     """Runs that share one structure (controller, T, plant_dt, samples, options, arm) in one compiled
-    call: the loop mapped over the runs with CasADi's thread parallelism (2 threads)."""
+    call: the loop mapped over the runs, on ``threads`` threads (CasADi ``map``)."""
     configs = list(configs)
     if not configs:
         return []
@@ -398,7 +398,7 @@ def simulate_batch(configs: list[SimConfig]) -> list[SimResult]:
     loop = _compiled(configs[0])
     if M == 1:
         return [simulate(configs[0])]
-    mapped = _mapped(loop, M)
+    mapped = _mapped(loop, M, threads)
     out = np.asarray(mapped(np.column_stack([f[4] for f in feeds]), np.hstack([f[2] for f in feeds]),
                             np.hstack([f[3] for f in feeds])))
     N = configs[0].samples
@@ -408,10 +408,10 @@ def simulate_batch(configs: list[SimConfig]) -> list[SimResult]:
 _MAPS: dict = {}
 
 
-def _mapped(loop: ca.Function, M: int) -> ca.Function:
-    key = (id(loop), M)
-    if key not in _MAPS:
-        _MAPS[key] = (loop, loop.map(M, "thread", 2))  # keep loop alive: id() stays unique
+def _mapped(loop: ca.Function, M: int, threads: int) -> ca.Function:
+    key = (id(loop), M, threads)
+    if key not in _MAPS:  # keep loop alive with its map, so that id() stays unique
+        _MAPS[key] = (loop, loop.map(M, "thread", threads) if threads > 1 else loop.map(M, "serial"))
     return _MAPS[key][1]
 
 

@@ -202,9 +202,9 @@ def _row(settings: dict, res: SimResult | None, error: str | None) -> dict:
     return row
 
 
-def run_chunk(chunk: Chunk) -> list[dict]:
-    """Simulate one chunk (one compiled batched call) and return its rows."""
-    results = simulate_batch([_config(s) for s in chunk.settings])
+def run_chunk(chunk: Chunk, threads: int = 2) -> list[dict]:
+    """Simulate one chunk (one compiled batched call on ``threads`` threads) and return its rows."""
+    results = simulate_batch([_config(s) for s in chunk.settings], threads)
     return [_row(s, r, None) for s, r in zip(chunk.settings, results)]
 
 
@@ -280,11 +280,10 @@ def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
                     rows = _failed_rows(ch, err)
             finished(ch, rows)
         return
-    # the batched call already uses 2 threads: a pool of 2 processes × 2 threads oversubscribes
-    # 2 cores a little, which measured faster than 1 process (benchmarks/sweep.py)
+    # one thread per process when the processes already share out the cores
     tries = {ch.id: 0 for ch in todo}
     with ProcessPoolExecutor(workers) as pool:
-        pending = {pool.submit(run_chunk, ch): ch for ch in todo}
+        pending = {pool.submit(run_chunk, ch, 1): ch for ch in todo}
         while pending:
             ready, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in ready:
@@ -294,7 +293,7 @@ def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
                 except Exception as err:
                     tries[ch.id] += 1
                     if tries[ch.id] < 2:
-                        pending[pool.submit(run_chunk, ch)] = ch
+                        pending[pool.submit(run_chunk, ch, 1)] = ch
                     else:
                         finished(ch, _failed_rows(ch, err))
 
