@@ -70,7 +70,7 @@ def test_local_sweep_writes_results_and_map_and_resumes(tmp_path):
 def test_failing_chunk_is_retried_then_recorded(tmp_path, monkeypatch):
     calls = []
 
-    def flaky(configs):
+    def flaky(configs, threads=2):
         calls.append(len(configs))
         raise RuntimeError("boom")
 
