@@ -49,7 +49,9 @@ def main() -> None:
         model, data, _ = pinocchio_arm(tdcsym.ArmParameters())
         t_pin = per_call(lambda: (pin.crba(model, data, q), pin.rnea(model, data, q, qd, np.zeros(3))))
         t_ours = per_call(lambda: (arm.D(q), arm.C(q, qd), arm.G(q)))
-        print(f"  D+C+G vs Pinocchio crba+rnea: {t_ours:.2f} µs vs {t_pin:.2f} µs ({t_pin / t_ours:.1f}x)")
+        t_fused = per_call(lambda: arm.dynamics(q, qd))
+        print(f"  D, C, G as three calls vs Pinocchio crba+rnea: {t_ours:.2f} µs vs {t_pin:.2f} µs "
+              f"({t_pin / t_ours:.1f}x); fused dynamics(q, qd): {t_fused:.2f} µs ({t_pin / t_fused:.1f}x)")
     except ImportError:
         print("  (pinocchio not installed: no Pinocchio baseline)")
     Q = np.random.default_rng(0).uniform(-1, 1, (100_000, 3))

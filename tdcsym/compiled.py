@@ -34,7 +34,7 @@ from .params import ArmParameters
 __all__ = ["NumericArm", "casadi_functions", "numeric", "spectral_radius3", "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
 
 CFLAGS = ("-O3", "-fPIC", "-shared")
-FUNCTION_NAMES = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star",
+FUNCTION_NAMES = ("fk", "J", "Jdot", "D", "C", "G", "dynamics", "potential", "friction", "D_star", "H_star",
                   "forward_dynamics", "stability")
 
 
@@ -127,6 +127,7 @@ def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Functi
         "D": F("D", [q_sx], [t["D"]], ["q"], ["D"]),
         "C": F("C", [q_sx, qd_sx], [t["C"]], ["q", "qd"], ["C"]),
         "G": F("G", [q_sx], [t["G"]], ["q"], ["G"]),
+        "dynamics": F("dynamics", [q_sx, qd_sx], [t["D"], t["C"], t["G"]], ["q", "qd"], ["D", "C", "G"]),
         "potential": F("potential", [q_sx], [t["potential"]], ["q"], ["V"]),
         "friction": F("friction", [qd_sx], [t["friction"]], ["qd"], ["friction"]),
         "D_star": F("D_star", [q_sx], [t["D_star"]], ["q"], ["D_star"]),
@@ -280,8 +281,9 @@ class _Batch:
 
 @dataclass(frozen=True, eq=False)
 class NumericArm:
-    """Compiled numeric functions of the arm: ``fk, J, Jdot, D, C, G, potential, friction, D_star,
-    H_star, forward_dynamics, stability`` (numpy in, numpy out; (N, 3) batches). ``functions`` holds the
+    """Compiled numeric functions of the arm: ``fk, J, Jdot, D, C, G, dynamics`` (D, C, G in one
+    call, sharing their subexpressions), ``potential, friction, D_star, H_star, forward_dynamics,
+    stability`` (numpy in, numpy out; (N, 3) batches). ``functions`` holds the
     underlying ``casadi.Function`` objects (compiled, or the VM fallback); ``library`` the .so."""
 
     params: ArmParameters

@@ -45,6 +45,8 @@ def test_compiled_functions_match_sympy(pair):
             ours = getattr(arm, name)(*args)
             ref = sym.evaluate(name, q, qd)
             worst = max(worst, rel(np.asarray(ours), ref))
+        D, C, G = arm.dynamics(q, qd)
+        assert np.array_equal(D, arm.D(q)) and np.array_equal(C, arm.C(q, qd)) and np.array_equal(G, arm.G(q))
         qdd = arm.forward_dynamics(q, qd, tau)
         lhs = sym.evaluate("D", q) @ qdd + sym.evaluate("C", q, qd) + sym.evaluate("G", q) + sym.evaluate(
             "friction", q, qd)
