@@ -12,25 +12,16 @@ import numpy as np
 import sympy as sp
 
 from tdcsym import ArmParameters, derive
-from tdcsym.model import TO_CS, d_dt_ring, reduce_ring, to_ring
-
-
-def _ring_matrix(M: sp.Matrix) -> list[list]:
-    return [[to_ring(M[i, j]) for j in range(M.shape[1])] for i in range(M.shape[0])]
+from tdcsym.ring import TO_CS, d_dt, mul, normal_form, reduced, ring_matrix, to_ring, transpose
 
 
 def _mul(A, B):
-    """Matrix product, each entry reduced at once (smaller operands for the next product)."""
-    return [[reduce_ring(sum((A[i][k] * B[k][j] for k in range(len(B))), 0 * A[0][0])) for j in range(len(B[0]))]
-            for i in range(len(A))]
-
-
-def _T(A):
-    return [list(r) for r in zip(*A)]
+    """Matrix product with every entry reduced at once (smaller operands for the next product)."""
+    return reduced(mul(A, B))
 
 
 def _zero(A) -> bool:
-    return all(reduce_ring(e) == 0 for row in A for e in row)
+    return all(normal_form(e) == 0 for row in A for e in row)
 
 
 def _lin(*pairs):
@@ -47,18 +38,18 @@ def _model(mass_model: str, symbolic: bool = True):
 def skew_symmetry(mass_model: str = "rod", mutant: bool = False) -> bool:
     """Ḋ − 2C_mat is skew-symmetric (mutant: Ḋ − C_mat; C_matᵀ would not do, Ḋ − 2C_matᵀ is skew too)."""
     arm = _model(mass_model)
-    D = _ring_matrix(arm.cs["D"])
-    Cm = _ring_matrix(arm.cs["C_mat"])
-    Ddot = [[d_dt_ring(e) for e in row] for row in D]
+    D = ring_matrix(arm.cs["D"])
+    Cm = ring_matrix(arm.cs["C_mat"])
+    Ddot = [[d_dt(e) for e in row] for row in D]
     N = _lin((1, Ddot), (-1 if mutant else -2, Cm))
-    return _zero(_lin((1, N), (1, _T(N))))
+    return _zero(_lin((1, N), (1, transpose(N))))
 
 
 def coriolis_matrix(mass_model: str = "rod", mutant: bool = False) -> bool:
     """C = C_mat q̇ (mutant: C_matᵀ q̇)."""
     arm = _model(mass_model)
     Cm = arm.cs["C_mat"].T if mutant else arm.cs["C_mat"]
-    return _zero(_ring_matrix(arm.cs["C"] - Cm * arm.qd))
+    return _zero(ring_matrix(arm.cs["C"] - Cm * arm.qd))
 
 
 def inertia_symmetric(mass_model: str = "rod", mutant: bool = False) -> bool:
@@ -68,7 +59,7 @@ def inertia_symmetric(mass_model: str = "rod", mutant: bool = False) -> bool:
     other = D.copy()
     if mutant:
         other[:, 0] = -other[:, 0]
-    return _zero(_ring_matrix(D - other.T))
+    return _zero(ring_matrix(D - other.T))
 
 
 def inertia_positive_definite(mass_model: str = "rod", mutant: bool = False, n: int = 2000) -> bool:
@@ -89,7 +80,7 @@ def jacobian(mass_model: str = "rod", mutant: bool = False) -> bool:
     Jq = arm.fk.jacobian(arm.q)
     if mutant:
         Jq = Jq.T
-    return _zero(_ring_matrix((Jq - arm.J).xreplace(TO_CS)))
+    return _zero(ring_matrix((Jq - arm.J).xreplace(TO_CS)))
 
 
 def cartesian_dynamics(mass_model: str = "rod", mutant: bool = False, symbolic: bool = False) -> bool:
@@ -99,11 +90,11 @@ def cartesian_dynamics(mass_model: str = "rod", mutant: bool = False, symbolic: 
     reduced to 0. The mutant flips the sign of the Coriolis term −J⁻ᵀDJ⁻¹J̇J⁻¹Ẋ in C*.
     """
     arm = _model(mass_model)
-    R = {k: _ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
+    R = {k: ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
     delta = to_ring(arm.cs["det_J"][0])
     qd = [[to_ring(x)] for x in arm.qd]
     qdd = [[to_ring(x)] for x in arm.qdd]
-    adjT = _T(R["adj_J"])
+    adjT = transpose(R["adj_J"])
     Xd = _mul(R["J"], qd)
     Xdd = _lin((1, _mul(R["J"], qdd)), (1, _mul(R["Jdot"], qd)))
     # δ³·D*Ẍ = δ·adjᵀ D adj Ẍ;  δ³·C* = ∓ adjᵀ D adj J̇ adj Ẋ + δ² adjᵀ C;  δ³·G* = δ² adjᵀ G
@@ -121,15 +112,15 @@ def stored_cartesian_terms(mass_model: str = "rod", mutant: bool = False, symbol
     Mutant: C* compared with the literal form without its J⁻ᵀC term.
     """
     arm = _model(mass_model, symbolic)
-    R = {k: _ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
+    R = {k: ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
     delta_e = arm.cs["det_J"][0]
     delta = to_ring(delta_e)
     qd = [[to_ring(x)] for x in arm.qd]
-    adjT = _T(R["adj_J"])
+    adjT = transpose(R["adj_J"])
     DA = _mul(_mul(adjT, R["D"]), R["adj_J"])
     Cstar_lit = _lin((-1, _mul(_mul(_mul(DA, R["Jdot"]), R["adj_J"]), _mul(R["J"], qd))),
                      (0 if mutant else delta**2, _mul(adjT, R["C"])))
-    stored = {k: _ring_matrix(arm.cs[k] * delta_e**p) for k, p in
+    stored = {k: ring_matrix(arm.cs[k] * delta_e**p) for k, p in
               (("D_star", 2), ("C_star", 3), ("G_star", 1))}
     return (_zero(_lin((1, stored["D_star"]), (-1, DA))) and _zero(_lin((1, stored["C_star"]), (-1, Cstar_lit)))
             and _zero(_lin((1, stored["G_star"]), (-1, _mul(adjT, R["G"])))))
@@ -142,7 +133,7 @@ def determinant(mass_model: str = "rod", mutant: bool = False) -> bool:
     c2, c3 = sp.symbols("c2 c3", real=True)
     s2, s3 = sp.symbols("s2 s3", real=True)
     claim = (1 if mutant else -1) * l2 * l3 * s3 * (l2 * c2 + l3 * (c2 * c3 - s2 * s3))
-    return reduce_ring(to_ring(arm.cs["J"].det(method="berkowitz") - claim)) == 0
+    return normal_form(to_ring(arm.cs["J"].det(method="berkowitz") - claim)) == 0
 
 
 def initial_position(mass_model: str = "rod", mutant: bool = False) -> bool:

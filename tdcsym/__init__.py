@@ -1,6 +1,6 @@
 """tdcsym: symbolic derivation and verification of TDC and DOB for manipulators in Cartesian space.
 
-Architecture, in the order data flows: ``params`` and ``model`` (symbolic dynamics, eqs. 1–4) →
+Architecture, in the order data flows: ``params``, ``ring`` and ``model`` (symbolic dynamics, eqs. 1–4) →
 ``algebra`` and ``derivations/`` (proofs, eqs. 1–42) → ``prove`` (the report) → ``casadi_backend``
 and ``compiled`` (code generation, ``numeric``) → ``control`` and ``simulator`` (``simulate``) →
 ``paper_checks/`` (the paper's tables).

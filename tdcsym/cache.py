@@ -37,6 +37,14 @@ def digest(*parts: object) -> str:
     return h.hexdigest()[:32]
 
 
+def source_hash(*paths: Path) -> str:
+    """Hash of source files' contents: part of a cache key, so edited code never meets a stale entry."""
+    h = hashlib.sha256()
+    for path in sorted(Path(p) for p in paths):
+        h.update(path.read_bytes())
+    return h.hexdigest()[:32]
+
+
 def atomic_write_bytes(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old file or the new one, never a mix."""
     path.parent.mkdir(parents=True, exist_ok=True)

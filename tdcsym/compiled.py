@@ -28,8 +28,9 @@ import numpy as np
 
 from . import cache
 from .casadi_backend import to_casadi
-from .model import c, derivation_digest, derive, qd, s
+from .model import derivation_digest, derive
 from .params import ArmParameters
+from .ring import c, qd, s
 
 __all__ = ["NumericArm", "casadi_functions", "numeric", "spectral_radius3", "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
 
@@ -161,8 +162,7 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()
 
 
-_CODE_HASH = hashlib.sha256(b"".join(Path(__file__).with_name(m).read_bytes()
-                                     for m in ("compiled.py", "casadi_backend.py"))).hexdigest()
+_CODE_HASH = cache.source_hash(Path(__file__), Path(__file__).with_name("casadi_backend.py"))
 
 
 def expressions_key(params: ArmParameters) -> str:

@@ -20,34 +20,20 @@ from __future__ import annotations
 import hashlib
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
-from math import comb as _BINOMIAL
 from pathlib import Path
 
 import numpy as np
 import sympy as sp
-from sympy.polys.rings import ring
 
 from . import cache
+from . import ring as rg
 from .errors import SingularConfigurationError
 from .params import ArmParameters
+from .ring import TO_Q, Mat, f_c, f_v, g, l, m, q, qd, qdd, to_ring
 
 __all__ = ["SymbolicArm", "derive", "parameter_symbols", "trig_reduce", "SINGULAR_TOL"]
 
 SINGULAR_TOL = 1e-9
-
-# The model's symbols, shared by every derivation so cached expressions compare equal.
-q = sp.Matrix(sp.symbols("q1:4", real=True))
-qd = sp.Matrix(sp.symbols("qd1:4", real=True))
-qdd = sp.Matrix(sp.symbols("qdd1:4", real=True))
-m = sp.symbols("m1:4", positive=True)
-l = sp.symbols("l1:4", positive=True)
-g = sp.Symbol("g", positive=True)
-f_c, f_v = sp.symbols("f_c f_v", nonnegative=True)
-# c_i = cos q_i, s_i = sin q_i: the model is built as polynomials in these (see trig_reduce)
-c = sp.symbols("c1:4", real=True)
-s = sp.symbols("s1:4", real=True)
-TO_Q = {**{c[i]: sp.cos(q[i]) for i in range(3)}, **{s[i]: sp.sin(q[i]) for i in range(3)}}
-TO_CS = {v: k for k, v in TO_Q.items()}
 
 _CARTESIAN = ("D_star", "C_star", "G_star", "H_star")
 _FIELDS = ("D", "C", "C_mat", "G", "potential", "friction", "fk", "J", "Jdot", "det_J", "adj_J") + _CARTESIAN
@@ -59,130 +45,58 @@ def parameter_symbols() -> dict[str, sp.Symbol]:
     return {s.name: s for s in syms}
 
 
-# The derivation runs in the polynomial ring QQ[s, c, q̇, q̈, m, l, g] (sympy.polys.rings): exact,
-# dict-based arithmetic that is ~10× faster than Expr trees; terms become SymPy matrices at the end.
-_RING, *_GENS = ring([*s, *c, *qd, *qdd, *m, *l, g], sp.QQ, sp.lex)
-_S, _C, _QD, _QDD = _GENS[0:3], _GENS[3:6], _GENS[6:9], _GENS[9:12]
-_M, _L, _G = _GENS[12:15], _GENS[15:18], _GENS[18]
-_ZERO, _ONE = _RING(0), _RING(1)
-
-Mat = list  # a matrix is a list of rows of ring elements
-
-
-def _mul(A: Mat, B: Mat) -> Mat:
-    return [[sum((A[i][k] * B[k][j] for k in range(len(B))), _ZERO) for j in range(len(B[0]))]
-            for i in range(len(A))]
-
-
-def _transpose(A: Mat) -> Mat:
-    return [list(r) for r in zip(*A)]
-
-
-def _map(f, A: Mat) -> Mat:
-    return [[f(e) for e in row] for row in A]
-
-
-def _add(A: Mat, B: Mat) -> Mat:
-    return [[a + b for a, b in zip(ra, rb)] for ra, rb in zip(A, B)]
-
-
-def _reduce(p):
-    """Normal form modulo s_i² + c_i² − 1 (a Gröbner basis in lex order s > c: canonical).
-
-    One pass suffices: each monomial s_i^(2a+b)·… (b ∈ {0, 1}) becomes s_i^b (1 − c_i²)^a …, and
-    that creates no new power of any s. (sympy's generic ``rem`` is quadratic in the term count.)
-    """
-    out: dict[tuple, object] = {}
-    for monom, coeff in p.items():
-        terms = [(list(monom), coeff)]
-        for i in range(3):
-            a, b = divmod(monom[i], 2)
-            if a == 0:
-                continue
-            expanded = []
-            for mon, cf in terms:
-                for k in range(a + 1):
-                    m2 = list(mon)
-                    m2[i] = b
-                    m2[3 + i] += 2 * k
-                    expanded.append((m2, cf * _BINOMIAL(a, k) * (-1) ** k))
-            terms = expanded
-        for mon, cf in terms:
-            key = tuple(mon)
-            out[key] = out.get(key, 0) + cf
-    return _RING.from_dict({k: v for k, v in out.items() if v != 0})
-
-
-def _d_dq(p, i: int):
-    """∂/∂q_i by the chain rule: ∂c_i/∂q_i = −s_i, ∂s_i/∂q_i = c_i."""
-    return -_S[i] * p.diff(_C[i]) + _C[i] * p.diff(_S[i])
-
-
-def _d_dt(p):
-    """d/dt of a polynomial in c, s, q̇ (q̈ appears where q̇ does)."""
-    return sum((_d_dq(p, j) * _QD[j] + p.diff(_QD[j]) * _QDD[j] for j in range(3)), _ZERO)
-
-
 def _rot_z(i: int) -> Mat:
-    return [[_C[i], -_S[i], _ZERO], [_S[i], _C[i], _ZERO], [_ZERO, _ZERO, _ONE]]
+    return [[rg.C[i], -rg.S[i], rg.ZERO], [rg.S[i], rg.C[i], rg.ZERO], [rg.ZERO, rg.ZERO, rg.ONE]]
 
 
 def _rot_pitch(i: int) -> Mat:
     """Rotation about the link frame's y axis by −q_i, so that a positive joint angle raises the link."""
-    return [[_C[i], _ZERO, -_S[i]], [_ZERO, _ONE, _ZERO], [_S[i], _ZERO, _C[i]]]
-
-
-def _col(*xs) -> Mat:
-    return [[_RING(x)] for x in xs]
-
-
-def _diag(*xs) -> Mat:
-    return [[_RING(xs[i]) if i == j else _ZERO for j in range(3)] for i in range(3)]
+    return [[rg.C[i], rg.ZERO, -rg.S[i]], [rg.ZERO, rg.ONE, rg.ZERO], [rg.S[i], rg.ZERO, rg.C[i]]]
 
 
 def _links(mass_model: str):
     """(rotation, centre-of-mass position, body inertia, mass) of each link, and the tip position."""
     R1 = _rot_z(0)
-    R2 = _map(_reduce, _mul(R1, _rot_pitch(1)))
-    R3 = _map(_reduce, _mul(R2, _rot_pitch(2)))
-    shoulder = _col(0, 0, _L[0])
-    elbow = _add(shoulder, _mul(R2, _col(_L[1], 0, 0)))
-    tip = _map(_reduce, _add(elbow, _mul(R3, _col(_L[2], 0, 0))))
+    R2 = rg.reduced(rg.mul(R1, _rot_pitch(1)))
+    R3 = rg.reduced(rg.mul(R2, _rot_pitch(2)))
+    shoulder = rg.col(0, 0, rg.L[0])
+    elbow = rg.add(shoulder, rg.mul(R2, rg.col(rg.L[1], 0, 0)))
+    tip = rg.reduced(rg.add(elbow, rg.mul(R3, rg.col(rg.L[2], 0, 0))))
     if mass_model == "rod":
         # slender rods: link 1 along its z axis, links 2 and 3 along their x axes
-        com = [_col(0, 0, _L[0] / 2), _add(shoulder, _mul(R2, _col(_L[1] / 2, 0, 0))),
-               _add(elbow, _mul(R3, _col(_L[2] / 2, 0, 0)))]
-        inertia = [_diag(_M[0] * _L[0] ** 2 / 12, _M[0] * _L[0] ** 2 / 12, 0),
-                   _diag(0, _M[1] * _L[1] ** 2 / 12, _M[1] * _L[1] ** 2 / 12),
-                   _diag(0, _M[2] * _L[2] ** 2 / 12, _M[2] * _L[2] ** 2 / 12)]
+        com = [rg.col(0, 0, rg.L[0] / 2), rg.add(shoulder, rg.mul(R2, rg.col(rg.L[1] / 2, 0, 0))),
+               rg.add(elbow, rg.mul(R3, rg.col(rg.L[2] / 2, 0, 0)))]
+        inertia = [rg.diag(rg.M[0] * rg.L[0] ** 2 / 12, rg.M[0] * rg.L[0] ** 2 / 12, 0),
+                   rg.diag(0, rg.M[1] * rg.L[1] ** 2 / 12, rg.M[1] * rg.L[1] ** 2 / 12),
+                   rg.diag(0, rg.M[2] * rg.L[2] ** 2 / 12, rg.M[2] * rg.L[2] ** 2 / 12)]
     else:
         com = [shoulder, elbow, tip]
-        inertia = [_diag(0, 0, 0)] * 3
-    return list(zip((R1, R2, R3), com, inertia, _M)), tip
+        inertia = [rg.diag(0, 0, 0)] * 3
+    return list(zip((R1, R2, R3), com, inertia, rg.M)), tip
 
 
 def _lagrangian_dynamics(mass_model: str) -> dict[str, Mat]:
     """D, C, C_mat, G from T and V by d/dt ∂L/∂q̇ − ∂L/∂q = τ (eq. 1)."""
-    T = _ZERO
-    V = _ZERO
-    for R, p, I_body, mass in _links(mass_model)[0]:
-        v = _map(_d_dt, p)
-        Rdot = _map(_d_dt, R)
-        W = _mul(_transpose(R), Rdot)  # skew: body angular velocity
+    T = rg.ZERO
+    V = rg.ZERO
+    for Rot, p, I_body, mass in _links(mass_model)[0]:
+        v = rg.mapm(rg.d_dt, p)
+        Rdot = rg.mapm(rg.d_dt, Rot)
+        W = rg.mul(rg.transpose(Rot), Rdot)  # skew: body angular velocity
         w = [[W[2][1]], [W[0][2]], [W[1][0]]]
-        T += (mass * _mul(_transpose(v), v)[0][0] + _mul(_mul(_transpose(w), I_body), w)[0][0]) / 2
-        V += mass * _G * p[2][0]
-    L = _reduce(T - V)
-    tau = [_reduce(_d_dt(L.diff(_QD[i])) - _d_dq(L, i)) for i in range(3)]
-    D = [[tau[i].diff(_QDD[j]) for j in range(3)] for i in range(3)]
-    G = [[_reduce(_d_dq(V, i))] for i in range(3)]
+        T += (mass * rg.mul(rg.transpose(v), v)[0][0] + rg.mul(rg.mul(rg.transpose(w), I_body), w)[0][0]) / 2
+        V += mass * rg.G * p[2][0]
+    L = rg.normal_form(T - V)
+    tau = [rg.normal_form(rg.d_dt(L.diff(rg.QD[i])) - rg.d_dq(L, i)) for i in range(3)]
+    D = [[tau[i].diff(rg.QDD[j]) for j in range(3)] for i in range(3)]
+    G = [[rg.normal_form(rg.d_dq(V, i))] for i in range(3)]
     # C = τ − D q̈ − G: the terms of τ free of q̈ and of gravity
-    C = [[_reduce(tau[i] - sum((D[i][j] * _QDD[j] for j in range(3)), _ZERO) - G[i][0])]
+    C = [[rg.normal_form(tau[i] - sum((D[i][j] * rg.QDD[j] for j in range(3)), rg.ZERO) - G[i][0])]
          for i in range(3)]
     # Coriolis matrix from the Christoffel symbols of D: C_mat[k][j] = Σ_i c_ijk q̇_i
-    C_mat = [[_reduce(sum(((_d_dq(D[k][j], i) + _d_dq(D[k][i], j) - _d_dq(D[i][j], k)) * _QD[i] / 2
-                           for i in range(3)), _ZERO)) for j in range(3)] for k in range(3)]
-    return {"D": D, "C": C, "C_mat": C_mat, "G": G, "potential": [[_reduce(V)]]}
+    C_mat = [[rg.normal_form(sum(((rg.d_dq(D[k][j], i) + rg.d_dq(D[k][i], j) - rg.d_dq(D[i][j], k)) * rg.QD[i] / 2
+                           for i in range(3)), rg.ZERO)) for j in range(3)] for k in range(3)]
+    return {"D": D, "C": C, "C_mat": C_mat, "G": G, "potential": [[rg.normal_form(V)]]}
 
 
 def _adjugate(A: Mat) -> Mat:
@@ -197,27 +111,28 @@ def _derive_symbolic(mass_model: str) -> dict[str, sp.Matrix]:
     """Every term as a polynomial (or a ratio with a power of det J below) in c, s (see trig_reduce)."""
     ring_terms = _lagrangian_dynamics(mass_model)
     fk = _links(mass_model)[1]
-    J = [[_reduce(_d_dq(fk[i][0], j)) for j in range(3)] for i in range(3)]
-    Jdot = _map(lambda e: _reduce(_d_dt(e)), J)
-    adj_J = _map(_reduce, _adjugate(J))
-    det_J = _reduce(_mul(J, adj_J)[0][0])  # J adj J = det(J) I
+    J = [[rg.normal_form(rg.d_dq(fk[i][0], j)) for j in range(3)] for i in range(3)]
+    Jdot = rg.mapm(lambda e: rg.normal_form(rg.d_dt(e)), J)
+    adj_J = rg.reduced(_adjugate(J))
+    det_J = rg.normal_form(rg.mul(J, adj_J)[0][0])  # J adj J = det(J) I
     # det J = −l2 l3 s3 r with r = l2 c2 + l3 c23 the horizontal reach: the product form is checked
-    reach = _L[1] * _C[1] + _L[2] * (_C[1] * _C[2] - _S[1] * _S[2])
-    if _reduce(det_J + _L[1] * _L[2] * _S[2] * reach) != 0:
+    reach = rg.L[1] * rg.C[1] + rg.L[2] * (rg.C[1] * rg.C[2] - rg.S[1] * rg.S[2])
+    if rg.normal_form(det_J + rg.L[1] * rg.L[2] * rg.S[2] * reach) != 0:
         raise AssertionError("det J does not factor as -l2*l3*sin(q3)*r")
     D, C, G = ring_terms["D"], ring_terms["C"], ring_terms["G"]
     # J⁻¹ = adj/det; J⁻¹Ẋ = q̇, so C* = J⁻ᵀ(C − D J⁻¹ J̇ q̇): one det⁻¹ fewer than the literal form
-    adjT = _transpose(adj_J)
-    D_star_num = _map(_reduce, _mul(_mul(adjT, D), adj_J))
-    qd_col = [[x] for x in _QD]
-    inner = _add(_map(lambda e: e * det_J, C), _map(lambda e: -e, _mul(_mul(_mul(D, adj_J), Jdot), qd_col)))
-    C_star_num = _map(_reduce, _mul(adjT, inner))
-    G_star_num = _map(_reduce, _mul(adjT, G))
+    adjT = rg.transpose(adj_J)
+    D_star_num = rg.reduced(rg.mul(rg.mul(adjT, D), adj_J))
+    qd_col = [[x] for x in rg.QD]
+    coriolis = rg.mul(rg.mul(rg.mul(D, adj_J), Jdot), qd_col)
+    inner = rg.add(rg.mapm(lambda e: e * det_J, C), rg.mapm(lambda e: -e, coriolis))
+    C_star_num = rg.reduced(rg.mul(adjT, inner))
+    G_star_num = rg.reduced(rg.mul(adjT, G))
 
     def expr(M: Mat) -> sp.Matrix:
         return sp.Matrix([[(e).as_expr() for e in row] for row in M])
 
-    det_e = sp.factor((_L[1] * _L[2] * _S[2] * reach).as_expr()) * -1
+    det_e = sp.factor((rg.L[1] * rg.L[2] * rg.S[2] * reach).as_expr()) * -1
     out = {k: expr(v) for k, v in ring_terms.items()}
     out.update(
         fk=expr(fk), J=expr(J), Jdot=expr(Jdot), det_J=sp.Matrix([det_e]), adj_J=expr(adj_J),
@@ -237,7 +152,7 @@ def trig_reduce(expr: sp.Expr) -> sp.Expr:
     remainder is canonical: two trig polynomials are equal as functions iff their normal forms are.
     The expression may contain q̇, q̈ and the parameter symbols; it is reduced in the derivation ring.
     """
-    return _reduce(to_ring(expr)).as_expr()
+    return rg.normal_form(to_ring(expr)).as_expr()
 
 
 def _numeric_values(params: ArmParameters) -> dict[sp.Symbol, sp.Rational]:
@@ -246,8 +161,8 @@ def _numeric_values(params: ArmParameters) -> dict[sp.Symbol, sp.Rational]:
     return {s: sp.Rational(repr(float(v))) for s, v in zip([*m, *l, g, f_c, f_v], vals)}
 
 
-# the derivation code itself is part of every cache key, so an edited model never meets a stale entry
-_CODE_HASH = hashlib.sha256(Path(__file__).read_bytes()).hexdigest()[:16]
+# the derivation code (this module and the ring) is part of every cache key
+_CODE_HASH = cache.source_hash(Path(__file__), Path(rg.__file__))
 
 
 def _cache_key(params: ArmParameters, symbolic: bool) -> str:
@@ -367,25 +282,3 @@ def derive(params: ArmParameters | None = None, symbolic: bool = False) -> Symbo
         raise TypeError(f"params must be an ArmParameters, got {type(params).__name__}")
     return SymbolicArm(params, symbolic, _derive(params, symbolic))
 
-
-def to_ring(expr: sp.Expr):
-    """A polynomial expression in c, s, q̇, q̈ and the parameter symbols as an element of the
-    derivation ring (fast exact arithmetic for proofs); ``reduce_ring`` gives its normal form."""
-    expr = sp.sympify(expr)
-    extra = expr.free_symbols - set(_RING.symbols)
-    if extra:
-        raise ValueError(f"not a polynomial of the model's ring: unknown symbols {sorted(map(str, extra))}")
-    try:
-        return _RING.from_expr(expr)
-    except ValueError:
-        raise ValueError(f"not a polynomial in c, s, q̇, q̈ and the parameters: {expr}") from None
-
-
-def d_dt_ring(p):
-    """d/dt of a ring element (the derivation's chain rule)."""
-    return _d_dt(p)
-
-
-def reduce_ring(p):
-    """Normal form of a ring element modulo c_i² + s_i² − 1 (canonical, see ``trig_reduce``)."""
-    return _reduce(p)

@@ -163,7 +163,7 @@ def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
     from derivations import base as b
 
     from . import ArmParameters, derive
-    from .model import c, qd, s
+    from .ring import c, qd, s
 
     arm = derive(ArmParameters())
     rng = random.Random(seed)

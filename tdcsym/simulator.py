@@ -39,7 +39,6 @@ T/plant_dt RK4 sub-steps), iterated by ``mapaccum`` and compiled through the cod
 
 from __future__ import annotations
 
-import hashlib
 import math
 import os
 import sys
@@ -53,6 +52,7 @@ import numpy as np
 
 from derivations import base as b
 
+from . import cache
 from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
 from .control import CONTROLLERS, MODEL_BASED, sample
 from .params import ArmParameters
@@ -221,7 +221,8 @@ OUTPUT = (("X", 3), ("q", 3), ("qd", 3), ("tau", 3), ("F", 3), ("norm2", 1), ("r
 PARAMS = (("alpha", 1), ("kT", 3), ("Kp", 1), ("Kd", 1), ("tau_max", 1))
 
 
-def _split(x: ca.SX, layout) -> dict[str, ca.SX]:
+def _split(x, layout) -> dict:
+    """Consecutive row blocks of ``x`` (an SX column or a numpy array) named by ``layout``."""
     out, k = {}, 0
     for name, n in layout:
         out[name] = x[k:k + n]
@@ -264,7 +265,6 @@ def _loop(structure: tuple) -> ca.Function:
     controller, T, plant_dt, N, accel, memory, plant_params, model_params = structure
     inp, t = casadi_terms(plant_params)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
-    qd = inp["qd"]
     rk4 = plant_rk4(plant_params, plant_dt)
     n_sub = round(T / plant_dt)
     hold = rk4.fold(n_sub)  # called from an MX graph below: a loop in the generated C, not n_sub copies
@@ -294,7 +294,7 @@ def _loop(structure: tuple) -> ca.Function:
     F_mem = {"commanded": F, "applied": ca.solve(J.T, tau_k / p["kT"]), "torque": ca.solve(J.T, tau_k)}[memory]
     D = fun["D"](s["q"], s["qd"])
     qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
-                       - ca.Function("fr", [qd], [t["friction"]])(s["qd"]))
+                       - fun["friction"](s["q"], s["qd"]))
     Xdd_now = J @ qdd_now + fun["Jdot"](s["q"], s["qd"]) @ s["qd"]
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it); ‖A‖₂ from the
     # eigenvalues of AᵀA, ρ(A) from the characteristic cubic, λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ)
@@ -328,9 +328,8 @@ def _loop(structure: tuple) -> ca.Function:
 
 
 # the generator's own code is part of the key: an edited law or loop never meets a stale object
-_CODE_HASH = hashlib.sha256(b"".join(
-    f.read_bytes() for f in sorted([*Path(__file__).parent.glob("*.py"),
-                                    *(Path(__file__).parent.parent / "derivations").glob("*.py")]))).hexdigest()
+_CODE_HASH = cache.source_hash(*Path(__file__).parent.glob("*.py"),
+                                *(Path(__file__).parent.parent / "derivations").glob("*.py"))
 
 
 def _compiled(config: SimConfig):
@@ -447,11 +446,8 @@ def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -
 
 
 def _split_rows(out: np.ndarray) -> dict[str, np.ndarray]:
-    res, k = {}, 0
-    for name, n in OUTPUT:
-        res[name] = out[k:k + n].T.copy()
-        k += n
-    return res
+    """The loop's outputs by name, one row per sample."""
+    return {name: rows.T.copy() for name, rows in _split(out, OUTPUT).items()}
 
 
 def _progress(iterable, total: int, desc: str):
@@ -467,11 +463,16 @@ def _progress(iterable, total: int, desc: str):
         return gen()
 
 
+def precompile(configs) -> None:
+    """Compile (or load) each structure's loop once, e.g. before a process pool forks."""
+    for representative in {_structure(c): c for c in configs}.values():
+        _compiled(representative)
+
+
 def simulate_many(configs: list[SimConfig], workers: int | None = None, desc: str = "simulate") -> list[SimResult]:
     """Run many simulations with a progress bar; ``workers`` > 1 uses a process pool."""
     configs = list(configs)
-    for representative in {_structure(c): c for c in configs}.values():
-        _compiled(representative)  # compile each structure once, before forking
+    precompile(configs)
     workers = workers if workers is not None else (1 if len(configs) < 8 else min(2, os.cpu_count() or 1))
     if workers <= 1:
         return list(_progress(map(simulate, configs), len(configs), desc))

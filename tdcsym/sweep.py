@@ -40,7 +40,7 @@ import numpy as np
 
 from .cache import atomic_write_bytes
 from .params import ArmParameters
-from .simulator import _CODE_HASH, SimConfig, SimResult, _progress, _structure, simulate_batch
+from .simulator import _CODE_HASH, SimConfig, SimResult, _progress, _structure, precompile, simulate_batch
 
 __all__ = ["SweepSpec", "load_spec", "plan", "run_sweep", "main"]
 
@@ -265,10 +265,7 @@ def _failed_rows(ch: Chunk, err: BaseException) -> list[dict]:
 
 def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
     workers = workers or min(2, os.cpu_count() or 1)
-    from .simulator import _compiled
-
-    for ch in {(_structure(_config(c.settings[0]))): c for c in todo}.values():
-        _compiled(_config(ch.settings[0]))  # compile each structure once, before the pool starts
+    precompile(_config(ch.settings[0]) for ch in todo)  # each chunk holds one structure
     if workers <= 1:
         for ch in todo:
             try:

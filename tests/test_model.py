@@ -170,7 +170,8 @@ def test_version_exposed():
 
 
 def test_trig_reduce_is_canonical():
-    from tdcsym.model import c, s, trig_reduce
+    from tdcsym.model import trig_reduce
+    from tdcsym.ring import c, s
 
     assert trig_reduce(s[0] ** 2 + c[0] ** 2) == 1
     assert trig_reduce(s[1] ** 4 - (1 - c[1] ** 2) ** 2) == 0
