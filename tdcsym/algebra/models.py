@@ -1,0 +1,247 @@
+"""Concrete models: evaluating matrix expressions, and counterexamples that satisfy the hypotheses.
+
+Independent of the completion: values are exact SymPy matrices; every hypothesis residual is
+evaluated at the chosen values and must be exactly 0 before a value of lhs − rhs ≠ 0 counts as a
+counterexample. Free atoms are sampled (random exact rationals, invertible where square, symmetric
+where declared); the atoms a hypothesis defines are solved for (x = −L⁻¹·rest for a hypothesis
+L·x + rest = 0, or x = −rest·R⁻¹), in dependency order. Dimensions are tried at n = 3, then 4 (the
+standard polynomial s₆ vanishes on 3×3 matrices but not on 4×4), then unequal labels.
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from fractions import Fraction
+
+import sympy as sp
+
+from .symbols import Letter, as_expr, shape_of, transpose
+
+__all__ = ["Backend", "EXACT", "evaluate", "random_value", "find_model", "Model"]
+
+
+@dataclass(frozen=True)
+class Backend:
+    """How to evaluate a matrix expression: exact SymPy matrices (``EXACT``) or, e.g., CasADi SX."""
+
+    eye: object
+    inv: object
+    number: object
+    is_singular: object
+
+    def shape(self, M) -> tuple[int, int]:
+        return tuple(M.shape)
+
+
+EXACT = Backend(eye=sp.eye, inv=lambda M: M.inv(), number=lambda x: x, is_singular=lambda M: M.det() == 0)
+
+
+def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
+    """Value of a matrix expression with its symbols replaced by ``values``; scalars become c·I(n).
+
+    A transposed letter takes the transpose of its letter's value. With the default backend the
+    result is exact (SymPy rationals); the laws the simulator runs are evaluated by the same
+    function with a CasADi backend, so each equation is written once."""
+    def ev(x: sp.Expr):
+        if x.is_Number:
+            return backend.eye(n) * backend.number(x)
+        if isinstance(x, sp.Symbol):
+            if isinstance(x, Letter) and x not in values and x.transpose_of is not None:
+                return values[x.transpose_of].T
+            v = values[x]
+            return backend.eye(n) * v if x.is_commutative else v
+        if isinstance(x, sp.Add):
+            parts = [ev(a) for a in x.args]
+            if len({backend.shape(p) for p in parts}) > 1:
+                raise ValueError(f"adding terms of different shapes in {x}")
+            return sum(parts[1:], parts[0])
+        if isinstance(x, sp.Mul):
+            c, nc = x.args_cnc()
+            out = None
+            for a in nc:
+                v = ev(a)
+                if out is not None and backend.shape(out)[1] != backend.shape(v)[0]:
+                    raise ValueError(f"shape mismatch in {x}")
+                out = v if out is None else out @ v
+            scalar = sp.Mul(*c)
+            if out is None:
+                return ev(scalar)
+            return out if scalar == 1 else _scale(scalar, out)
+        if isinstance(x, sp.Pow) and x.exp.is_Integer:
+            b = ev(x.base)
+            if x.exp < 0:
+                if backend.is_singular(b):
+                    raise ZeroDivisionError(str(x.base))
+                b = backend.inv(b)
+            out = b
+            for _ in range(abs(int(x.exp)) - 1):
+                out = out @ b
+            return out
+        if x.is_commutative and not x.free_symbols - set(values):
+            return backend.eye(n) * backend.number(x.xreplace(values))
+        raise ValueError(f"cannot evaluate {x!r} numerically")
+
+    def _scale(scalar, M):
+        if not scalar.free_symbols - set(values):
+            return backend.number(scalar.xreplace(values)) * M
+        raise ValueError(f"cannot evaluate {scalar!r} numerically")  # pragma: no cover
+
+    return ev(as_expr(e))
+
+
+def _dim(label, dims: dict) -> int:
+    return label if isinstance(label, int) else dims[label]
+
+
+def random_value(x: sp.Symbol, n: int | dict, rng: random.Random):
+    """A random exact value: a nonzero rational, or a rational matrix of ``x``'s shape (invertible
+    if square, symmetric if declared so). ``n``: one size for every label, or {label: size}."""
+    if shape_of(x) == "scalar":
+        return sp.Rational(rng.randint(1, 9), rng.randint(1, 9)) * rng.choice((1, -1))
+    dims = n if isinstance(n, dict) else {x.rows: n, x.cols: n}
+    rows, cols = _dim(x.rows, dims), _dim(x.cols, dims)
+    while True:
+        M = sp.Matrix(rows, cols, lambda i, j: sp.Rational(rng.randint(-9, 9), rng.randint(1, 4)))
+        if x.symmetric:
+            M = M + M.T
+        if rows != cols or M.det() != 0:
+            return M
+
+
+@dataclass
+class Model:
+    """Values of every atom (and the sizes used) at which all hypotheses hold exactly."""
+
+    values: dict
+    dims: dict
+    residual: object  # value of the goal there
+    margin: Fraction | float
+
+
+def _exact_zero(M) -> bool:
+    for v in M:
+        v = sp.nsimplify(v) if v.atoms(sp.Float) else v
+        if v != 0 and sp.simplify(v) != 0:
+            return False
+    return True
+
+
+def _margin(M) -> Fraction | float:
+    vals = [abs(v) for v in M]
+    if all(v.is_Rational for v in vals):
+        m = max(vals, default=sp.S.Zero)
+        return Fraction(int(m.p), int(m.q))
+    return max((float(sp.N(v, 30)) for v in vals), default=0.0)
+
+
+def _solve_for(h: sp.Expr, x: sp.Symbol, values: dict, n: int):
+    """Value of ``x`` from h = 0, with h = L·x + rest or x·R + rest; None if h has no such form."""
+    if x.is_commutative:
+        sub = {k: v for k, v in values.items() if k.is_commutative}
+        sols = sp.solve(h.xreplace(sub), x) if h.is_commutative else []
+        return sols[0] if len(sols) == 1 else None
+    left, right, rest = [], [], []
+    for term in sp.Add.make_args(sp.expand(h)):
+        c, nc = term.args_cnc()
+        hits = [i for i, f in enumerate(nc) if f == x]
+        if not hits and not term.has(x):
+            rest.append(term)
+        elif len(hits) == 1 and not sp.Mul(*nc[:hits[0]], *nc[hits[0] + 1:]).has(x):
+            i = hits[0]
+            if i == len(nc) - 1:
+                left.append(sp.Mul(*c, *nc[:-1]))
+            elif i == 0:
+                right.append(sp.Mul(*c, *nc[1:]))
+            else:
+                return None
+        else:
+            return None
+    rest_v = evaluate(sp.Add(*rest), values, n) if rest else None
+    if left and not right:
+        L = evaluate(sp.Add(*left), values, n)
+        if L.det() == 0:
+            return None
+        return -L.inv() * rest_v if rest_v is not None else None
+    if right and not left:
+        R = evaluate(sp.Add(*right), values, n)
+        if R.det() == 0:
+            return None
+        return -rest_v * R.inv() if rest_v is not None else None
+    return None
+
+
+def _atoms(e: sp.Expr) -> set:
+    """The symbols to give values to: a transposed letter counts as its letter."""
+    return {_base(s) for s in e.free_symbols}
+
+
+def _base(x):
+    return x.transpose_of if isinstance(x, Letter) and x.transpose_of is not None else x
+
+
+def find_model(goal: sp.Expr, hypotheses: list[sp.Expr], targets: list[list], tries: int = 3,
+               seed: int = 1) -> Model | None:
+    """Values satisfying every hypothesis (each an expression = 0) at which ``goal`` ≠ 0, or None.
+
+    ``targets[k]``: atoms hypothesis k may be solved for, in order of preference."""
+    atoms = set().union(*(_atoms(h) for h in hypotheses), _atoms(goal))
+    labels = sorted({lab for a in atoms if isinstance(a, Letter) for lab in a.shape if not isinstance(lab, int)})
+    configs = [dict.fromkeys(labels, 3), dict.fromkeys(labels, 4)]
+    rng = random.Random(seed)
+    if len(labels) > 1:
+        configs.append({lab: rng.randint(2, 5) for lab in labels})
+    # choose which atom each hypothesis defines (distinct atoms)
+    chosen: dict = {}
+    for k, h in enumerate(hypotheses):
+        free = _atoms(h)
+        for x in [*targets[k], *sorted(free, key=str)] if k < len(targets) else sorted(free, key=str):
+            x = _base(x)
+            if x in free and x not in chosen.values():
+                chosen[k] = x
+                break
+    defined = set(chosen.values())
+    for dims in configs:
+        n = max(dims.values(), default=3)
+        for _ in range(tries):
+            values = {x: random_value(x, dims, rng) for x in atoms - defined}
+            values = _settle(hypotheses, chosen, values, n)
+            if values is None:
+                continue
+            try:
+                if not all(_exact_zero(evaluate(h, values, n)) for h in hypotheses if h != 0):
+                    continue
+                val = evaluate(goal, values, n)
+            except (ZeroDivisionError, KeyError, ValueError):
+                continue
+            if not _exact_zero(val):
+                return Model(values, dims, val, _margin(val))
+    return None
+
+
+def _settle(hypotheses, chosen, values, n):
+    pending = dict(chosen)
+    values = dict(values)
+    for _ in range(len(pending) + 1):
+        progress = False
+        for k, x in list(pending.items()):
+            h = hypotheses[k]
+            need = _atoms(h) - {x}
+            if not need <= set(values):
+                continue
+            try:
+                tx = transpose(x)
+                v = None if tx != x and h.has(tx) else _solve_for(h, x, values, n)
+            except (ZeroDivisionError, ValueError):
+                v = None
+            if v is None:
+                return None
+            values[x] = v
+            del pending[k]
+            progress = True
+        if not pending:
+            return values
+        if not progress:
+            return None
+    return values if not pending else None
+
