@@ -32,6 +32,7 @@ SHIFT = {X_dd: X_dd_prev, F: F_prev, D_star: D_star_prev, D_hat: D_hat_prev, H_s
          F_ud: F_ud_prev, V: V_prev, F_hat_ud: F_hat_ud_prev, F_est: F_est_prev, H_hat: H_hat_prev,
          H_bar: H_bar_prev, zeta: zeta_prev, M_KT: M_KT_prev, F_eff: F_eff_prev}
 SWAP_T = {**SHIFT, **{v: k for k, v in SHIFT.items()}}
+DELAYED = frozenset(SHIFT.values())
 
 LATEX = {
     "D_star": r"D^{*}(t)", "D_star_prev": r"D^{*}(t-T)", "D_hat": r"\hat D^{*}(t)",
@@ -51,8 +52,15 @@ LATEX = {
 
 
 def delayed(expr: sp.Expr) -> sp.Expr:
-    """The delayed version of ``expr``: every signal at t replaced by its value at t − T."""
-    return sp.sympify(expr).xreplace(SHIFT)
+    """The delayed version of ``expr``: every signal at t replaced by its value at t − T.
+
+    Only one delay is modelled (there are no t − 2T symbols): delaying an expression that already
+    holds a delayed signal is an error, not a silent identity on that signal."""
+    expr = sp.sympify(expr)
+    already = sorted(str(x) for x in expr.free_symbols if x in DELAYED)
+    if already:
+        raise ValueError(f"delayed({expr}): {', '.join(already)} are already at t − T (t − 2T is not modelled)")
+    return expr.xreplace(SHIFT)
 
 
 @dataclass(frozen=True)

@@ -1,7 +1,9 @@
-"""The mathematics behind (41) and (42), checked mechanically.
+"""The mathematics behind (41) and (42), checked mechanically — starting from the entries themselves.
 
-Each check returns ``(holds, method, detail)``; each has a mutated claim that must be refuted
-(``mutant=True``), so that none of them can pass vacuously.
+Each lemma takes the paper's entries (``eqs``, default ``EQUATIONS``) and reads the matrix of (41),
+the recursion of (40) or the metric of (42) from them, so a wrong entry makes the lemma fail. Each
+returns ``(holds, method, detail)`` and has a mutated claim that must be refuted (``mutant=True``),
+so that none of them can pass vacuously.
 """
 
 from __future__ import annotations
@@ -9,15 +11,53 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from tdcsym.algebra import EXACT, Backend, evaluate, matrices, prove, transpose
 
-def norm_bound_lemma(mutant: bool = False) -> tuple[bool, str, str]:
-    """If ‖A(k)‖ ≤ γ < 1 for all k, then ‖ζ(k)‖ ≤ γᵏ‖ζ(0)‖ + Σ_{j<k} γʲ‖r(k−j)‖.
+from . import EQUATIONS
+from .base import D_bar, D_star, zeta_prev
 
-    Induction: ‖ζ(k)‖ ≤ ‖A(k)‖‖ζ(k−1)‖ + ‖r(k)‖ ≤ γ B(k−1) + ‖r(k)‖, so it suffices that
-    B(k) = γ B(k−1) + ‖r(k)‖, B(0) = ‖ζ(0)‖ — checked exactly for k = 1..12 with symbolic γ, ρ_i —
-    and the bound is tested on 200 random sequences with random A(k) scaled to ‖A(k)‖₂ = γ.
-    The mutant drops the forcing term (the claim ‖ζ(k)‖ ≤ γᵏ‖ζ(0)‖, as if r = 0).
-    """
+
+class _Batch(Backend):
+    """numpy on stacks of matrices (N, k, k): one evaluation of an entry for N random samples."""
+
+    def shape(self, M) -> tuple[int, int]:
+        return tuple(M.shape[-2:])
+
+
+BATCH = _Batch(eye=np.eye, inv=np.linalg.inv, number=float, is_singular=lambda M: False)
+
+
+def _A(eqs: dict) -> sp.Expr:
+    """The matrix of (41), I − D*⁻¹D̄*, as entry 41 writes it."""
+    return eqs["41"].lhs
+
+
+def _random_spd(rng, n: int, lo: float = 0.2, hi: float = 5.0):
+    Q = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
+    lams = rng.uniform(lo, hi, (n, 3))
+    return Q @ (lams[:, :, None] * np.transpose(Q, (0, 2, 1))), lams
+
+
+def recursion_matrix(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """The matrix bounded in (41) is the one that multiplies ζ(k−1) in (40) (proved, any n).
+
+    The coefficient of ζ(t−T) is read off (40)'s left side ζ − Aζ(t−T) = 0; the mutant compares it
+    with D̄*⁻¹D* − I instead."""
+    eqs = EQUATIONS if eqs is None else eqs
+    lhs = eqs["40"].lhs
+    coeff = -sp.Add(*[t.subs(zeta_prev, 1) for t in sp.Add.make_args(sp.expand(lhs)) if t.has(zeta_prev)])
+    claim = sp.Pow(D_bar, -1) * D_star - 1 if mutant else _A(eqs)
+    v = prove(coeff * zeta_prev, claim * zeta_prev)
+    return v.holds is True, "free-algebra proof (certificate)", f"(40): coefficient of ζ(k−1) is {coeff}"
+
+
+def norm_bound_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """If ‖A(k)‖ ≤ γ_k, then ‖ζ(k)‖ ≤ B(k) with B(k) = γ_k B(k−1) + ‖r(k)‖, B(0) = ‖ζ(0)‖.
+
+    Checked exactly for k = 1..12 with symbolic γ, ρ_i (the closed form γᵏb₀ + Σγʲρ), and on 200
+    random sequences of 30 steps that run the recursion (37) *as entry 37 writes it*, with SPD D*(k)
+    and D̄* = α*I. The mutant drops the forcing term (as if r = 0)."""
+    eqs = EQUATIONS if eqs is None else eqs
     gamma, b0 = sp.symbols("gamma b0", positive=True)
     rho = sp.symbols("rho1:13", nonnegative=True)
 
@@ -26,74 +66,95 @@ def norm_bound_lemma(mutant: bool = False) -> tuple[bool, str, str]:
         return gamma**k * b0 + forcing
 
     recursion = all(sp.expand(B(k) - gamma * B(k - 1) - rho[k - 1]) == 0 for k in range(1, 13))
+    from .base import r as r_sym
+
     rng = np.random.default_rng(0)
-    n = 200  # sequences, run side by side
-    g = rng.uniform(0.1, 0.99, n)
-    z = rng.normal(size=(n, 3))
-    bound = np.linalg.norm(z, axis=1)
+    n = 200
+    z = rng.normal(size=(n, 3, 1))
+    bound = np.linalg.norm(z, axis=(1, 2))
     worst = -np.inf
     for _k in range(30):
-        A = rng.normal(size=(n, 3, 3))
-        A *= (g / np.linalg.norm(A, 2, axis=(1, 2)))[:, None, None]
-        rk = rng.normal(size=(n, 3)) * rng.uniform(0, 1, (n, 1))
-        z = np.einsum("nij,nj->ni", A, z) + rk
-        bound = g * bound + (0 if mutant else np.linalg.norm(rk, axis=1))
-        worst = max(worst, float(np.max(np.linalg.norm(z, axis=1) - bound)))
+        Dk, lams = _random_spd(rng, n)
+        alpha = rng.uniform(0.05, 2 * lams.min(axis=1))[:, None, None] * np.eye(3)
+        rk = rng.normal(size=(n, 3, 1)) * rng.uniform(0, 1, (n, 1, 1))
+        A = evaluate(_A(eqs), {D_star: Dk, D_bar: alpha}, 3, BATCH)
+        z = evaluate(eqs["37"].rhs, {D_star: Dk, D_bar: alpha, zeta_prev: z, r_sym: rk}, 3, BATCH)
+        g = np.linalg.norm(A, 2, axis=(1, 2))
+        bound = g * bound + (0 if mutant else np.linalg.norm(rk, axis=(1, 2)))
+        worst = max(worst, float(np.max(np.linalg.norm(z, axis=(1, 2)) - bound)))
     holds = bool(recursion and worst <= 1e-12)
-    return holds, "exact recursion k ≤ 12 + 6000 random steps", f"max(‖ζ‖ − bound) = {worst:.3g}"
+    return holds, "exact recursion k ≤ 12 + 6000 random steps of (37)", f"max(‖ζ‖ − bound) = {worst:.3g}"
 
 
-def spd_lemma(mutant: bool = False) -> tuple[bool, str, str]:
-    """For D* = D*ᵀ ≻ 0 and D̄* = αI: ‖I − αD*⁻¹‖₂ < 1 ⇔ 0 < α < 2λ_min(D*).
+def spd_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """For D* = D*ᵀ ≻ 0 and D̄* = αI: ‖(41)‖₂ < 1 ⇔ 0 < α < 2λ_min(D*).
 
-    I − αD*⁻¹ = Q(I − αΛ⁻¹)Qᵀ is symmetric, so its 2-norm is max_i |1 − α/λ_i|; SymPy solves
-    |1 − α/λ| < 1 for λ > 0 (giving 0 < α < 2λ), and the intersection over i is 0 < α < 2λ_min.
-    Then 2000 random SPD matrices and α's are compared with numpy's 2-norm. The mutant claims
-    0 < α < λ_min.
-    """
+    For 1×1 matrices entry 41 reads 1 − α/λ; SymPy solves |1 − α/λ| < 1 for λ > 0 (giving
+    0 < α < 2λ); since the matrix is Q(I − αΛ⁻¹)Qᵀ the n×n case is the intersection over the
+    eigenvalues, 0 < α < 2λ_min — compared with numpy's 2-norm of entry 41 at 2000 random SPD D*.
+    The mutant claims 0 < α < λ_min."""
+    eqs = EQUATIONS if eqs is None else eqs
     a = sp.Symbol("alpha", real=True)
     lam = sp.Symbol("lambda", positive=True)
-    sol = sp.solve_univariate_inequality(sp.Abs(1 - a / lam) < 1, a, relational=False)
+    scalar_case = evaluate(_A(eqs), {D_star: sp.Matrix([[lam]]), D_bar: sp.Matrix([[a]])}, 1, EXACT)[0, 0]
+    sol = sp.solve_univariate_inequality(sp.Abs(scalar_case) < 1, a, relational=False)
     factor = 1 if mutant else 2
-    symbolic = sol == sp.Interval.open(0, 2 * lam) if not mutant else sol == sp.Interval.open(0, lam)
+    symbolic = sol == sp.Interval.open(0, factor * lam)
     rng = np.random.default_rng(1)
-    n = 2000
-    Q = np.linalg.qr(rng.normal(size=(n, 3, 3)))[0]
-    lams = rng.uniform(0.2, 5, (n, 3))
-    Dm = Q @ (lams[:, :, None] * np.transpose(Q, (0, 2, 1)))
+    Dm, lams = _random_spd(rng, 2000)
     alpha = rng.uniform(0, 3 * lams.min(axis=1))
-    A = np.eye(3) - alpha[:, None, None] * np.linalg.inv(Dm)
+    A = evaluate(_A(eqs), {D_star: Dm, D_bar: alpha[:, None, None] * np.eye(3)}, 3, BATCH)
     lhs = np.linalg.norm(A, 2, axis=(1, 2)) < 1
     rhs = (0 < alpha) & (alpha < factor * lams.min(axis=1))
     disagreements = int(np.sum(lhs != rhs))
     return bool(symbolic and disagreements == 0), "SymPy inequality + 2000 random SPD", \
-        f"solution set {sol}; {disagreements} disagreements"
+        f"1×1 case {scalar_case}; solution set {sol}; {disagreements} disagreements"
 
 
-def spectral_radius_counterexample(mutant: bool = False) -> tuple[bool, str, str]:
-    """ρ(A(k)) < 1 at every k is not sufficient for time-varying A(k) (exact counterexample).
+def symmetric_similarity(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """For D̄* = R² with R = Rᵀ ≻ 0 and D* symmetric: R·A·R⁻¹ = I − R D*⁻¹ R, which is symmetric.
 
-    A₁ = [[0, 2], [0, 0]], A₂ = [[0, 0], [2, 0]] have ρ = 0, but (A₂A₁)^m = diag(0, 4^m): ζ grows.
-    For the paper's case (D̄* = αI, D* symmetric) A(k) is symmetric and ρ = ‖·‖₂, so pointwise
-    ρ < 1 does suffice there; the counterexample matters for a non-scalar D̄*. The mutant claims
-    the alternating product is bounded (that ρ < 1 would suffice).
-    """
-    A1 = sp.Matrix([[0, 2], [0, 0]])
-    A2 = sp.Matrix([[0, 0], [2, 0]])
+    So A(k) is similar to a symmetric matrix by the *constant* R: ρ(A(k)) = ‖R A(k) R⁻¹‖₂, and
+    ρ(A(k)) ≤ γ for all k gives ‖A(k)…A(1)‖₂ ≤ κ(R) γᵏ — pointwise ρ suffices for SPD D̄*.
+    Proved with the engine for every n. The mutant takes a non-symmetric R."""
+    eqs = EQUATIONS if eqs is None else eqs
+    (Ds,) = matrices("Ds", symmetric=True)
+    (R,) = matrices("R_ns") if mutant else matrices("R", symmetric=True)
+    A = _A(eqs).xreplace({D_star: Ds, D_bar: R * R})
+    sym = 1 - R * sp.Pow(Ds, -1) * R
+    similar = prove(R * A * sp.Pow(R, -1), sym).holds is True
+    symmetric = prove(transpose(sym), sym).holds is True
+    return similar and symmetric, "free-algebra proofs (certificates)", \
+        f"R·(41)·R⁻¹ = I − R D*⁻¹ R: {similar}; symmetric: {symmetric}"
+
+
+# D̄* non-symmetric, D*(1), D*(2) symmetric positive definite (found by a search, checked exactly here)
+_DBAR_NS = sp.Matrix([[-1, 3], [-1, 2]])
+_D1, _D2 = sp.Matrix([[5, 3], [3, 2]]), sp.Matrix([[1, -1], [-1, 2]])
+
+
+def spectral_radius_counterexample(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """Pointwise ρ(A(k)) < 1 is not sufficient for a non-symmetric D̄* (exact counterexample).
+
+    With D̄* = [[−1, 3], [−1, 2]] and the SPD D*(1) = [[5, 3], [3, 2]], D*(2) = [[1, −1], [−1, 2]],
+    entry 41 gives A₁, A₂ with ρ = 0, but ρ(A₂A₁) = 16: alternating, ζ grows like 16^m.
+    The mutant claims the alternating product stays bounded."""
+    eqs = EQUATIONS if eqs is None else eqs
+    A1, A2 = (evaluate(_A(eqs), {D_star: Dk, D_bar: _DBAR_NS}, 2, EXACT) for Dk in (_D1, _D2))
+    spd = all(all(v > 0 for v in Dk.eigenvals()) for Dk in (_D1, _D2))
     rho = [max(abs(v) for v in M.eigenvals()) for M in (A1, A2)]
-    m = sp.Symbol("m", positive=True, integer=True)
-    P = (A2 * A1) ** m
-    grows = sp.limit(P[1, 1], m, sp.oo) == sp.oo
-    holds = bool(rho == [0, 0] and (grows if not mutant else not grows))
-    return holds, "exact (SymPy)", f"ρ(A₁) = ρ(A₂) = 0, (A₂A₁)^m = {P.tolist()}"
+    growth = max(abs(v) for v in (A2 * A1).eigenvals())
+    grows = growth > 1
+    holds = bool(spd and _DBAR_NS != _DBAR_NS.T and all(r < 1 for r in rho) and (grows if not mutant else not grows))
+    return holds, "exact (SymPy)", f"ρ(A₁) = {rho[0]}, ρ(A₂) = {rho[1]}, ρ(A₂A₁) = {growth}"
 
 
-def not_necessary_example(mutant: bool = False) -> tuple[bool, str, str]:
-    """(41) is sufficient, not necessary: A = [[1/2, 4], [0, 1/2]] has ‖A‖₂ > 1 yet Aᵏ → 0.
-
-    The mutant claims ‖A‖₂ ≥ 1 forces instability (Aᵏ does not tend to 0).
-    """
-    A = sp.Matrix([[sp.Rational(1, 2), 4], [0, sp.Rational(1, 2)]])
+def not_necessary_example(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """(41) is sufficient, not necessary: with D* = I and D̄* = [[1/2, −4], [0, 1/2]], entry 41 gives
+    A = [[1/2, 4], [0, 1/2]]: ‖A‖₂ > 1 yet Aᵏ → 0. The mutant claims Aᵏ does not tend to 0."""
+    eqs = EQUATIONS if eqs is None else eqs
+    half = sp.Rational(1, 2)
+    A = evaluate(_A(eqs), {D_star: sp.eye(2), D_bar: sp.Matrix([[half, -4], [0, half]])}, 2, EXACT)
     norm2 = sp.sqrt(max((A.T * A).eigenvals()))
     k = sp.Symbol("k", positive=True, integer=True)
     Ak = A**k
@@ -102,16 +163,16 @@ def not_necessary_example(mutant: bool = False) -> tuple[bool, str, str]:
     return holds, "exact (SymPy)", f"‖A‖₂ = {sp.nsimplify(norm2)} ≈ {float(norm2):.3f}, Aᵏ = {Ak.tolist()}"
 
 
-def rms_without_mean(mutant: bool = False) -> tuple[bool, str, str]:
-    """(42) has no 1/N: for a constant error ε over N samples it gives ε√N, not the RMS ε.
+def rms_without_mean(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """(42) as entry 42 writes it has no 1/N: for a constant error ε over N samples it is ε√N, not ε.
 
-    So on the same circle (same period) T = 0.001 s has 10× the samples of T = 0.01 s and its
-    P_error is √10 ≈ 3.16× larger for the same tracking quality. The mutant claims P_error = ε.
-    """
+    So on the same circle T = 0.001 s has 10× the samples of T = 0.01 s and its P_error is
+    √10 ≈ 3.16× larger for the same tracking quality. The mutant claims P_error = ε."""
+    eqs = EQUATIONS if eqs is None else eqs
+    from .performance import N, e_k
+
     eps = sp.Symbol("epsilon", positive=True)
-    N = sp.Symbol("N", positive=True, integer=True)
-    k = sp.Symbol("k", integer=True)
-    P = sp.sqrt(sp.summation(eps**2, (k, 1, N)))
+    P = eqs["42"].rhs.xreplace({e_k: eps}).doit()
     claim = eps if mutant else eps * sp.sqrt(N)
     ratio = sp.simplify(P.subs(N, 10000) / P.subs(N, 1000))
     holds = bool(sp.simplify(P - claim) == 0)
@@ -119,9 +180,11 @@ def rms_without_mean(mutant: bool = False) -> tuple[bool, str, str]:
 
 
 LEMMAS = {
+    "41: (41) bounds the matrix of the recursion (40)": recursion_matrix,
     "41: norm bound ⇒ bounded ζ": norm_bound_lemma,
     "41: ‖I − αD*⁻¹‖₂ < 1 ⇔ 0 < α < 2λ_min(D*)": spd_lemma,
-    "41: pointwise ρ < 1 not sufficient": spectral_radius_counterexample,
+    "41: SPD D̄*: A(k) similar to symmetric by a constant": symmetric_similarity,
+    "41: non-symmetric D̄*: pointwise ρ < 1 not sufficient": spectral_radius_counterexample,
     "41: (41) sufficient, not necessary": not_necessary_example,
     "42: P_error grows as √N": rms_without_mean,
 }

@@ -33,7 +33,8 @@ add("18a", F, D_bar * V - F_hat_ud_prev, "identity", uses=(Use("13a"),), design=
     paper="F = D̄*V − F̂_ud(t−T), (13) with D̂* := D̄*, Ĥ* := 0")
 add("18", F, D_bar * V - (F_est_prev - F_prev), "identity", uses=(Use("13"),), design=NONMODEL,
     paper="F = D̄*V − (F_est(t−T) − F(t−T))")
-add("19", F_est, D_bar * X_dd, "definition", paper="F_est = D̄*Ẍ, D̄* = α*I",
+add("19", F_est, D_bar * X_dd, "identity", uses=(Use("11"),), design=NONMODEL,
+    paper="F_est = D̄*Ẍ, D̄* = α*I: the model estimate (11) with the nonmodel design",
     note="Generic level keeps D̄* a matrix; the instance level uses D̄* = α*I.")
 add("20", F, D_bar * V - D_bar * X_dd_prev + F_prev, "identity",
     uses=(Use("18"), Use("19", delayed=True)), paper="substituting the delayed (19) into (18)")

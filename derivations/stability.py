@@ -1,6 +1,7 @@
 """Section IV.B, stability analysis: eqs. (29)–(41), with the torque constant k_T."""
 
 from .base import (
+    J_T,
     M_KT,
     Assumption,
     D_bar,
@@ -24,6 +25,7 @@ from .base import (
     inv,
     k_T,
     r,
+    tau,
     zeta,
     zeta_prev,
 )
@@ -82,14 +84,15 @@ add("39", zeta - A * zeta_prev, 0, "approximation", uses=(Use("37"), Use("38")),
 add("40", zeta - A * zeta_prev, 0, "approximation", uses=(Use("37"), Use("38")), assumptions=SLOW,
     paper="ζ(k) − [I − D*⁻¹(k)D̄*]ζ(k−1) = 0 (t = kT: a renaming of (39))", instance=False)
 KT_PLANT = (
-    Assumption("plant driven by J⁻ᵀτ = k_T F (τ = k_T JᵀF)", F_eff, k_T * F),
-    Assumption("the law's memory F(t−T) = F_eff(t−T)/k_T", F_prev, F_eff_prev / k_T),
+    Assumption("the plant receives F_eff := J⁻ᵀτ", F_eff, inv(J_T) * tau),
+    Assumption("the law's memory F(t−T) = F_eff(t−T)/k_T (it stores its own F)", F_prev, F_eff_prev / k_T),
 )
 add("37k", zeta, (I - k_T * inv(D_star) * D_bar) * zeta_prev + R38.xreplace({D_bar: k_T * D_bar}), "identity",
-    uses=(Use("29"), Use("22k", solve_for=X_dd), Use("27"), Use("6", solve_for=X_dd_d),
+    uses=(Use("29"), Use("22k", solve_for=X_dd), Use("27"), Use("6", solve_for=X_dd_d), Use("28k"),
           Use("22k", solve_for=F_eff_prev, delayed=True), Use("29", solve_for=X_dd_prev, delayed=True)),
     design=KT_PLANT, paper="(Sec. V: τ = K_T JᵀF, K_T = k_T I)",
-    note="Finding: k_T and D̄* enter the recursion only as the product k_T·D̄* (= k_T α* I).")
+    note="Finding: k_T and D̄* enter the recursion only as the product k_T·D̄* (= k_T α* I), when the law "
+         "remembers its own F(t−T) = J⁻ᵀτ(t−T)/k_T.")
 add("22k", D_star * X_dd + H_bar, F_eff, "definition", paper="(22) with the force the plant receives",
     instance=False)
 R_M = (R38.xreplace({D_bar: M_KT * D_bar})

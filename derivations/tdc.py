@@ -28,6 +28,7 @@ from .base import (
     X_dd_prev,
     e,
     e_d,
+    e_dd,
     k_T,
     tau,
 )
@@ -45,11 +46,16 @@ add("23", H_bar, F - D_hat * X_dd, "approximation", uses=(Use("22", solve_for=H_
     assumptions=(Assumption("D̂*(t) = D*(t)", D_hat, D_star, "model of the inertia exact"),),
     paper="H̄* = F − D̂*Ẍ",
     note="Exactly, H̄* = F − D*Ẍ: the 'estimate' is exact only with D̂* = D*; residual (D̂* − D*)Ẍ.")
-add("24", H_bar_hat, F_prev - D_hat_prev * X_dd_prev, "approximation",
-    uses=(Use("22", solve_for=H_bar_prev, delayed=True),),
-    design=(Assumption("Ĥ̄*(t) := H̄*(t−T) (the TDC estimate)", H_bar_hat, H_bar_prev),),
+add("24", H_bar_hat, F_prev - D_hat_prev * X_dd_prev, "definition",
+    paper="Ĥ̄*(t) = F(t−T) − D̂*(t−T)Ẍ(t−T): the TDC estimate, as the law (25) computes it",
+    note="The paper writes Ĥ̄*(t) = H̄*(t−T) = …; the second equality is (24a), an approximation the "
+         "law never uses: (25)–(37) follow from this definition exactly (see 37*).")
+add("24a", H_bar_hat, H_bar_prev, "approximation",
+    uses=(Use("24"), Use("22", solve_for=H_bar_prev, delayed=True)),
     assumptions=(Assumption("D̂*(t−T) = D*(t−T)", D_hat_prev, D_star_prev, "model of the inertia exact"),),
-    paper="Ĥ̄*(t) = H̄*(t−T) = F(t−T) − D̂*(t−T)Ẍ(t−T)")
+    paper="Ĥ̄*(t) = H̄*(t−T): the estimate equals the delayed true H̄*",
+    note="Exact only with D̂*(t−T) = D*(t−T), which the model-free design D̂* := D̄* of (27) abandons: the "
+         "difference (D*(t−T) − D̄*)Ẍ(t−T) is what r(t) of (38) carries.")
 add("25", F, D_hat * V + F_prev - D_hat_prev * X_dd_prev, "identity", uses=(Use("24"),),
     design=(Assumption("F := D̂*V + Ĥ̄* (the TDC law, (25) first line)", F, D_hat * V + H_bar_hat),),
     paper="F = D̂*V + Ĥ̄* = D̂*V + F(t−T) − D̂*(t−T)Ẍ(t−T)")
@@ -75,3 +81,9 @@ add("14 vs 26", _eq["14"].rhs - _eq["26"].rhs, H_hat - H_hat_prev, "identity", u
          "between samples (Ĥ* ≡ 0, i.e. the nonmodel case, or a constant gravity-only model at rest).")
 add("PD", F, K_P * e + K_D * e_d, "definition", paper="Cartesian PD (Sec. V.B), K_D = 20I, K_P = 100I",
     note="The baseline of Table 2; with τ = K_T JᵀF (28k).")
+add("PD*", D_star * e_dd + K_D * e_d + K_P * e, D_star * X_dd_d + H_bar, "identity",
+    uses=(Use("PD"), Use("22", solve_for=X_dd)),
+    design=(Assumption("ë := Ẍ_d − Ẍ (e = X_d − X)", e_dd, X_dd_d - X_dd),),
+    paper="(the PD closed loop on the plant (22))",
+    note="Why PD cannot track without a model: its error obeys D*ë + K_D ė + K_P e = D*Ẍ_d + H̄*, "
+         "forced by everything the law does not cancel.")

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import random
 import re
 import sys
@@ -58,24 +59,43 @@ class Report:
             StepResult(f["id"], "findings", "finding", "failed", "finding", f["method"], 0.0, f["text"])
             for f in self.findings if not f["confirmed"]]
 
+    def tally(self) -> dict[str, str]:
+        """Each equation's status, the worst of its rows: failed > under assumptions > proved
+        (a definition counts as proved when something cites it, so that a check can see it)."""
+        rank = {"proved": 0, "under assumptions": 1, "failed": 2}
+        out: dict[str, str] = {}
+        for r in self.results + self.failed:
+            status = "failed" if not r.ok else \
+                "under assumptions" if r.status in ("proved under assumptions", "assumed") else "proved"
+            out[r.number] = max(out.get(r.number, status), status, key=rank.get)
+        return out
+
     def summary(self) -> str:
-        proved = sum(r.status in ("proved", "condition checked") for r in self.results)
-        under = sum(r.status in ("proved under assumptions", "assumed") for r in self.results)
-        return f"{proved} proved, {under} under assumptions, {len(self.failed)} failed"
+        tally = list(self.tally().values())
+        levels: dict[str, int] = {}
+        for r in self.results:
+            levels[r.level.split(" (")[0]] = levels.get(r.level.split(" (")[0], 0) + 1
+        rows = ", ".join(f"{k} {v}" for k, v in levels.items())
+        return (f"{len(tally)} equations (rows: {rows}): {tally.count('proved')} proved, "
+                f"{tally.count('under assumptions')} under assumptions, {tally.count('failed')} failed")
 
 
 # --- rules from citations -------------------------------------------------------------------------
 
 def rules_for(eq, equations: dict) -> list[Rule]:
-    """The rewrite rules a step may use: its citations, design choices and assumptions."""
-    from derivations.base import SHIFT
+    """The hypotheses a step may use: its citations, design choices and assumptions.
+
+    A citation with ``solve_for`` becomes the rule atom = L⁻¹(…) (L the atom's left coefficient,
+    invertible wherever the step is meant: D*, Jᵀ or 1 in the paper); the engine uses every rule as a
+    two-sided relation atom − expr, with the atom as its elimination hint."""
+    from derivations.base import delayed
 
     rules = []
     for use in eq.uses:
         cited = equations[use.number]
         lhs, rhs = cited.lhs, cited.rhs
         if use.delayed:
-            lhs, rhs = lhs.xreplace(SHIFT), rhs.xreplace(SHIFT)
+            lhs, rhs = delayed(lhs), delayed(rhs)
         label = f"({use.number}){' delayed' if use.delayed else ''}"
         if use.solve_for is not None:
             rules.append(Rule.solve(sp.Eq(lhs, rhs, evaluate=False), use.solve_for, label))
@@ -117,8 +137,12 @@ def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
         return StepResult(status="condition checked", method="lemmas (41)", seconds=0.0, detail=eq.note,
                           **base), None
     if eq.kind == "approximation" and not eq.uses:
+        # the statement must be what its assumptions say (so a mutated statement fails)
+        verdict = prove(eq.lhs, eq.rhs, [a.rule() for a in eq.assumptions])
         names = "; ".join(a.name for a in eq.assumptions)
-        return StepResult(status="assumed", method="hypothesis", seconds=0.0, detail=names, **base), None
+        status = "assumed" if verdict.holds is True else "failed"
+        return StepResult(status=status, method="hypothesis (statement implied by its assumptions)",
+                          seconds=time.perf_counter() - t0, detail=names, **base), verdict
     rules = rules_for(eq, equations)
     verdict = prove(eq.lhs, eq.rhs, rules)
     detail = []
@@ -132,14 +156,18 @@ def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
                       ", ".join(f"({n})" for n in inherited))
     if eq.design:
         detail.append("design: " + "; ".join(a.name for a in eq.design))
-    if verdict.holds is True:
+    if verdict.holds is True and verdict.certificate is not None and "inconsistent" in verdict.reason:
+        status = "failed"  # it would hold vacuously: a step of the paper must not rest on that
+        detail.append(verdict.reason)
+    elif verdict.holds is True:
         status = "proved under assumptions" if eq.kind == "approximation" else "proved"
+        detail.append(f"certificate: {len(verdict.certificate.terms)} cofactor terms")
     elif verdict.holds is False:
         status = "failed"
         detail.append(f"counterexample margin {verdict.margin}; residual {verdict.residual}")
     else:
         status = "undecided"
-        detail.append(f"residual {verdict.residual}")
+        detail.append(f"{verdict.reason}; residual {verdict.residual}")
     return StepResult(status=status, method=verdict.method, seconds=time.perf_counter() - t0,
                       detail=" | ".join(detail), **base), verdict
 
@@ -266,8 +294,8 @@ def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_poin
 # --- mutants ---------------------------------------------------------------------------------------
 
 def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
-    """Mutated statements (label, lhs, rhs): a sign flipped, a term dropped, a factor order swapped,
-    t and t−T swapped. Each must be refuted; mutants identical to the original are skipped."""
+    """Mutated statements (label, lhs, rhs): a sign flipped, a scalar changed (a term doubled), a term
+    dropped, a factor order swapped, t and t−T swapped. Mutants identical to the original are skipped."""
     from derivations.base import SWAP_T
 
     side_is_rhs = eq.rhs != 0
@@ -281,6 +309,7 @@ def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
 
     for i, t in enumerate(terms[:3]):
         emit(f"sign of term {i + 1} flipped", target - 2 * t)
+        emit(f"scalar of term {i + 1} changed", target + t)
         if len(terms) > 1:
             emit(f"term {i + 1} dropped", target - t)
     for i, t in enumerate(terms):
@@ -323,30 +352,76 @@ def refute_mutants(eq, equations: dict) -> list[tuple[str, Verdict]]:
 
 # --- the whole report ------------------------------------------------------------------------------
 
+def _first_number(number: str) -> int | None:
+    """Entries go by their first equation number ("13a" → 13, "21≡27" → 21; "PD" has none)."""
+    first = re.match(r"\D*(\d+)", number)
+    return None if first is None else int(first.group(1))
+
+
 def _parse_only(only: str | None):
+    """``A-B``, ``A`` or the open ranges ``A-`` and ``-B``; raises ValueError naming the value."""
     if not only:
         return lambda number: True
-    lo, _, hi = only.partition("-")
-    lo_i, hi_i = int(lo), int(hi or lo)
+    lo, dash, hi = only.partition("-")
+    try:
+        lo_i = int(lo) if lo else 1
+        hi_i = int(hi) if hi else (10**9 if dash else lo_i)
+    except ValueError:
+        raise ValueError(f"--only expects A-B, A, A- or -B with integers, got {only!r}") from None
+    if lo_i > hi_i:
+        raise ValueError(f"--only {only!r}: the range is reversed ({lo_i} > {hi_i})")
+    return lambda number: (n := _first_number(number)) is not None and lo_i <= n <= hi_i
 
-    def keep(number: str) -> bool:
-        """Entries go by their first equation number ("13a" → 13, "21≡27" → 21; "PD" has none)."""
-        first = re.match(r"\D*(\d+)", number)
-        return first is not None and lo_i <= int(first.group(1)) <= hi_i
-    return keep
+
+def citations(equations: dict) -> dict[str, set[str]]:
+    """Who reads each entry: other entries (``uses``), findings (``cites``) and lemmas (their number)."""
+    from derivations.findings import FINDINGS
+    from derivations.lemmas import LEMMAS
+
+    cited: dict[str, set[str]] = {n: set() for n in equations}
+    for eq in equations.values():
+        for use in eq.uses:
+            cited.setdefault(use.number, set()).add(eq.number)
+    for f in FINDINGS:
+        for n in f.cites:
+            cited.setdefault(n, set()).add(f"finding {f.id}")
+    for name in LEMMAS:
+        cited.setdefault(name.split(":")[0], set()).add(f"lemma {name}")
+    return cited
 
 
-def run(only: str | None = None, instance: bool = True, progress=None) -> Report:
-    """Check every equation (and the arm's properties and the lemmas) and collect the findings."""
+def dependents(number: str, equations: dict) -> set[str]:
+    """The entries that read ``number``, directly or through other entries (and itself)."""
+    out, stack = {number}, [number]
+    while stack:
+        n = stack.pop()
+        for eq in equations.values():
+            if eq.number not in out and any(u.number == n for u in eq.uses):
+                out.add(eq.number)
+                stack.append(eq.number)
+    return out
+
+
+def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
+        select: set[str] | None = None) -> Report:
+    """Check every equation (and the arm's properties and the lemmas) and collect the findings.
+
+    ``equations`` replaces the paper's entries (e.g. a mutated copy); ``select`` restricts the run to
+    those entries and the findings and lemmas that cite them (the arm's model checks are skipped)."""
     from derivations import EQUATIONS
     from derivations.arm import CHECKS
     from derivations.findings import FINDINGS
     from derivations.lemmas import LEMMAS
 
-    keep = _parse_only(only)
+    equations = EQUATIONS if equations is None else equations
+    keep_only = _parse_only(only)
+
+    def keep(number: str) -> bool:
+        return keep_only(number) and (select is None or number in select)
+
     report = Report()
     points = arm_points() if instance else []
-    for name, (number, fn, method) in CHECKS.items():
+    for name, (number, fn, method) in CHECKS.items() if select is None else ():
         if not keep(number):
             continue
         t0 = time.perf_counter()
@@ -354,28 +429,42 @@ def run(only: str | None = None, instance: bool = True, progress=None) -> Report
         report.results.append(StepResult(name.split(":", 1)[0], "robot dynamics (1)-(4)", "identity",
                                          "proved" if ok else "failed", "arm (Table 1, rods)", method,
                                          time.perf_counter() - t0, name.split(":", 1)[1].strip()))
-    for eq in EQUATIONS.values():
+    cited = citations(equations)
+    for eq in equations.values():
         if not keep(eq.number):
             continue
-        res, _ = check_generic(eq, EQUATIONS)
+        try:
+            res, _ = check_generic(eq, equations)
+            inst = check_instance(eq, equations, points) if instance else None
+        except (ValueError, ZeroDivisionError, KeyError) as exc:  # a citation that no longer resolves
+            res, inst = StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
+                                   f"{type(exc).__name__}: {exc}"), None
+        if eq.kind == "definition" and not cited.get(eq.number):
+            res.status, res.detail = "failed", "a definition that nothing cites: no check can see it"
         report.results.append(res)
-        if instance:
-            inst = check_instance(eq, EQUATIONS, points)
-            if inst is not None:
-                report.results.append(inst)
+        if inst is not None:
+            report.results.append(inst)
         if progress:
             progress(eq.number)
     for name, fn in LEMMAS.items():
-        if not keep(name.split(":")[0]):
+        number = name.split(":")[0]
+        if not keep(number):
             continue
         t0 = time.perf_counter()
-        ok, method, detail = fn()
-        report.results.append(StepResult(name.split(":")[0], "lemmas", "condition" if name.startswith("41")
-                                         else "definition", "proved" if ok else "failed", "lemma", method,
-                                         time.perf_counter() - t0, name.split(":", 1)[1].strip() + ": " + detail))
+        try:
+            ok, method, detail = fn(equations)
+        except (ValueError, ZeroDivisionError, TypeError, KeyError) as exc:
+            ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"
+        report.results.append(StepResult(number, "lemmas", "condition" if number == "41" else "definition",
+                                         "proved" if ok else "failed", "lemma", method, time.perf_counter() - t0,
+                                         name.split(":", 1)[1].strip() + ": " + detail))
     for f in FINDINGS:
-        if keep(f.equation):
-            report.findings.append(f.evaluate())
+        if keep_only(f.equation.split("-")[0]) and (select is None or set(f.cites) & select):
+            try:
+                report.findings.append(f.evaluate(equations))
+            except (ValueError, ZeroDivisionError, KeyError) as exc:
+                report.findings.append({"id": f.id, "equation": f.equation, "text": f"{f.text} ({exc})",
+                                        "confirmed": False, "method": f.method})
     return report
 
 
@@ -412,36 +501,52 @@ def markdown(report: Report) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _fail(msg: str) -> int:
+    print(f"python -m tdcsym.prove: {msg}", file=sys.stderr)
+    return 2
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m tdcsym.prove", description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--markdown", metavar="FILE", help="also write a Markdown report with LaTeX")
-    parser.add_argument("--only", metavar="A-B", help="only equations numbered A to B, e.g. 29-41")
+    parser.add_argument("--only", metavar="A-B", help="only equations numbered A to B (29-41, 5-, -7, 13)")
     parser.add_argument("--list", action="store_true", help="list the equations and exit")
     parser.add_argument("--no-instance", action="store_true", help="skip the 3-link instance checks")
     args = parser.parse_args(argv)
-    if args.only:
-        try:
-            _parse_only(args.only)
-        except ValueError:
-            parser.error(f"--only expects A-B with integers, got {args.only!r}")
-    if args.list:
-        from derivations import EQUATIONS
+    from derivations import EQUATIONS
 
-        for eq in EQUATIONS.values():
-            print(f"({eq.number})  {eq.kind:13s}  {eq.section:32s}  {eq.paper}")
-        return 0
-    t0 = time.perf_counter()
-    report = run(args.only, instance=not args.no_instance)
-    if args.json:
-        print(json.dumps({"results": [asdict(r) for r in report.results], "findings": report.findings,
-                          "summary": report.summary()}, indent=1, default=str))
-    else:
-        print(format_table(report))
-        print(format_findings(report))
-        print(f"\nGeneric steps hold for every n×n matrix, every n, wherever the inverses exist. "
-              f"({time.perf_counter() - t0:.1f} s)")
-        print(report.summary())
+    try:
+        keep = _parse_only(args.only)
+    except ValueError as exc:
+        return _fail(str(exc))
+    if args.only and not any(keep(n) for n in EQUATIONS):
+        return _fail(f"--only {args.only!r} selects no equation")
+    if args.markdown:
+        folder = os.path.dirname(os.path.abspath(args.markdown))
+        if os.path.isdir(args.markdown) or not os.path.isdir(folder) or not os.access(folder, os.W_OK):
+            return _fail(f"--markdown {args.markdown!r}: not a writable file path")
+    try:
+        if args.list:
+            for eq in EQUATIONS.values():
+                print(f"({eq.number})  {eq.kind:13s}  {eq.section:32s}  {eq.paper}")
+            return 0
+        t0 = time.perf_counter()
+        report = run(args.only, instance=not args.no_instance)
+        if args.json:
+            print(json.dumps({"results": [asdict(r) for r in report.results], "findings": report.findings,
+                              "summary": report.summary(), "equations": report.tally()}, indent=1, default=str))
+        else:
+            print(format_table(report))
+            print(format_findings(report))
+            print(f"\nGeneric steps hold for every n×n matrix, every n, wherever the inverses exist. "
+                  f"({time.perf_counter() - t0:.1f} s)")
+            print(report.summary())
+        sys.stdout.flush()
+    except BrokenPipeError:
+        # the reader went away (e.g. | head): no traceback; the verdict is still the exit code
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
             fh.write(markdown(report))

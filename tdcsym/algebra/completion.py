@@ -289,11 +289,12 @@ def _sub_rep(rep: dict, sub: dict, K) -> dict:
 
 
 def complete_and_reduce(goal: sp.Expr, relations: list[sp.Expr], eliminate: list[set] | None = None,
-                        budget: Budget = Budget()) -> Outcome:
+                        budget: Budget | None = None) -> Outcome:
     """Decide whether ``goal`` lies in the two-sided ideal of ``relations`` (each an expression = 0)
     together with the relations of every inverse that occurs. ``eliminate[k]``: atoms relation k is
     meant to define (an ordering hint only; the answer does not depend on it, the effort does)."""
     t0 = time.perf_counter()
+    budget = budget or Budget()
     alphabet = _Alphabet()
     goal_terms = alphabet.terms(goal)
     gens: list[tuple[tuple, dict]] = [(("hypothesis", k), alphabet.terms(r)) for k, r in enumerate(relations)]
@@ -325,6 +326,8 @@ def complete_and_reduce(goal: sp.Expr, relations: list[sp.Expr], eliminate: list
 
     weight = _weights(alphabet, gens, eliminate or [])
     engine = _Engine(alphabet, K, weight, budget)
+    # denominators of the input's coefficients: the statement itself is only meant where they are nonzero
+    engine.conditions |= {d for c in coeffs if (d := sp.fraction(c)[1]).free_symbols}
     status = None
     for n, (_, t) in enumerate(gens):
         status = engine.add(convert(t), {((), n, ()): K.one}) or status
@@ -332,7 +335,7 @@ def complete_and_reduce(goal: sp.Expr, relations: list[sp.Expr], eliminate: list
             break
     goal_poly = convert(goal_terms)
     nf, sub = engine.reduce(goal_poly)
-    reason = ""
+    reason = f"more than {budget.max_rules} rules" if status == "budget" else ""
     while status is None and nf:
         if time.perf_counter() - t0 > budget.max_seconds:
             status, reason = "budget", f"time budget of {budget.max_seconds} s exhausted"

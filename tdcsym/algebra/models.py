@@ -52,7 +52,13 @@ def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
             v = values[x]
             return backend.eye(n) * v if x.is_commutative else v
         if isinstance(x, sp.Add):
-            parts = [ev(a) for a in x.args]
+            parts = [ev(a) for a in x.args if not a.is_commutative]
+            if not parts:
+                return ev(sp.Add(*x.args))  # pragma: no cover - SymPy folds a scalar sum into one term
+            k = backend.shape(parts[0])[0]
+            scalar = sp.Add(*[a for a in x.args if a.is_commutative])
+            if scalar != 0:  # c·I of the size of the terms it is added to (I₁ next to a 1×1 term)
+                parts.append(backend.eye(k) * backend.number(scalar.xreplace(values)))
             if len({backend.shape(p) for p in parts}) > 1:
                 raise ValueError(f"adding terms of different shapes in {x}")
             return sum(parts[1:], parts[0])
@@ -135,8 +141,9 @@ def _margin(M) -> Fraction | float:
     return max((float(sp.N(v, 30)) for v in vals), default=0.0)
 
 
-def _solve_for(h: sp.Expr, x: sp.Symbol, values: dict, n: int):
+def _solve_for(h: sp.Expr, x: sp.Symbol, values: dict, dims: dict):
     """Value of ``x`` from h = 0, with h = L·x + rest or x·R + rest; None if h has no such form."""
+    n = max(dims.values(), default=3)
     if x.is_commutative:
         sub = {k: v for k, v in values.items() if k.is_commutative}
         sols = sp.solve(h.xreplace(sub), x) if h.is_commutative else []
@@ -157,17 +164,13 @@ def _solve_for(h: sp.Expr, x: sp.Symbol, values: dict, n: int):
                 return None
         else:
             return None
-    rest_v = evaluate(sp.Add(*rest), values, n) if rest else None
+    rest_v = evaluate(sp.Add(*rest), values, n) if rest else sp.zeros(_dim(x.rows, dims), _dim(x.cols, dims))
     if left and not right:
         L = evaluate(sp.Add(*left), values, n)
-        if L.det() == 0:
-            return None
-        return -L.inv() * rest_v if rest_v is not None else None
+        return None if L.det() == 0 else -L.inv() * rest_v
     if right and not left:
         R = evaluate(sp.Add(*right), values, n)
-        if R.det() == 0:
-            return None
-        return -rest_v * R.inv() if rest_v is not None else None
+        return None if R.det() == 0 else -rest_v * R.inv()
     return None
 
 
@@ -205,7 +208,7 @@ def find_model(goal: sp.Expr, hypotheses: list[sp.Expr], targets: list[list], tr
         n = max(dims.values(), default=3)
         for _ in range(tries):
             values = {x: random_value(x, dims, rng) for x in atoms - defined}
-            values = _settle(hypotheses, chosen, values, n)
+            values = _settle(hypotheses, chosen, values, dims, rng)
             if values is None:
                 continue
             try:
@@ -219,19 +222,20 @@ def find_model(goal: sp.Expr, hypotheses: list[sp.Expr], targets: list[list], tr
     return None
 
 
-def _settle(hypotheses, chosen, values, n):
+def _settle(hypotheses, chosen, values, dims, rng):
+    """Solve each hypothesis for its chosen atom once the atoms it needs are known. A cycle of
+    definitions is broken by sampling one of its atoms instead (its hypothesis is then only checked)."""
     pending = dict(chosen)
     values = dict(values)
-    for _ in range(len(pending) + 1):
+    while pending:
         progress = False
         for k, x in list(pending.items()):
             h = hypotheses[k]
-            need = _atoms(h) - {x}
-            if not need <= set(values):
+            if not _atoms(h) - {x} <= set(values):
                 continue
             try:
                 tx = transpose(x)
-                v = None if tx != x and h.has(tx) else _solve_for(h, x, values, n)
+                v = None if tx != x and h.has(tx) else _solve_for(h, x, values, dims)
             except (ZeroDivisionError, ValueError):
                 v = None
             if v is None:
@@ -239,9 +243,8 @@ def _settle(hypotheses, chosen, values, n):
             values[x] = v
             del pending[k]
             progress = True
-        if not pending:
-            return values
         if not progress:
-            return None
-    return values if not pending else None
-
+            k, x = next(iter(pending.items()))
+            del pending[k]
+            values[x] = random_value(x, dims, rng)
+    return values

@@ -29,6 +29,8 @@ from .symbols import as_expr, check_equal_shapes, inv
 
 __all__ = ["Rule", "Verdict", "normal", "prove", "rewrite", "relation"]
 
+DEFAULT_BUDGET = Budget()
+
 
 def normal(e) -> sp.Expr:
     """Expanded normal form with no hypotheses: products distributed, x⁻¹x and x x⁻¹ cancelled, and
@@ -83,10 +85,35 @@ def relation(h) -> tuple[sp.Expr, set]:
     return lhs - rhs, hint
 
 
+def _eliminate_scalars(lhs, rhs, rels):
+    """Scalar hypotheses (a = 2, k_T·a = 1) are solved and substituted: the engine's coefficients
+    are a field of rational functions, in which a scalar relation would be a unit."""
+    matrix_rels = []
+    sub: dict = {}
+    for r, hint in rels:
+        r = r.xreplace(sub)
+        if not r.is_commutative:
+            matrix_rels.append((r, hint))
+            continue
+        if r == 0:
+            continue
+        for x in [*hint, *sorted(r.free_symbols - set(hint), key=str)]:
+            sols = sp.solve(r, x) if x.is_commutative else []
+            if len(sols) == 1:
+                sub = {k: v.xreplace({x: sols[0]}) for k, v in sub.items()} | {x: sols[0]}
+                break
+        else:
+            if not r.free_symbols:
+                matrix_rels.append((r, hint))  # a false number equation: inconsistent
+                continue
+            raise ValueError(f"scalar hypothesis {r} = 0 has no unique solution for any of its symbols")
+    return lhs.xreplace(sub), rhs.xreplace(sub), [(r.xreplace(sub), h) for r, h in matrix_rels], sub
+
+
 def rewrite(e, given=()) -> sp.Expr:
     """The normal form of ``e`` modulo the hypotheses (0 iff ``e`` = 0 follows, within the budget)."""
-    rels = [relation(h) for h in given]
-    return complete_and_reduce(as_expr(e), [r for r, _ in rels], [a for _, a in rels]).normal_form
+    e, _, rels, _ = _eliminate_scalars(as_expr(e), sp.S.Zero, [relation(h) for h in given])
+    return complete_and_reduce(e, [r for r, _ in rels], [a for _, a in rels]).normal_form
 
 
 @dataclass
@@ -107,19 +134,22 @@ class Verdict:
         return self.holds is True
 
 
-def prove(lhs, rhs, given=(), budget: Budget = Budget(), check: bool = True) -> Verdict:
+def prove(lhs, rhs, given=(), budget: Budget = DEFAULT_BUDGET, check: bool = True) -> Verdict:
     """Decide ``lhs = rhs`` given hypotheses (``sympy.Eq`` or ``Rule``), for matrices of every size.
 
     Raises ``ShapeError`` for an ill-typed claim or hypothesis and ``TypeError`` for strings."""
     lhs, rhs = as_expr(lhs), as_expr(rhs)
     check_equal_shapes(lhs, rhs, "claim")
     rels = [relation(h) for h in given]
+    lhs, rhs, rels, scalar_values = _eliminate_scalars(lhs, rhs, rels)
     relations = [r for r, _ in rels]
     out = complete_and_reduce(lhs - rhs, relations, [a for _, a in rels], budget)
     notes = [f"valid where {c} ≠ 0" for c in out.conditions]
     if out.status in ("zero", "inconsistent"):
-        if check and not _certificate.check(lhs, rhs, relations, out.certificate) and out.status == "zero":
-            raise AssertionError(f"internal error: the certificate for {lhs} = {rhs} does not check")  # pragma: no cover
+        if check and out.status == "zero" and not _certificate.check(lhs, rhs, relations, out.certificate):
+            # the engine and the checker disagree: never a True the checker does not confirm
+            return Verdict(None, out.normal_form, notes=notes, reason="the engine's certificate did not re-check "
+                           "(an engine bug; please report it)", stats=out.stats)
         if out.status == "inconsistent":
             reason = "hypotheses inconsistent: 1 lies in the ideal they generate, so the claim holds vacuously"
         else:
@@ -129,7 +159,8 @@ def prove(lhs, rhs, given=(), budget: Budget = Budget(), check: bool = True) -> 
     targets = [sorted(a, key=str) for _, a in rels]
     model = find_model(lhs - rhs, relations, targets)
     if model is not None:
-        return Verdict(False, out.normal_form, counterexample=model.values, margin=model.margin,
+        values = model.values | {k: v.xreplace(model.values) for k, v in scalar_values.items()}
+        return Verdict(False, out.normal_form, counterexample=values, margin=model.margin,
                        method="noncommutative Gröbner completion + exact counterexample", notes=notes,
                        reason=f"refuted at sizes {model.dims or 'scalar'}: every hypothesis holds exactly "
                               "there, lhs − rhs does not", stats=out.stats)

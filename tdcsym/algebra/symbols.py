@@ -152,7 +152,9 @@ def check_equal_shapes(lhs: sp.Expr, rhs: sp.Expr, what: str) -> tuple | None:
     sl, sr = shape(lhs), shape(rhs)
     if sl is SCALAR or sr is SCALAR:
         other, scalar_side = (sr, lhs) if sl is SCALAR else (sl, rhs)
-        if other is SCALAR or scalar_side == 0 or is_square(other):
+        # a number next to a square matrix is that multiple of I; a scalar *variable* equated to a
+        # matrix is almost always a slip (write a*I to mean it)
+        if other is SCALAR or scalar_side == 0 or (is_square(other) and scalar_side.is_number):
             return other
         raise ShapeError(f"{what}: a scalar {scalar_side} equated to a {other[0]}×{other[1]} term")
     if sl != sr:
