@@ -87,7 +87,7 @@ def norm_bound_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[boo
 
 
 def spd_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
-    """For D* = D*ᵀ ≻ 0 and D̄* = αI: ‖(41)‖₂ < 1 ⇔ 0 < α < 2λ_min(D*).
+    """For D* = D*ᵀ ≻ 0 and D̄* = αI: ‖(41)‖₂ < 1 ⇔ 0 < α < 2λ_min(D*) (matrix and bound from entry 41).
 
     For 1×1 matrices entry 41 reads 1 − α/λ; SymPy solves |1 − α/λ| < 1 for λ > 0 (giving
     0 < α < 2λ); since the matrix is Q(I − αΛ⁻¹)Qᵀ the n×n case is the intersection over the
@@ -96,15 +96,16 @@ def spd_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str,
     eqs = EQUATIONS if eqs is None else eqs
     a = sp.Symbol("alpha", real=True)
     lam = sp.Symbol("lambda", positive=True)
+    bound = eqs["41"].rhs  # the 1 of ‖·‖ < 1
     scalar_case = evaluate(_A(eqs), {D_star: sp.Matrix([[lam]]), D_bar: sp.Matrix([[a]])}, 1, EXACT)[0, 0]
-    sol = sp.solve_univariate_inequality(sp.Abs(scalar_case) < 1, a, relational=False)
+    sol = sp.solve_univariate_inequality(sp.Abs(scalar_case) < bound, a, relational=False)
     factor = 1 if mutant else 2
     symbolic = sol == sp.Interval.open(0, factor * lam)
     rng = np.random.default_rng(1)
     Dm, lams = _random_spd(rng, 2000)
     alpha = rng.uniform(0, 3 * lams.min(axis=1))
     A = evaluate(_A(eqs), {D_star: Dm, D_bar: alpha[:, None, None] * np.eye(3)}, 3, BATCH)
-    lhs = np.linalg.norm(A, 2, axis=(1, 2)) < 1
+    lhs = np.linalg.norm(A, 2, axis=(1, 2)) < float(bound)
     rhs = (0 < alpha) & (alpha < factor * lams.min(axis=1))
     disagreements = int(np.sum(lhs != rhs))
     return bool(symbolic and disagreements == 0), "SymPy inequality + 2000 random SPD", \

@@ -139,8 +139,9 @@ def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
     if eq.kind == "approximation" and not eq.uses:
         # the statement must be what its assumptions say (so a mutated statement fails)
         verdict = prove(eq.lhs, eq.rhs, [a.rule() for a in eq.assumptions])
+        trivial = prove(eq.lhs, eq.rhs).holds is True  # a tautology says nothing its assumptions say
         names = "; ".join(a.name for a in eq.assumptions)
-        status = "assumed" if verdict.holds is True else "failed"
+        status = "assumed" if verdict.holds is True and not trivial else "failed"
         return StepResult(status=status, method="hypothesis (statement implied by its assumptions)",
                           seconds=time.perf_counter() - t0, detail=names, **base), verdict
     rules = rules_for(eq, equations)
@@ -281,6 +282,19 @@ def check_instance(eq, equations: dict, points: list[ArmPoint]) -> StepResult | 
                       "" if worst == 0 else f"max |lhs − rhs| = {worst}")
 
 
+def same_equation_numerically(a: sp.Eq, b: sp.Eq, n_points: int = 3) -> bool:
+    """Independent of the engine: a.lhs − a.rhs = ±(b.lhs − b.rhs) at random exact values (the same
+    equation, e.g. with its sides swapped)."""
+    rng = random.Random(13)
+    da, db = a.lhs - a.rhs, b.lhs - b.rhs
+    signs = {1, -1}
+    for _ in range(n_points):
+        values = {x: _random_value(x, rng) for x in _all_symbols()}
+        va, vb = (evaluate(d, values, 3) if d != 0 else sp.zeros(1) for d in (da, db))
+        signs = {s for s in signs if va.shape == vb.shape and _max_abs(va - s * vb) == 0}
+    return bool(signs)
+
+
 def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_points: int = 3) -> bool:
     """Independent of the rewriting: lhs − rhs is 0 at random exact 3×3 values where the rules hold."""
     rng = random.Random(11)
@@ -298,7 +312,8 @@ def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
     dropped, a factor order swapped, t and t−T swapped. Mutants identical to the original are skipped."""
     from derivations.base import SWAP_T
 
-    side_is_rhs = eq.rhs != 0
+    # a condition ‖lhs‖ < rhs is mutated in its matrix (and, below, in its bound)
+    side_is_rhs = eq.rhs != 0 and eq.kind != "condition"
     target = normal(eq.rhs if side_is_rhs else eq.lhs)
     terms = list(sp.Add.make_args(target))
     out = []
@@ -324,6 +339,8 @@ def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
             continue
         break
     emit("t and t−T swapped", target.xreplace(SWAP_T))
+    if eq.kind == "condition":
+        out.append(("bound changed", eq.lhs, 2 * eq.rhs))
     return out
 
 
@@ -403,7 +420,7 @@ def dependents(number: str, equations: dict) -> set[str]:
 
 
 def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
-        select: set[str] | None = None) -> Report:
+        select: set[str] | None = None, points: list[ArmPoint] | None = None) -> Report:
     """Check every equation (and the arm's properties and the lemmas) and collect the findings.
 
     ``equations`` replaces the paper's entries (e.g. a mutated copy); ``select`` restricts the run to
@@ -420,7 +437,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
         return keep_only(number) and (select is None or number in select)
 
     report = Report()
-    points = arm_points() if instance else []
+    points = (points or arm_points()) if instance else []
     for name, (number, fn, method) in CHECKS.items() if select is None else ():
         if not keep(number):
             continue
@@ -453,8 +470,8 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
         t0 = time.perf_counter()
         try:
             ok, method, detail = fn(equations)
-        except (ValueError, ZeroDivisionError, TypeError, KeyError) as exc:
-            ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"
+        except (ValueError, ZeroDivisionError, TypeError, KeyError, NotImplementedError) as exc:
+            ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"  # cannot evaluate: not proved
         report.results.append(StepResult(number, "lemmas", "condition" if number == "41" else "definition",
                                          "proved" if ok else "failed", "lemma", method, time.perf_counter() - t0,
                                          name.split(":", 1)[1].strip() + ": " + detail))

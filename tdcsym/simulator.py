@@ -23,7 +23,8 @@ Semantics (every choice a named option of ``SimConfig``, default first):
   θ(t) = 2πt/P, X_d = c + ρ(cos θ u + sin θ w); ``ramp`` seconds of constant angular acceleration
   at the start (then the turn lasts P + ramp/2).
 - **Samples**: k = 0, …, N−1, N = round(duration/T); e_k is taken at t_k before the new torque acts.
-- **Metrics**: ``rms_paper`` = √Σ‖e_k‖² exactly as (42) is printed (no 1/N), over every sample or,
+- **Metrics**: ``rms_paper`` = √Σ‖e_k‖² exactly as (42) is printed (no 1/N; generated from entry 42 by
+  ``p_error``), over every sample or,
   with ``metric_dt``, over the samples on that coarser grid (a logging rate); ``rms`` the true root
   mean square; ``max_error``; per-axis errors; ``chatter`` = mean |τ_k − τ_{k−1}| / τ_max;
   ``saturation`` = fraction of joint samples at ±τ_max.
@@ -57,8 +58,8 @@ from .compiled import casadi_terms, compile_shared, compiler, expressions_key, s
 from .control import CONTROLLERS, MODEL_BASED, sample
 from .params import ArmParameters
 
-__all__ = ["SimConfig", "SimResult", "simulate", "simulate_batch", "simulate_many", "trajectory", "MAX_QD", "MAX_ERROR",
-           "MIN_DET"]
+__all__ = ["SimConfig", "SimResult", "p_error", "simulate", "simulate_batch", "simulate_many", "trajectory",
+           "MAX_QD", "MAX_ERROR", "MIN_DET"]
 
 MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
 REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
@@ -178,6 +179,28 @@ class SimResult:
         out["config"] = {k: v for k, v in asdict(self.config).items() if k != "params"}
         return out
 
+
+
+@lru_cache(maxsize=1)
+def _p_error_parts():
+    """Entry 42 as code: the function of the sum and the summand (so the metric *is* the entry)."""
+    import sympy as sp
+
+    from derivations import EQUATIONS
+    from derivations.performance import N, e_k
+
+    rhs = EQUATIONS["42"].rhs
+    (total,) = rhs.atoms(sp.Sum)
+    s = sp.Dummy("s")
+    return (sp.lambdify((s, N), rhs.xreplace({total: s}), "numpy"),
+            sp.lambdify((e_k, N), total.function, "numpy"))
+
+
+def p_error(e_norm: np.ndarray) -> float:
+    """P_error of (42) over the samples' Cartesian error norms ‖X_d − X‖ (generated from the entry)."""
+    outer, summand = _p_error_parts()
+    n = len(e_norm)
+    return float(outer(np.sum(summand(np.asarray(e_norm, dtype=float), n)), n))
 
 def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """X_d, Ẋ_d, Ẍ_d at times ``t`` (arrays (N, 3)), exactly as the module docstring defines them."""
@@ -433,7 +456,7 @@ def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -
         sq = np.sum(err**2, axis=1)
         dtau = np.abs(np.diff(y["tau"], axis=0))
         every = 1 if config.metric_dt is None else round(config.metric_dt / config.T)
-        metrics = dict(rms_paper=float(np.sqrt(sq[::every].sum())), rms=float(np.sqrt(sq.mean())),
+        metrics = dict(rms_paper=p_error(np.sqrt(sq[::every])), rms=float(np.sqrt(sq.mean())),
                        max_error=float(np.sqrt(sq.max())), axis_rms=np.sqrt(np.mean(err**2, axis=0)),
                        chatter=float(dtau.mean() / config.params.tau_max),
                        saturation=float(np.mean(np.abs(y["tau"]) >= config.params.tau_max * (1 - 1e-12))))

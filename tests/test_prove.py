@@ -103,3 +103,133 @@ def test_cli_text_json_only_list_markdown(tmp_path, capsys):
 def test_cli_bad_only():
     proc = subprocess.run([sys.executable, "-m", "tdcsym.prove", "--only", "x-y"], capture_output=True, text=True)
     assert proc.returncode == 2 and "x-y" in proc.stderr
+
+
+# --- every entry can fail: mutate the paper itself, not only the steps' claims ------------------------
+
+def _entry_mutants():
+    for number, eq in EQUATIONS.items():
+        for label, lhs, rhs in mutants(eq):
+            yield number, label, lhs, rhs
+
+
+ENTRY_MUTANTS = list(_entry_mutants())
+
+
+def test_every_entry_has_mutants():
+    assert {n for n, *_ in ENTRY_MUTANTS} == set(EQUATIONS)
+
+
+@pytest.mark.parametrize("number", list(EQUATIONS))
+def test_entry_mutants_make_prove_fail(number, points):
+    """Each mutant of each entry (sign, scalar, term, order, t↔t−T), put back into the paper, makes at
+    least one check of `python -m tdcsym.prove` fail (only the entries that read it are re-run)."""
+    from dataclasses import replace
+
+    import sympy as sp
+
+    from tdcsym.prove import dependents, equivalent_numerically, run, same_equation_numerically
+
+    survivors = []
+    for n, label, lhs, rhs in ENTRY_MUTANTS:
+        if n != number:
+            continue
+        mutated = dict(EQUATIONS)
+        mutated[number] = replace(EQUATIONS[number], lhs=lhs, rhs=rhs)
+        report = run(equations=mutated, select=dependents(number, mutated), points=points)
+        if report.failed:
+            continue
+        eq = EQUATIONS[number]
+        # an equivalent mutant is not a mutant, if an evaluation independent of the engine says so:
+        # the same equation (sides swapped), or the same statement under the step's hypotheses
+        if same_equation_numerically(sp.Eq(lhs, rhs, evaluate=False), eq.statement):
+            continue
+        if eq.kind in ("identity", "approximation") and eq.uses and \
+                equivalent_numerically(lhs, rhs, rules_for(eq, EQUATIONS)):
+            continue
+        survivors.append(label)
+    assert not survivors, f"({number}) survives: {survivors}"
+
+
+def test_certificates_recheck_for_every_proved_step():
+    from tdcsym.algebra import certificate, relation
+
+    for number in STEPS:
+        eq = EQUATIONS[number]
+        rels = [relation(r)[0] for r in rules_for(eq, EQUATIONS)]
+        _, verdict = check_generic(eq, EQUATIONS)
+        assert certificate.check(eq.lhs, eq.rhs, rels, verdict.certificate), number
+        assert not certificate.check(eq.lhs, eq.rhs + eq.rhs + 1 if eq.rhs != 0 else eq.lhs, rels,
+                                     verdict.certificate), number
+
+
+def test_delayed_refuses_a_second_delay():
+    from derivations.base import F, F_prev, delayed
+
+    assert delayed(F) == F_prev
+    with pytest.raises(ValueError, match="already at t − T"):
+        delayed(F + F_prev)
+
+
+def test_uncited_definition_fails():
+    from dataclasses import replace
+
+    from tdcsym.prove import run
+
+    mutated = dict(EQUATIONS)
+    mutated["99"] = replace(EQUATIONS["29"], number="99")
+    report = run(equations=mutated, select={"99"}, instance=False)
+    assert [r.detail for r in report.failed] == ["a definition that nothing cites: no check can see it"]
+
+
+def test_simulator_metric_is_entry_42(monkeypatch):
+    import numpy as np
+    import sympy as sp
+
+    from derivations.performance import N
+    from tdcsym import simulator
+
+    e = np.array([3.0, 4.0, 12.0])
+    assert simulator.p_error(e) == pytest.approx(13.0)
+    mutated = dict(EQUATIONS)
+    from dataclasses import replace
+
+    mutated["42"] = replace(EQUATIONS["42"], rhs=EQUATIONS["42"].rhs / sp.sqrt(N))
+    monkeypatch.setitem(EQUATIONS, "42", mutated["42"])
+    simulator._p_error_parts.cache_clear()
+    try:
+        assert simulator.p_error(e) == pytest.approx(13.0 / np.sqrt(3))
+    finally:
+        monkeypatch.undo()
+        simulator._p_error_parts.cache_clear()
+
+
+@pytest.mark.parametrize("only, message", [("9-5", "reversed"), ("200-300", "selects no equation"),
+                                           ("x-y", "x-y")])
+def test_cli_only_errors(only, message):
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.prove", "--only", only], capture_output=True, text=True)
+    assert proc.returncode == 2 and message in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_cli_open_range(capsys):
+    assert main(["--only", "40-", "--no-instance"]) == 0
+    out = capsys.readouterr().out
+    numbers = {line.split()[0] for line in out.split("\n\nFindings")[0].splitlines()[2:]}
+    assert {"40", "41", "42"} <= numbers and "39" not in numbers
+
+
+def test_cli_closed_pipe():
+    proc = subprocess.Popen([sys.executable, "-m", "tdcsym.prove", "--no-instance"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE)
+    proc.stdout.readline()
+    proc.stdout.close()  # the reader goes away, as with `| head -1`
+    err = proc.stderr.read().decode()
+    proc.wait()
+    assert "Traceback" not in err and "BrokenPipe" not in err
+
+
+def test_cli_markdown_into_directory(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.prove", "--markdown", str(tmp_path)],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and str(tmp_path) in proc.stderr and "Traceback" not in proc.stderr
