@@ -53,6 +53,7 @@ def whole_run() -> None:
 
 def engines(rounds: int) -> None:
     sys.path.insert(0, str(Path(__file__).parent))
+    import sympy as sp
     from baselines import rewriting as old
 
     from derivations import EQUATIONS
@@ -62,7 +63,7 @@ def engines(rounds: int) -> None:
     steps = [e for e in EQUATIONS.values() if e.kind in ("identity", "approximation") and e.uses]
     for e in steps:  # the baseline keeps shapes in a registry: declare the typed letters there
         for r in rules_for(e, EQUATIONS):
-            for x in (r.expr.free_symbols | {r.atom} | e.lhs.free_symbols | e.rhs.free_symbols):
+            for x in (sp.sympify(r.expr).free_symbols | {r.atom} | sp.sympify(e.lhs - e.rhs).free_symbols):
                 if isinstance(x, Letter):
                     old._SHAPES[x] = "vector" if x.cols == 1 else "matrix"
     cases = [(e.section, e.lhs, e.rhs, rules_for(e, EQUATIONS)) for e in steps]
