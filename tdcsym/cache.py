@@ -1,30 +1,73 @@
-"""On-disk cache of expensive results: atomic writes, checksummed entries, corrupt entries rebuilt.
+"""On-disk cache of expensive results: private, checksummed, atomic, never executable data.
 
-The directory is ``$TDCSYM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/tdcsym`` (``~/.cache/tdcsym``).
-An entry is ``MAGIC + sha256(payload) + payload`` with a pickled payload; an entry whose checksum or
-unpickling fails is treated as missing (and rebuilt by the caller), never trusted.
+The directory is ``$TDCSYM_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/tdcsym`` (``~/.cache/tdcsym``),
+created with mode 0700. Entries are JSON (``MAGIC + sha256(payload) + payload``), decoded by a
+whitelisting reader (``tdcsym.serial``): a corrupt or foreign entry is a miss and is rebuilt, and no
+entry can run code when read (the old pickles could). Compiled shared objects are loaded only from
+folders and files that are owned by the user and not writable by group or others; anything else is
+refused with ``UnsafeCacheError``. A cache directory that cannot be created or written (a read-only
+home, ``/proc/x``) degrades to a private temporary cache for the process, with one warning.
 """
 
 from __future__ import annotations
 
+import atexit
 import hashlib
+import json
 import os
-import pickle
+import shutil
+import stat
+import sys
 import tempfile
+import time
 from collections.abc import Callable
+from functools import cache
 from pathlib import Path
 from typing import Any
 
-MAGIC = b"TDCSYM1\n"
+__all__ = ["MAGIC", "UnsafeCacheError", "atomic_write_bytes", "cache_dir", "cached",
+           "check_private", "clean_stale", "digest", "load", "source_hash", "store"]
+
+MAGIC = b"TDCSYM2\n"
+
+
+class UnsafeCacheError(RuntimeError):
+    """A cache folder or file that someone else could have written: never loaded."""
+
+
+def check_private(path: Path) -> None:
+    """Raise ``UnsafeCacheError`` unless ``path`` is owned by this user and not group/other-writable."""
+    st = os.stat(path)
+    if hasattr(os, "getuid") and st.st_uid != os.getuid():
+        raise UnsafeCacheError(f"refusing to use the cache at {path}: owned by uid {st.st_uid}, not by you "
+                               f"(uid {os.getuid()}); set TDCSYM_CACHE_DIR to a directory of your own")
+    if st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
+        raise UnsafeCacheError(f"refusing to use the cache at {path}: writable by group or others (mode "
+                               f"{stat.S_IMODE(st.st_mode):o}); run chmod go-w on it or set TDCSYM_CACHE_DIR")
 
 
 def cache_dir() -> Path:
-    env = os.environ.get("TDCSYM_CACHE_DIR")
-    if env:
-        root = Path(env)
-    else:
-        root = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "tdcsym"
-    root.mkdir(parents=True, exist_ok=True)
+    """The cache directory, checked private (see the module docstring)."""
+    return _resolve(os.environ.get("TDCSYM_CACHE_DIR") or "")
+
+
+@cache
+def _resolve(env: str) -> Path:
+    root = Path(env) if env else Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "tdcsym"
+    try:
+        root.mkdir(parents=True, exist_ok=True, mode=0o700)
+        fd, probe = tempfile.mkstemp(dir=root, prefix=".probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        tmp = Path(tempfile.mkdtemp(prefix="tdcsym-cache-"))
+        atexit.register(shutil.rmtree, tmp, True)
+        # one line on stderr, once per process (this function is memoised)
+        print(f"tdcsym: warning: the cache directory {root} is not usable ({exc.strerror or exc}); using a "
+              f"private temporary cache {tmp} for this process; set TDCSYM_CACHE_DIR to a writable directory "
+              "of your own to keep derivations and compiled code between runs", file=sys.stderr)
+        return tmp
+    check_private(root)
     return root
 
 
@@ -46,8 +89,8 @@ def source_hash(*paths: Path) -> str:
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` so that readers see the old file or the new one, never a mix."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write ``data`` to ``path`` (mode 0600) so that readers see the old file or the new one, never a mix."""
+    path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
@@ -60,34 +103,53 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         raise
 
 
-def load(path: Path) -> Any | None:
-    """The cached object at ``path``, or None if it is missing or corrupt."""
+def load(path: Path, decode: Callable[[Any], Any]) -> Any | None:
+    """``decode`` of the JSON entry at ``path``, or None if it is missing, corrupt or not ours to
+    decode. Raises ``UnsafeCacheError`` for a file someone else could have written."""
     try:
+        check_private(path)
         blob = path.read_bytes()
-    except OSError:
+    except FileNotFoundError:
         return None
     head = len(MAGIC) + 32
     if len(blob) < head or not blob.startswith(MAGIC):
         return None
     payload = blob[head:]
-    if hashlib.sha256(payload).digest() != blob[len(MAGIC) : head]:
+    if hashlib.sha256(payload).digest() != blob[len(MAGIC):head]:
         return None
     try:
-        return pickle.loads(payload)
-    except Exception:  # a truncated or foreign pickle is a cache miss, not an error
+        return decode(json.loads(payload))
+    except (ValueError, TypeError, KeyError):  # a truncated or foreign entry is a miss, not an error
         return None
 
 
-def store(path: Path, obj: Any) -> None:
-    payload = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+def store(path: Path, data: Any) -> None:
+    """Write JSON-able ``data`` as an entry."""
+    payload = json.dumps(data, separators=(",", ":")).encode()
     atomic_write_bytes(path, MAGIC + hashlib.sha256(payload).digest() + payload)
 
 
-def cached(name: str, key: str, build: Callable[[], Any]) -> Any:
-    """``build()``'s result, stored under ``cache_dir()/name-key.pkl`` and reused while valid."""
-    path = cache_dir() / f"{name}-{key}.pkl"
-    obj = load(path)
+def cached(name: str, key: str, build: Callable[[], Any], encode: Callable[[Any], Any],
+           decode: Callable[[Any], Any]) -> Any:
+    """``build()``'s result, stored (``encode``d) under ``cache_dir()/name-key.json`` and reused while valid."""
+    path = cache_dir() / f"{name}-{key}.json"
+    obj = load(path, decode)
     if obj is None:
         obj = build()
-        store(path, obj)
+        store(path, encode(obj))
     return obj
+
+
+def clean_stale(folder: Path, max_age: float = 600.0) -> int:
+    """Remove ``tmp*`` build folders older than ``max_age`` seconds (left by killed builds; a live
+    build takes seconds). Returns how many were removed."""
+    removed = 0
+    now = time.time()
+    for p in folder.glob("tmp*"):
+        try:
+            if p.is_dir() and now - p.stat().st_mtime > max_age:
+                shutil.rmtree(p, ignore_errors=True)
+                removed += 1
+        except OSError:
+            continue
+    return removed

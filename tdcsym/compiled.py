@@ -176,10 +176,16 @@ def compile_shared(build, name: str, key: str, cc: str) -> Path:
     renamed into place (atomic); a manifest with its SHA-256 marks it complete and uncorrupted."""
     key = cache.digest(key, ca.__version__, CFLAGS, cc)
     folder = cache.cache_dir() / "codegen"
+    folder.mkdir(parents=True, exist_ok=True, mode=0o700)
+    cache.check_private(folder)
     so, manifest = folder / f"{name}-{key}.so", folder / f"{name}-{key}.sha256"
-    if so.exists() and manifest.exists() and manifest.read_text().strip() == _sha256(so):
-        return so
-    folder.mkdir(parents=True, exist_ok=True)
+    if so.exists() and manifest.exists():
+        # a shared object runs code when loaded: only ever one that no one else could have written
+        cache.check_private(so)
+        cache.check_private(manifest)
+        if manifest.read_text().strip() == _sha256(so):
+            return so
+    cache.clean_stale(folder)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         c_file = Path(tmp, f"{name}.c")
         c_file.write_text(_source(build(), name))

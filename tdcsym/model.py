@@ -18,6 +18,7 @@ Derivations are cached on disk (``tdcsym.cache``) keyed by the parameters and pa
 from __future__ import annotations
 
 import hashlib
+import json
 from dataclasses import dataclass, field
 from functools import cached_property, lru_cache
 from pathlib import Path
@@ -30,6 +31,7 @@ from . import ring as rg
 from .errors import SingularConfigurationError
 from .params import ArmParameters
 from .ring import TO_Q, Mat, f_c, f_v, g, l, m, q, qd, qdd, to_ring
+from .serial import decode_matrices, encode_matrices
 
 __all__ = ["SymbolicArm", "derive", "parameter_symbols", "trig_reduce", "SINGULAR_TOL"]
 
@@ -175,22 +177,22 @@ def _cache_key(params: ArmParameters, symbolic: bool) -> str:
 @lru_cache(maxsize=16)
 def _derive(params: ArmParameters, symbolic: bool) -> dict[str, sp.Matrix]:
     if symbolic:
-        return cache.cached("derive", _cache_key(params, True), lambda: _derive_symbolic(params.mass_model))
+        return cache.cached("derive", _cache_key(params, True), lambda: _derive_symbolic(params.mass_model),
+                            encode_matrices, decode_matrices)
 
     def build() -> dict[str, sp.Matrix]:
         vals = _numeric_values(params)
         return {k: v.xreplace(vals) for k, v in _derive(params, True).items()}
 
-    return cache.cached("derive", _cache_key(params, False), build)
+    return cache.cached("derive", _cache_key(params, False), build, encode_matrices, decode_matrices)
 
 
+@lru_cache(maxsize=16)
 def derivation_digest(params: ArmParameters) -> str:
-    """SHA-256 of the numeric derivation of ``params`` as stored (deriving it first if needed)."""
-    _derive(params, False)
-    path = cache.cache_dir() / f"derive-{_cache_key(params, False)}.pkl"
-    if not path.exists():  # the cache directory was changed or emptied since: store it again
-        cache.store(path, _derive(params, False))
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    """SHA-256 of the numeric derivation of ``params`` in its stored form (independent of the cache
+    directory, so a compiled object is keyed by the expressions it was generated from)."""
+    data = json.dumps(encode_matrices(_derive(params, False)), separators=(",", ":"), sort_keys=True)
+    return hashlib.sha256(data.encode()).hexdigest()
 
 
 @dataclass(frozen=True, eq=False)

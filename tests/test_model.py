@@ -130,25 +130,29 @@ def test_bad_inputs_are_named():
 
 
 def test_cache_roundtrip_and_corruption(tmp_path, monkeypatch):
+    from tdcsym.serial import decode_matrices, encode_matrices
+
     monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path))
     calls = []
+    value = {"x": sp.Matrix([[sp.Symbol("x", real=True) + sp.Rational(1, 3)]])}
 
     def build():
         calls.append(1)
-        return {"x": sp.Symbol("x") + 1}
+        return value
 
-    assert cache_mod.cached("t", "k", build) == {"x": sp.Symbol("x") + 1}
-    assert cache_mod.cached("t", "k", build) == {"x": sp.Symbol("x") + 1}
+    codec = (encode_matrices, decode_matrices)
+    assert cache_mod.cached("t", "k", build, *codec) == value
+    assert cache_mod.cached("t", "k", build, *codec) == value
     assert len(calls) == 1  # the second call was served from disk
-    path = tmp_path / "t-k.pkl"
+    path = tmp_path / "t-k.json"
     blob = bytearray(path.read_bytes())
     blob[-5] ^= 0xFF  # flip bits in the payload: the checksum catches it
     path.write_bytes(bytes(blob))
-    assert cache_mod.load(path) is None
-    assert cache_mod.cached("t", "k", build) == {"x": sp.Symbol("x") + 1}
+    assert cache_mod.load(path, decode_matrices) is None
+    assert cache_mod.cached("t", "k", build, *codec) == value
     assert len(calls) == 2  # rebuilt, never trusted
     path.write_bytes(b"garbage")
-    assert cache_mod.load(path) is None
+    assert cache_mod.load(path, decode_matrices) is None
     assert not list(tmp_path.glob("*.tmp"))  # atomic writes leave no temporaries
 
 
