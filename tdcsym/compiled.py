@@ -28,7 +28,8 @@ import numpy as np
 
 from . import cache
 from .casadi_backend import to_casadi
-from .model import derivation_digest, derive
+from .errors import SingularConfigurationError
+from .model import SINGULAR_TOL, derivation_digest, derive
 from .params import ArmParameters
 from .ring import c, qd, s
 
@@ -36,7 +37,8 @@ __all__ = ["NumericArm", "casadi_functions", "numeric", "spectral_radius3", "sym
 
 CFLAGS = ("-O3", "-fPIC", "-shared")
 FUNCTION_NAMES = ("fk", "J", "Jdot", "D", "C", "G", "dynamics", "potential", "friction", "D_star", "H_star",
-                  "forward_dynamics", "stability")
+                  "forward_dynamics", "stability", "det_J")
+CARTESIAN = ("D_star", "H_star")  # need J⁻¹: guarded against the singular set
 
 
 def sym_eig3(M: ca.SX) -> list[ca.SX]:
@@ -93,7 +95,7 @@ def casadi_terms(params: ArmParameters | None = None) -> tuple[dict[str, ca.SX],
     q_sx, qd_sx, tau_sx = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("tau", 3)
     inputs = {c[i]: ca.cos(q_sx[i]) for i in range(3)} | {s[i]: ca.sin(q_sx[i]) for i in range(3)}
     inputs |= {qd[i]: qd_sx[i] for i in range(3)}
-    names = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star")
+    names = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star", "det_J")
     flat, shapes = [], {}
     for name in names:
         M = arm.cs[name]
@@ -134,6 +136,7 @@ def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Functi
         "D_star": F("D_star", [q_sx], [t["D_star"]], ["q"], ["D_star"]),
         "H_star": F("H_star", [q_sx, qd_sx], [t["H_star"]], ["q", "qd"], ["H_star"]),
         "forward_dynamics": F("forward_dynamics", [q_sx, qd_sx, tau_sx], [qdd], ["q", "qd", "tau"], ["qdd"]),
+        "det_J": F("det_J", [q_sx], [t["det_J"]], ["q"], ["det_J"]),
         "stability": F("stability", [q_sx, alpha, kT], [rho, rho, 1 / mu[2]], ["q", "alpha", "kT"],
                        ["norm2", "spectral_radius", "lambda_min_D_star"]),
     }
@@ -299,6 +302,32 @@ class NumericArm:
     def __post_init__(self) -> None:
         for name in FUNCTION_NAMES:
             object.__setattr__(self, name, _Fast(self.functions[name]))
+        for name in CARTESIAN:
+            object.__setattr__(self, name, _Guarded(getattr(self, name), self.det_J))
+
+
+class _Guarded:
+    """A Cartesian term (D*, H*: J⁻¹ inside) that refuses the singular set as ``SymbolicArm.evaluate``
+    does (|det J| < SINGULAR_TOL): a single call raises ``SingularConfigurationError``; a batch raises
+    naming the singular rows, or with ``on_singular="nan"`` returns NaN in those rows."""
+
+    def __init__(self, fast: _Fast, det: _Fast):
+        self.fast, self.det, self.name = fast, det, fast.name
+
+    def __call__(self, q, *args, on_singular: str = "raise"):
+        if on_singular not in ("raise", "nan"):
+            raise ValueError(f"on_singular must be 'raise' or 'nan', got {on_singular!r}")
+        qa = np.asarray(q, dtype=float)
+        det = np.atleast_1d(np.asarray(self.det(qa), dtype=float))
+        bad = np.nonzero(~(np.abs(det) >= SINGULAR_TOL))[0]  # NaN counts as singular
+        if bad.size and (qa.ndim == 1 or on_singular == "raise"):
+            rows = None if qa.ndim == 1 else bad.tolist()
+            raise SingularConfigurationError(qa if qa.ndim == 1 else qa[bad[0]], float(det[bad[0]]), rows)
+        out = self.fast(qa, *args)
+        if bad.size:
+            out = np.array(out, dtype=float)
+            out[bad] = np.nan
+        return out
 
 
 def numeric(params: ArmParameters | None = None) -> NumericArm:

@@ -173,3 +173,25 @@ def test_sym_eig3_against_numpy():
         M = M + M.T
         assert np.allclose(np.asarray(f(M)).ravel(), np.linalg.eigvalsh(M), rtol=1e-8, atol=1e-9)
     assert np.allclose(np.asarray(f(2 * np.eye(3))).ravel(), [2, 2, 2])
+
+
+def test_cartesian_terms_refuse_the_singular_set():
+    """As SymbolicArm.evaluate: single calls raise; batches name the rows, or NaN them on request."""
+    import numpy as np
+
+    from tdcsym import SingularConfigurationError, derive, numeric
+
+    num = numeric()
+    for q in ([0.7, 0.7, 0.0], [0.7, 0.7, 1e-12]):
+        with pytest.raises(SingularConfigurationError, match="det J"):
+            num.D_star(q)
+        with pytest.raises(SingularConfigurationError):
+            num.H_star(q, [0.1, 0.2, 0.3])
+        with pytest.raises(SingularConfigurationError):
+            derive().evaluate("D_star", q)  # the same threshold
+    Q = np.array([[0.7, 0.7, -1.5], [0.7, 0.7, 0.0], [0.1, 0.2, 0.3], [0.3, 0.2, np.pi]])
+    with pytest.raises(SingularConfigurationError, match=r"rows \[1, 3\]"):
+        num.D_star(Q)
+    out = num.D_star(Q, on_singular="nan")
+    assert np.isnan(out[[1, 3]]).all() and np.isfinite(out[[0, 2]]).all()
+    assert np.allclose(out[0], num.D_star(Q[0]))
