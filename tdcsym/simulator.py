@@ -31,6 +31,13 @@ Semantics (every choice a named option of ``SimConfig``, default first):
 - **Instability**: ``stable=False`` (metrics None) when a state is non-finite, ‖q̇‖ > 50 rad/s, the
   tracking error exceeds 0.5 m, or |det J| < 1e-6; ``reason`` says which and ``t_unstable`` when.
   The state is frozen from then on, so the compiled loop never runs on garbage.
+- **Verdict** (``SimResult.verdict``): ``"lost"`` if unstable (above); else ``"saturated"`` if more than
+  half (``SATURATION_LIMIT``) of the joint samples sit at ±τ_max; else ``"chatters"`` if ``chatter``
+  > ``CHATTER_LIMIT`` = 0.01 (smooth runs measure ~1e-4, chattering ones ≥ 0.1); else ``"tracks"``.
+  ``stable`` stays "not lost": a saturated, chattering run is stable but does not track.
+- **Limits**: at least 2 samples; at most ``max_samples`` samples, ``max_substeps`` RK4 sub-steps per
+  sample and an estimated ``max_memory_mb`` (outputs, inputs and work per sample): beyond them the
+  configuration is refused before anything is built (raise the limits to allow it).
 - **Bound (41)** at every sample: A_k = I − D*⁻¹ J⁻ᵀ K_T Jᵀ D̄* (= I − k_T α D*⁻¹ for scalar k_T),
   ‖A_k‖₂, ρ(A_k), λ_min(D*), and the admissible interval 0 < α < 2 λ_min(D*)/k_T.
 
@@ -41,6 +48,7 @@ T/plant_dt RK4 sub-steps), iterated by ``mapaccum`` and compiled through the cod
 from __future__ import annotations
 
 import math
+import numbers
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
@@ -59,9 +67,11 @@ from .control import CONTROLLERS, MODEL_BASED, sample
 from .params import ArmParameters
 
 __all__ = ["SimConfig", "SimResult", "p_error", "simulate", "simulate_batch", "simulate_many", "trajectory",
-           "MAX_QD", "MAX_ERROR", "MIN_DET"]
+           "verdict", "MAX_QD", "MAX_ERROR", "MIN_DET", "CHATTER_LIMIT", "SATURATION_LIMIT", "VERDICTS"]
 
 MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
+CHATTER_LIMIT, SATURATION_LIMIT = 0.01, 0.5
+VERDICTS = ("tracks", "chatters", "saturated", "lost")
 REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
            4: f"|det J| < {MIN_DET:g} (singular)"}
 
@@ -88,24 +98,36 @@ class SimConfig:
     mass_error: float = 0.0
     metric_dt: float | None = None
     params: ArmParameters = field(default_factory=ArmParameters)
+    max_samples: int = 1_000_000
+    max_substeps: int = 10_000
+    max_memory_mb: float = 2048.0
 
     def __post_init__(self) -> None:
-        def positive(name: str, v) -> None:
-            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v) or v <= 0:
+        def number(name: str, v, what: str = "a finite number") -> float:
+            # any real number (numpy scalars too), never a bool; stored as a plain float
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(float(v)):
+                raise ValueError(f"SimConfig.{name} must be {what}, got {v!r}")
+            return float(v)
+
+        def positive(name: str, v) -> float:
+            x = number(name, v, "a positive finite number")
+            if x <= 0:
                 raise ValueError(f"SimConfig.{name} must be a positive finite number, got {v!r}")
+            return x
 
         if self.controller not in CONTROLLERS:
             raise ValueError(f"SimConfig.controller must be one of {CONTROLLERS}, got {self.controller!r}")
-        for name in ("T", "alpha", "Kp", "Kd", "period", "radius", "plant_dt"):
-            positive(name, getattr(self, name))
-        kT = self.kT if isinstance(self.kT, tuple) else (self.kT,)
-        if isinstance(self.kT, list):
-            object.__setattr__(self, "kT", tuple(self.kT))
-            kT = self.kT
-        if len(kT) not in (1, 3):
+        for name in ("T", "alpha", "Kp", "Kd", "period", "radius", "plant_dt", "max_memory_mb"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name in ("max_samples", "max_substeps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 2:
+                raise ValueError(f"SimConfig.{name} must be an integer ≥ 2, got {v!r}")
+        kT = np.atleast_1d(np.asarray(self.kT, dtype=object))
+        if kT.ndim != 1 or len(kT) not in (1, 3):
             raise ValueError(f"SimConfig.kT must be a number or 3 numbers, got {self.kT!r}")
-        for v in kT:
-            positive("kT", v)
+        kT = tuple(positive("kT", v) for v in kT)
+        object.__setattr__(self, "kT", kT[0] if len(kT) == 1 else kT)
         ratio = self.T / self.plant_dt
         if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
             raise ValueError(f"SimConfig.T = {self.T!r} must be a whole multiple of plant_dt = {self.plant_dt!r}")
@@ -114,22 +136,48 @@ class SimConfig:
             raise ValueError(f"SimConfig.normal must be a nonzero 3-vector, got {self.normal!r}")
         if self.center is not None and (len(self.center) != 3 or not np.all(np.isfinite(self.center))):
             raise ValueError(f"SimConfig.center must be 3 finite numbers, got {self.center!r}")
-        if not isinstance(self.ramp, (int, float)) or not math.isfinite(self.ramp) or self.ramp < 0:
+        object.__setattr__(self, "ramp", number("ramp", self.ramp, "a number >= 0"))
+        if self.ramp < 0:
             raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
         for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied", "torque")),
                               ("start", ("zero", "gravity"))):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
-        if not isinstance(self.mass_error, (int, float)) or not -1 < self.mass_error < 10:
+        object.__setattr__(self, "mass_error", number("mass_error", self.mass_error, "a relative error in (-1, 10)"))
+        if not -1 < self.mass_error < 10:
             raise ValueError(f"SimConfig.mass_error must be a relative error in (-1, 10), got {self.mass_error!r}")
         if self.metric_dt is not None:
-            positive("metric_dt", self.metric_dt)
+            object.__setattr__(self, "metric_dt", positive("metric_dt", self.metric_dt))
             r = self.metric_dt / self.T
             if abs(r - round(r)) > 1e-9 * r or round(r) < 1:
                 raise ValueError(f"SimConfig.metric_dt = {self.metric_dt!r} must be a whole multiple of T = {self.T!r}")
         if not isinstance(self.params, ArmParameters):
             raise ValueError(f"SimConfig.params must be an ArmParameters, got {type(self.params).__name__}")
+        self._check_size()
 
+    def _check_size(self) -> None:
+        """Refuse, before anything is built, a run too short to mean anything or too big for memory."""
+        n = self.samples
+        if n < 2:
+            raise ValueError(f"SimConfig.T = {self.T!r} gives {n} sample(s) over the {self.duration:g} s run "
+                             "(period + ramp/2): at least 2 are needed")
+        if n > self.max_samples:
+            raise ValueError(f"SimConfig: {n} samples (duration {self.duration:g} s / T = {self.T:g} s) exceed "
+                             f"max_samples = {self.max_samples}; raise max_samples to allow it")
+        if self.substeps > self.max_substeps:
+            raise ValueError(f"SimConfig.T = {self.T!r}: {self.substeps} RK4 sub-steps of plant_dt = "
+                             f"{self.plant_dt:g} s per sample exceed max_substeps = {self.max_substeps}")
+        mb = self.estimated_mb
+        if mb > self.max_memory_mb:
+            raise ValueError(f"SimConfig: the run needs about {mb:.0f} MB ({n} samples), more than "
+                             f"max_memory_mb = {self.max_memory_mb:g}; raise max_memory_mb to allow it")
+
+    @property
+    def estimated_mb(self) -> float:
+        """Memory of one run: per sample its outputs, its inputs (reference, parameters) and the
+        compiled loop's work (~500 bytes, measured), plus the results' copies as numpy arrays."""
+        per_sample = 8 * (2 * _size(OUTPUT) + 9 + _size(PARAMS)) + 500
+        return self.samples * per_sample / 2**20
     @property
     def kT_vector(self) -> np.ndarray:
         return np.broadcast_to(np.asarray(self.kT, dtype=float), (3,)).copy()
@@ -172,12 +220,43 @@ class SimResult:
     bound_max: float
     alpha_range: tuple[float, float]
 
+    @property
+    def verdict(self) -> str:
+        """"tracks", "chatters", "saturated" or "lost" (thresholds in the module docstring)."""
+        return verdict(self.stable, self.chatter, self.saturation)
+
     def summary(self) -> dict:
-        keys = ("stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "chatter", "saturation",
-                "bound_max", "alpha_range")
+        """The run's metrics as plain JSON-able values (NaN and inf become None)."""
+        keys = ("verdict", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "chatter",
+                "saturation", "bound_max", "alpha_range")
         out = {k: getattr(self, k) for k in keys}
         out["config"] = {k: v for k, v in asdict(self.config).items() if k != "params"}
-        return out
+        out["config"]["mass_model"] = self.config.params.mass_model
+        return _finite(out)
+
+
+def verdict(stable: bool, chatter: float | None, saturation: float | None) -> str:
+    """The classification of a run (module docstring): shared by the CLI, sweeps and paper_checks."""
+    if not stable:
+        return "lost"
+    if saturation is not None and saturation > SATURATION_LIMIT:
+        return "saturated"
+    if chatter is not None and chatter > CHATTER_LIMIT:
+        return "chatters"
+    return "tracks"
+
+
+def _finite(x):
+    """x with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    return x
 
 
 
@@ -536,10 +615,12 @@ def plot(result: SimResult, path: str) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    import argparse
     import json
 
-    ap = argparse.ArgumentParser(prog="python -m tdcsym.simulate", description="Run one closed-loop simulation.")
+    from .cli import PLOT_SUFFIXES, Parser, UsageError, check_file, guard
+
+    prog = "python -m tdcsym.simulate"
+    ap = Parser(prog=prog, description="Run one closed-loop simulation.")
     ap.add_argument("--controller", default="tdc", choices=CONTROLLERS)
     ap.add_argument("--T", type=float, default=0.001, help="sampling time (s)")
     ap.add_argument("--alpha", type=float, default=1.0, help="constant inertia α*")
@@ -548,29 +629,38 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--accel", default="difference", choices=("difference", "exact"))
     ap.add_argument("--memory", default="commanded", choices=("commanded", "applied", "torque"))
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
-    ap.add_argument("--plot", metavar="FILE.png")
+    ap.add_argument("--max-samples", type=int, default=SimConfig.max_samples, help="refuse longer runs")
+    ap.add_argument("--plot", metavar="FILE.png", help=f"figure ({', '.join(PLOT_SUFFIXES)})")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    try:
-        cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha,
-                        kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), period=a.period, accel=a.accel,
-                        memory=a.memory, params=ArmParameters(mass_model=a.mass_model))
-    except ValueError as err:
-        ap.error(str(err))
-    res = simulate(cfg)
-    summary = res.summary()
-    if a.json:
-        print(json.dumps(summary, default=float, indent=1))
-    else:
-        if res.stable:
-            print(f"stable: rms_paper (42) = {res.rms_paper:.5f}, rms = {res.rms:.6f} m, "
-                  f"max error = {res.max_error:.5f} m, chatter = {res.chatter:.5f}, saturation = {res.saturation:.3f}")
+
+    def work() -> int:
+        try:
+            cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha,
+                            kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), period=a.period, accel=a.accel,
+                            memory=a.memory, params=ArmParameters(mass_model=a.mass_model),
+                            max_samples=a.max_samples)
+        except ValueError as err:
+            raise UsageError(str(err)) from None
+        plot_path = check_file(a.plot, "--plot", PLOT_SUFFIXES) if a.plot else None
+        cache.cache_dir()  # an unsafe cache is refused before the work
+        res = simulate(cfg)
+        summary = res.summary()
+        if a.json:
+            print(json.dumps(summary, indent=1, allow_nan=False))
         else:
-            print(f"UNSTABLE: {res.reason} at t = {res.t_unstable:.3f} s")
-        print(f"bound (41): max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ = {res.bound_max:.4f} "
-              f"({'< 1' if res.bound_max < 1 else '≥ 1'}); "
-              f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}")
-    if a.plot:
-        plot(res, a.plot)
-        print(f"wrote {a.plot}")
-    return 0
+            if res.stable:
+                print(f"{res.verdict}: rms_paper (42) = {res.rms_paper:.5f}, rms = {res.rms:.6f} m, "
+                      f"max error = {res.max_error:.5f} m, chatter = {res.chatter:.5f}, "
+                      f"saturation = {res.saturation:.3f}")
+            else:
+                print(f"lost (unstable): {res.reason} at t = {res.t_unstable:.3f} s")
+            print(f"bound (41): max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ = {res.bound_max:.4f} "
+                  f"({'< 1' if res.bound_max < 1 else '≥ 1'}); "
+                  f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}")
+        if plot_path:
+            plot(res, str(plot_path))
+            print(f"wrote {plot_path}", file=sys.stderr if a.json else sys.stdout)
+        return 0
+
+    return guard(prog, work)

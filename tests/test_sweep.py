@@ -116,3 +116,153 @@ def test_killing_a_worker_mid_sweep_still_completes(tmp_path, cluster):
     assert not th.is_alive()
     assert 1 <= finished_before < 15  # the kill really happened mid-sweep
     assert len(out["rows"]) == 15 and all(r["stable"] is not None for r in out["rows"])
+
+
+# --- sweeps lose nothing ------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text, needle", [
+    (SPEC.replace("num = 5", "num = 2.9"), "axes.alpha.num must be an integer"),
+    (SPEC.replace("kT = [1, 2, 4]", "kT = [1, -2, 4]"), "axes.kT = -2"),  # a middle value, not a corner
+    (SPEC.replace('metric = "rms"', 'metric = "rms", colour = "red"'), "sweep.map takes x, y and metric"),
+    (SPEC.replace("chunk = 4", "chunk = 2.5"), "sweep.chunk"),
+    (SPEC.replace("chunk = 4", "chunk = true"), "sweep.chunk"),
+])
+def test_every_value_is_validated(text, needle):
+    with pytest.raises(ValueError) as err:
+        sw.load_spec(text)
+    assert needle in str(err.value)
+
+
+def _killer_chunk(chunk, threads=2):
+    """run_chunk, except that the worker running the 'alpha = 2' runs dies the first time."""
+    import os
+    from pathlib import Path
+
+    flag = Path(os.environ["TDCSYM_TEST_FLAG"])
+    if any(s["alpha"] == 2.0 for s in chunk.settings) and not flag.exists():
+        flag.write_text("killed")
+        os._exit(9)
+    return sw._real_run_chunk(chunk, threads)
+
+
+def test_killed_local_worker_is_retried(tmp_path, monkeypatch):
+    """A dead process breaks a ProcessPoolExecutor: the pool is restarted and the lost chunks rerun."""
+    monkeypatch.setenv("TDCSYM_TEST_FLAG", str(tmp_path / "flag"))
+    monkeypatch.setattr(sw, "_real_run_chunk", sw.run_chunk, raising=False)
+    monkeypatch.setattr(sw, "run_chunk", _killer_chunk)
+    spec = sw.load_spec(SPEC)
+    res = sw.run_sweep(spec, tmp_path / "out", workers=2, progress=False)
+    assert (tmp_path / "flag").exists()  # a worker really died
+    assert len(res["rows"]) == 15 and all(r["stable"] is not None for r in res["rows"])
+
+
+def test_failed_chunks_are_retried_on_resume(tmp_path, monkeypatch):
+    spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 15"))
+    real = sw.simulate_batch
+    monkeypatch.setattr(sw, "simulate_batch", lambda c, threads=2: (_ for _ in ()).throw(RuntimeError("boom")))
+    first = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    assert all(r["stable"] is None for r in first["rows"])
+    kept = sw.run_sweep(spec, tmp_path, workers=1, progress=False, keep_failed=True)
+    assert kept["retried"] == 0 and kept["computed"] == 0
+    monkeypatch.setattr(sw, "simulate_batch", real)
+    again = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    assert again["retried"] == 1 and again["computed"] == 1
+    assert all(r["stable"] is not None for r in again["rows"])
+
+
+def test_short_or_foreign_chunk_is_recomputed(tmp_path):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    spec = sw.load_spec(SPEC)
+    first = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    chunks = sw.plan(spec)
+    path = tmp_path / "chunks" / f"{chunks[0].id}.parquet"
+    rows = pq.read_table(path).to_pylist()
+    pq.write_table(pa.Table.from_pylist(rows[:-1]), path)  # one row short
+    path2 = tmp_path / "chunks" / f"{chunks[1].id}.parquet"
+    rows2 = pq.read_table(path2).to_pylist()
+    rows2[0]["alpha"] = 99.0  # a row that is not the planned run
+    pq.write_table(pa.Table.from_pylist(rows2), path2)
+    again = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    assert again["rejected"] == 2 and again["computed"] == 2
+    assert _key(again["rows"]) == _key(first["rows"])
+
+
+def test_results_carry_the_verdict(tmp_path):
+    spec = sw.load_spec(SPEC)
+    res = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    for r in res["rows"]:
+        cfg = SimConfig(T=0.01, period=1.0, alpha=r["alpha"], kT=float(r["kT"]))
+        assert r["verdict"] == simulate(cfg).verdict
+
+
+@pytest.mark.parametrize("axes", [
+    '[axes]\nmass_model = ["rod", "point"]\nalpha = [0.5, 1.0]',
+    '[axes]\nkT = [[1, 1, 1], [2, 2, 2]]\nalpha = [0.5, 1.0]',
+])
+def test_heat_map_on_categorical_axes(tmp_path, axes):
+    text = SPEC.split("[axes]")[0].replace('map = { x = "alpha", y = "kT", metric = "rms" }', "") + axes
+    spec = sw.load_spec(text)
+    sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    assert (tmp_path / "map.png").stat().st_size > 5000
+
+
+def _cli(*args, timeout=120):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "tdcsym.sweep", *args], capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--scheduler", "not a url"], "not an address"),
+    (["--scheduler", "tcp://127.0.0.1:9"], "no scheduler answers"),
+    (["--workers", "0"], "--workers must be ≥ 1"),
+])
+def test_cli_errors_are_one_line(tmp_path, extra, needle):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    proc = _cli(str(spec), "--out", str(tmp_path / "o"), *extra)
+    assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_cli_out_is_a_file(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    proc = _cli(str(spec), "--out", str(spec))
+    assert proc.returncode == 2 and "is a file" in proc.stderr
+
+
+def test_scheduler_without_workers_times_out(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
+    cl = distributed.LocalCluster(n_workers=0, dashboard_address=None)
+    try:
+        spec = tmp_path / "s.toml"
+        spec.write_text(SPEC)
+        proc = _cli(str(spec), "--out", str(tmp_path / "o"), "--scheduler", cl.scheduler_address,
+                    "--worker-timeout", "2")
+        assert proc.returncode == 2 and "no worker joined within 2 s" in proc.stderr
+    finally:
+        cl.close()
+
+
+def test_ctrl_c_is_one_line(tmp_path):
+    import signal
+    import subprocess
+    import sys
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC.replace("period = 1.0", "period = 10.0").replace("chunk = 4", "chunk = 1")
+                    .replace("T = 0.01", "T = 0.001"))
+    proc = subprocess.Popen([sys.executable, "-m", "tdcsym.sweep", str(spec), "--out", str(tmp_path / "o"),
+                             "--workers", "1"], stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list((tmp_path / "o" / "chunks").glob("*.parquet")):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130 and "Traceback" not in err
+    assert "chunks are saved" in err and "resume" in err

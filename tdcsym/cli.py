@@ -1,0 +1,79 @@
+"""What every command line shares: one-line errors (exit 2) and output paths validated before the work.
+
+A user error is one line on stderr naming the value, exit code 2, raised before any work starts;
+never a traceback. ``Parser`` makes argparse's own errors one line too; ``check_file`` and
+``check_dir`` validate output paths; ``guard`` turns the errors a user can cause while the work
+runs (an unsafe cache, a singular configuration, Ctrl-C) into one line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["Parser", "UsageError", "check_dir", "check_file", "guard"]
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+class UsageError(ValueError):
+    """A bad value given by the user: printed as one line, exit code 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors."""
+
+    def error(self, message: str):  # noqa: D401 - argparse's hook
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def check_file(path: str, option: str, suffixes: tuple[str, ...] | None = None) -> Path:
+    """An output file path that can be written: its folder exists and is writable, it is not a
+    directory, and (if ``suffixes``) it has one of them."""
+    p = Path(path)
+    if p.is_dir():
+        raise UsageError(f"{option} {path!r} is a directory, not a file")
+    folder = p.parent if str(p.parent) else Path(".")
+    if not folder.is_dir():
+        raise UsageError(f"{option} {path!r}: the folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise UsageError(f"{option} {path!r}: not writable")
+    if suffixes is not None and p.suffix.lower() not in suffixes:
+        raise UsageError(f"{option} {path!r}: unknown file type {p.suffix or '(none)'!r}; use one of "
+                         f"{', '.join(suffixes)}")
+    return p
+
+
+def check_dir(path: str, option: str) -> Path:
+    """An output folder: created if missing (its parent must exist), writable, not a file."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise UsageError(f"{option} {path!r} is a file, not a folder")
+    if not p.exists():
+        if not (p.parent if str(p.parent) else Path(".")).is_dir():
+            raise UsageError(f"{option} {path!r}: the parent folder {str(p.parent)!r} does not exist")
+        try:
+            p.mkdir()
+        except OSError as exc:
+            raise UsageError(f"{option} {path!r}: cannot create it ({exc.strerror})") from None
+    if not os.access(p, os.W_OK):
+        raise UsageError(f"{option} {path!r}: not writable")
+    return p
+
+
+def guard(prog: str, main: Callable[[], int]) -> int:
+    """Run ``main``; a user's error becomes one line on stderr (exit 2), Ctrl-C exit 130."""
+    from .cache import UnsafeCacheError
+    from .errors import SingularConfigurationError
+
+    try:
+        return main()
+    except (UsageError, UnsafeCacheError, SingularConfigurationError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return 130
