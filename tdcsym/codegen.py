@@ -12,7 +12,7 @@ with Ẍ(t−T) = (Ẋ − Ẋ_prev)/T; the caller keeps (F, Ẋ) for the next s
 
 from __future__ import annotations
 
-import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -43,7 +43,7 @@ static double alpha = 1.1, kT[3] = {{1, 1, 1}}, Kp = 100, Kd = 20, T = 0.001, ta
 
 void control_tick(const double q[3], const double qd[3],
                   const double Xd[3], const double Xd_d[3], const double Xd_dd[3], double tau[3]) {{
-    double F[3], Xdot[3], w[{sz_w}];                  /* tdc_step_work(): sz_w = {sz_w} */
+    double F[3], Xdot[3], w[{sz_w}];      /* tdc_step_work(): sz_w = {sz_w_exact} (C arrays need ≥ 1) */
     casadi_int iw[{sz_iw}];
     const double *arg[13] = {{q, qd, Xd, Xd_d, Xd_dd, F_prev, Xdot_prev, &alpha, kT, &Kp, &Kd, &T, &tau_max}};
     double *res[3] = {{tau, F, Xdot}};
@@ -72,6 +72,25 @@ def tdc_step_function(params: ArmParameters | None = None) -> ca.Function:
     return ca.Function("tdc_step", args, [tau, F, Xdot], names, ["tau", "F", "Xdot"])
 
 
+# CasADi's generated functions share one signature whether or not they use every argument; a
+# (void) cast per parameter makes the export compile clean with -Wall -Wextra -Werror
+_SIGNATURE = re.compile(r"(\(const casadi_real\*\* arg, casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, "
+                        r"int mem\) ?\{)")
+_MEM_ONLY = re.compile(r"(\(int mem\) ?\{)")
+
+
+def _quiet_unused(code: str) -> str:
+    code = _SIGNATURE.sub(r"\1\n  (void)arg; (void)res; (void)iw; (void)w; (void)mem;", code)
+    return _MEM_ONLY.sub(r"\1\n  (void)mem;", code)
+
+
+def _work_sizes(code: str, name: str) -> dict[str, int]:
+    """The work sizes the generated ``name_work`` returns (not the SX function's VM sizes)."""
+    body = code[code.index(f"int {name}_work("):]
+    body = body[:body.index("}")]
+    return {k: int(v) for k, v in re.findall(r"if \((sz_\w+)\) \*\1 = (\d+);", body)}
+
+
 def export(out: Path, params: ArmParameters | None = None) -> list[Path]:
     """Write the C pair and README into ``out``; returns the paths written."""
     params = params if params is not None else ArmParameters()
@@ -81,21 +100,33 @@ def export(out: Path, params: ArmParameters | None = None) -> list[Path]:
     for f in funcs.values():
         cg.add(f)
     cg.generate(str(out) + "/")
-    step = funcs["tdc_step"]
-    sizes = f"sz_arg={step.sz_arg()}, sz_res={step.sz_res()}, sz_iw={step.sz_iw()}, sz_w={step.sz_w()}"
+    c_file = out / f"{HEADER_NAME}.c"
+    code = _quiet_unused(c_file.read_text())
+    c_file.write_text(code)
+    sz = _work_sizes(code, "tdc_step")
+    sizes = ", ".join(f"{k}={v}" for k, v in sz.items())
     (out / "README.md").write_text(README.format(name=HEADER_NAME, params=params, sizes=sizes,
-                                                 sz_w=max(1, step.sz_w()), sz_iw=max(1, step.sz_iw())))
-    return [out / f"{HEADER_NAME}.c", out / f"{HEADER_NAME}.h", out / "README.md"]
+                                                 sz_w=max(1, sz["sz_w"]), sz_w_exact=sz["sz_w"],
+                                                 sz_iw=max(1, sz["sz_iw"])))
+    return [c_file, out / f"{HEADER_NAME}.h", out / "README.md"]
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m tdcsym.codegen", description=__doc__.splitlines()[0])
+    from .cli import Parser, check_dir, guard
+
+    prog = "python -m tdcsym.codegen"
+    ap = Parser(prog=prog, description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True, type=Path, help="output directory")
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
     a = ap.parse_args(argv)
-    for path in export(a.out, ArmParameters(mass_model=a.mass_model)):
-        print(f"wrote {path}")
-    return 0
+
+    def work() -> int:
+        out = check_dir(str(a.out), "--out")
+        for path in export(out, ArmParameters(mass_model=a.mass_model)):
+            print(f"wrote {path}")
+        return 0
+
+    return guard(prog, work)
 
 
 if __name__ == "__main__":

@@ -34,6 +34,25 @@ def test_export_compiles_and_replays_the_simulation(tmp_path):
     assert np.abs(tau_c - res.tau).max() <= 1e-9 * max(1.0, np.abs(res.tau).max())
 
 
+def test_export_compiles_clean_with_all_warnings(tmp_path):
+    export(tmp_path)
+    proc = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-c", str(tmp_path / "tdcsym_arm.c"),
+                           "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[:2000]
+    readme = (tmp_path / "README.md").read_text()
+    header = (tmp_path / "tdcsym_arm.c").read_text()
+    body = header[header.index("int tdc_step_work("):]
+    sz_w = int(body.split("*sz_w = ")[1].split(";")[0])
+    assert f"sz_w={sz_w}" in readme and f"sz_w = {sz_w}" in readme  # the README states what the code returns
+
+
+def test_cli_out_is_checked_first(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen", "--out", str(f)], capture_output=True, text=True)
+    assert proc.returncode == 2 and "is a file" in proc.stderr and "Traceback" not in proc.stderr
+
+
 def test_cli_writes_files(tmp_path, capsys):
     assert main(["--out", str(tmp_path / "x")]) == 0
     assert {p.name for p in (tmp_path / "x").iterdir()} == {"tdcsym_arm.c", "tdcsym_arm.h", "README.md"}
