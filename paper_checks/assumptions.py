@@ -11,9 +11,10 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from tdcsym import ArmParameters, SimConfig, SimResult
+from tdcsym.simulator import CHATTER_LIMIT, p_error
 
 FOLLOW_MAX_ERROR = 0.05  # m: "the robot follows the circle" = stable and never more than ¼ radius off
-CHATTER_THRESHOLD = 0.01  # mean |Δτ| / τ_max per sample: smooth runs are ~1e-4, chattering ones ≥ 0.1
+CHATTER_THRESHOLD = CHATTER_LIMIT  # the simulator's verdict threshold (mean |Δτ| / τ_max per sample)
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,7 @@ class Assumptions:
         if self.metric == "mean":
             return res.rms
         every = max(1, round(0.01 / res.config.T)) if self.metric == "grid" else 1
-        return float(np.sqrt(np.sum((res.X_d - res.X)[::every] ** 2)))
+        return p_error(np.linalg.norm((res.X_d - res.X)[::every], axis=1))  # (42), from its entry
 
 
 def follows(res: SimResult) -> bool:
@@ -63,7 +64,8 @@ def follows(res: SimResult) -> bool:
 
 
 def chatters(res: SimResult) -> bool:
-    return res.stable and res.chatter is not None and res.chatter > CHATTER_THRESHOLD
+    """The simulator's verdict: a stable run that chatters or sits saturated does not 'track'."""
+    return res.verdict in ("chatters", "saturated")
 
 
 _X0 = (0.3, 0.3, 0.5)  # fk(q0), Sec. V.A

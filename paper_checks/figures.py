@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .assumptions import CHATTER_THRESHOLD, follows  # noqa: E402
+from .assumptions import chatters, follows  # noqa: E402
 
 
 def _label(r, key: str) -> str:
@@ -18,18 +18,23 @@ def _label(r, key: str) -> str:
     tag = f"α* = {c.alpha:g}" if key == "alpha" else f"k_T = {c.kT:g}"
     if not r.stable:
         return f"{tag}: unstable ({r.reason})"
-    return f"{tag}: RMS = {1e3 * r.rms:.2f} mm" + (" (chatter)" if r.chatter > CHATTER_THRESHOLD else "")
+    return f"{tag}: RMS = {1e3 * r.rms:.2f} mm" + ("" if r.verdict == "tracks" else f" ({r.verdict})")
 
 
 def tracking(results: list, key: str, title: str, path: Path) -> None:
-    fig = plt.figure(figsize=(12, 3.4))
+    fig = plt.figure(figsize=(13, 3.9))
     for i, r in enumerate(results):
         ax = fig.add_subplot(1, len(results), i + 1, projection="3d")
-        ax.plot(*r.X_d.T, "k--", lw=0.8)
+        ax.plot(*r.X_d.T, "k--", lw=0.8, label="desired X_d")
         n = len(r.t) if r.stable else max(1, int(np.searchsorted(r.t, r.t_unstable)))
-        ax.plot(*r.X[:n].T, "C0", lw=1)
+        ax.plot(*r.X[:n].T, "C0", lw=1, label="actual X")
         ax.set_title(_label(r, key), fontsize=8)
-        ax.tick_params(labelsize=6)
+        ax.set_xlabel("x (m)", fontsize=7, labelpad=-2)
+        ax.set_ylabel("y (m)", fontsize=7, labelpad=-2)
+        ax.set_zlabel("z (m)", fontsize=7, labelpad=-2)
+        ax.tick_params(labelsize=6, pad=0)
+        if i == 0:
+            ax.legend(fontsize=7, loc="upper left")
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -62,7 +67,7 @@ def assumptions_moves(decision, paper: dict, path: Path) -> None:
     """How Tables 3 and 5 move under each candidate of each jointly decided item."""
     from .assumptions import JOINT
 
-    fig, axes = plt.subplots(2, len(JOINT), figsize=(3.3 * len(JOINT), 6), squeeze=False)
+    fig, axes = plt.subplots(2, len(JOINT), figsize=(3.8 * len(JOINT), 7), squeeze=False)
     for j, item in enumerate(JOINT):
         for i, table in enumerate(("table3", "table5")):
             ax = axes[i][j]
@@ -76,10 +81,11 @@ def assumptions_moves(decision, paper: dict, path: Path) -> None:
                 chosen = option == getattr(decision.chosen, item)
                 ax.plot(x, y, ".-" if chosen else ".--", lw=1.4 if chosen else 0.8, label=str(option))
             ax.set_yscale("log")
-            ax.set_title(f"{item}: {paper[table]['title']}", fontsize=7)
-            ax.tick_params(labelsize=6)
-            ax.set_xlabel("α*", fontsize=7)
-            ax.legend(fontsize=5)
+            ax.set_title(f"{item}: {paper[table]['title']}", fontsize=9)
+            ax.tick_params(labelsize=8)
+            ax.set_xlabel("α* (kg)", fontsize=9)
+            ax.set_ylabel("P_error of (42) (m), log", fontsize=9)
+            ax.legend(fontsize=7, title="candidate", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -92,7 +98,7 @@ def bound_vs_sim(sweep: dict, intervals: dict, T: float, path: Path) -> None:
         s = sweep[case]
         al = s["alpha"]
         bound = intervals[case]["bound"]
-        good = np.array([follows(r) and r.chatter <= CHATTER_THRESHOLD for r in s["results"]])
+        good = np.array([follows(r) and not chatters(r) for r in s["results"]])
         ax.semilogx(al, bound, "C0.-", label="max_k ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ (41)")
         ax.axhline(1, color="C0", ls=":")
         ax.fill_between(al, 0, 2.5, where=good, color="C2", alpha=0.2, label="simulated: follows, no chatter")

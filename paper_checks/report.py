@@ -1,4 +1,5 @@
-"""``python -m paper_checks``: writes ``paper_checks/report/`` (REPORT.md, results.csv, figures).
+"""``python -m paper_checks``: writes REPORT.md, results.csv and figures to ``--out`` (default
+``./paper_checks_output``); ``--update-report`` regenerates the committed ``paper_checks/report/``.
 
 Exit status is non-zero only if something could not run; a mismatch with the paper is a result.
 ``--reduced`` runs a few cells on a coarse grid (what the test suite runs).
@@ -6,7 +7,6 @@ Exit status is non-zero only if something could not run; a mismatch with the pap
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -35,7 +35,8 @@ from .checks import (
     table7_from_sweep,
 )
 
-OUT = Path(__file__).parent / "report"
+OUT = Path(__file__).parent / "report"  # the committed report: written only with --update-report
+DEFAULT_OUT = "paper_checks_output"
 
 
 def fmt(v) -> str:
@@ -185,8 +186,8 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
     write_csv(out / "results.csv", rows + sweep_rows)
     (out / "chosen.json").write_text(json.dumps(asdict(a), indent=1) + "\n")
     extra = dict(other=other, t7_other=t7_other, intervals_other=intervals_other)
-    (out / "REPORT.md").write_text(markdown(a, d, rows, t7, intervals, figs, reduced, time.perf_counter() - t0,
-                                            extra))
+    (out / "REPORT.md").write_text(markdown(a, d, rows, t7, intervals, figs, reduced, extra))
+    print(f"paper_checks: {time.perf_counter() - t0:.0f} s", file=sys.stderr)  # not in the report: it is deterministic
     return out / "REPORT.md"
 
 
@@ -254,7 +255,7 @@ def _bound_lines(intervals: dict) -> list[str]:
     return lines
 
 
-def markdown(a, d, rows, t7, intervals, figs, reduced, seconds, extra) -> str:
+def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
     L = ["# paper_checks: Jung & Lee's Tables 2–9 and Figs. 5–11, reproduced", ""]
     if reduced:
         L += ["**Reduced run** (a few cells, coarse grid): for the test suite, not for reading.", ""]
@@ -277,7 +278,7 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, seconds, extra) -> str:
               f"{c} {i['simulated'][0]:g}" for c, i in intervals.items() if i["simulated"]) +
           " vs (41) " + ", ".join(f"{c} {i['predicted'][0]:g}" for c, i in intervals.items() if i["predicted"]) +
           " — (41) has no lower limit: there ‖A‖₂ → 1⁻ and r(t) of (38), which (41) drops, dominates.", "",
-          f"Run time {seconds:.0f} s.", ""]
+          ""]
     L += ["## 1. The unspecified parts, decided once on evidence", "",
           "Score = mean over the evidence cells of |ln(ours/paper)| (a verdict mismatch counts as ln 10). The "
           f"items that shape Tables 3 and 5 were searched jointly; the others one at a time. A run 'follows the "
@@ -337,15 +338,30 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, seconds, extra) -> str:
     return "\n".join(L) + "\n"
 
 
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m paper_checks", description=__doc__.splitlines()[0])
+    from tdcsym.cli import Parser, UsageError, check_dir, guard
+
+    prog = "python -m paper_checks"
+    ap = Parser(prog=prog, description=__doc__.splitlines()[0])
     ap.add_argument("--reduced", action="store_true", help="a few cells on a coarse grid (fast)")
-    ap.add_argument("--out", type=Path, default=OUT)
+    ap.add_argument("--out", type=Path, default=None,
+                    help=f"output folder (default: ./{DEFAULT_OUT}, never the source tree)")
+    ap.add_argument("--update-report", action="store_true",
+                    help=f"regenerate the committed report in {OUT} (deliberately)")
     args = ap.parse_args(argv)
-    try:
-        path = run(args.reduced, args.out)
-    except Exception as err:  # something could not run: that, not a mismatch, is a failure
-        print(f"paper_checks failed: {type(err).__name__}: {err}", file=sys.stderr)
-        raise
-    print(f"wrote {path}")
-    return 0
+
+    def work() -> int:
+        if args.update_report and args.out is not None:
+            raise UsageError("give either --out or --update-report, not both")
+        out = OUT if args.update_report else check_dir(str(args.out or DEFAULT_OUT), "--out")
+        try:
+            path = run(args.reduced, out)
+        except Exception as err:  # something could not run: that, not a mismatch, is a failure
+            print(f"{prog}: failed: {type(err).__name__}: {err}", file=sys.stderr)
+            return 1
+        print(f"wrote {path}")
+        return 0
+
+    return guard(prog, work)
