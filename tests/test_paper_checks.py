@@ -43,6 +43,7 @@ def reduced_report(tmp_path_factory):
     return run(reduced=True, out=out)
 
 
+@pytest.mark.slow
 def test_reduced_run_writes_report_and_csv(reduced_report):
     text = reduced_report.read_text()
     for heading in ("## 1. The unspecified parts", "## 2. Every cell", "## 3. Table 7", "## 4. The stability bound",

@@ -120,6 +120,7 @@ def test_every_entry_has_mutants():
     assert {n for n, *_ in ENTRY_MUTANTS} == set(EQUATIONS)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("number", list(EQUATIONS))
 def test_entry_mutants_make_prove_fail(number, points):
     """Each mutant of each entry (sign, scalar, term, order, t↔t−T), put back into the paper, makes at

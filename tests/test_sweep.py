@@ -100,6 +100,7 @@ def test_dask_cluster_equals_local_run(tmp_path, cluster):
     assert _key(remote["rows"]) == _key(local["rows"])
 
 
+@pytest.mark.slow
 def test_killing_a_worker_mid_sweep_still_completes(tmp_path, cluster):
     cl, client = cluster
     spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 1").replace("period = 1.0", "period = 10.0"))
