@@ -56,8 +56,8 @@ def engines(rounds: int) -> None:
     import sympy as sp
     from baselines import rewriting as old
 
-    from derivations import EQUATIONS
     from tdcsym.algebra import I, Letter, inv, matrices, prove
+    from tdcsym.derivations import EQUATIONS
     from tdcsym.prove import rules_for
 
     steps = [e for e in EQUATIONS.values() if e.kind in ("identity", "approximation") and e.uses]

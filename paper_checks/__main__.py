@@ -1,5 +1,5 @@
 import sys
 
-from paper_checks.report import main
+from .report import main
 
 sys.exit(main())

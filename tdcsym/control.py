@@ -16,9 +16,9 @@ from __future__ import annotations
 import casadi as ca
 import sympy as sp
 
-from derivations import EQUATIONS
-from derivations import base as b
-from derivations.base import delayed
+from tdcsym.derivations import EQUATIONS
+from tdcsym.derivations import base as b
+from tdcsym.derivations.base import delayed
 
 from .algebra import Backend, evaluate
 

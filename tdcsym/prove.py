@@ -88,7 +88,7 @@ def rules_for(eq, equations: dict) -> list[Rule]:
     A citation with ``solve_for`` becomes the rule atom = L⁻¹(…) (L the atom's left coefficient,
     invertible wherever the step is meant: D*, Jᵀ or 1 in the paper); the engine uses every rule as a
     two-sided relation atom − expr, with the atom as its elimination hint."""
-    from derivations.base import delayed
+    from tdcsym.derivations.base import delayed
 
     rules = []
     for use in eq.uses:
@@ -126,7 +126,7 @@ def _inherited(eq, equations: dict) -> list[str]:
 # --- generic level --------------------------------------------------------------------------------
 
 def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
-    from derivations.base import latex
+    from tdcsym.derivations.base import latex
 
     t0 = time.perf_counter()
     base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)",
@@ -189,7 +189,7 @@ def _rational_angle(rng: random.Random) -> tuple[sp.Rational, sp.Rational]:
 
 def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
     """Exact-rational values of D*, H*, J, … of the Table 1 arm (rods) at random states."""
-    from derivations import base as b
+    from tdcsym.derivations import base as b
 
     from . import ArmParameters, derive
     from .ring import c, qd, s
@@ -232,14 +232,14 @@ def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
 
 
 def _all_symbols() -> list[sp.Symbol]:
-    from derivations import base as b
+    from tdcsym.derivations import base as b
 
     return [v for v in vars(b).values() if isinstance(v, sp.Symbol)]
 
 
 def _random_value(x: sp.Symbol, rng: random.Random):
     """As ``algebra.random_value``, but K_T is a joint-space diagonal (positive) matrix."""
-    from derivations import base as b
+    from tdcsym.derivations import base as b
 
     if x == b.K_T:
         return sp.diag(*[sp.Rational(rng.randint(5, 30), 10) for _ in range(3)])
@@ -310,7 +310,7 @@ def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_poin
 def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
     """Mutated statements (label, lhs, rhs): a sign flipped, a scalar changed (a term doubled), a term
     dropped, a factor order swapped, t and t−T swapped. Mutants identical to the original are skipped."""
-    from derivations.base import SWAP_T
+    from tdcsym.derivations.base import SWAP_T
 
     # a condition ‖lhs‖ < rhs is mutated in its matrix (and, below, in its bound)
     side_is_rhs = eq.rhs != 0 and eq.kind != "condition"
@@ -392,8 +392,8 @@ def _parse_only(only: str | None):
 
 def citations(equations: dict) -> dict[str, set[str]]:
     """Who reads each entry: other entries (``uses``), findings (``cites``) and lemmas (their number)."""
-    from derivations.findings import FINDINGS
-    from derivations.lemmas import LEMMAS
+    from tdcsym.derivations.findings import FINDINGS
+    from tdcsym.derivations.lemmas import LEMMAS
 
     cited: dict[str, set[str]] = {n: set() for n in equations}
     for eq in equations.values():
@@ -425,10 +425,10 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
 
     ``equations`` replaces the paper's entries (e.g. a mutated copy); ``select`` restricts the run to
     those entries and the findings and lemmas that cite them (the arm's model checks are skipped)."""
-    from derivations import EQUATIONS
-    from derivations.arm import CHECKS
-    from derivations.findings import FINDINGS
-    from derivations.lemmas import LEMMAS
+    from tdcsym.derivations import EQUATIONS
+    from tdcsym.derivations.arm import CHECKS
+    from tdcsym.derivations.findings import FINDINGS
+    from tdcsym.derivations.lemmas import LEMMAS
 
     equations = EQUATIONS if equations is None else equations
     keep_only = _parse_only(only)
@@ -531,7 +531,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--list", action="store_true", help="list the equations and exit")
     parser.add_argument("--no-instance", action="store_true", help="skip the 3-link instance checks")
     args = parser.parse_args(argv)
-    from derivations import EQUATIONS
+    from tdcsym.derivations import EQUATIONS
 
     try:
         keep = _parse_only(args.only)

@@ -59,7 +59,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from derivations import base as b
+from tdcsym import derivations as _derivations
+from tdcsym.derivations import base as b
 
 from . import cache
 from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
@@ -265,8 +266,8 @@ def _p_error_parts():
     """Entry 42 as code: the function of the sum and the summand (so the metric *is* the entry)."""
     import sympy as sp
 
-    from derivations import EQUATIONS
-    from derivations.performance import N, e_k
+    from tdcsym.derivations import EQUATIONS
+    from tdcsym.derivations.performance import N, e_k
 
     rhs = EQUATIONS["42"].rhs
     (total,) = rhs.atoms(sp.Sum)
@@ -430,8 +431,7 @@ def _loop(structure: tuple) -> ca.Function:
 
 
 # the generator's own code is part of the key: an edited law or loop never meets a stale object
-_CODE_HASH = cache.source_hash(*Path(__file__).parent.glob("*.py"),
-                                *(Path(__file__).parent.parent / "derivations").glob("*.py"))
+_CODE_HASH = cache.source_hash(*Path(__file__).parent.rglob("*.py"), *Path(_derivations.__file__).parent.glob("*.py"))
 
 
 def _compiled(config: SimConfig):

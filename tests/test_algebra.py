@@ -336,7 +336,7 @@ def test_undeclared_noncommutative_symbol():
 
 
 def test_no_global_registry():
-    from derivations.base import C as C_vector
+    from tdcsym.derivations.base import C as C_vector
 
     (C_matrix,) = matrices("C")
     assert C_matrix != C_vector and C_vector.shape == ("n", 1) and C_matrix.shape == ("n", "n")

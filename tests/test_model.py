@@ -5,9 +5,9 @@ import pytest
 import sympy as sp
 
 import tdcsym
-from derivations import arm as arm_checks
 from tdcsym import ArmParameters, SingularConfigurationError, derive
 from tdcsym import cache as cache_mod
+from tdcsym.derivations import arm as arm_checks
 
 MODELS = ["rod", "point"]
 

@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from paper_checks.assumptions import CANDIDATES, Assumptions
-from paper_checks.checks import PAPER, TABLES, cell_miss, cells
-from paper_checks.report import consistency, run
+from tdcsym.paper_checks.assumptions import CANDIDATES, Assumptions
+from tdcsym.paper_checks.checks import PAPER, TABLES, cell_miss, cells
+from tdcsym.paper_checks.report import consistency, run
 
 
 def test_paper_values_typed_in_once():

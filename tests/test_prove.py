@@ -6,9 +6,9 @@ import sys
 
 import pytest
 
-from derivations import EQUATIONS
-from derivations.findings import FINDINGS
-from derivations.lemmas import LEMMAS
+from tdcsym.derivations import EQUATIONS
+from tdcsym.derivations.findings import FINDINGS
+from tdcsym.derivations.lemmas import LEMMAS
 from tdcsym.prove import arm_points, check_generic, check_instance, main, mutants, refute_mutants, rules_for
 
 STEPS = [n for n, e in EQUATIONS.items() if e.kind in ("identity", "approximation") and e.uses]
@@ -56,7 +56,7 @@ def test_instance_check_can_fail(points):
     """A step checked with the arm against a wrong statement (factor order swapped) must fail."""
     from dataclasses import replace
 
-    from derivations.base import D_bar, D_star, inv, zeta_prev
+    from tdcsym.derivations.base import D_bar, D_star, inv, zeta_prev
 
     eq = EQUATIONS["37"]
     wrong = replace(eq, rhs=eq.rhs - (1 - inv(D_star) * D_bar) * zeta_prev + (1 - D_bar * inv(D_star)) * zeta_prev)
@@ -165,7 +165,7 @@ def test_certificates_recheck_for_every_proved_step():
 
 
 def test_delayed_refuses_a_second_delay():
-    from derivations.base import F, F_prev, delayed
+    from tdcsym.derivations.base import F, F_prev, delayed
 
     assert delayed(F) == F_prev
     with pytest.raises(ValueError, match="already at t − T"):
@@ -187,8 +187,8 @@ def test_simulator_metric_is_entry_42(monkeypatch):
     import numpy as np
     import sympy as sp
 
-    from derivations.performance import N
     from tdcsym import simulator
+    from tdcsym.derivations.performance import N
 
     e = np.array([3.0, 4.0, 12.0])
     assert simulator.p_error(e) == pytest.approx(13.0)
