@@ -52,3 +52,17 @@ def test_reduced_run_writes_report_and_csv(reduced_report):
     rows = list(csv.DictReader((reduced_report.parent / "results.csv").open()))
     assert len(rows) > 20 and {"paper", "ours", "bound_max", "stable"} <= set(rows[0])
     assert (reduced_report.parent / "assumptions.png").stat().st_size > 10_000
+    assert "Run time" not in text  # the report is deterministic: nothing volatile in it
+
+
+def test_cli_never_writes_into_the_source_tree_by_default(tmp_path, monkeypatch):
+    from tdcsym.paper_checks import report
+
+    monkeypatch.chdir(tmp_path)
+    seen = {}
+    monkeypatch.setattr(report, "run", lambda reduced, out: seen.setdefault("out", out) / "REPORT.md")
+    assert report.main(["--reduced"]) == 0
+    assert seen["out"].resolve() == (tmp_path / report.DEFAULT_OUT).resolve()
+    seen.clear()
+    assert report.main(["--update-report"]) == 0 and seen["out"] == report.OUT
+    assert report.main(["--out", str(tmp_path / "x"), "--update-report"]) == 2

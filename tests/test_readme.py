@@ -17,3 +17,14 @@ def test_readme_has_snippets():
 def test_snippet_runs(code, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # a snippet that writes files writes them here, not into the checkout
     exec(compile(code, "README.md", "exec"), {"__name__": "__readme__"})
+
+
+def test_installed_layout_has_no_generic_top_level_modules(tmp_path):
+    """derivations/ and paper_checks/ are installed as tdcsym.derivations and tdcsym.paper_checks."""
+    import subprocess
+    import sys
+
+    code = ("import importlib.util as u, tdcsym.derivations, tdcsym.paper_checks; "
+            "print(u.find_spec('derivations') is None, u.find_spec('paper_checks') is None)")
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "True"]
