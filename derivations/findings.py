@@ -16,6 +16,7 @@ from tdcsym.algebra import Rule, prove
 from . import EQUATIONS
 from .base import (
     Assumption,
+    D_bar,
     D_hat,
     D_star,
     F,
@@ -31,6 +32,7 @@ from .base import (
     H_hat,
     H_hat_prev,
     H_star,
+    V,
     X_dd,
     k_T,
 )
@@ -103,6 +105,17 @@ def _kt_product(eqs: dict) -> bool:
             and prove(eq.lhs, eq.rhs, stores_tau).holds is False)
 
 
+def _kt_on_command(eqs: dict) -> bool:
+    """(37c) holds, its recursion matrix has no k_T (the product-law form is refuted), and without
+    the forcing (k_T − 1)D*⁻¹D̄*V it is refuted."""
+    eq = eqs["37c"]
+    rules = _rules(eqs, "37c")
+    product = eq.rhs.xreplace({D_bar: k_T * D_bar}) - (k_T**2 - k_T) * sp.Pow(D_star, -1) * D_bar * V
+    no_bias = eq.rhs - (k_T - 1) * sp.Pow(D_star, -1) * D_bar * V
+    return (prove(eq.lhs, eq.rhs, rules).holds is True and prove(eq.lhs, product, rules).holds is False
+            and prove(eq.lhs, no_bias, rules).holds is False)
+
+
 def _estimate_exact_only_with_model(eqs: dict) -> bool:
     eq = eqs["23"]
     rules = [r for r in _rules(eqs, "23") if r.atom != D_hat]
@@ -138,6 +151,11 @@ FINDINGS = [
             "F(t−T), i.e. J⁻ᵀτ(t−T)/k_T; a law that stores J⁻ᵀτ(t−T) without dividing by k_T breaks the product "
             "law (refuted). Tables 4/6 (k_T = 10) and 3/5/8/9 (k_T = 1) can then be compared cell by cell at "
             "equal k_T α* (paper_checks).", _kt_product, "free-algebra proof + refutation", ("37k",)),
+    Finding("kT-command", "37c", "With k_T on the commanded acceleration instead (27k: F = F(t−T) + "
+            "D̄*(k_T V − Ẍ(t−T)), τ = JᵀF), the recursion is ζ(t) = [I − D*⁻¹D̄*]ζ(t−T) + r(t) + (k_T − 1)D*⁻¹D̄*V(t): "
+            "the matrix of (41) has no k_T (the bound and the chattering onset do not move with k_T), and k_T ≠ 1 "
+            "leaves a forcing ∝ (k_T − 1) that no α* removes.", _kt_on_command,
+            "free-algebra proof + refutation", ("37c", "27k")),
     Finding("estimate-23", "23", "(23) 'H̄* = F − D̂*Ẍ' is exact only if D̂* = D*; otherwise it is off by "
             "(D* − D̂*)Ẍ. The TDC's estimate error enters the stability analysis through r(t), not here.",
             _estimate_exact_only_with_model, "free-algebra proof + refutation", ("23",)),

@@ -93,6 +93,12 @@ add("37k", zeta, (I - k_T * inv(D_star) * D_bar) * zeta_prev + R38.xreplace({D_b
     design=KT_PLANT, paper="(Sec. V: τ = K_T JᵀF, K_T = k_T I)",
     note="Finding: k_T and D̄* enter the recursion only as the product k_T·D̄* (= k_T α* I), when the law "
          "remembers its own F(t−T) = J⁻ᵀτ(t−T)/k_T.")
+add("37c", zeta, A * zeta_prev + R38 + (k_T - 1) * inv(D_star) * D_bar * V, "identity",
+    uses=(Use("29"), Use("22", solve_for=X_dd), Use("27k"), Use("6", solve_for=X_dd_d),
+          Use("22", solve_for=F_prev, delayed=True), Use("29", solve_for=X_dd_prev, delayed=True)),
+    paper="(k_T on the commanded acceleration, (27k))",
+    note="Exact: the recursion matrix stays I − D*⁻¹D̄* for every k_T; k_T ≠ 1 adds the forcing "
+         "(k_T − 1)D*⁻¹D̄*V(t), an α*-independent bias once D̄* ≈ D*.")
 add("22k", D_star * X_dd + H_bar, F_eff, "definition", paper="(22) with the force the plant receives",
     instance=False)
 R_M = (R38.xreplace({D_bar: M_KT * D_bar})

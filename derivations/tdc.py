@@ -67,6 +67,10 @@ TDC_DESIGN = (
 )
 add("27", F, D_bar * (X_dd_d + K_D * e_d + K_P * e) + F_prev - D_bar * X_dd_prev, "identity",
     uses=(Use("26"),), design=TDC_DESIGN, paper="(26) with D̄* in place of D̂*(t), D̂*(t−T)")
+add("27k", F, D_bar * (k_T * (X_dd_d + K_D * e_d + K_P * e)) + F_prev - D_bar * X_dd_prev, "definition",
+    paper="(27) with K_T = k_T I on the commanded acceleration (a reading of Sec. V), τ = JᵀF",
+    note="The third reading of the torque constant: k_T scales V, not the time-delay estimate; with it "
+         "the recursion keeps D̄* alone (37c), so (41) does not move with k_T.")
 add("28", tau, J_T * F, "definition", paper="τ = JᵀF",
     note="The simulations use τ = K_T JᵀF with K_T = k_T I (Sec. V): see 28k.")
 add("28k", tau, k_T * J_T * F, "definition", paper="K_T = k_T I (Sec. V.B)", instance=False)

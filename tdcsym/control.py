@@ -4,7 +4,8 @@ Nothing here retypes an equation: each law is the right-hand side of its entry, 
 symbols bound to SX values and evaluated by ``tdcsym.algebra.evaluate`` with a CasADi backend.
 
 - ``pd``: F = K_P e + K_D ė (Sec. V.B)
-- ``tdc``: (27) F = D̄*(Ẍ_d + K_D ė + K_P e) + F(t−T) − D̄*Ẍ(t−T)
+- ``tdc``: (27) F = D̄*(Ẍ_d + K_D ė + K_P e) + F(t−T) − D̄*Ẍ(t−T); with ``kT_on="command"`` (27k),
+  k_T on the commanded acceleration: F = D̄*(k_T(Ẍ_d + K_D ė + K_P e)) + F(t−T) − D̄*Ẍ(t−T), τ = JᵀF
 - ``dob_nonmodel``: (19) F_est(t−T) = D̄*Ẍ(t−T), (10) F̂_ud(t−T) = F_est(t−T) − F(t−T),
   (6) V, (18a) F = D̄*V − F̂_ud(t−T): the DOB as the paper builds it, not (27) reused
 - ``dob_model``: (14) with the model D̂*, Ĥ* at t and t−T
@@ -22,7 +23,7 @@ from tdcsym.derivations.base import delayed
 
 from .algebra import Backend, evaluate
 
-__all__ = ["CONTROLLERS", "MODEL_BASED", "SX", "law", "sample"]
+__all__ = ["CONTROLLERS", "KT_ON", "MODEL_BASED", "SX", "law", "sample", "torque_gain"]
 
 CONTROLLERS = ("pd", "tdc", "dob_nonmodel", "dob_model", "tdc_model")
 MODEL_BASED = ("dob_model", "tdc_model")
@@ -34,13 +35,16 @@ def _rhs(number: str, values: dict) -> ca.SX:
     return evaluate(EQUATIONS[number].rhs, values, 3, SX)
 
 
-def law(controller: str, signals: dict[sp.Symbol, ca.SX]) -> ca.SX:
+KT_ON = ("torque", "command")
+
+
+def law(controller: str, signals: dict[sp.Symbol, ca.SX], kT_on: str = "torque") -> ca.SX:
     """The Cartesian force F(t) of ``controller`` from the signals (keys: derivations.base symbols)."""
     v = dict(signals)
     if controller == "pd":
         return _rhs("PD", v)
     if controller == "tdc":
-        return _rhs("27", v)
+        return _rhs("27k" if kT_on == "command" else "27", v)
     if controller == "tdc_model":
         return _rhs("26", v)
     if controller == "dob_model":
@@ -54,15 +58,24 @@ def law(controller: str, signals: dict[sp.Symbol, ca.SX]) -> ca.SX:
     raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
 
 
+def torque_gain(controller: str, kT_on: str) -> bool:
+    """Whether K_T multiplies the torque (28k): always for PD, and for the others unless k_T is on the
+    commanded acceleration (27k)."""
+    return kT_on == "torque" or controller == "pd"
+
+
 def sample(controller: str, J: ca.SX, X: ca.SX, Xdot: ca.SX, ref: ca.SX, Xdd_prev: ca.SX, F_prev: ca.SX,
-           alpha: ca.SX, kT: ca.SX, Kp: ca.SX, Kd: ca.SX, tau_max: ca.SX, model: dict | None = None):
+           alpha: ca.SX, kT: ca.SX, Kp: ca.SX, Kd: ca.SX, tau_max: ca.SX, model: dict | None = None,
+           kT_on: str = "torque"):
     """One controller sample at t_k: (τ_k, F_k, e_k). ``ref`` = (X_d, Ẋ_d, Ẍ_d) stacked; ``model`` the
-    D̂*, Ĥ* at t and t − T for the model-based laws. τ_k = sat(K_T Jᵀ F_k, ±τ_max) with K_T = diag(kT) (28k)."""
+    D̂*, Ĥ* at t and t − T for the model-based laws. τ_k = sat(K_T Jᵀ F_k, ±τ_max) with K_T = diag(kT) (28k),
+    or, with ``kT_on="command"``, τ_k = sat(Jᵀ F_k) and k_T = kT[0] inside the law (27k)."""
     Xd, Xd_d, Xd_dd = ref[0:3], ref[3:6], ref[6:9]
     e, e_d = Xd - X, Xd_d - Xdot
     eye = ca.SX.eye(3)
     signals = {b.e: e, b.e_d: e_d, b.X_dd_d: Xd_dd, b.X_dd_prev: Xdd_prev, b.F_prev: F_prev,
-               b.D_bar: alpha * eye, b.K_P: Kp * eye, b.K_D: Kd * eye, **(model or {})}
-    F = law(controller, signals)
-    tau = ca.fmin(tau_max, ca.fmax(-tau_max, ca.diag(kT) @ J.T @ F))
+               b.D_bar: alpha * eye, b.K_P: Kp * eye, b.K_D: Kd * eye, b.k_T: kT[0], **(model or {})}
+    F = law(controller, signals, kT_on)
+    gain = ca.diag(kT) if torque_gain(controller, kT_on) else eye
+    tau = ca.fmin(tau_max, ca.fmax(-tau_max, gain @ J.T @ F))
     return tau, F, e

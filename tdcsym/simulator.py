@@ -17,6 +17,10 @@ Semantics (every choice a named option of ``SimConfig``, default first):
   the law remembers (``memory``): ``"commanded"`` (the law's own F), ``"applied"``
   (J⁻ᵀ K_T⁻¹ τ_applied, anti-windup) or ``"torque"`` (J⁻ᵀ τ_applied: the applied force by (28),
   k_T included, so that k_T compounds through the memory).
+- **Where k_T acts** (``kT_on``): ``"torque"``: as above (28k); ``"command"``: on the commanded
+  acceleration, F = D̄*(k_T V) + F(t−T) − D̄*Ẍ(t−T) (27k), τ = sat(JᵀF) — a scalar k_T, for ``tdc``
+  (PD is the same under both readings). Then "applied" memory is J⁻ᵀτ_applied and the bound below
+  has no k_T (37c).
 - **Trajectory**: circle of radius ρ through X0 at t = 0 in the plane with unit normal ``normal``
   (default (1, 1, 1)/√3), ``period`` P, one full turn. With the shoulder p_s = (0, 0, l1),
   u = normalize((X0 − p_s) − ((X0 − p_s)·n) n), w = n × u, centre c = X0 − ρu (or ``center``),
@@ -64,7 +68,7 @@ from tdcsym.derivations import base as b
 
 from . import cache
 from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
-from .control import CONTROLLERS, MODEL_BASED, sample
+from .control import CONTROLLERS, KT_ON, MODEL_BASED, sample, torque_gain
 from .params import ArmParameters
 
 __all__ = ["SimConfig", "SimResult", "p_error", "simulate", "simulate_batch", "simulate_many", "trajectory",
@@ -99,6 +103,7 @@ class SimConfig:
     mass_error: float = 0.0
     metric_dt: float | None = None
     params: ArmParameters = field(default_factory=ArmParameters)
+    kT_on: str = "torque"
     max_samples: int = 1_000_000
     max_substeps: int = 10_000
     max_memory_mb: float = 2048.0
@@ -141,7 +146,7 @@ class SimConfig:
         if self.ramp < 0:
             raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
         for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied", "torque")),
-                              ("start", ("zero", "gravity"))):
+                              ("start", ("zero", "gravity")), ("kT_on", KT_ON)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         object.__setattr__(self, "mass_error", number("mass_error", self.mass_error, "a relative error in (-1, 10)"))
@@ -154,6 +159,9 @@ class SimConfig:
                 raise ValueError(f"SimConfig.metric_dt = {self.metric_dt!r} must be a whole multiple of T = {self.T!r}")
         if not isinstance(self.params, ArmParameters):
             raise ValueError(f"SimConfig.params must be an ArmParameters, got {type(self.params).__name__}")
+        if self.kT_on == "command" and (self.controller not in ("tdc", "pd") or isinstance(self.kT, tuple)):
+            raise ValueError(f"SimConfig.kT_on = 'command' (27k) takes controller 'tdc' or 'pd' and a scalar kT, "
+                             f"got controller {self.controller!r}, kT = {self.kT!r}")
         self._check_size()
 
     def _check_size(self) -> None:
@@ -182,6 +190,11 @@ class SimConfig:
     @property
     def kT_vector(self) -> np.ndarray:
         return np.broadcast_to(np.asarray(self.kT, dtype=float), (3,)).copy()
+
+    @property
+    def kT_torque(self) -> np.ndarray:
+        """The K_T between F and τ: kT (28k), or ones when k_T is on the commanded acceleration (27k)."""
+        return self.kT_vector if torque_gain(self.controller, self.kT_on) else np.ones(3)
 
     @property
     def substeps(self) -> int:
@@ -342,7 +355,7 @@ def _structure(config: SimConfig) -> tuple:
     model = (replace(config.params, masses=tuple(m * (1 + config.mass_error) for m in config.params.masses))
              if config.controller in MODEL_BASED else None)
     return (config.controller, config.T, config.plant_dt, config.samples, config.accel, config.memory,
-            config.params, model)
+            config.params, model, config.kT_on)
 
 
 def plant_rk4(params: ArmParameters, h: float) -> ca.Function:
@@ -365,7 +378,7 @@ def plant_rk4(params: ArmParameters, h: float) -> ca.Function:
 
 @lru_cache(maxsize=16)
 def _loop(structure: tuple) -> ca.Function:
-    controller, T, plant_dt, N, accel, memory, plant_params, model_params = structure
+    controller, T, plant_dt, N, accel, memory, plant_params, model_params, kT_on = structure
     inp, t = casadi_terms(plant_params)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
     rk4 = plant_rk4(plant_params, plant_dt)
@@ -392,9 +405,11 @@ def _loop(structure: tuple) -> ca.Function:
     else:
         Dhat, Hhat = ca.SX.zeros(3, 3), ca.SX.zeros(3, 1)
     tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
-                         p["Kd"], p["tau_max"], models)
-    KT = ca.diag(p["kT"])
-    F_mem = {"commanded": F, "applied": ca.solve(J.T, tau_k / p["kT"]), "torque": ca.solve(J.T, tau_k)}[memory]
+                         p["Kd"], p["tau_max"], models, kT_on)
+    on_torque = torque_gain(controller, kT_on)
+    kT_torque = p["kT"] if on_torque else ca.DM.ones(3)  # the K_T between F and τ (none for 27k)
+    KT = ca.diag(kT_torque)
+    F_mem = {"commanded": F, "applied": ca.solve(J.T, tau_k / kT_torque), "torque": ca.solve(J.T, tau_k)}[memory]
     D = fun["D"](s["q"], s["qd"])
     qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
                        - fun["friction"](s["q"], s["qd"]))
@@ -439,8 +454,9 @@ def _compiled(config: SimConfig):
     cc = compiler()
     if cc is None:
         return _loop(structure)
+    model = structure[7]  # the model-based laws' nominal model (see _structure)
     key = "|".join(map(str, (_CODE_HASH, expressions_key(config.params), structure,
-                             expressions_key(structure[-1]) if structure[-1] else "")))
+                             expressions_key(model) if model else "")))
     name = f"tdcsym_sim_{config.controller}"
     so = compile_shared(lambda: {"loop": _loop(structure)}, name, key, cc)
     return _load(str(so))
@@ -458,7 +474,7 @@ def _initial_state(config: SimConfig) -> np.ndarray:
     q0 = np.asarray(config.params.q0, dtype=float)
     F0 = np.zeros(3)
     if config.start == "gravity":
-        F0 = np.linalg.solve(arm.J(q0).T, arm.G(q0) / config.kT_vector)
+        F0 = np.linalg.solve(arm.J(q0).T, arm.G(q0) / config.kT_torque)
     Dhat0, Hhat0 = np.zeros(9), np.zeros(3)
     if config.controller in MODEL_BASED:
         model = numeric(_structure(config)[-1])
@@ -523,7 +539,7 @@ def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -
     bad = np.nonzero(flags)[0]
     stable = bad.size == 0
     k_bad = int(bad[0]) if bad.size else N
-    kT = config.kT_vector
+    kT = config.kT_torque
     lam = y["lam_min"][:, 0]
     bound = {"norm2": y["norm2"][:, 0], "spectral_radius": y["rho"][:, 0], "lambda_min_D_star": lam,
              "alpha_max": 2 * lam / kT.max(), "det_J": y["det_J"][:, 0]}
@@ -628,6 +644,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--period", type=float, default=10.0)
     ap.add_argument("--accel", default="difference", choices=("difference", "exact"))
     ap.add_argument("--memory", default="commanded", choices=("commanded", "applied", "torque"))
+    ap.add_argument("--kT-on", default="torque", choices=KT_ON, help="k_T on the torque (28k) or the command (27k)")
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
     ap.add_argument("--max-samples", type=int, default=SimConfig.max_samples, help="refuse longer runs")
     ap.add_argument("--plot", metavar="FILE.png", help=f"figure ({', '.join(PLOT_SUFFIXES)})")
@@ -638,7 +655,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha,
                             kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), period=a.period, accel=a.accel,
-                            memory=a.memory, params=ArmParameters(mass_model=a.mass_model),
+                            memory=a.memory, kT_on=a.kT_on, params=ArmParameters(mass_model=a.mass_model),
                             max_samples=a.max_samples)
         except ValueError as err:
             raise UsageError(str(err)) from None

@@ -129,3 +129,46 @@ def test_config_is_frozen():
     with pytest.raises(dataclasses.FrozenInstanceError):
         SimConfig().T = 1.0  # type: ignore[misc]
     assert isinstance(ca.__version__, str)
+
+
+def test_kT_on_command_recursion_37c_at_every_sample():
+    """With k_T on the commanded acceleration (27k): ζ_k = (I − D*⁻¹D̄*)ζ_{k−1} + r_k + (k_T − 1)D*⁻¹D̄*V_k,
+    evaluated independently with numpy from the run's states (exact Ẍ); the matrix has no k_T."""
+    kT, alpha = 2.0, 0.8
+    cfg = SimConfig(controller="tdc", T=0.01, alpha=alpha, kT=kT, period=3.0, accel="exact", kT_on="command")
+    res = simulate(cfg)
+    arm = numeric(cfg.params)
+    assert res.stable and res.saturation == 0.0
+    _, Xd_d, Xd_dd = trajectory(cfg, res.t)
+    Dbar = alpha * np.eye(3)
+    zeta, V, Dst, Hb, Xdd = [], [], [], [], []
+    for k in range(len(res.t)):
+        q, qd, tau = res.q[k], res.qd[k], res.tau[k]
+        J = arm.J(q)
+        e, e_d = res.X_d[k] - res.X[k], Xd_d[k] - J @ qd
+        V.append(Xd_dd[k] + 20 * e_d + 100 * e)
+        Xdd.append(J @ arm.forward_dynamics(q, qd, tau) + arm.Jdot(q, qd) @ qd)
+        Dst.append(arm.D_star(q))
+        Hb.append(arm.H_star(q, qd) + np.linalg.solve(J.T, arm.friction(qd)))
+        zeta.append(Xdd[-1] - V[-1])
+    worst = 0.0
+    for k in range(1, len(res.t)):
+        Di = np.linalg.inv(Dst[k])
+        A = np.eye(3) - Di @ Dbar
+        r = A @ (V[k - 1] - V[k]) - (np.eye(3) - Di @ Dst[k - 1]) @ Xdd[k - 1] + Di @ (Hb[k - 1] - Hb[k])
+        bias = (kT - 1) * Di @ Dbar @ V[k]
+        worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r - bias).max() / max(1, np.abs(zeta[k]).max()))
+    assert worst < 1e-9
+    # the bound (41) does not see k_T under this reading
+    assert res.bound_max == pytest.approx(simulate(SimConfig(controller="tdc", T=0.01, alpha=alpha, kT=1.0,
+                                                             period=3.0, accel="exact")).bound_max)
+
+
+def test_kT_on_command_at_kT_1_is_the_torque_reading():
+    a = simulate(SimConfig(T=0.01, alpha=1.0, kT=1.0, period=2.0, kT_on="command"))
+    b = simulate(SimConfig(T=0.01, alpha=1.0, kT=1.0, period=2.0))
+    assert np.array_equal(a.X, b.X)
+    with pytest.raises(ValueError, match="kT_on"):
+        SimConfig(kT=(1.0, 2.0, 3.0), kT_on="command")
+    with pytest.raises(ValueError, match="kT_on"):
+        SimConfig(controller="dob_model", kT_on="command")

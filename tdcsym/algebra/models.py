@@ -89,9 +89,31 @@ def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
         raise ValueError(f"cannot evaluate {x!r} numerically")
 
     def _scale(scalar, M):
-        if not scalar.free_symbols - set(values):
-            return backend.number(scalar.xreplace(values)) * M
-        raise ValueError(f"cannot evaluate {scalar!r} numerically")  # pragma: no cover
+        return _scalar(scalar) * M
+
+    def _scalar(x):
+        """A scalar expression's value with Python arithmetic, so symbols may stand for backend
+        values (a CasADi SX gain) as well as exact numbers."""
+        if x.is_Number:
+            return backend.number(x)
+        if isinstance(x, sp.Symbol):
+            return values[x]
+        if isinstance(x, sp.Add):
+            out = _scalar(x.args[0])
+            for a in x.args[1:]:
+                out = out + _scalar(a)
+            return out
+        if isinstance(x, sp.Mul):
+            out = _scalar(x.args[0])
+            for a in x.args[1:]:
+                out = out * _scalar(a)
+            return out
+        if isinstance(x, sp.Pow) and x.exp.is_Integer:
+            b = _scalar(x.base)
+            return b ** int(x.exp) if x.exp > 0 else 1 / b ** int(-x.exp)
+        if not x.free_symbols - set(values):
+            return backend.number(x.xreplace(values))
+        raise ValueError(f"cannot evaluate {x!r} numerically")
 
     return ev(as_expr(e))
 
