@@ -159,9 +159,9 @@ def test_kT_on_command_recursion_37c_at_every_sample():
         bias = (kT - 1) * Di @ Dbar @ V[k]
         worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r - bias).max() / max(1, np.abs(zeta[k]).max()))
     assert worst < 1e-9
-    # the bound (41) does not see k_T under this reading
-    assert res.bound_max == pytest.approx(simulate(SimConfig(controller="tdc", T=0.01, alpha=alpha, kT=1.0,
-                                                             period=3.0, accel="exact")).bound_max)
+    # the bound (41) does not see k_T under this reading: at the run's own states it is the k_T = 1 bound
+    for k in (0, 100, 299):
+        assert res.bound["norm2"][k] == pytest.approx(arm.stability(res.q[k], alpha, 1.0)[0], rel=1e-9)
 
 
 def test_kT_on_command_at_kT_1_is_the_torque_reading():
