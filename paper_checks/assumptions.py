@@ -28,7 +28,7 @@ class Assumptions:
     memory: str = "commanded"
     plant_dt: float = 1e-4
     metric: str = "every"  # (42) over every control sample | "grid" every 10 ms | "mean" with 1/N
-    kT_placement: str = "torque"  # τ = k_T JᵀF | "feedback": k_T scales K_P, K_D
+    kT_placement: str = "torque"  # τ = k_T JᵀF | "feedback": k_T scales K_P, K_D | "command": k_T on V (27k)
     pd_T: float = 0.001
     center: str = "start"  # X0 on the circle | "X0": the circle centred at X0 (the arm starts 0.2 m off it)
 
@@ -37,6 +37,8 @@ class Assumptions:
         if self.kT_placement == "feedback":
             gains = dict(Kp=100.0 * kT, Kd=20.0 * kT)
             kT = 1.0
+        elif self.kT_placement == "command" and controller == "tdc":
+            gains["kT_on"] = "command"  # PD reads the same under both: τ = k_T Jᵀ(K_P e + K_D ė)
         plant_dt = min(self.plant_dt, T)
         params = ArmParameters(mass_model=self.mass_model)
         center = None if self.center == "start" else _X0
@@ -73,12 +75,12 @@ _X0 = (0.3, 0.3, 0.5)  # fk(q0), Sec. V.A
 CANDIDATES: dict[str, list] = {
     "mass_model": ["rod", "point"],
     "normal": [(1.0, 1.0, 1.0), (1.0, -1.0, 0.0), (0.0, 0.0, 1.0)],
-    "period": [10.0, 5.0, 20.0],
+    "period": [10.0, 2.5, 5.0, 7.5, 20.0],
     "accel": ["difference", "exact"],
     "memory": ["commanded", "applied"],
     "plant_dt": [1e-4, 1e-3],
     "metric": ["every", "grid", "mean"],
-    "kT_placement": ["torque", "feedback"],
+    "kT_placement": ["torque", "feedback", "command"],
     "pd_T": [0.001, 0.01],
     "center": ["start", "X0"],
 }
@@ -91,7 +93,8 @@ WHY = {
     "memory": "what F(t−T) is when the torque saturates at ±50 Nm",
     "plant_dt": "the plant integrator (RK4 at 0.1 ms, or one RK4 step per 1 ms sample)",
     "metric": "(42) has no 1/N; over which samples is it summed?",
-    "kT_placement": "'torque constant K_T = k_T I': on the torque (τ = K_T JᵀF) or as a feedback gain",
+    "kT_placement": "'torque constant K_T = k_T I': on the torque (τ = K_T JᵀF), as a feedback gain, or on the "
+                    "commanded acceleration (27k)",
     "pd_T": "the PD runs' sampling time",
     "center": "'initially located at X0' … 'a circular trajectory with a radius of 0.2m': X0 on it, or its centre?",
 }
@@ -99,9 +102,23 @@ WHY = {
 # items that shape the k_T = 1 tables together: searched jointly (metric costs no simulation)
 JOINT = ("mass_model", "normal", "period", "accel", "metric")
 
+# the reading of k_T is decided jointly with the items it interacts with, on every table that varies
+# k_T (and on Tables 3 and 5, which it leaves alone: k_T = 1)
+KT_JOINT = ("kT_placement", "period", "mass_model", "metric")
+KT_TABLES = ("table2", "table4", "table6", "table8", "table9")
+
 # which tables are evidence for which item (Tables 3 and 5, the k_T = 1 cases, unless k_T itself matters)
-EVIDENCE = {"kT_placement": ("table4", "table6", "table8", "table9"), "pd_T": ("table2",)}
+EVIDENCE = {"kT_placement": KT_TABLES + ("table3", "table5"), "pd_T": ("table2",)}
 DEFAULT_EVIDENCE = ("table3", "table5")
+
+
+# the reduced run (the test suite) weighs fewer candidates: every structure it meets is compiled once
+REDUCED = {"period": [10.0, 5.0], "normal": [(1.0, 1.0, 1.0), (0.0, 0.0, 1.0)]}
+
+
+def options(item: str, reduced: bool = False) -> list:
+    """The candidates of ``item`` weighed by a run (all of them, or fewer in a reduced run)."""
+    return REDUCED.get(item, CANDIDATES[item]) if reduced else CANDIDATES[item]
 
 
 def with_choice(a: Assumptions, item: str, value) -> Assumptions:

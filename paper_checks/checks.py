@@ -7,14 +7,26 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from tdcsym import SimResult, simulate_many
 
-from .assumptions import CANDIDATES, DEFAULT_EVIDENCE, EVIDENCE, JOINT, Assumptions, chatters, follows, with_choice
+from .assumptions import (
+    CANDIDATES,
+    DEFAULT_EVIDENCE,
+    EVIDENCE,
+    JOINT,
+    KT_JOINT,
+    KT_TABLES,
+    Assumptions,
+    chatters,
+    follows,
+    options,
+    with_choice,
+)
 
 PAPER = tomllib.loads((Path(__file__).with_name("paper_values.toml")).read_text())
 TABLES = ("table2", "table3", "table4", "table5", "table6", "table8", "table9")
@@ -70,21 +82,24 @@ class Decision:
     scores: dict = field(default_factory=dict)  # item -> {candidate: score}
     evidence: dict = field(default_factory=dict)  # item -> tables used
     moves: dict = field(default_factory=dict)  # item -> {candidate: {table3: [...], table5: [...]}}
+    readings: dict = field(default_factory=dict)  # k_T reading -> (its best set's score, that set)
 
 
 def decide(reduced: bool = False) -> Decision:
     """Choose the unspecified items on evidence, once, for all tables.
 
-    The items that shape the k_T = 1 Tables 3 and 5 (``JOINT``) are searched jointly over all their
-    combinations (the metric needs no extra run); the rest are then chosen one at a time, each on
-    its own evidence (``EVIDENCE``), with the joint choice fixed. Ties keep the earlier candidate."""
+    1. The items that shape the k_T = 1 Tables 3 and 5 (``JOINT``) are searched jointly over all their
+       combinations (the metric needs no extra run); 2. the PD runs' sampling time on Table 2;
+    3. the reading of k_T jointly with the period, mass model and metric on every k_T table and
+    Tables 3/5 (``_decide_kT``: this may revise step 1's period, mass model and metric); 4. the rest one
+    at a time, each on its own evidence (``EVIDENCE``). Ties keep the earlier candidate."""
     import itertools
 
     d = Decision(Assumptions())
     cs = cells(DEFAULT_EVIDENCE, reduced)
     sims = [i for i in JOINT if i != "metric"]
     joint = {}
-    for combo in itertools.product(*(CANDIDATES[i] for i in sims)):
+    for combo in itertools.product(*(options(i, reduced) for i in sims)):
         base = Assumptions(**dict(zip(sims, combo)))
         res = run_cells(cs, base, desc="decide " + ", ".join(f"{i}={v}" for i, v in zip(sims, combo)))
         for metric in CANDIDATES["metric"]:
@@ -97,28 +112,73 @@ def decide(reduced: bool = False) -> Decision:
         idx = (*sims, "metric").index(item)
         d.evidence[item] = DEFAULT_EVIDENCE
         d.scores[item] = {o: joint[tuple(o if j == idx else v for j, v in enumerate(best))][0]
-                          for o in CANDIDATES[item]}
+                          for o in options(item, reduced)}
         d.moves[item] = {o: joint[tuple(o if j == idx else v for j, v in enumerate(best))][1]
-                         for o in CANDIDATES[item]}
-    for item, options in CANDIDATES.items():
-        if item in JOINT:
+                         for o in options(item, reduced)}
+    a = _decide_one(d, a, "pd_T", reduced)
+    a = _decide_kT(d, a, joint, (*sims, "metric"), cs, reduced)
+    for item in CANDIDATES:
+        if item in JOINT or item in KT_JOINT or item == "pd_T":
             continue
-        tables = EVIDENCE.get(item, DEFAULT_EVIDENCE)
-        ecs = cells(tables, reduced)
-        d.evidence[item] = tables
-        d.scores[item], d.moves[item] = {}, {}
-        for option in options:
-            trial = with_choice(a, item, option)
-            res = run_cells(ecs, trial, desc=f"decide {item}={option}")
-            d.scores[item][option] = score(ecs, res, trial)
-            d.moves[item][option] = {(c.table, c.key): trial.value(r) for c, r in zip(ecs, res)}
-        best_option = min(options, key=lambda o: d.scores[item][o])
-        # keep the baseline unless another candidate is better by more than noise
-        if d.scores[item][options[0]] - d.scores[item][best_option] > 1e-3:
-            a = with_choice(a, item, best_option)
+        a = _decide_one(d, a, item, reduced)
     d.chosen = a
     d.joint_best = joint[best][0]
     return d
+
+
+def _decide_one(d: Decision, a: Assumptions, item: str, reduced: bool) -> Assumptions:
+    """One item on its own evidence, the others fixed; the baseline stays unless beaten by more than noise."""
+    opts = options(item, reduced)
+    tables = EVIDENCE.get(item, DEFAULT_EVIDENCE)
+    ecs = cells(tables, reduced)
+    d.evidence[item] = tables
+    d.scores[item], d.moves[item] = {}, {}
+    for option in opts:
+        trial = with_choice(a, item, option)
+        res = run_cells(ecs, trial, desc=f"decide {item}={option}")
+        d.scores[item][option] = score(ecs, res, trial)
+        d.moves[item][option] = {(c.table, c.key): trial.value(r) for c, r in zip(ecs, res)}
+    best_option = min(opts, key=lambda o: d.scores[item][o])
+    if d.scores[item][opts[0]] - d.scores[item][best_option] > 1e-3:
+        a = with_choice(a, item, best_option)
+    return a
+
+
+def _decide_kT(d: Decision, a: Assumptions, joint: dict, joint_items: tuple, cs35: list[Cell],
+               reduced: bool) -> Assumptions:
+    """The reading of k_T jointly with the period, the mass model and the metric (``KT_JOINT``), on the
+    k_T tables and Tables 3/5 together (the joint search above already holds Tables 3/5's runs for every
+    period and mass model, at the chosen normal and acceleration). One score per combination: the mean
+    miss over all those cells. Each reading's own best combination is kept for the report."""
+    import itertools
+
+    kcs = cells(KT_TABLES, reduced)
+    n35, nk = len(cs35), len(kcs)
+    sims = ("kT_placement", "period", "mass_model")
+    total: dict = {}
+    moves: dict = {}
+    for combo in itertools.product(*(options(i, reduced) for i in sims)):
+        trial = replace(a, **dict(zip(sims, combo)))
+        res = run_cells(kcs, trial, desc="decide " + ", ".join(f"{i}={v}" for i, v in zip(sims, combo)))
+        for metric in CANDIDATES["metric"]:
+            t = with_choice(trial, "metric", metric)
+            key35 = tuple(getattr(t, i) for i in joint_items)
+            miss_k = sum(cell_miss(c, t.value(r)) for c, r in zip(kcs, res))
+            total[(*combo, metric)] = (n35 * joint[key35][0] + miss_k) / (n35 + nk)
+            moves[(*combo, metric)] = {(c.table, c.key): t.value(r) for c, r in zip(kcs, res)}
+    best = min(total, key=total.get)
+    items = (*sims, "metric")
+    chosen = replace(a, **dict(zip(items, best)))
+    for j, item in enumerate(items):  # each item's candidates with the others at the chosen values
+        d.evidence[item] = KT_TABLES + DEFAULT_EVIDENCE
+        opts = options(item, reduced)
+        d.scores[item] = {o: total[tuple(o if k == j else v for k, v in enumerate(best))] for o in opts}
+        if item == "kT_placement":
+            d.moves[item] = {o: moves[tuple(o if k == j else v for k, v in enumerate(best))] for o in opts}
+    for reading in options("kT_placement", reduced):
+        own = min((k for k in total if k[0] == reading), key=total.get)
+        d.readings[reading] = (total[own], replace(a, **dict(zip(items, own))))
+    return chosen
 
 
 def alpha_grid(reduced: bool = False) -> np.ndarray:
@@ -130,11 +190,12 @@ def alpha_grid(reduced: bool = False) -> np.ndarray:
 CASES = {"case1": (0.001, 1.0), "case2": (0.001, 10.0), "case3": (0.01, 1.0), "case4": (0.01, 10.0)}
 
 
-def sweep(a: Assumptions, reduced: bool = False) -> dict:
+def sweep(a: Assumptions, reduced: bool = False, cases=tuple(CASES)) -> dict:
     """For each case of Table 7, a fine α* grid: our value, follows, chatters, the bound along the run."""
     grid = alpha_grid(reduced)
     out = {}
-    for case, (T, kT) in CASES.items():
+    for case in cases:
+        T, kT = CASES[case]
         res = simulate_many([a.config("tdc", T, float(al), kT) for al in grid], desc=f"sweep {case}")
         out[case] = {"alpha": grid, "results": res, "T": T, "kT": kT}
     return out
@@ -184,8 +245,8 @@ def bound_intervals(sw: dict) -> dict:
 def sensitivity(cs: list[Cell], a: Assumptions, reduced: bool = False) -> dict:
     """Each cell's value under every single-item alternative to the chosen set: an error bar."""
     spread = {(c.table, c.key): [] for c in cs}
-    for item, options in CANDIDATES.items():
-        for option in options:
+    for item in CANDIDATES:
+        for option in options(item, reduced):
             if option == getattr(a, item):
                 continue
             trial = with_choice(a, item, option)

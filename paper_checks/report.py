@@ -20,7 +20,16 @@ import numpy as np
 from tdcsym import SimResult
 
 from . import figures
-from .assumptions import CANDIDATES, CHATTER_THRESHOLD, FOLLOW_MAX_ERROR, WHY, Assumptions, follows, with_choice
+from .assumptions import (
+    CANDIDATES,
+    CHATTER_THRESHOLD,
+    FOLLOW_MAX_ERROR,
+    KT_TABLES,
+    WHY,
+    Assumptions,
+    follows,
+    with_choice,
+)
 from .checks import (
     PAPER,
     TABLES,
@@ -178,6 +187,7 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
     other = with_choice(a, "mass_model", next(m for m in CANDIDATES["mass_model"] if m != a.mass_model))
     sw_other = sweep(other, reduced)
     t7_other, intervals_other = table7_from_sweep(sw_other, other), bound_intervals(sw_other)
+    readings = compare_readings(a, d, rows, sw, reduced)
     figs = make_figures(a, d, sw, intervals, rows, out, reduced)
     sweep_rows = [dict(table=f"sweep_{case}", key=f"{al:g}", controller="tdc", T=s["T"], alpha=float(al), kT=s["kT"],
                        paper=None, ours=a.value(r), stable=r.stable, reason=r.reason, chatter=r.chatter,
@@ -185,10 +195,51 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
                   for case, s in sw.items() for al, r in zip(s["alpha"], s["results"])]
     write_csv(out / "results.csv", rows + sweep_rows)
     (out / "chosen.json").write_text(json.dumps(asdict(a), indent=1) + "\n")
-    extra = dict(other=other, t7_other=t7_other, intervals_other=intervals_other)
+    extra = dict(other=other, t7_other=t7_other, intervals_other=intervals_other, readings=readings)
     (out / "REPORT.md").write_text(markdown(a, d, rows, t7, intervals, figs, reduced, extra))
     print(f"paper_checks: {time.perf_counter() - t0:.0f} s", file=sys.stderr)  # not in the report: it is deterministic
     return out / "REPORT.md"
+
+
+def within(rows: list[dict], f: float) -> int:
+    return sum(1 for r in rows if r["paper"] and r["ours"] and 1 / f <= r["ours"] / r["paper"] <= f)
+
+
+def compare_readings(a: Assumptions, d, rows: list[dict], sw: dict, reduced: bool) -> dict:
+    """Each reading of k_T with everything else as decided: its k_T-table cells, Table 7 (the k_T = 10
+    cases rerun; the k_T = 1 cases are the same under every reading), the bound and the claims."""
+    out = {}
+    kcs = cells(KT_TABLES, reduced)
+    others = [r for r in rows if r["table"] not in KT_TABLES]
+    for reading, (own_score, own_set) in d.readings.items():
+        ar = with_choice(a, "kT_placement", reading)
+        if reading == a.kT_placement:
+            krows, swr = [r for r in rows if r["table"] in KT_TABLES], sw
+        else:
+            krows = cell_rows(kcs, run_cells(kcs, ar, desc=f"reading {reading}"), ar, None)
+            swr = {**sw, **sweep(ar, reduced, ("case2", "case4"))}
+        t7, intervals = table7_from_sweep(swr, ar), bound_intervals(swr)
+        out[reading] = dict(rows=krows, t7=t7, intervals=intervals, own_score=own_score, own_set=own_set,
+                            claims=claims(others + krows, t7, intervals), within10=within(krows, 1.1),
+                            within25=within(krows, 1.25), n=sum(1 for r in krows if r["paper"] and r["ours"]),
+                            bias=_bias(krows))
+    return out
+
+
+def _bias(rows: list[dict]) -> dict | None:
+    """Table 8 (T = 1 ms, α* = 1): the part of each k_T ≠ 1 error above the k_T = 1 error, ours and the
+    paper's; their ratio, and the period at which a bias ∝ Ẍ_d ∝ (2π/P)² would match the paper's."""
+    t8 = {r["key"]: r for r in rows if r["table"] == "table8"}
+    base = t8.get("1")
+    if not base or base["ours"] is None:
+        return None
+    out = {}
+    for k, r in t8.items():
+        if k == "1" or r["ours"] is None or r["paper"] is None:
+            continue
+        ours, paper = r["ours"] - base["ours"], r["paper"] - base["paper"]
+        out[k] = dict(ours=ours, paper=paper, ratio=ours / paper if paper else None)
+    return out
 
 
 def make_figures(a, d, sw, intervals, rows, out: Path, reduced: bool) -> dict:
@@ -232,6 +283,51 @@ FIG_TEXT = {
 }
 
 
+def _readings_lines(a: Assumptions, readings: dict) -> list[str]:
+    """§1b: the three readings of k_T side by side (everything else as decided)."""
+    names = list(readings)
+    L = ["## 1b. Where k_T acts: three readings, side by side", "",
+         "torque: τ = k_T JᵀF (28k); feedback: k_T scales K_P and K_D; command: k_T on the commanded acceleration, "
+         "F = F(t−T) + D̄*(k_T V − Ẍ(t−T)), τ = JᵀF (27k; its recursion (37c) is proved in `tdcsym.prove`). "
+         "Score: mean miss over the k_T tables (" + ", ".join(KT_TABLES) + ") and Tables 3/5, at each reading's "
+         "own best (period, mass model, metric); the other columns hold everything else at the decided set.", "",
+         "| reading | best score | its best set | k_T-table cells within 10 % | within 25 % |",
+         "|---|---|---|---|---|"]
+    for k, v in readings.items():
+        own = v["own_set"]
+        mark = " (decided)" if k == a.kT_placement else ""
+        L.append(f"| {k}{mark} | {v['own_score']:.3f} | period {own.period:g} s, {own.mass_model}, metric "
+                 f"{own.metric} | {v['within10']} of {v['n']} | {v['within25']} of {v['n']} |")
+    L += ["", "Table 7 under each reading (k_T = 10 cases; cases 1 and 3 have k_T = 1):", "",
+          "| case | paper | " + " | ".join(names) + " |", "|---|---|" + "---|" * len(names)]
+    for case in ("case2", "case4"):
+        p = PAPER["table7"][case]
+
+        def cell(t7, case=case):
+            r = t7.get(case, {})
+            return (f"best {fmt(r.get('best_alpha'))} ({fmt(r.get('rms'))}), {fmt(r.get('lower'))}–"
+                    f"{fmt(r.get('upper'))}" if r.get("lower") else "none")
+        L.append(f"| {case} | best {p['best_alpha']} ({p['rms']}), {p['region_text']} | "
+                 + " | ".join(cell(v["t7"]) for v in readings.values()) + " |")
+    L += ["", "The claims under each reading:", "", "| claim | " + " | ".join(names) + " |",
+          "|---|" + "---|" * len(names)]
+    first = next(iter(readings.values()))["claims"]
+    for i, (claim, _, _) in enumerate(first):
+        L.append(f"| {claim} | " + " | ".join(v["claims"][i][2] for v in readings.values()) + " |")
+    cmd = readings.get("command", {}).get("bias")
+    if cmd:
+        L += ["", "Magnitudes under the command reading (Table 8, T = 1 ms, α* = 1): the error above the k_T = 1 "
+              "error, which (37c) attributes to the bias (k_T − 1)D*⁻¹D̄*V:", "",
+              "| k_T | ours | paper | ours / paper | period that would match (bias ∝ (2π/P)²) |",
+              "|---|---|---|---|---|"]
+        for k, b in cmd.items():
+            implied = (f"{a.period * np.sqrt(b['ratio']):.2f} s" if b["ratio"] and b["ratio"] > 0 and b["paper"] > 0
+                       else "—")
+            L.append(f"| {k} | {b['ours']:+.4f} | {b['paper']:+.4f} | "
+                     f"{b['ratio']:.2f} | {implied} |" if b["ratio"] is not None else f"| {k} | — | — | — | — |")
+    return L
+
+
 def _table7_lines(t7: dict) -> list[str]:
     lines = ["| case | paper best α* | ours | paper RMS | ours | paper region | ours |",
              "|---|---|---|---|---|---|---|"]
@@ -268,9 +364,11 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
           "- **Per table** (median ratio ours/paper): " + ", ".join(
               f"{t} {np.median([r['ratio'] for r in stable_pairs if r['table'] == t]):.2f}"
               for t in TABLES if any(r["table"] == t for r in stable_pairs)) + ".",
-          "- **k_T**: proved (37k) that k_T and α* enter the recursion only as the product k_T·α*; our "
-          "simulations obey it, the paper's tables do not (see the consistency list), so the k_T = 10 tables "
-          "(4, 6) and the k_T sweeps (8, 9) cannot be reproduced by any reading in which k_T multiplies the torque.",
+          "- **k_T**: three readings weighed jointly with the period, mass model and metric on every k_T table "
+          "(§1b): " + ", ".join(f"{k} {v['own_score']:.3f}" for k, v in extra["readings"].items()) +
+          f" (best score each reading reaches); decided: **{a.kT_placement}**. With k_T on the torque, k_T and α* "
+          "act only as the product k_T·α* (37k), which the paper's tables violate; with k_T on the commanded "
+          "acceleration (37c) the bound does not move with k_T and k_T ≠ 1 leaves a bias ∝ (k_T − 1).",
           "- **Bound (41)**: upper end of the simulated good α* range / upper end of the (41) range: " + ", ".join(
               f"{c} {i['simulated'][1] / i['predicted'][1]:.2f}" for c, i in intervals.items()
               if i["simulated"] and i["predicted"]) + " (1 = the bound predicts the upper limit to grid "
@@ -285,10 +383,12 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
           f"circle' if it is stable with max error < {FOLLOW_MAX_ERROR} m; it 'chatters' if mean |Δτ|/τ_max > "
           f"{CHATTER_THRESHOLD}.", "", "| item | why open | candidates (score) | chosen | evidence |",
           "|---|---|---|---|---|"]
-    for item, options in CANDIDATES.items():
-        sc = ", ".join(f"{o}: {d.scores[item][o]:.3f}" for o in options)
+    for item in CANDIDATES:
+        sc = ", ".join(f"{o}: {v:.3f}" for o, v in d.scores[item].items())
         L.append(f"| {item} | {WHY[item]} | {sc} | **{getattr(a, item)}** | {', '.join(d.evidence[item])} |")
-    L += ["", f"Chosen set: `{asdict(a)}`.", "", f"![how Tables 3 and 5 move]({figs['assumptions']})", "",
+    L += ["", f"Chosen set: `{asdict(a)}`.", "", f"![how Tables 3 and 5 move]({figs['assumptions']})", ""]
+    L += _readings_lines(a, extra["readings"])
+    L += ["",
           "How Tables 3 and 5 move with each candidate of the jointly decided items (black: the paper).", ""]
     L += ["## 2. Every cell", "", "`range` is the spread of our value over every single-item alternative of "
           "section 1 (the honest error bar of the reproduction); `alt. unstable` counts alternatives that lose "
