@@ -34,15 +34,9 @@ def test_tdc_and_nonmodel_dob_give_the_same_trajectory(T):
     assert np.abs(a.X - b.X).max() < 1e-12 and np.abs(a.tau - b.tau).max() < 1e-9
 
 
-def test_recursion_37_holds_at_every_sample_with_exact_acceleration():
-    """ζ_k = (I − k_T D*⁻¹D̄*)ζ_{k−1} + r_k (37k) with r from (38), H̄* = H* + J⁻ᵀ friction, exact Ẍ."""
-    kT, alpha = 1.5, 0.8
-    cfg = SimConfig(controller="tdc", T=0.01, alpha=alpha, kT=kT, period=3.0, accel="exact")
-    res = simulate(cfg)
-    arm = numeric(cfg.params)
-    assert res.stable and res.saturation == 0.0  # no saturation: the law's force is the applied one
+def _recursion_terms(cfg, res, arm):
+    """Per sample, from the run's states with numpy: ζ, V (eq. 6), D*, H̄* = H* + J⁻ᵀ friction, exact Ẍ."""
     _, Xd_d, Xd_dd = trajectory(cfg, res.t)
-    Dbar = kT * alpha * np.eye(3)
     zeta, V, Dst, Hb, Xdd = [], [], [], [], []
     for k in range(len(res.t)):
         q, qd, tau = res.q[k], res.qd[k], res.tau[k]
@@ -53,6 +47,18 @@ def test_recursion_37_holds_at_every_sample_with_exact_acceleration():
         Dst.append(arm.D_star(q))
         Hb.append(arm.H_star(q, qd) + np.linalg.solve(J.T, arm.friction(qd)))
         zeta.append(Xdd[-1] - V[-1])
+    return zeta, V, Dst, Hb, Xdd
+
+
+def test_recursion_37_holds_at_every_sample_with_exact_acceleration():
+    """ζ_k = (I − k_T D*⁻¹D̄*)ζ_{k−1} + r_k (37k) with r from (38), H̄* = H* + J⁻ᵀ friction, exact Ẍ."""
+    kT, alpha = 1.5, 0.8
+    cfg = SimConfig(controller="tdc", T=0.01, alpha=alpha, kT=kT, period=3.0, accel="exact")
+    res = simulate(cfg)
+    arm = numeric(cfg.params)
+    assert res.stable and res.saturation == 0.0  # no saturation: the law's force is the applied one
+    Dbar = kT * alpha * np.eye(3)
+    zeta, V, Dst, Hb, Xdd = _recursion_terms(cfg, res, arm)
     worst = 0.0
     for k in range(1, len(res.t)):
         Di = np.linalg.inv(Dst[k])
@@ -139,18 +145,8 @@ def test_kT_on_command_recursion_37c_at_every_sample():
     res = simulate(cfg)
     arm = numeric(cfg.params)
     assert res.stable and res.saturation == 0.0
-    _, Xd_d, Xd_dd = trajectory(cfg, res.t)
     Dbar = alpha * np.eye(3)
-    zeta, V, Dst, Hb, Xdd = [], [], [], [], []
-    for k in range(len(res.t)):
-        q, qd, tau = res.q[k], res.qd[k], res.tau[k]
-        J = arm.J(q)
-        e, e_d = res.X_d[k] - res.X[k], Xd_d[k] - J @ qd
-        V.append(Xd_dd[k] + 20 * e_d + 100 * e)
-        Xdd.append(J @ arm.forward_dynamics(q, qd, tau) + arm.Jdot(q, qd) @ qd)
-        Dst.append(arm.D_star(q))
-        Hb.append(arm.H_star(q, qd) + np.linalg.solve(J.T, arm.friction(qd)))
-        zeta.append(Xdd[-1] - V[-1])
+    zeta, V, Dst, Hb, Xdd = _recursion_terms(cfg, res, arm)
     worst = 0.0
     for k in range(1, len(res.t)):
         Di = np.linalg.inv(Dst[k])
