@@ -325,6 +325,13 @@ def _readings_lines(a: Assumptions, readings: dict) -> list[str]:
                        else "—")
             L.append(f"| {k} | {b['ours']:+.4f} | {b['paper']:+.4f} | "
                      f"{b['ratio']:.2f} | {implied} |" if b["ratio"] is not None else f"| {k} | — | — | — | — |")
+        wrong_sign = [k for k, b in cmd.items() if b["ratio"] is not None and b["ratio"] < 0]
+        fits = [k for k, b in cmd.items() if b["ratio"] is not None and 0.8 <= b["ratio"] <= 1.25]
+        L += ["", f"So the command reading fits the paper's Table 8 bias at k_T = {', '.join(fits) or 'none'} "
+              "(within 25 %)" + (f"; at k_T = {', '.join(wrong_sign)} our error falls below the k_T = 1 error where "
+                                  "the paper's rises (opposite sign): no Ẍ_d scaling can make those match" if wrong_sign
+                                  else "") + ". Where the sign agrees, the last column is the period at which a "
+              "bias ∝ Ẍ_d would have the paper's size."]
     return L
 
 
