@@ -45,8 +45,10 @@ Semantics (every choice a named option of ``SimConfig``, default first):
 - **Bound (41)** at every sample: A_k = I − D*⁻¹ J⁻ᵀ K_T Jᵀ D̄* (= I − k_T α D*⁻¹ for scalar k_T),
   ‖A_k‖₂, ρ(A_k), λ_min(D*), and the admissible interval 0 < α < 2 λ_min(D*)/k_T.
 
-The whole run is one compiled CasADi function: a closed-loop sample step (controller + a ``fold`` of
-T/plant_dt RK4 sub-steps), iterated by ``mapaccum`` and compiled through the codegen cache.
+The run is one call into compiled C: two CasADi-generated functions (``ctrl``, one controller sample;
+``rk4``, one plant step of runtime length) driven by a small C loop over preallocated numpy buffers
+(``_DRIVER``). T, the sub-step count, the run length, gains and the trajectory are runtime inputs, so a
+new T or duration never recompiles; one object per structure (controller, options, arm) is cached.
 """
 
 from __future__ import annotations
@@ -334,7 +336,7 @@ STATE = (("q", 3), ("qd", 3), ("F_prev", 3), ("Xdot_prev", 3), ("Xdd_exact", 3),
          ("Hhat_prev", 3), ("halted", 1))
 OUTPUT = (("X", 3), ("q", 3), ("qd", 3), ("tau", 3), ("F", 3), ("norm2", 1), ("rho", 1), ("lam_min", 1),
           ("det_J", 1), ("flag", 1))
-PARAMS = (("alpha", 1), ("kT", 3), ("Kp", 1), ("Kd", 1), ("tau_max", 1))
+PARAMS = (("alpha", 1), ("kT", 3), ("Kp", 1), ("Kd", 1), ("tau_max", 1), ("T", 1))
 
 
 def _split(x, layout) -> dict:
@@ -351,39 +353,42 @@ def _size(layout) -> int:
 
 
 def _structure(config: SimConfig) -> tuple:
-    """What the compiled loop depends on (everything else is a runtime parameter)."""
+    """What the compiled code depends on: the laws, the options that change the graph and the arm.
+    T, the sub-step count, the run length, gains, α*, k_T and the trajectory are runtime inputs."""
     model = (replace(config.params, masses=tuple(m * (1 + config.mass_error) for m in config.params.masses))
              if config.controller in MODEL_BASED else None)
-    return (config.controller, config.T, config.plant_dt, config.samples, config.accel, config.memory,
-            config.params, model, config.kT_on)
+    return (config.controller, config.accel, config.memory, config.params, model, config.kT_on)
 
 
-def plant_rk4(params: ArmParameters, h: float) -> ca.Function:
-    """One RK4 step of length h of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by
-    a linear solve, not an inverse)."""
+def plant_rk4(params: ArmParameters, h: float | None = None) -> ca.Function:
+    """One RK4 step of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by a linear
+    solve, not an inverse). With ``h`` None the step length is the function's third input."""
     inp, t = casadi_terms(params)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
     f_dyn = ca.Function("plant", [q, qd, tau], [ca.solve(t["D"], tau - t["C"] - t["G"] - t["friction"])])
     x = ca.SX.sym("x", 6)
+    hs = ca.SX.sym("h") if h is None else h
 
     def deriv(xx):
         return ca.vertcat(xx[3:], f_dyn(xx[:3], xx[3:], tau))
 
     k1 = deriv(x)
-    k2 = deriv(x + h / 2 * k1)
-    k3 = deriv(x + h / 2 * k2)
-    k4 = deriv(x + h * k3)
-    return ca.Function("rk4", [x, tau], [x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)], ["x", "tau"], ["x_next"])
+    k2 = deriv(x + hs / 2 * k1)
+    k3 = deriv(x + hs / 2 * k2)
+    k4 = deriv(x + hs * k3)
+    x_next = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    if h is None:
+        return ca.Function("rk4", [x, tau, hs], [x_next], ["x", "tau", "h"], ["x_next"])
+    return ca.Function("rk4", [x, tau], [x_next], ["x", "tau"], ["x_next"])
 
 
 @lru_cache(maxsize=16)
-def _loop(structure: tuple) -> ca.Function:
-    controller, T, plant_dt, N, accel, memory, plant_params, model_params, kT_on = structure
+def _parts(structure: tuple) -> dict[str, ca.Function]:
+    """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
+    sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
+    controller, accel, memory, plant_params, model_params, kT_on = structure
     inp, t = casadi_terms(plant_params)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
-    rk4 = plant_rk4(plant_params, plant_dt)
-    n_sub = round(T / plant_dt)
-    hold = rk4.fold(n_sub)  # called from an MX graph below: a loop in the generated C, not n_sub copies
     if model_params is not None:
         minp, mt = casadi_terms(model_params)
         model = ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
@@ -395,7 +400,7 @@ def _loop(structure: tuple) -> ca.Function:
     J = fun["J"](s["q"], s["qd"])
     X = fun["fk"](s["q"], s["qd"])
     Xdot = J @ s["qd"]
-    Xdd_prev = (Xdot - s["Xdot_prev"]) / T if accel == "difference" else s["Xdd_exact"]
+    Xdd_prev = (Xdot - s["Xdot_prev"]) / p["T"] if accel == "difference" else s["Xdd_exact"]
     I3 = ca.SX.eye(3)
     models = None
     if model_params is not None:
@@ -433,38 +438,121 @@ def _loop(structure: tuple) -> ca.Function:
     memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, 9, 1), Hhat)
     out = ca.vertcat(X, s["q"], s["qd"], tau_k, F, norm2, rho, lam_min, det_J, ca.if_else(s["halted"] > 0, 9, flag))
     ctrl = ca.Function("ctrl", [xs, ref, par], [tau_k, memory_next, halted, out])
-    # the sample step as an MX graph, so that ctrl and the RK4 fold stay function calls
-    xm, rm, pm = ca.MX.sym("state", _size(STATE)), ca.MX.sym("ref", 9), ca.MX.sym("par", _size(PARAMS))
-    tau_m, mem_m, halt_m, out_m = ctrl(xm, rm, pm)
-    x_next = hold(xm[:6], ca.repmat(tau_m, 1, n_sub))  # zero-order hold: the same τ at every sub-step
-    new_state = ca.vertcat(x_next, mem_m, halt_m)
-    frozen = ca.if_else(halt_m, ca.vertcat(xm[:-1], 1), new_state)
-    step = ca.Function("step", [xm, rm, pm], [frozen, out_m], ["state", "ref", "par"], ["state_next", "out"])
-    acc = step.mapaccum("acc", N)
-    x0, refs, pars = ca.MX.sym("x0", _size(STATE)), ca.MX.sym("refs", 9, N), ca.MX.sym("pars", _size(PARAMS), N)
-    return ca.Function("loop", [x0, refs, pars], [acc(x0, refs, pars)[1]], ["x0", "ref", "par"], ["out"])
+    return {"ctrl": ctrl, "rk4": plant_rk4(plant_params)}
+
+
+# The driver: the whole run as one C call over preallocated numpy buffers (refs (N, 9) and outputs
+# (N, n_out), row-major). Per sample: the controller, then n_sub RK4 steps of length h with τ held
+# (zero-order hold); a halted run keeps its state, so the loop never computes on garbage.
+_DRIVER = r"""
+#include <stdlib.h>
+#include <string.h>
+
+#define N_STATE {n_state}
+#define N_OUT {n_out}
+
+static int tdcsym_work(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
+                       casadi_int* sz) {{
+  return work(sz, sz + 1, sz + 2, sz + 3);
+}}
+
+CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const double* par, long n,
+                                    long n_sub, double h, double* outs) {{
+  casadi_int zc[4], zr[4];
+  tdcsym_work(ctrl_work, zc);
+  tdcsym_work(rk4_work, zr);
+  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + (zc[2] > zr[2] ? zc[2] : zr[2])));
+  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + (zc[3] > zr[3] ? zc[3] : zr[3])));
+  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+  double state[N_STATE], tau[3], mem[N_STATE - 7], halted, x[6], xn[6];
+  memcpy(state, x0, sizeof(state));
+  for (long k = 0; k < n; ++k) {{
+    const double* ca_[3] = {{state, refs + 9 * k, par}};
+    double* cr[4] = {{tau, mem, &halted, outs + N_OUT * k}};
+    if (ctrl(ca_, cr, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+    if (halted != 0) {{ state[N_STATE - 1] = 1; continue; }}
+    memcpy(x, state, sizeof(x));
+    for (long i = 0; i < n_sub; ++i) {{
+      const double* ra[3] = {{x, tau, &h}};
+      double* rr[1] = {{xn}};
+      if (rk4(ra, rr, iw, w, 0)) {{ free(iw); free(w); return 3; }}
+      memcpy(x, xn, sizeof(x));
+    }}
+    memcpy(state, x, sizeof(x));
+    memcpy(state + 6, mem, sizeof(mem));
+    state[N_STATE - 1] = 0;
+  }}
+  free(iw);
+  free(w);
+  return 0;
+}}
+"""
 
 
 # the generator's own code is part of the key: an edited law or loop never meets a stale object
 _CODE_HASH = cache.source_hash(*Path(__file__).parent.rglob("*.py"), *Path(_derivations.__file__).parent.glob("*.py"))
 
 
-def _compiled(config: SimConfig):
-    structure = _structure(config)
+@lru_cache(maxsize=64)
+def _runner(structure: tuple):
+    """The compiled driver of ``structure`` (loaded once per process), or a Python loop over CasADi's
+    VM without a compiler."""
     cc = compiler()
+    parts = _parts(structure)
     if cc is None:
-        return _loop(structure)
-    model = structure[7]  # the model-based laws' nominal model (see _structure)
-    key = "|".join(map(str, (_CODE_HASH, expressions_key(config.params), structure,
+        return _VMRunner(parts)
+    model = structure[4]
+    key = "|".join(map(str, (_CODE_HASH, expressions_key(structure[3]), structure,
                              expressions_key(model) if model else "")))
-    name = f"tdcsym_sim_{config.controller}"
-    so = compile_shared(lambda: {"loop": _loop(structure)}, name, key, cc)
-    return _load(str(so))
+    driver = _DRIVER.format(n_state=_size(STATE), n_out=_size(OUTPUT))
+    so = compile_shared(lambda: parts, f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
+    return _CRunner(str(so))
 
 
-@lru_cache(maxsize=32)
-def _load(path: str) -> ca.Function:
-    return ca.external("loop", path)
+class _CRunner:
+    """``tdcsym_run`` through ctypes: one call per run, the GIL released while it runs."""
+
+    def __init__(self, path: str):
+        import ctypes
+
+        lib = ctypes.CDLL(path)
+        self._lib = lib
+        f = lib.tdcsym_run
+        dp = ctypes.POINTER(ctypes.c_double)
+        f.argtypes = [dp, dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp]
+        f.restype = ctypes.c_int
+        self._f, self._dp = f, dp
+
+    def __call__(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
+        n = refs.shape[0]
+        out = np.empty((n, _size(OUTPUT)))
+        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
+        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
+        if rc != 0:
+            raise RuntimeError(f"the compiled loop failed (code {rc})")
+        return out
+
+
+class _VMRunner:
+    """The same loop in Python over CasADi's virtual machine (no C compiler: slow, but the same numbers)."""
+
+    def __init__(self, parts: dict):
+        self.ctrl, self.rk4 = parts["ctrl"], parts["rk4"]
+
+    def __call__(self, x0, refs, par, n_sub, h):
+        state = np.array(x0, dtype=float)
+        outs = np.empty((refs.shape[0], _size(OUTPUT)))
+        for k in range(refs.shape[0]):
+            tau, mem, halted, out = (np.asarray(v).ravel() for v in self.ctrl(state, refs[k], par))
+            outs[k] = out
+            if halted[0] != 0:
+                state[-1] = 1
+                continue
+            x = state[:6]
+            for _ in range(n_sub):
+                x = np.asarray(self.rk4(x, tau, h)).ravel()
+            state = np.concatenate([x, mem, [0.0]])
+        return outs
 
 
 def _initial_state(config: SimConfig) -> np.ndarray:
@@ -477,59 +565,48 @@ def _initial_state(config: SimConfig) -> np.ndarray:
         F0 = np.linalg.solve(arm.J(q0).T, arm.G(q0) / config.kT_torque)
     Dhat0, Hhat0 = np.zeros(9), np.zeros(3)
     if config.controller in MODEL_BASED:
-        model = numeric(_structure(config)[-1])
+        model = numeric(_structure(config)[4])
         Dhat0 = model.D_star(q0).reshape(-1, order="F")
         Hhat0 = model.H_star(q0, np.zeros(3))
     return np.concatenate([q0, np.zeros(3), F0, np.zeros(3), np.zeros(3), Dhat0, Hhat0, [0.0]])
 
 
 def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t, X_d, ref, par, x0): what the compiled loop is fed for one run."""
+    """(t, X_d, refs (N, 9), par, x0): what the compiled loop is fed for one run."""
     N = config.samples
     t = np.arange(N) * config.T
     Xd, Xd_d, Xd_dd = trajectory(config, t)
-    ref = np.hstack([Xd, Xd_d, Xd_dd]).T
-    par = np.concatenate([[config.alpha], config.kT_vector, [config.Kp, config.Kd, config.params.tau_max]])
-    return t, Xd, ref, np.tile(par[:, None], (1, N)), _initial_state(config)
+    refs = np.hstack([Xd, Xd_d, Xd_dd])
+    par = np.concatenate([[config.alpha], config.kT_vector, [config.Kp, config.Kd, config.params.tau_max, config.T]])
+    return t, Xd, refs, par, _initial_state(config)
+
+
+def _run(config: SimConfig) -> SimResult:
+    t, Xd, refs, par, x0 = _inputs(config)
+    out = _runner(_structure(config))(x0, refs, par, config.substeps, config.plant_dt)
+    return _result(config, t, Xd, out.T)
 
 
 def simulate(config: SimConfig) -> SimResult:
-    """Run one closed-loop simulation (compiled; cached per structure)."""
+    """Run one closed-loop simulation (compiled once per structure; T and the run length are inputs)."""
     if not isinstance(config, SimConfig):
         raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
-    t, Xd, ref, par, x0 = _inputs(config)
-    return _result(config, t, Xd, np.asarray(_compiled(config)(x0, ref, par)))
+    return _run(config)
 
 
 def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult]:
-    """Runs that share one structure (controller, T, plant_dt, samples, options, arm) in one compiled
-    call: the loop mapped over the runs, on ``threads`` threads (CasADi ``map``)."""
+    """Many runs on ``threads`` threads (the compiled loop releases the GIL); any structures."""
     configs = list(configs)
-    if not configs:
-        return []
-    structures = {_structure(c) for c in configs}
-    if len(structures) != 1:
-        raise ValueError(f"simulate_batch needs runs of one structure, got {len(structures)}")
-    feeds = [_inputs(c) for c in configs]
-    M = len(configs)
-    loop = _compiled(configs[0])
-    if M == 1:
-        return [simulate(configs[0])]
-    mapped = _mapped(loop, M, threads)
-    out = np.asarray(mapped(np.column_stack([f[4] for f in feeds]), np.hstack([f[2] for f in feeds]),
-                            np.hstack([f[3] for f in feeds])))
-    N = configs[0].samples
-    return [_result(c, f[0], f[1], out[:, i * N:(i + 1) * N]) for i, (c, f) in enumerate(zip(configs, feeds))]
+    for c in configs:
+        if not isinstance(c, SimConfig):
+            raise TypeError(f"simulate_batch expects SimConfigs, got {type(c).__name__}")
+    if threads <= 1 or len(configs) <= 1:
+        return [_run(c) for c in configs]
+    precompile(configs)
+    from concurrent.futures import ThreadPoolExecutor
 
-
-_MAPS: dict = {}
-
-
-def _mapped(loop: ca.Function, M: int, threads: int) -> ca.Function:
-    key = (id(loop), M, threads)
-    if key not in _MAPS:  # keep loop alive with its map, so that id() stays unique
-        _MAPS[key] = (loop, loop.map(M, "thread", threads) if threads > 1 else loop.map(M, "serial"))
-    return _MAPS[key][1]
+    with ThreadPoolExecutor(threads) as pool:
+        return list(pool.map(_run, configs))
 
 
 def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
@@ -583,8 +660,8 @@ def _progress(iterable, total: int, desc: str):
 
 def precompile(configs) -> None:
     """Compile (or load) each structure's loop once, e.g. before a process pool forks."""
-    for representative in {_structure(c): c for c in configs}.values():
-        _compiled(representative)
+    for structure in {_structure(c) for c in configs}:
+        _runner(structure)
 
 
 def simulate_many(configs: list[SimConfig], workers: int | None = None, desc: str = "simulate") -> list[SimResult]:
