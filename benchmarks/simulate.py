@@ -1,16 +1,29 @@
-"""One 10 s TDC run at T = 0.001 s (10⁵ RK4 steps): tdcsym's compiled loop against Python loops.
+"""One 10 s TDC run at T = 0.001 s (10⁵ RK4 steps): tdcsym.simulate against a plain-C floor and Python loops.
 
-Baselines, in the same process, with the same controller (27), RK4 and zero-order hold:
-(a) a Python loop over ``sympy.lambdify``'d dynamics; (b) a Python loop with Pinocchio's ``aba`` as
-the plant. The baselines run the first ``--baseline-seconds`` (default 2 s) of the circle and are
-scaled to 10 s (they are linear in the run length); the printed ratios say so.
-Run: ``python benchmarks/simulate.py``.
+1. ``simulate(cfg)`` end to end (Python included) against ``benchmarks/c/closed_loop.c``, the same closed
+   loop written in C over closed-form dynamics (SymPy-CSE'd C of the same derivation, no CasADi), built
+   here with the same compiler flags and called in this process: interleaved rounds, min and median,
+   the ratio ours / floor, and the floor's agreement with simulate() (X, τ, the bound).
+2. First-call costs in fresh processes with a warm disk cache: a new T, a new duration, a new
+   controller; and with an empty cache (compile).
+3. Linearity: a 100 s run against the 10 s run.
+4. Python loops with the same controller, RK4 and hold: (a) ``sympy.lambdify``'d dynamics, (b) Pinocchio's
+   ``aba`` as the plant; they run the first ``--baseline-seconds`` (default 2 s) and are scaled to 10 s
+   (they are linear in the run length; the printout says so).
+
+Run: ``python benchmarks/simulate.py [--rounds 7]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import ctypes
+import json
+import os
+import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -18,9 +31,85 @@ import numpy as np
 import sympy as sp
 
 import tdcsym
-from tdcsym.simulator import trajectory
+from tdcsym.compiled import CFLAGS, compiler
+from tdcsym.ring import c as C_SYM
+from tdcsym.ring import qd as QD_SYM
+from tdcsym.ring import s as S_SYM
+from tdcsym.simulator import _inputs, trajectory
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent / "tests"))
+
+
+def closed_form_header(params: tdcsym.ArmParameters) -> str:
+    """D, C, G, fk, J of the arm as C functions of cs = (c1, c2, c3, s1, s2, s3) (and q̇), row-major."""
+    arm = tdcsym.derive(params)
+    subs = {C_SYM[i]: sp.Symbol(f"cs[{i}]") for i in range(3)} | {S_SYM[i]: sp.Symbol(f"cs[{3 + i}]") for i in range(3)}
+    subs |= {QD_SYM[i]: sp.Symbol(f"qd[{i}]") for i in range(3)}
+    out = ["#include <math.h>"]
+    for name, args in (("D", "const double* cs, double* out"), ("C", "const double* cs, const double* qd, double* out"),
+                       ("G", "const double* cs, double* out"), ("fk", "const double* cs, double* out"),
+                       ("J", "const double* cs, double* out")):
+        M = arm.cs[name]
+        entries = [M[i, j].xreplace(subs) for i in range(M.shape[0]) for j in range(M.shape[1])]
+        tmp, red = sp.cse(entries, symbols=sp.numbered_symbols("t"))
+        body = [f"    const double {s} = {sp.ccode(v)};" for s, v in tmp]
+        body += [f"    out[{k}] = {sp.ccode(e)};" for k, e in enumerate(red)]
+        out.append(f"static inline void arm_{name}({args}) {{\n" + "\n".join(body) + "\n}")
+    return "\n\n".join(out) + "\n"
+
+
+def build_floor(params: tdcsym.ArmParameters, folder: Path):
+    D = tdcsym.derive(params).cs["D"]
+    assert D[0, 1] == D[0, 2] == 0, "the floor's block-diagonal solve needs D12 = D13 = 0"
+    (folder / "arm_closed_form.h").write_text(closed_form_header(params))
+    so = folder / "floor.so"
+    subprocess.run([compiler(), *CFLAGS, "-I", str(folder), str(HERE / "c" / "closed_loop.c"), "-o", str(so), "-lm"],
+                   check=True)
+    lib = ctypes.CDLL(str(so))
+    dp = ctypes.POINTER(ctypes.c_double)
+    f = lib.floor_run
+    f.argtypes = [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double, ctypes.c_double,
+                  ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, dp]
+    f.restype = ctypes.c_long
+
+    def run(cfg: tdcsym.SimConfig, refs: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """One run into ``out`` (samples, 20); refs (samples, 9) row-major, as simulate() feeds its loop."""
+        q0 = np.asarray(cfg.params.q0, dtype=float)
+        f(q0.ctypes.data_as(dp), refs.ctypes.data_as(dp), cfg.samples, cfg.substeps, cfg.plant_dt, cfg.T,
+          cfg.alpha, float(cfg.kT), cfg.Kp, cfg.Kd, cfg.params.tau_max, out.ctypes.data_as(dp))
+        return out
+
+    return run
+
+
+def interleaved(fns: dict, rounds: int) -> dict:
+    times = {k: [] for k in fns}
+    for r in range(rounds):
+        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
+            t0 = time.perf_counter()
+            fns[k]()
+            times[k].append(time.perf_counter() - t0)
+    return times
+
+
+FIRST_CALL = """
+import json, sys, time
+t0 = time.perf_counter()
+import tdcsym
+cfg = tdcsym.SimConfig(**json.loads(sys.argv[1]))
+t1 = time.perf_counter()
+tdcsym.simulate(cfg)
+t2 = time.perf_counter()
+print(f"{t1 - t0:.3f} {t2 - t1:.3f}")
+"""
+
+
+def first_call(kwargs: dict, cache: str) -> tuple[float, float]:
+    out = subprocess.run([sys.executable, "-c", FIRST_CALL, json.dumps(kwargs)], capture_output=True, text=True,
+                         env={**os.environ, "TDCSYM_CACHE_DIR": cache}, check=True)
+    imp, run = map(float, out.stdout.split())
+    return imp, run
 
 
 def python_loop(cfg: tdcsym.SimConfig, seconds: float, plant) -> tuple[float, np.ndarray]:
@@ -54,17 +143,53 @@ def python_loop(cfg: tdcsym.SimConfig, seconds: float, plant) -> tuple[float, np
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--baseline-seconds", type=float, default=2.0)
+    ap.add_argument("--rounds", type=int, default=7)
     a = ap.parse_args()
     cfg = tdcsym.SimConfig(controller="tdc", T=0.001, alpha=1.1, kT=1.0, period=10.0)
-    tdcsym.simulate(cfg)  # compile (cached) outside the timing
-    runs = []
-    for _ in range(5):
-        t0 = time.perf_counter()
-        res = tdcsym.simulate(cfg)
-        runs.append(time.perf_counter() - t0)
-    ours = min(runs)
+    res = tdcsym.simulate(cfg)  # compile (cached) outside the timing
     steps = cfg.samples * cfg.substeps
-    print(f"tdcsym.simulate: 10 s at T = 0.001 s: {ours * 1e3:.1f} ms ({ours / steps * 1e6:.2f} µs per RK4 step)")
+
+    with tempfile.TemporaryDirectory() as tmp:
+        floor = build_floor(cfg.params, Path(tmp))
+        refs = np.ascontiguousarray(_inputs(cfg)[2])
+        buf = np.empty((cfg.samples, 20))
+        out = floor(cfg, refs, buf)
+        dX = np.abs(out[:, 0:3] - res.X).max()
+        dtau = np.abs(out[:, 9:12] - res.tau).max()
+        dnorm = np.abs(out[:, 15] - res.bound["norm2"]).max()
+        print(f"floor agrees with simulate(): max |ΔX| = {dX:.1e} m, max |Δτ| = {dtau:.1e} Nm, "
+              f"max |Δ‖A‖₂| = {dnorm:.1e}")
+        t = interleaved({"simulate()": lambda: tdcsym.simulate(cfg), "floor (C loop only)":
+                         lambda: floor(cfg, refs, buf)}, a.rounds)
+    ours, fl = t["simulate()"], t["floor (C loop only)"]
+    print(f"\n1. 10 s at T = 1 ms, {a.rounds} interleaved rounds (min / median):")
+    print(f"   simulate() end to end   {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
+          f"({min(ours) / steps * 1e9:.0f} ns per RK4 step)")
+    print(f"   plain-C floor           {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms")
+    print(f"   ours / floor            {min(ours) / min(fl):6.2f}x (min) / "
+          f"{statistics.median(ours) / statistics.median(fl):.2f}x (median)")
+
+    print("\n2. first calls (seconds; the run itself is in the times: 10 s of circle ≈ 40 ms):")
+    for label, kw in (("new T (0.002 s), same process", dict(T=0.002)),
+                      ("new duration (30 s), same process", dict(period=30.0)),
+                      ("new gains (α* = 0.7, k_T = 2)", dict(alpha=0.7, kT=2.0))):
+        c2 = tdcsym.SimConfig(**{**dict(controller="tdc", T=0.001, alpha=1.1, period=10.0), **kw})
+        t0 = time.perf_counter()
+        tdcsym.simulate(c2)
+        print(f"   {label:40s} {time.perf_counter() - t0:.3f}")
+    with tempfile.TemporaryDirectory() as cold:
+        base = dict(controller="tdc", T=0.001, alpha=1.1, period=10.0)
+        for label, kw in (("fresh process, empty cache (compile)", base),
+                          ("fresh process, warm cache", base),
+                          ("fresh process, new controller (compile)", {**base, "controller": "dob_nonmodel"}),
+                          ("fresh process, that controller warm", {**base, "controller": "dob_nonmodel"})):
+            imp, run = first_call(kw, cold)
+            print(f"   {label:40s} {run:.3f} (after {imp:.2f} s of import)")
+
+    long_cfg = tdcsym.SimConfig(controller="tdc", T=0.001, alpha=1.1, period=100.0)
+    tdcsym.simulate(long_cfg)
+    t = interleaved({"10 s": lambda: tdcsym.simulate(cfg), "100 s": lambda: tdcsym.simulate(long_cfg)}, 3)
+    print(f"\n3. linearity: 100 s run / 10 s run = {min(t['100 s']) / min(t['10 s']):.2f} (min of 3 interleaved)")
 
     sym = tdcsym.derive(cfg.params)
     args = [*sym.q, *sym.qd]
@@ -75,11 +200,12 @@ def main() -> None:
         return np.linalg.solve(np.asarray(fD(*q, *qd), dtype=float), tau - np.asarray(fh(*q, *qd), float).ravel())
 
     scale = cfg.duration / a.baseline_seconds
+    best = min(ours)
+    print(f"\n4. Python loops (ran {a.baseline_seconds:g} s of the circle, scaled × {scale:g}):")
     t_lamb, X_lamb = python_loop(cfg, a.baseline_seconds, lamb_plant)
     n = len(X_lamb)
-    agree = np.abs(X_lamb - res.X[:n]).max()
-    print(f"(a) Python loop + lambdify: {t_lamb * scale:.1f} s for 10 s (ran {a.baseline_seconds:g} s × {scale:g}); "
-          f"ratio {t_lamb * scale / ours:.0f}x; max |X − X_tdcsym| = {agree:.1e} m")
+    print(f"   (a) lambdify plant: {t_lamb * scale:.1f} s for 10 s; ratio {t_lamb * scale / best:.0f}x; "
+          f"max |X − X_tdcsym| = {np.abs(X_lamb - res.X[:n]).max():.1e} m")
     try:
         import pinocchio as pin
         from oracle import pinocchio_arm
@@ -91,10 +217,10 @@ def main() -> None:
             return pin.aba(model, data, q, qd, tau - fric)
 
         t_pin, X_pin = python_loop(cfg, a.baseline_seconds, pin_plant)
-        print(f"(b) Python loop + Pinocchio aba: {t_pin * scale:.1f} s for 10 s; ratio {t_pin * scale / ours:.0f}x; "
+        print(f"   (b) Pinocchio aba plant: {t_pin * scale:.1f} s for 10 s; ratio {t_pin * scale / best:.0f}x; "
               f"max |X − X_tdcsym| = {np.abs(X_pin - res.X[:n]).max():.1e} m")
     except ImportError:
-        print("(b) pinocchio not installed")
+        print("   (b) pinocchio not installed")
 
 
 if __name__ == "__main__":

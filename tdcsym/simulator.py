@@ -498,14 +498,14 @@ def _runner(structure: tuple):
     """The compiled driver of ``structure`` (loaded once per process), or a Python loop over CasADi's
     VM without a compiler."""
     cc = compiler()
-    parts = _parts(structure)
     if cc is None:
-        return _VMRunner(parts)
+        return _VMRunner(_parts(structure))
     model = structure[4]
     key = "|".join(map(str, (_CODE_HASH, expressions_key(structure[3]), structure,
                              expressions_key(model) if model else "")))
     driver = _DRIVER.format(n_state=_size(STATE), n_out=_size(OUTPUT))
-    so = compile_shared(lambda: parts, f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
+    # the CasADi graph is built only when the object is not in the cache yet
+    so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
     return _CRunner(str(so))
 
 
@@ -582,9 +582,14 @@ def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
 
 
 def _run(config: SimConfig) -> SimResult:
-    t, Xd, refs, par, x0 = _inputs(config)
-    out = _runner(_structure(config))(x0, refs, par, config.substeps, config.plant_dt)
-    return _result(config, t, Xd, out.T)
+    feed = _inputs(config)
+    return _result(config, feed[0], feed[1], _loop_only(config, feed).T)
+
+
+def _loop_only(config: SimConfig, feed: tuple) -> np.ndarray:
+    """The compiled run alone (thread-safe: its buffers are its own; the GIL is released)."""
+    _, _, refs, par, x0 = feed
+    return _runner(_structure(config))(x0, refs, par, config.substeps, config.plant_dt)
 
 
 def simulate(config: SimConfig) -> SimResult:
@@ -605,8 +610,11 @@ def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult
     precompile(configs)
     from concurrent.futures import ThreadPoolExecutor
 
+    # inputs and results in this thread (they use the shared numeric() buffers); only the runs in threads
+    feeds = [_inputs(c) for c in configs]
     with ThreadPoolExecutor(threads) as pool:
-        return list(pool.map(_run, configs))
+        outs = list(pool.map(_loop_only, configs, feeds))
+    return [_result(c, f[0], f[1], o.T) for c, f, o in zip(configs, feeds, outs)]
 
 
 def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
