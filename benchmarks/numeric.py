@@ -28,6 +28,23 @@ def per_call(f, *args, n: int = 20000) -> float:
     return min(timeit.repeat(lambda: f(*args), number=n, repeat=5)) / n * 1e6  # µs
 
 
+def interleaved(fns: dict, rounds: int = 7, n: int = 20000) -> dict:
+    """µs per call of each function, in rounds that alternate their order: {name: (min, median)}."""
+    times = {k: [] for k in fns}
+    for f in fns.values():
+        f()
+    for r in range(rounds):
+        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
+            times[k].append(timeit.timeit(fns[k], number=n) / n * 1e6)
+    return {k: (min(v), float(np.median(v))) for k, v in times.items()}
+
+
+def ratio(ours: float, base: float) -> str:
+    """ours / base with two decimals and the word for it (never rounded to parity)."""
+    r = ours / base
+    return f"{r:.2f}x ({'slower' if r > 1 else 'faster'})"
+
+
 def main() -> None:
     arm = tdcsym.numeric()
     sym = tdcsym.derive()
@@ -47,11 +64,18 @@ def main() -> None:
         from oracle import pinocchio_arm
 
         model, data, _ = pinocchio_arm(tdcsym.ArmParameters())
-        t_pin = per_call(lambda: (pin.crba(model, data, q), pin.rnea(model, data, q, qd, np.zeros(3))))
-        t_ours = per_call(lambda: (arm.D(q), arm.C(q, qd), arm.G(q)))
-        t_fused = per_call(lambda: arm.dynamics(q, qd))
-        print(f"  D, C, G as three calls vs Pinocchio crba+rnea: {t_ours:.2f} µs vs {t_pin:.2f} µs "
-              f"({t_pin / t_ours:.1f}x); fused dynamics(q, qd): {t_fused:.2f} µs ({t_pin / t_fused:.1f}x)")
+        zero = np.zeros(3)
+        t = interleaved({"pin crba": lambda: pin.crba(model, data, q),
+                         "pin nonLinearEffects": lambda: pin.nonLinearEffects(model, data, q, qd),
+                         "pin crba+rnea": lambda: (pin.crba(model, data, q), pin.rnea(model, data, q, qd, zero)),
+                         "D": lambda: arm.D(q), "C + G": lambda: (arm.C(q, qd), arm.G(q)),
+                         "D, C, G": lambda: (arm.D(q), arm.C(q, qd), arm.G(q)),
+                         "dynamics": lambda: arm.dynamics(q, qd)})
+        print("against Pinocchio, 7 interleaved rounds, µs per call (min / median), ratio of medians ours / pin:")
+        for ours, base in (("D", "pin crba"), ("C + G", "pin nonLinearEffects"), ("D, C, G", "pin crba+rnea"),
+                           ("dynamics", "pin crba+rnea")):
+            print(f"  {ours:9s} {t[ours][0]:.2f} / {t[ours][1]:.2f}  vs {base:21s} {t[base][0]:.2f} / {t[base][1]:.2f}"
+                  f"  → {ratio(t[ours][1], t[base][1])}")
     except ImportError:
         print("  (pinocchio not installed: no Pinocchio baseline)")
     Q = np.random.default_rng(0).uniform(-1, 1, (100_000, 3))
