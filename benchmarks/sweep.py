@@ -1,21 +1,28 @@
-"""A 2,000-run (α*, k_T) map at T = 0.01 s: batched sweep vs one simulate() per run vs a process pool.
+"""A 2,000-run (α*, k_T) map at T = 0.01 s: the sweep, simulate() per run, a process pool, threads,
+against the 2-core scalar floor (the plain-C closed loop of benchmarks/c/closed_loop.c, one run per core).
 
-All three in one process run, the same runs; printed as runs/second and ratios. The batched sweep is
-``tdcsym.sweep.run_sweep`` (chunks of one compiled, 2-thread mapped call each, 2 processes).
-Run: ``python benchmarks/sweep.py [--runs 2000]``.
+All in one process run, the same runs; printed as runs/second and ratios. The sweep is
+``tdcsym.sweep.run_sweep`` (chunks, 2 processes, one thread each); ``simulate_batch`` runs on 2
+threads (the compiled loop releases the GIL). Run: ``python benchmarks/sweep.py [--runs 2000]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import tempfile
 import time
 from multiprocessing import Pool
+from pathlib import Path
 
 import numpy as np
 
 from tdcsym import simulate
 from tdcsym import sweep as sw
+from tdcsym.simulator import _inputs, simulate_batch
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from simulate import build_floor  # noqa: E402  (the plain-C closed loop)
 
 
 def main() -> None:
@@ -42,11 +49,25 @@ def main() -> None:
     with Pool(2) as pool:
         pool.map(simulate, configs, chunksize=25)
     t_pool = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    simulate_batch(configs, threads=2)
+    t_threads = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as tmp:
+        floor = build_floor(configs[0].params, Path(tmp))
+        sample = configs[:: max(1, len(configs) // 100)]
+        feeds = [(c, np.ascontiguousarray(_inputs(c)[2]), np.empty((c.samples, 20))) for c in sample]
+        t0 = time.perf_counter()
+        for c, refs, buf in feeds:
+            floor(c, refs, buf)
+        per_run = (time.perf_counter() - t0) / len(feeds)
+    floor_rate = 2 / per_run  # two cores, one scalar run each, no overhead at all
     n = len(configs)
     print(f"{n} runs, T = 0.01 s, 10 s circle each (10⁵ RK4 steps per run):")
-    print(f"  batched sweep      {n / t_batch:7.1f} runs/s  ({t_batch:.1f} s)")
-    print(f"  simulate() loop    {n / t_loop:7.1f} runs/s  ({t_loop:.1f} s)  batched {t_loop / t_batch:.2f}x faster")
-    print(f"  Pool(2) simulate   {n / t_pool:7.1f} runs/s  ({t_pool:.1f} s)  batched {t_pool / t_batch:.2f}x faster")
+    for label, t in (("sweep (2 processes)", t_batch), ("simulate() loop", t_loop), ("Pool(2) of simulate", t_pool),
+                     ("simulate_batch, 2 threads", t_threads)):
+        print(f"  {label:26s} {n / t:7.1f} runs/s  ({t:.1f} s)  {n / t / floor_rate:.2f} of the 2-core floor")
+    print(f"  2-core scalar floor        {floor_rate:7.1f} runs/s  (plain C, {per_run * 1e3:.1f} ms per run, "
+          f"{len(feeds)} runs timed)")
 
 
 if __name__ == "__main__":
