@@ -219,7 +219,7 @@ def _cli(*args, timeout=120):
 
 @pytest.mark.parametrize("extra, needle", [
     (["--scheduler", "not a url"], "not an address"),
-    (["--scheduler", "tcp://127.0.0.1:9"], "no scheduler answers"),
+    (["--scheduler", "tcp://127.0.0.1:9", "--worker-timeout", "2"], "no scheduler answers"),
     (["--workers", "0"], "--workers must be ≥ 1"),
 ])
 def test_cli_errors_are_one_line(tmp_path, extra, needle):
