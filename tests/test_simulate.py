@@ -50,6 +50,19 @@ def _recursion_terms(cfg, res, arm):
     return zeta, V, Dst, Hb, Xdd
 
 
+def _recursion_residual(cfg, res, arm, Dbar, bias: float) -> float:
+    """max_k ‖ζ_k − A_kζ_{k−1} − r_k − bias·D*⁻¹D̄*V_k‖ (relative), A_k = I − D*⁻¹D̄*, r_k from (38)."""
+    zeta, V, Dst, Hb, Xdd = _recursion_terms(cfg, res, arm)
+    worst = 0.0
+    for k in range(1, len(res.t)):
+        Di = np.linalg.inv(Dst[k])
+        A = np.eye(3) - Di @ Dbar
+        r = A @ (V[k - 1] - V[k]) - (np.eye(3) - Di @ Dst[k - 1]) @ Xdd[k - 1] + Di @ (Hb[k - 1] - Hb[k])
+        extra = bias * Di @ Dbar @ V[k]
+        worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r - extra).max() / max(1, np.abs(zeta[k]).max()))
+    return worst
+
+
 def test_recursion_37_holds_at_every_sample_with_exact_acceleration():
     """ζ_k = (I − k_T D*⁻¹D̄*)ζ_{k−1} + r_k (37k) with r from (38), H̄* = H* + J⁻ᵀ friction, exact Ẍ."""
     kT, alpha = 1.5, 0.8
@@ -57,15 +70,7 @@ def test_recursion_37_holds_at_every_sample_with_exact_acceleration():
     res = simulate(cfg)
     arm = numeric(cfg.params)
     assert res.stable and res.saturation == 0.0  # no saturation: the law's force is the applied one
-    Dbar = kT * alpha * np.eye(3)
-    zeta, V, Dst, Hb, Xdd = _recursion_terms(cfg, res, arm)
-    worst = 0.0
-    for k in range(1, len(res.t)):
-        Di = np.linalg.inv(Dst[k])
-        A = np.eye(3) - Di @ Dbar
-        r = A @ (V[k - 1] - V[k]) - (np.eye(3) - Di @ Dst[k - 1]) @ Xdd[k - 1] + Di @ (Hb[k - 1] - Hb[k])
-        worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r).max() / max(1, np.abs(zeta[k]).max()))
-    assert worst < 1e-9
+    assert _recursion_residual(cfg, res, arm, kT * alpha * np.eye(3), bias=0.0) < 1e-9
 
 
 def test_obviously_unstable_setting_is_reported_not_numbered():
@@ -145,16 +150,7 @@ def test_kT_on_command_recursion_37c_at_every_sample():
     res = simulate(cfg)
     arm = numeric(cfg.params)
     assert res.stable and res.saturation == 0.0
-    Dbar = alpha * np.eye(3)
-    zeta, V, Dst, Hb, Xdd = _recursion_terms(cfg, res, arm)
-    worst = 0.0
-    for k in range(1, len(res.t)):
-        Di = np.linalg.inv(Dst[k])
-        A = np.eye(3) - Di @ Dbar
-        r = A @ (V[k - 1] - V[k]) - (np.eye(3) - Di @ Dst[k - 1]) @ Xdd[k - 1] + Di @ (Hb[k - 1] - Hb[k])
-        bias = (kT - 1) * Di @ Dbar @ V[k]
-        worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r - bias).max() / max(1, np.abs(zeta[k]).max()))
-    assert worst < 1e-9
+    assert _recursion_residual(cfg, res, arm, alpha * np.eye(3), bias=kT - 1) < 1e-9
     # the bound (41) does not see k_T under this reading: at the run's own states it is the k_T = 1 bound
     for k in (0, 100, 299):
         assert res.bound["norm2"][k] == pytest.approx(arm.stability(res.q[k], alpha, 1.0)[0], rel=1e-9)
