@@ -195,3 +195,28 @@ def test_cartesian_terms_refuse_the_singular_set():
     out = num.D_star(Q, on_singular="nan")
     assert np.isnan(out[[1, 3]]).all() and np.isfinite(out[[0, 2]]).all()
     assert np.allclose(out[0], num.D_star(Q[0]))
+
+
+def test_extension_single_calls_equal_the_casadi_buffers():
+    """The CPython wrappers return exactly what the CasADi buffers return, for every function; anything
+    that is not one state per argument (batches, lists, wrong sizes) goes to the buffered path."""
+    import tdcsym.compiled as cm
+
+    arm = num.numeric()
+    assert arm.extension is not None
+    rng = np.random.default_rng(3)
+    for name, f in arm.functions.items():
+        buffered = cm._Fast(f)
+        for _ in range(5):
+            args = [rng.uniform(-1.5, 1.5, f.size1_in(i) * f.size2_in(i)) for i in range(f.n_in())]
+            args = [float(a[0]) if a.size == 1 else a for a in args]
+            if name in cm.CARTESIAN:
+                args[0][2] = 1.0  # away from the singular set sin q3 = 0
+            ours, ref = getattr(arm.extension, name)(*args), buffered(*args)
+            for a, b in zip(ours if isinstance(ours, tuple) else (ours,), ref if isinstance(ref, tuple) else (ref,)):
+                assert type(a) is type(b) and np.array_equal(a, b), name
+    q = np.array([0.7, 0.7, -1.5])
+    assert np.array_equal(arm.D([0.7, 0.7, -1.5]), arm.D(q))  # a list: the buffered path
+    assert arm.D(np.stack([q, q])).shape == (2, 3, 3)  # a batch: the buffered path
+    with pytest.raises(ValueError, match="must have"):
+        arm.D(np.zeros(4))
