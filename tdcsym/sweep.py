@@ -471,7 +471,8 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> None:
             set_ticks(np.arange(len(vals)), [str(v) for v in vals], fontsize=7)
     title = f"{UNITS[m]}" + (f"; {others}" if others else "")
     ax.set(xlabel=LABELS.get(x, x), ylabel=LABELS.get(y, y), title=title)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8, title="verdict", frameon=False)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8, title="verdict", facecolor="0.6",
+              framealpha=1.0)  # a grey frame, so that the white markers show
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
