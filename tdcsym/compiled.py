@@ -93,13 +93,18 @@ def spectral_radius3(A: ca.SX) -> ca.SX:
     return ca.if_else(disc <= 0, rho_real, rho_complex)
 
 
-def casadi_terms(params: ArmParameters | None = None) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
-    """(inputs, terms): SX symbols q, qd, tau and the model's terms as SX expressions."""
+TERMS = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star", "det_J")
+
+
+@lru_cache(maxsize=32)
+def casadi_terms(params: ArmParameters | None = None,
+                 names: tuple[str, ...] = TERMS) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
+    """(inputs, terms): SX symbols q, qd, tau and the model's terms ``names`` as SX expressions (only those:
+    the Cartesian D*, H* are most of the translation, and the plant does not need them)."""
     arm = derive(params)
     q_sx, qd_sx, tau_sx = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("tau", 3)
     inputs = {c[i]: ca.cos(q_sx[i]) for i in range(3)} | {s[i]: ca.sin(q_sx[i]) for i in range(3)}
     inputs |= {qd[i]: qd_sx[i] for i in range(3)}
-    names = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star", "det_J")
     flat, shapes = [], {}
     for name in names:
         M = arm.cs[name]

@@ -360,10 +360,13 @@ def _structure(config: SimConfig) -> tuple:
     return (config.controller, config.accel, config.memory, config.params, model, config.kT_on)
 
 
+PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
+
+
 def plant_rk4(params: ArmParameters, h: float | None = None) -> ca.Function:
     """One RK4 step of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by a linear
     solve, not an inverse). With ``h`` None the step length is the function's third input."""
-    inp, t = casadi_terms(params)
+    inp, t = casadi_terms(params, PLANT_TERMS)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
     f_dyn = ca.Function("plant", [q, qd, tau], [ca.solve(t["D"], tau - t["C"] - t["G"] - t["friction"])])
     x = ca.SX.sym("x", 6)
@@ -387,10 +390,10 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
     sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
     controller, accel, memory, plant_params, model_params, kT_on = structure
-    inp, t = casadi_terms(plant_params)
+    inp, t = casadi_terms(plant_params, PLANT_TERMS)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
     if model_params is not None:
-        minp, mt = casadi_terms(model_params)
+        minp, mt = casadi_terms(model_params, ("D_star", "H_star"))
         model = ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
 
     xs = ca.SX.sym("state", _size(STATE))
