@@ -169,7 +169,7 @@ def main() -> None:
     print(f"   ours / floor            {min(ours) / min(fl):6.2f}x (min) / "
           f"{statistics.median(ours) / statistics.median(fl):.2f}x (median)")
 
-    print("\n2. first calls (seconds; the run itself is in the times: 10 s of circle ≈ 40 ms):")
+    print("\n2. first calls (seconds; the run itself is in the times: 10 s of circle ≈ 30 ms):")
     for label, kw in (("new T (0.002 s), same process", dict(T=0.002)),
                       ("new duration (30 s), same process", dict(period=30.0)),
                       ("new gains (α* = 0.7, k_T = 2)", dict(alpha=0.7, kT=2.0))):
