@@ -202,6 +202,7 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
 
 
 def within(rows: list[dict], f: float) -> int:
+    """How many cells with numbers on both sides have ours/paper within a factor f."""
     return sum(1 for r in rows if r["paper"] and r["ours"] and 1 / f <= r["ours"] / r["paper"] <= f)
 
 
@@ -363,10 +364,9 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
     if reduced:
         L += ["**Reduced run** (a few cells, coarse grid): for the test suite, not for reading.", ""]
     stable_pairs = [r for r in rows if r["paper"] and r["ours"]]
-    within = lambda f: sum(1 for r in stable_pairs if 1 / f <= r["ratio"] <= f)  # noqa: E731
     L += ["## Answers", "",
           f"- **Cells**: {len(rows)} printed cells of Tables 2–6, 8, 9; {len(stable_pairs)} have numbers on both "
-          f"sides; {within(1.25)} of them within ±25 %, {within(2)} within a factor 2. Verdict mismatches "
+          f"sides; {within(rows, 1.25)} of them within ±25 %, {within(rows, 2)} within a factor 2. Verdict mismatches "
           f"(one side 'Unstable'): {sum(1 for r in rows if (r['paper'] is None) != (r['ours'] is None))}.",
           "- **Per table** (median ratio ours/paper): " + ", ".join(
               f"{t} {np.median([r['ratio'] for r in stable_pairs if r['table'] == t]):.2f}"
