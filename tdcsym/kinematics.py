@@ -1,0 +1,268 @@
+"""The rigid-body algorithms of a serial chain, written once over any number type (eqs. 1–2 for any robot).
+
+One core, several backends (as adam's): the same code runs on CasADi SX scalars (what ``tdcsym.terms`` compiles),
+on exact rationals (``fractions.Fraction``: the instance-level proofs), on dual numbers over the rationals (exact
+time derivatives, for Ḋ) and on floats. Matrices are numpy object arrays, so only +, −, × of the number type are
+used; cos q_i and sin q_i come in as inputs (c_i, s_i), so no backend needs trigonometry.
+
+For body k (centre of mass x_k, mass m_k, world inertia I_k = R_k I_k⁰ R_kᵀ) with point Jacobian Jv_k and
+angular Jacobian Jw_k (columns j ≤ k: z_j × (x − a_j), z_j for a revolute joint j with world axis z_j through a_j;
+z_j, 0 for a prismatic one):
+
+    D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k
+    C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ (I_k J̇w_k + [ω_k]× I_k Jw_k)      (Ḋ − 2 C_mat is skew; C = C_mat q̇)
+    G     = −Σ_k m_k Jv_kᵀ g,    V = −Σ_k m_k gᵀ x_k
+
+J̇ is formed from ż_j = ω × z_j and the point velocities, so nothing is differentiated symbolically. This C_mat
+is the Jacobian factorisation (Pinocchio's ``computeCoriolisMatrix``); the 3-link arm's ``tdcsym.model`` uses the
+Christoffel one. Both give the same C and the skew property; they may differ as matrices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from functools import lru_cache
+
+import numpy as np
+
+from .robot import Robot
+
+__all__ = ["Constants", "constants", "terms", "Dual", "torus_point", "TASKS"]
+
+TASKS = ("position", "pose")
+
+
+@dataclass(frozen=True, eq=False)
+class Constants:
+    """A robot's numbers in one number type: per joint the origin (R, p), axis, mass, com, inertia; the tool
+    frame and gravity; ``revolute`` flags."""
+
+    R0: tuple
+    p0: tuple
+    axis: tuple
+    mass: tuple
+    com: tuple
+    inertia: tuple
+    tool_R: np.ndarray
+    tool_p: np.ndarray
+    gravity: np.ndarray
+    revolute: tuple
+
+
+def _rational(x: float) -> Fraction:
+    """The decimal a user wrote (0.3 → 3/10), as ``tdcsym.model`` reads Table 1."""
+    return Fraction(repr(float(x)))
+
+
+def _rational_rotation(R: np.ndarray) -> np.ndarray:
+    """An exactly orthogonal rational rotation within rounding of R: from R's quaternion, rationalised
+    (R(w, x, y, z)/|q|² is orthogonal for any rational q)."""
+    R = np.asarray(R, dtype=float)
+    if np.array_equal(R, np.round(R)):  # a signed permutation, e.g. the identity: already exact
+        return np.array([[Fraction(int(v)) for v in row] for row in R], dtype=object)
+    t = np.trace(R)
+    if t > 0:
+        w = np.sqrt(1 + t) / 2
+        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        v = np.zeros(3)
+        v[i] = np.sqrt(max(1 + R[i, i] - R[j, j] - R[k, k], 0.0)) / 2
+        w = (R[k, j] - R[j, k]) / (4 * v[i])
+        v[j] = (R[j, i] + R[i, j]) / (4 * v[i])
+        v[k] = (R[k, i] + R[i, k]) / (4 * v[i])
+        x, y, z = v
+    w, x, y, z = (_rational(a) for a in (w, x, y, z))
+    n = w * w + x * x + y * y + z * z
+    return np.array([[w * w + x * x - y * y - z * z, 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), w * w - x * x + y * y - z * z, 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z]], dtype=object) / n
+
+
+def _rational_unit(u: np.ndarray) -> np.ndarray:
+    """An exactly unit rational vector within rounding of u (inverse stereographic projection)."""
+    u = np.asarray(u, dtype=float)
+    if np.count_nonzero(u) == 1:
+        return np.array([Fraction(int(np.sign(v))) for v in u], dtype=object)
+    sign = 1 if u[2] >= 0 else -1  # project from the pole opposite u
+    X, Y = _rational(u[0] / (1 + sign * u[2])), _rational(u[1] / (1 + sign * u[2]))
+    r = X * X + Y * Y
+    return np.array([2 * X / (1 + r), 2 * Y / (1 + r), sign * (1 - r) / (1 + r)], dtype=object)
+
+
+@lru_cache(maxsize=64)
+def constants(robot: Robot, exact: bool) -> Constants:
+    """The robot's numbers as floats, or (``exact``) as rationals with exactly orthogonal rotations and exactly
+    unit axes (so the exact checks hold without rounding residue)."""
+    if exact:
+        num, rot, unit = _rational, _rational_rotation, _rational_unit
+    else:
+        num, rot, unit = float, (lambda R: np.asarray(R, dtype=float).astype(object)), (
+            lambda u: np.asarray(u, dtype=float).astype(object))
+
+    def vec(v):
+        return np.array([num(x) for x in v], dtype=object)
+
+    def mat(M):
+        return np.array([[num(x) for x in row] for row in M], dtype=object)
+
+    js = robot.joints
+    return Constants(
+        R0=tuple(rot(j.origin_rotation) for j in js), p0=tuple(vec(j.origin_translation) for j in js),
+        axis=tuple(unit(j.axis) for j in js), mass=tuple(num(j.body.mass) for j in js),
+        com=tuple(vec(j.body.com) for j in js), inertia=tuple(mat(j.body.inertia) for j in js),
+        tool_R=rot(robot.tool_rotation), tool_p=vec(robot.tool_translation), gravity=vec(robot.gravity),
+        revolute=tuple(j.type == "revolute" for j in js))
+
+
+def _cross(a, b):
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]], dtype=object)
+
+
+def _skew(w):
+    z = w[0] * 0
+    return np.array([[z, -w[2], w[1]], [w[2], z, -w[0]], [-w[1], w[0], z]], dtype=object)
+
+
+def _axis_rotation(u, c, s):
+    """Rotation by the angle (cos c, sin s) about the unit axis u: c I + s [u]× + (1 − c) u uᵀ."""
+    one = c * 0 + 1
+    return c * np.eye(3, dtype=object) * one + s * _skew(u) + (one - c) * np.outer(u, u)
+
+
+def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.ndarray]:
+    """D, C_mat, C, G, potential, fk, orientation, J, Jdot of the chain at (c, s, q, q̇) — c_i, s_i the cosine
+    and sine of revolute joint i (ignored for prismatic joints), q_i the joint values (used by prismatic joints
+    only), all in one number type. ``task`` "position" (J: 3×n, the tool point) or "pose" (J: 6×n, the tool
+    point's velocity stacked on the angular velocity, the geometric Jacobian in the world frame)."""
+    if task not in TASKS:
+        raise ValueError(f"task must be one of {TASKS}, got {task!r}")
+    n = len(K.mass)
+    zero = qd[0] * 0
+    R = np.eye(3, dtype=object) * (zero + 1)
+    p = np.array([zero] * 3, dtype=object)
+    w = np.array([zero] * 3, dtype=object)  # angular velocity of the current body
+    z_axes, anchors, anchor_vel, omegas, bodies = [], [], [], [], []
+    v = np.array([zero] * 3, dtype=object)  # velocity of the current frame's origin
+    for k in range(n):
+        p_new = p + R @ K.p0[k]
+        v = v + _cross(w, p_new - p)
+        p = p_new
+        R = R @ K.R0[k]
+        z = R @ K.axis[k]
+        z_axes.append(z)
+        anchors.append(p)
+        anchor_vel.append(v)
+        if K.revolute[k]:
+            R = R @ _axis_rotation(K.axis[k], c[k], s[k])
+            w = w + z * qd[k]
+        else:
+            p = p + z * q[k]
+            v = v + z * qd[k]
+        omegas.append(w)
+        x = p + R @ K.com[k]
+        bodies.append((x, v + _cross(w, x - p), R @ K.inertia[k] @ R.T))
+    tip = p + R @ K.tool_p
+    tip_vel = v + _cross(w, tip - p)
+
+    def point_jacobian(k: int, x, xdot):
+        """Jv and J̇v of a point x (velocity ẋ) on body k: columns j ≤ k."""
+        Jv = np.empty((3, n), dtype=object)
+        Jvd = np.empty((3, n), dtype=object)
+        for j in range(n):
+            if j > k:
+                Jv[:, j], Jvd[:, j] = zero, zero
+            elif K.revolute[j]:
+                zd = _cross(omegas[j], z_axes[j])
+                Jv[:, j] = _cross(z_axes[j], x - anchors[j])
+                Jvd[:, j] = _cross(zd, x - anchors[j]) + _cross(z_axes[j], xdot - anchor_vel[j])
+            else:
+                Jv[:, j], Jvd[:, j] = z_axes[j], _cross(omegas[j], z_axes[j])
+        return Jv, Jvd
+
+    def angular_jacobian(k: int):
+        Jw = np.empty((3, n), dtype=object)
+        Jwd = np.empty((3, n), dtype=object)
+        for j in range(n):
+            if j <= k and K.revolute[j]:
+                Jw[:, j], Jwd[:, j] = z_axes[j], _cross(omegas[j], z_axes[j])
+            else:
+                Jw[:, j], Jwd[:, j] = zero, zero
+        return Jw, Jwd
+
+    D = np.full((n, n), zero, dtype=object)
+    C_mat = np.full((n, n), zero, dtype=object)
+    G = np.full(n, zero, dtype=object)
+    V = zero
+    for k, (x, xdot, I) in enumerate(bodies):
+        Jv, Jvd = point_jacobian(k, x, xdot)
+        Jw, Jwd = angular_jacobian(k)
+        m = K.mass[k]
+        IJw = I @ Jw
+        D = D + m * (Jv.T @ Jv) + Jw.T @ IJw
+        C_mat = C_mat + m * (Jv.T @ Jvd) + Jw.T @ (I @ Jwd + _skew(omegas[k]) @ IJw)
+        G = G - m * (Jv.T @ K.gravity)
+        V = V - m * (K.gravity @ x)
+    Jt, Jtd = point_jacobian(n - 1, tip, tip_vel)
+    if task == "pose":
+        Jw, Jwd = angular_jacobian(n - 1)
+        Jt, Jtd = np.vstack([Jt, Jw]), np.vstack([Jtd, Jwd])
+    return {"D": D, "C_mat": C_mat, "C": C_mat @ np.asarray(qd, dtype=object), "G": G, "potential": V,
+            "fk": tip, "orientation": R @ K.tool_R, "J": Jt, "Jdot": Jtd}
+
+
+# --- exact evaluation: rational points of the torus, dual numbers for time derivatives ---------------------
+
+def torus_point(t) -> tuple[list[Fraction], list[Fraction]]:
+    """(c, s) with c_i = (1 − t_i²)/(1 + t_i²), s_i = 2 t_i/(1 + t_i²): rational, and exactly c² + s² = 1."""
+    t = [Fraction(x) for x in t]
+    return [(1 - x * x) / (1 + x * x) for x in t], [2 * x / (1 + x * x) for x in t]
+
+
+class Dual:
+    """a + b ε with ε² = 0 over exact numbers: b carries the time derivative along q̇."""
+
+    __slots__ = ("a", "b")
+
+    def __init__(self, a, b=0):
+        self.a, self.b = a, b
+
+    def __add__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        return Dual(self.a + o.a, self.b + o.b) if isinstance(o, Dual) else Dual(self.a + o, self.b)
+
+    __radd__ = __add__
+
+    def __neg__(self):
+        return Dual(-self.a, -self.b)
+
+    def __sub__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        return self + (-o)
+
+    def __rsub__(self, o):
+        return (-self) + o
+
+    def __mul__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        if isinstance(o, Dual):
+            return Dual(self.a * o.a, self.a * o.b + self.b * o.a)
+        return Dual(self.a * o, self.b * o)
+
+    __rmul__ = __mul__
+
+    def __truediv__(self, o):
+        if isinstance(o, Dual):
+            return Dual(self.a / o.a, (self.b * o.a - self.a * o.b) / (o.a * o.a))
+        return Dual(self.a / o, self.b / o)
+
+
+def dual_state(c, s, q, qd) -> tuple[list, list, list, list]:
+    """c, s, q as dual numbers whose ε parts are their time derivatives along q̇ (ċ = −s q̇, ṡ = c q̇)."""
+    return ([Dual(ci, -si * v) for ci, si, v in zip(c, s, qd)], [Dual(si, ci * v) for ci, si, v in zip(c, s, qd)],
+            [Dual(qi, v) for qi, v in zip(q, qd)], [Dual(v) for v in qd])

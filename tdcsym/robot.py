@@ -1,0 +1,350 @@
+"""A serial robot as data (``Robot``): joints, link inertias, limits, friction, gravity, tool frame, ``q0``.
+
+This module knows no SymPy and no CasADi: it describes a chain and validates it. ``tdcsym.kinematics`` turns
+a ``Robot`` into dynamics (D, C, G, J, J̇, …) over any number type; ``tdcsym.terms`` derives and compiles them.
+
+Conventions (those of URDF and Pinocchio). Joint i sits at ``origin`` (a rotation and a translation) in the frame
+of its parent body; a revolute joint turns its child frame by q_i about ``axis`` (a unit vector in the joint
+frame), a prismatic joint slides it by q_i along ``axis``. Each body's ``mass``, centre of mass ``com`` and
+inertia tensor about the centre of mass ``inertia`` are in its joint's child frame. Fixed joints and every body
+off the chain (a gripper's fingers, a second branch) are merged into the chain body that carries them, at their
+neutral position (joint values 0), as Pinocchio's ``buildReducedModel`` does. The tool frame is given in the
+frame of the last body.
+
+Constructors: ``Robot.from_params(ArmParameters)`` (the paper's 3-link arm), ``Robot.from_urdf(path, base=,
+tip=, q0=)`` (parsed with yourdfpy; meshes are never read), ``Robot.from_dh(links, convention=)``. Every bad
+description raises ``ValueError`` naming the link or joint.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from .params import ArmParameters
+
+__all__ = ["Body", "DHLink", "Joint", "Robot", "JOINT_TYPES"]
+
+JOINT_TYPES = ("revolute", "prismatic")
+Vec = tuple[float, float, float]
+Mat3 = tuple[Vec, Vec, Vec]
+_EYE: Mat3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+_ZERO: Vec = (0.0, 0.0, 0.0)
+
+
+def _vec(x, what: str) -> Vec:
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.shape != (3,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be 3 finite numbers, got {x!r}")
+    return tuple(float(v) for v in a)
+
+
+def _mat3(x, what: str) -> Mat3:
+    a = np.asarray(x, dtype=float)
+    if a.shape != (3, 3) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{what} must be a finite 3x3 matrix, got {x!r}")
+    return tuple(tuple(float(v) for v in row) for row in a)
+
+
+def _rotation(x, what: str) -> Mat3:
+    R = np.asarray(_mat3(x, what))
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-9 or np.linalg.det(R) < 0:
+        raise ValueError(f"{what} is not a rotation matrix (RᵀR = I, det R = 1): {R.tolist()}")
+    return _mat3(R, what)
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body: ``mass`` (kg), ``com`` (m) and ``inertia`` about the com (kg m²), in its own frame.
+
+    The inertia must be symmetric and physically consistent: positive semidefinite with principal moments that
+    satisfy the triangle inequality (the paper's slender rods have a zero moment about their axis, so
+    semidefinite, not definite)."""
+
+    mass: float = 0.0
+    com: Vec = _ZERO
+    inertia: Mat3 = ((0.0,) * 3,) * 3
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        label = f"link {self.name!r}" if self.name else "body"
+        if not isinstance(self.mass, (int, float)) or not math.isfinite(self.mass) or self.mass < 0:
+            raise ValueError(f"{label}: mass must be a finite number >= 0, got {self.mass!r}")
+        object.__setattr__(self, "mass", float(self.mass))
+        object.__setattr__(self, "com", _vec(self.com, f"{label}: com"))
+        I = np.asarray(_mat3(self.inertia, f"{label}: inertia"))
+        scale = max(1.0, np.abs(I).max())
+        if np.abs(I - I.T).max() > 1e-12 * scale:
+            raise ValueError(f"{label}: inertia is not symmetric: {I.tolist()}")
+        I = (I + I.T) / 2
+        eig = np.linalg.eigvalsh(I)
+        tol = 1e-12 * scale
+        if eig[0] < -tol:
+            raise ValueError(f"{label}: inertia is not positive semidefinite (eigenvalues {eig.tolist()})")
+        if eig[2] > eig[0] + eig[1] + tol:
+            raise ValueError(f"{label}: inertia violates the triangle inequality of principal moments "
+                             f"({eig.tolist()})")
+        if self.mass == 0 and eig[2] > tol:
+            raise ValueError(f"{label}: a massless body with nonzero inertia {eig.tolist()}")
+        object.__setattr__(self, "inertia", _mat3(I, f"{label}: inertia"))
+
+    def moved(self, R: np.ndarray, p: np.ndarray) -> Body:
+        """This body expressed in a frame where its own frame sits at rotation R, translation p."""
+        com = p + R @ np.asarray(self.com)
+        return Body(self.mass, com, R @ np.asarray(self.inertia) @ R.T, self.name)
+
+    def __add__(self, other: Body) -> Body:
+        """Two bodies in the same frame as one (parallel-axis theorem)."""
+        m = self.mass + other.mass
+        if m == 0:
+            return Body(0.0, _ZERO, np.zeros((3, 3)), self.name)
+        c1, c2 = np.asarray(self.com), np.asarray(other.com)
+        com = (self.mass * c1 + other.mass * c2) / m
+
+        def shifted(b: Body, c: np.ndarray) -> np.ndarray:
+            d = c - com
+            return np.asarray(b.inertia) + b.mass * (d @ d * np.eye(3) - np.outer(d, d))
+
+        return Body(m, com, shifted(self, c1) + shifted(other, c2), self.name)
+
+
+@dataclass(frozen=True)
+class Joint:
+    """One moving joint of the chain and the body it moves (see the module docstring for the frames).
+
+    ``lower``/``upper`` (rad or m), ``effort`` (N m or N, the torque limit), ``velocity``: ±inf where not
+    given; ``coulomb`` and ``viscous`` friction coefficients (τ_f = coulomb·sign(q̇) + viscous·q̇)."""
+
+    name: str
+    type: str
+    axis: Vec
+    body: Body
+    origin_rotation: Mat3 = _EYE
+    origin_translation: Vec = _ZERO
+    lower: float = -math.inf
+    upper: float = math.inf
+    effort: float = math.inf
+    velocity: float = math.inf
+    coulomb: float = 0.0
+    viscous: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.type not in JOINT_TYPES:
+            raise ValueError(f"joint {self.name!r}: type must be one of {JOINT_TYPES}, got {self.type!r}")
+        axis = np.asarray(_vec(self.axis, f"joint {self.name!r}: axis"))
+        norm = np.linalg.norm(axis)
+        if norm < 1e-9:
+            raise ValueError(f"joint {self.name!r}: axis must be nonzero, got {self.axis!r}")
+        object.__setattr__(self, "axis", _vec(axis / norm, "axis"))
+        object.__setattr__(self, "origin_rotation", _rotation(self.origin_rotation, f"joint {self.name!r}: origin"))
+        object.__setattr__(self, "origin_translation", _vec(self.origin_translation, f"joint {self.name!r}: origin"))
+        for name in ("lower", "upper", "effort", "velocity", "coulomb", "viscous"):
+            v = getattr(self, name)
+            if not isinstance(v, (int, float)) or math.isnan(v):
+                raise ValueError(f"joint {self.name!r}: {name} must be a number, got {v!r}")
+            object.__setattr__(self, name, float(v))
+        if self.lower > self.upper:
+            raise ValueError(f"joint {self.name!r}: lower limit {self.lower} > upper limit {self.upper}")
+        for name in ("effort", "velocity", "coulomb", "viscous"):
+            v = getattr(self, name)
+            if v < 0 or (name in ("coulomb", "viscous") and not math.isfinite(v)):
+                raise ValueError(f"joint {self.name!r}: {name} must be >= 0 (and finite for friction), got {v!r}")
+        if self.effort == 0:
+            raise ValueError(f"joint {self.name!r}: effort limit 0 leaves the joint without torque")
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A serial chain: ``joints`` (base to tip), ``gravity`` (m/s², world frame), the tool frame in the last
+    body's frame (``tool_rotation``, ``tool_translation``), the home configuration ``q0`` and a ``name``.
+    ``params`` is set for the paper's arm (``from_params``): its exact trig-polynomial derivation applies."""
+
+    name: str
+    joints: tuple[Joint, ...]
+    q0: tuple[float, ...]
+    gravity: Vec = (0.0, 0.0, -9.81)
+    tool_rotation: Mat3 = _EYE
+    tool_translation: Vec = _ZERO
+    base_name: str = "base"
+    tip_name: str = "tip"
+    params: ArmParameters | None = field(default=None, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "joints", tuple(self.joints))
+        if not self.joints:
+            raise ValueError(f"robot {self.name!r}: the chain from {self.base_name!r} to {self.tip_name!r} "
+                             "has no moving joint")
+        names = [j.name for j in self.joints]
+        if len(set(names)) != len(names):
+            raise ValueError(f"robot {self.name!r}: joint names repeat: {names}")
+        q0 = np.asarray(self.q0, dtype=float).reshape(-1)
+        if q0.shape != (self.n,) or not np.all(np.isfinite(q0)):
+            raise ValueError(f"robot {self.name!r}: q0 must be {self.n} finite numbers, got {self.q0!r}")
+        for j, v in zip(self.joints, q0):
+            if not j.lower <= v <= j.upper:
+                raise ValueError(f"robot {self.name!r}: q0 of joint {j.name!r} = {v} is outside its limits "
+                                 f"[{j.lower}, {j.upper}]")
+        object.__setattr__(self, "q0", tuple(float(v) for v in q0))
+        object.__setattr__(self, "gravity", _vec(self.gravity, f"robot {self.name!r}: gravity"))
+        object.__setattr__(self, "tool_rotation", _rotation(self.tool_rotation, f"robot {self.name!r}: tool"))
+        object.__setattr__(self, "tool_translation", _vec(self.tool_translation, f"robot {self.name!r}: tool"))
+        moving = [j.name for j in self.joints if j.body.mass == 0]
+        if len(moving) == self.n:
+            raise ValueError(f"robot {self.name!r}: every link is massless")
+
+    @property
+    def n(self) -> int:
+        return len(self.joints)
+
+    @property
+    def tau_max(self) -> np.ndarray:
+        """The torque (force) limits, one per joint (inf where none is given)."""
+        return np.array([j.effort for j in self.joints])
+
+    def key(self) -> str:
+        """A stable text of everything that changes the dynamics (keys caches; ``params`` is implied)."""
+        parts = [(f.name, getattr(self, f.name)) for f in fields(self) if f.name != "params"]
+        return repr(parts)
+
+    def digest(self) -> str:
+        return hashlib.sha256(self.key().encode()).hexdigest()
+
+    def with_q0(self, q0: Sequence[float]) -> Robot:
+        return replace(self, q0=tuple(q0))
+
+    # --- constructors -----------------------------------------------------------------------------------
+
+    @classmethod
+    def from_params(cls, params: ArmParameters | None = None) -> Robot:
+        """The paper's 3-link arm (Table 1, both mass models), the same chain as ``tdcsym.model``: joint 1 about
+        the vertical z axis at the base, link 1 a column of length l1, joints 2 and 3 pitch joints about −y (a
+        positive angle raises the link), links 2 and 3 along their x axes, the tool at the end of link 3."""
+        p = params if params is not None else ArmParameters()
+        if not isinstance(p, ArmParameters):
+            raise TypeError(f"params must be an ArmParameters, got {type(p).__name__}")
+        (m1, m2, m3), (l1, l2, l3) = p.masses, p.lengths
+        if p.mass_model == "rod":
+            bodies = [Body(m1, (0, 0, l1 / 2), np.diag([m1 * l1**2 / 12, m1 * l1**2 / 12, 0]), "link1"),
+                      Body(m2, (l2 / 2, 0, 0), np.diag([0, m2 * l2**2 / 12, m2 * l2**2 / 12]), "link2"),
+                      Body(m3, (l3 / 2, 0, 0), np.diag([0, m3 * l3**2 / 12, m3 * l3**2 / 12]), "link3")]
+        else:  # point masses at the far ends: link 1's at the shoulder, on the joint-1 axis
+            bodies = [Body(m1, (0, 0, l1), np.zeros((3, 3)), "link1"), Body(m2, (l2, 0, 0), np.zeros((3, 3)), "link2"),
+                      Body(m3, (l3, 0, 0), np.zeros((3, 3)), "link3")]
+        pitch = (0.0, -1.0, 0.0)
+        friction = {"coulomb": p.coulomb, "viscous": p.viscous, "effort": p.tau_max}
+        joints = (Joint("j1", "revolute", (0, 0, 1), bodies[0], **friction),
+                  Joint("j2", "revolute", pitch, bodies[1], origin_translation=(0, 0, l1), **friction),
+                  Joint("j3", "revolute", pitch, bodies[2], origin_translation=(l2, 0, 0), **friction))
+        return cls(f"table1_{p.mass_model}", joints, p.q0, gravity=(0.0, 0.0, -p.gravity),
+                   tool_translation=(l3, 0, 0), params=p)
+
+    @classmethod
+    def from_urdf(cls, path: str | Path, base: str | None = None, tip: str | None = None,
+                  q0: Sequence[float] | None = None) -> Robot:
+        """The chain from ``base`` (default: the root link) to ``tip`` (default: the unique last moving body)
+        of a URDF file. ``q0`` defaults to the middle of each joint's limits, moved off 0 by 0.3 rad where the
+        middle is 0 (a straight arm is singular); check it with ``tdcsym.numeric(robot)``."""
+        from ._urdf import chain_from_urdf
+
+        return chain_from_urdf(cls, Path(path), base, tip, q0)
+
+    @classmethod
+    def from_dh(cls, links: Sequence[DHLink], convention: str = "standard", name: str = "dh_robot",
+                gravity: Sequence[float] = (0.0, 0.0, -9.81), q0: Sequence[float] | None = None) -> Robot:
+        """A chain from Denavit–Hartenberg rows (``DHLink``), ``convention`` "standard" (link i's frame is
+        Rz(θ) Tz(d) Tx(a) Rx(α) from frame i−1; joint i moves about z_{i−1}) or "modified" (Craig: Rx(α) Tx(a)
+        Rz(θ) Tz(d); joint i moves about z_i). Each row's com and inertia are in link i's frame, as in
+        robotics-toolbox-python. The tool frame is the last link's frame."""
+        if convention not in ("standard", "modified"):
+            raise ValueError(f"convention must be 'standard' or 'modified', got {convention!r}")
+        links = list(links)
+        if not links or not all(isinstance(row, DHLink) for row in links):
+            raise ValueError("links must be a non-empty sequence of DHLink")
+        joints = []
+        before = (np.eye(3), np.zeros(3))  # link i−1's frame in the child frame of joint i−1
+        for i, row in enumerate(links):
+            name = row.name or f"joint{i + 1}"
+            # what turns or slides with q commutes with the row's own rotation and translation about z: those
+            # go before the joint; Tz(d) (revolute), Tx(a), Rx(α) after it (standard) or partly before (modified)
+            revolute = row.type == "revolute"
+            pre = (_rz(row.offset if revolute else row.theta), np.array([0.0, 0.0, 0.0 if revolute else row.offset]))
+            d_fixed = np.array([0.0, 0.0, row.d])
+            if convention == "standard":  # frame i = frame i−1 · Rz(θ) Tz(d) Tx(a) Rx(α)
+                origin = _compose(before, pre)
+                link_in_joint = (_rx(row.alpha), d_fixed + np.array([row.a, 0.0, 0.0]))
+            else:  # modified (Craig): frame i = frame i−1 · Rx(α) Tx(a) Rz(θ) Tz(d)
+                origin = _compose(_compose(before, (_rx(row.alpha), np.array([row.a, 0.0, 0.0]))), pre)
+                link_in_joint = (np.eye(3), d_fixed)
+            before = link_in_joint
+            body = Body(row.mass, row.com, row.inertia, name).moved(*link_in_joint)
+            joints.append(Joint(name, row.type, (0, 0, 1), body, origin[0], origin[1], row.lower, row.upper,
+                                row.effort, math.inf, row.coulomb, row.viscous))
+        tool = before
+        if q0 is None:
+            q0 = [_default_q0(j.lower, j.upper) for j in joints]
+        return cls(name, tuple(joints), tuple(q0), gravity=tuple(gravity), tool_rotation=tool[0],
+                   tool_translation=tool[1], base_name="base", tip_name=joints[-1].name)
+
+
+@dataclass(frozen=True)
+class DHLink:
+    """One Denavit–Hartenberg row with its link's dynamics (com and inertia about the com, in link i's frame).
+    For a revolute joint θ = q + ``offset`` and ``d`` is fixed (``theta`` must be 0); for a prismatic one
+    d = q + ``offset`` and ``theta`` is fixed (``d`` must be 0)."""
+
+    a: float = 0.0
+    alpha: float = 0.0
+    d: float = 0.0
+    theta: float = 0.0
+    offset: float = 0.0
+    type: str = "revolute"
+    mass: float = 0.0
+    com: Vec = _ZERO
+    inertia: Mat3 = ((0.0,) * 3,) * 3
+    lower: float = -math.inf
+    upper: float = math.inf
+    effort: float = math.inf
+    coulomb: float = 0.0
+    viscous: float = 0.0
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        label = f"DH row {self.name!r}" if self.name else "DH row"
+        if self.type not in JOINT_TYPES:
+            raise ValueError(f"{label}: type must be one of {JOINT_TYPES}, got {self.type!r}")
+        for f in ("a", "alpha", "d", "theta", "offset"):
+            v = getattr(self, f)
+            if not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{label}: {f} must be a finite number, got {v!r}")
+        if self.type == "prismatic" and self.d != 0:
+            raise ValueError(f"{label}: a prismatic row's d is the joint variable; give its offset instead")
+        if self.type == "revolute" and self.theta != 0:
+            raise ValueError(f"{label}: a revolute row's theta is the joint variable; give its offset instead")
+
+
+def _compose(a: tuple, b: tuple) -> tuple:
+    """Frames as (R, p): a then b."""
+    return a[0] @ b[0], a[1] + a[0] @ b[1]
+
+
+def _rz(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _rx(t: float) -> np.ndarray:
+    c, s = math.cos(t), math.sin(t)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _default_q0(lower: float, upper: float) -> float:
+    """The middle of the limits (0 without limits), moved off 0 where it is 0 (straight arms are singular)."""
+    mid = 0.0 if not (math.isfinite(lower) and math.isfinite(upper)) else (lower + upper) / 2
+    if abs(mid) < 1e-9:
+        mid = min(0.3, upper) if upper > 0 else mid
+    return mid

@@ -1,0 +1,324 @@
+"""Dynamics, Cartesian and operational-space terms of any serial robot (``derive(robot, task=)``).
+
+From ``tdcsym.kinematics`` (one core over any number type) this module builds
+
+* as CasADi SX expressions in q, q̇ (what ``tdcsym.numeric(robot)`` compiles): D, C, C_mat, G, potential,
+  friction, fk, orientation, J, Jdot, the operational-space terms for any n ≥ m
+
+      Λ = (J D⁻¹ Jᵀ)⁻¹,   μ + p = Λ (J D⁻¹ (C + G) − J̇ q̇)  (``task_bias``),   J̄ = D⁻¹ Jᵀ Λ  (``J_bar``)
+
+  and, where J is square (n = m), the paper's eq. (3)–(4): D* = J⁻ᵀ D J⁻¹, C* = J⁻ᵀ C − D* J̇ q̇, G* = J⁻ᵀ G,
+  H* = C* + G*. Λ = D* and μ + p = H* there: proved for every n by ``derivations/operational_space.py`` and
+  checked exactly on the instance by ``exact_checks``;
+* exactly, as rationals, at rational points of the torus (c = (1−t²)/(1+t²), s = 2t/(1+t²)) with the robot's
+  numbers read as the decimals written (``exact``), so identities are decided with no rounding.
+
+Where J⁻¹ or (J D⁻¹ Jᵀ)⁻¹ appears, the SX expressions solve by QR (``casadi.solve``): no symbolic inverse, so
+expression size grows as n³, not n!.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from functools import cached_property, lru_cache
+
+import casadi as ca
+import numpy as np
+
+from . import kinematics as kin
+from .robot import Robot
+
+__all__ = ["RobotTerms", "derive_robot", "exact", "exact_checks", "solve_exact", "OPERATIONAL", "CARTESIAN"]
+
+OPERATIONAL = ("Lambda", "task_bias", "J_bar")
+CARTESIAN = ("D_star", "C_star", "G_star", "H_star")
+BASE = ("D", "C", "C_mat", "G", "potential", "friction", "fk", "orientation", "J", "Jdot")
+
+
+def task_size(task: str) -> int:
+    if task not in kin.TASKS:
+        raise ValueError(f"task must be one of {kin.TASKS}, got {task!r}")
+    return 3 if task == "position" else 6
+
+
+class _S:
+    """An SX scalar as a plain Python number to numpy (SX implements numpy's array protocols, so object arrays
+    of raw SX would be converted)."""
+
+    __slots__ = ("x",)
+
+    def __init__(self, x):
+        self.x = x
+
+    def __add__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        return _S(self.x + (o.x if isinstance(o, _S) else o))
+
+    def __radd__(self, o):
+        return _S(o + self.x)
+
+    def __sub__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        return _S(self.x - (o.x if isinstance(o, _S) else o))
+
+    def __rsub__(self, o):
+        return _S(o - self.x)
+
+    def __mul__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        return _S(self.x * (o.x if isinstance(o, _S) else o))
+
+    def __rmul__(self, o):
+        return _S(o * self.x)
+
+    def __truediv__(self, o):
+        if isinstance(o, np.ndarray):
+            return NotImplemented
+        return _S(self.x / (o.x if isinstance(o, _S) else o))
+
+    def __neg__(self):
+        return _S(-self.x)
+
+
+def _unwrap(x):
+    return x.x if isinstance(x, _S) else x
+
+
+def _sx(A) -> ca.SX:
+    A = np.asarray(A, dtype=object)
+    if A.ndim == 0:
+        return ca.SX(_unwrap(A.item()))
+    if A.ndim == 1:
+        return ca.vertcat(*[ca.SX(_unwrap(x)) for x in A])
+    return ca.vertcat(*[ca.horzcat(*[ca.SX(_unwrap(x)) for x in row]) for row in A])
+
+
+def _wrap(X: ca.SX) -> np.ndarray:
+    return np.array([[_S(X[i, j]) for j in range(X.shape[1])] for i in range(X.shape[0])], dtype=object)
+
+
+def operational(D, C, G, J, Jdot, qd, solve, square: bool) -> dict:
+    """The operational-space terms (and, if ``square``, eqs. (3)–(4)) from D, C, G, J, J̇ — written once for
+    every backend: ``solve(A, B)`` = A⁻¹B in that backend."""
+    eye = np.eye(J.shape[0], dtype=int).astype(object)  # exact 1 and 0 in every backend
+    Dinv_JT = solve(D, J.T)
+    Lambda = solve(J @ Dinv_JT, eye)
+    out = {"Lambda": Lambda, "task_bias": Lambda @ (J @ solve(D, C + G) - Jdot @ qd), "J_bar": Dinv_JT @ Lambda}
+    if square:
+        J_inv = solve(J, eye)
+        D_star = J_inv.T @ D @ J_inv
+        out |= {"D_star": D_star, "C_star": J_inv.T @ C - D_star @ (Jdot @ qd), "G_star": J_inv.T @ G}
+        out["H_star"] = out["C_star"] + out["G_star"]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class RobotTerms:
+    """The terms of ``robot`` for ``task`` ("position": the tool point, m = 3; "pose": point and orientation,
+    m = 6) as CasADi SX in the symbols ``q``, ``qd`` (``sx[name]``; also as attributes), numerically
+    (``evaluate``) and exactly (``exact``). ``names`` lists the terms; the Cartesian D*, C*, G*, H* exist only
+    for a square J. For the paper's arm, ``arm`` is the exact trig-polynomial derivation (``tdcsym.model``)."""
+
+    robot: Robot
+    task: str
+    q: ca.SX = field(repr=False)
+    qd: ca.SX = field(repr=False)
+    sx: dict = field(repr=False)
+
+    @property
+    def n(self) -> int:
+        return self.robot.n
+
+    @property
+    def m(self) -> int:
+        return task_size(self.task)
+
+    @property
+    def square(self) -> bool:
+        return self.n == self.m
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self.sx)
+
+    def __getattr__(self, name: str):
+        sx = self.__dict__.get("sx", {})
+        if name in sx:
+            return sx[name]
+        if name in CARTESIAN:
+            raise AttributeError(f"{name} needs a square J: {self.robot.name} has n = {self.n}, the {self.task} "
+                                 f"task m = {self.m}; use Lambda, task_bias, J_bar")
+        raise AttributeError(f"{type(self).__name__} has no attribute {name!r}")
+
+    @cached_property
+    def arm(self):
+        """The paper's arm derived exactly (``tdcsym.model.SymbolicArm``), or None for other robots."""
+        if self.robot.params is None:
+            return None
+        from .model import derive
+
+        return derive(self.robot.params)
+
+    @cached_property
+    def _functions(self) -> dict[str, ca.Function]:
+        return {k: ca.Function(k, [self.q, self.qd], [v]) for k, v in self.sx.items()}
+
+    def evaluate(self, name: str, q, qd=None) -> np.ndarray:
+        """Term ``name`` at (q, q̇) as floats (CasADi's virtual machine; ``tdcsym.numeric`` is the fast path)."""
+        if name not in self.sx:
+            raise ValueError(f"unknown term {name!r}; known: {', '.join(self.sx)}")
+        args = [_state(v, self.n, label) for v, label in ((q, "q"), (qd, "qd"))]
+        out = np.asarray(self._functions[name](*args), dtype=float)
+        return out.reshape(-1) if out.shape[1] == 1 else out
+
+    def exact(self, t, qd=None, q=None) -> dict[str, np.ndarray]:
+        """Every term exactly (``fractions.Fraction`` arrays) at the rational torus point t (see ``exact``)."""
+        return exact(self.robot, self.task, t, qd, q)
+
+    def sizes(self) -> dict[str, int]:
+        """Operations per term after CasADi's common-subexpression elimination (instructions of the
+        compiled function, inputs and outputs excluded)."""
+        skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+        out = {}
+        for name, f in self._functions.items():
+            g = ca.Function(name, [self.q, self.qd], [ca.cse(f.call([self.q, self.qd])[0])])
+            out[name] = sum(g.instruction_id(k) not in skip for k in range(g.n_instructions()))
+        return out
+
+
+def _state(v, n: int, label: str) -> np.ndarray:
+    if v is None:
+        return np.zeros(n)
+    a = np.asarray(v, dtype=float).reshape(-1)
+    if a.shape != (n,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{label} must be {n} finite numbers, got {v!r}")
+    return a
+
+
+def _sx_solve(A, B):
+    """A⁻¹ B for object arrays of SX scalars, by CasADi's symbolic QR."""
+    out = _wrap(ca.solve(_sx(A), _sx(B)))
+    return out.reshape(-1) if np.asarray(B).ndim == 1 else out
+
+
+@lru_cache(maxsize=32)
+def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
+    """The terms of ``robot`` (see the module docstring) as CasADi SX; kept per process."""
+    m = task_size(task)
+    q = ca.SX.sym("q", robot.n)
+    qd = ca.SX.sym("qd", robot.n)
+    qs = [_S(q[i]) for i in range(robot.n)]
+    qds = np.array([_S(qd[i]) for i in range(robot.n)], dtype=object)
+    t = kin.terms(kin.constants(robot, False), [_S(ca.cos(x.x)) for x in qs], [_S(ca.sin(x.x)) for x in qs], qs, qds,
+                  task)
+    friction = np.array([_S(j.coulomb * ca.sign(v.x) + j.viscous * v.x) for j, v in zip(robot.joints, qds)],
+                        dtype=object)
+    t["friction"] = friction
+    t |= operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], qds, _sx_solve, robot.n == m)
+    sx = {name: _sx(t[name]) for name in (*BASE, *OPERATIONAL, *(CARTESIAN if robot.n == m else ()))}
+    return RobotTerms(robot, task, q, qd, sx)
+
+
+# --- exact --------------------------------------------------------------------------------------------
+
+def solve_exact(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """A⁻¹ B over the rationals by Gauss–Jordan elimination; ``ZeroDivisionError`` if A is singular."""
+    A = np.array(A, dtype=object)
+    vector = np.ndim(B) == 1
+    B = np.array(B, dtype=object).reshape(A.shape[0], -1)
+    n = A.shape[0]
+    M = np.hstack([A, B])
+    for col in range(n):
+        pivot = next((r for r in range(col, n) if M[r, col] != 0), None)
+        if pivot is None:
+            raise ZeroDivisionError(f"singular matrix (column {col})")
+        M[[col, pivot]] = M[[pivot, col]]
+        M[col] = M[col] / M[col, col]
+        for r in range(n):
+            if r != col and M[r, col] != 0:
+                M[r] = M[r] - M[r, col] * M[col]
+    return M[:, n] if vector else M[:, n:]
+
+
+def exact(robot: Robot, task: str, t, qd=None, q=None) -> dict[str, np.ndarray]:
+    """Every term of ``robot`` exactly at c_i = (1−t_i²)/(1+t_i²), s_i = 2t_i/(1+t_i²) (revolute joints) and
+    q_i (prismatic joints, rational), with rational q̇; the robot's numbers as exact rationals with exactly
+    orthogonal rotations (``kinematics.constants(exact=True)``). Also ``Ddot`` (Ḋ, by dual numbers: an
+    independent route from the C_mat formula). Raises ``ZeroDivisionError`` on the singular set."""
+    m = task_size(task)
+    n = robot.n
+    c, s = kin.torus_point(t)
+    q = [Fraction(0)] * n if q is None else [Fraction(x) for x in q]
+    qd = [Fraction(0)] * n if qd is None else [Fraction(x) for x in qd]
+    if len(c) != n or len(q) != n or len(qd) != n:
+        raise ValueError(f"t, q and qd must have {n} entries")
+    K = kin.constants(robot, True)
+    qd_arr = np.array(qd, dtype=object)
+    out = kin.terms(K, c, s, q, qd_arr, task)
+    out |= operational(out["D"], out["C"], out["G"], out["J"], out["Jdot"], qd_arr, solve_exact, n == m)
+    dual = kin.terms(K, *kin.dual_state(c, s, q, qd), task)
+    out["Ddot"] = np.vectorize(lambda d: d.b, otypes=[object])(dual["D"])
+    return out
+
+
+def exact_checks(robot: Robot, task: str = "position", points: int = 3, seed: int = 0) -> list[tuple[str, bool, str]]:
+    """The instance-level identities, decided exactly at ``points`` random rational states:
+    (3) F = D*Ẍ + H* equals J⁻ᵀτ for τ = D q̈ + C + G, Ẍ = J q̈ + J̇ q̇ (square J);
+    Λ = D* and μ + p = H* (square J); J D⁻¹ (I − Jᵀ J̄ᵀ) = 0 (any n: the null space leaves the task alone);
+    D symmetric positive definite; Ḋ − 2 C_mat skew; C = C_mat q̇. Points exactly on the singular set are
+    skipped (drawn again). Each row: (name, holds, detail)."""
+    rng = np.random.default_rng(seed)
+    n, m = robot.n, task_size(task)
+    rows: dict[str, list[str]] = {}
+
+    def record(name: str, ok: bool, where: str) -> None:
+        rows.setdefault(name, [])
+        if not ok:
+            rows[name].append(where)
+
+    done, tried = 0, 0
+    while done < points:
+        tried += 1
+        if tried > 10 * points:
+            record("regular points found", False, f"{done} of {points} in {tried - 1} tries")
+            break
+        t = [Fraction(int(rng.integers(-9, 10)), int(rng.integers(1, 10))) for _ in range(n)]
+        qv = [Fraction(int(rng.integers(-5, 6)), 20) for _ in range(n)]
+        qdv = [Fraction(int(rng.integers(-9, 10)), 7) for _ in range(n)]
+        qdd = np.array([Fraction(int(rng.integers(-9, 10)), 5) for _ in range(n)], dtype=object)
+        where = f"t = {[str(x) for x in t]}"
+        try:
+            e = exact(robot, task, t, qdv, qv)
+        except ZeroDivisionError:  # on the singular set (exactly): another point
+            continue
+        done += 1
+        D, J = e["D"], e["J"]
+        record("D symmetric", bool(np.all(D == D.T)), where)
+        record("D positive definite", _positive_definite(D), where)
+        S = e["Ddot"] - 2 * e["C_mat"]
+        record("Ddot - 2 C_mat skew", bool(np.all(S == -S.T)), where)
+        record("C = C_mat qd", bool(np.all(e["C"] == e["C_mat"] @ np.array(qdv, dtype=object))), where)
+        null = J @ solve_exact(D, np.eye(n, dtype=int).astype(object) - J.T @ e["J_bar"].T)
+        record("J D^-1 (I - J^T J_bar^T) = 0", bool(np.all(null == 0)), where)
+        if n == m:
+            tau = D @ qdd + e["C"] + e["G"]
+            Xdd = J @ qdd + e["Jdot"] @ np.array(qdv, dtype=object)
+            F = solve_exact(J.T, tau).reshape(-1)
+            record("eq. (3): D* Xdd + H* = J^-T tau", bool(np.all(e["D_star"] @ Xdd + e["H_star"] == F)), where)
+            record("Lambda = D*", bool(np.all(e["Lambda"] == e["D_star"])), where)
+            record("task_bias = H*", bool(np.all(e["task_bias"] == e["H_star"])), where)
+    return [(name, not bad, "; ".join(bad) or f"exact at {points} rational states") for name, bad in rows.items()]
+
+
+def _positive_definite(A: np.ndarray) -> bool:
+    """Exactly, by the signs of the pivots of Gaussian elimination (Sylvester's criterion)."""
+    M = np.array(A, dtype=object)
+    for k in range(M.shape[0]):
+        if M[k, k] <= 0:
+            return False
+        M[k + 1:] = M[k + 1:] - np.outer(M[k + 1:, k] / M[k, k], M[k])
+    return True
