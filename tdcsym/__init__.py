@@ -1,6 +1,7 @@
 """tdcsym: symbolic derivation and verification of TDC and DOB for manipulators in Cartesian space.
 
-Architecture, in the order data flows: ``params``, ``ring`` and ``model`` (symbolic dynamics, eqs. 1–4) →
+Architecture, in the order data flows: ``params`` and ``robot`` (any serial chain: URDF, DH, Table 1) →
+``ring`` and ``model`` (the arm's exact dynamics, eqs. 1–4), ``kinematics`` and ``terms`` (any robot) →
 ``algebra`` and ``derivations/`` (proofs, eqs. 1–42) → ``prove`` (the report) → ``casadi_backend``
 and ``compiled`` (code generation, ``numeric``) → ``control`` and ``simulator`` (``simulate``) →
 ``paper_checks/`` (the paper's tables).
@@ -16,9 +17,12 @@ except PackageNotFoundError:  # running from a source tree that is not installed
 from .errors import SingularConfigurationError
 from .model import SymbolicArm, derive, parameter_symbols
 from .params import ArmParameters
+from .robot import DHLink, Robot
 
 __all__ = [
     "ArmParameters",
+    "DHLink",
+    "Robot",
     "SingularConfigurationError",
     "SymbolicArm",
     "derive",
@@ -28,7 +32,8 @@ __all__ = [
 
 # The compiled and simulation layers load on first use: they build on derivations/, which itself
 # builds on tdcsym.algebra, so importing them here would make the package import circular.
-_LAZY = {"NumericArm": "compiled", "numeric": "compiled", "SimConfig": "simulator", "SimResult": "simulator",
+_LAZY = {"NumericArm": "compiled", "NumericRobot": "compiled", "numeric": "compiled", "SimConfig": "simulator",
+         "SimResult": "simulator",
          "simulate": "simulator", "simulate_many": "simulator"}
 __all__ += list(_LAZY)
 

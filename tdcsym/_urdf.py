@@ -89,6 +89,17 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
             raise ValueError(f"URDF {path.name}: the chain from {base!r} branches (moving leaves: "
                              f"{', '.join(leaves) or 'none'}); pass tip=LINK")
         tip = leaves[0]
+        fixed_leaves = []
+
+        def below(name: str) -> None:
+            if not children[name]:
+                fixed_leaves.append(name)
+            for j in children[name]:
+                below(j.child)
+
+        below(tip)
+        if len(fixed_leaves) == 1:  # one tool link fixed to the last body (e.g. a flange): the tool frame
+            tip = fixed_leaves[0]
     if tip not in links:
         raise ValueError(f"tip link {tip!r} is not in {path.name} (links: {', '.join(links)})")
     path_joints = []

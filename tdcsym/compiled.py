@@ -34,8 +34,12 @@ from .errors import SingularConfigurationError
 from .model import SINGULAR_TOL, derivation_digest, derive
 from .params import ArmParameters
 from .ring import c, qd, s
+from .robot import Robot
+from .terms import BASE, OPERATIONAL, derive_robot, task_size
+from .terms import CARTESIAN as TERMS_CARTESIAN
 
-__all__ = ["NumericArm", "casadi_functions", "numeric", "spectral_radius3", "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
+__all__ = ["NumericArm", "NumericRobot", "robot_functions", "casadi_functions", "numeric", "spectral_radius3",
+           "sym_eig3", "CFLAGS", "FUNCTION_NAMES"]
 
 # -fno-semantic-interposition lets helpers inline; -march=native (with the CPU in the cache key) with
 # -ffp-contract=off, so that no FMA changes a result: the same numbers as plain -O3, ~1.4x faster
@@ -448,23 +452,30 @@ class NumericArm:
     extension: object | None = None  # the CPython wrappers of single calls (batches fall back to _Fast)
 
     def __post_init__(self) -> None:
-        for k, name in enumerate(self.functions):
-            fast = _Fast(self.functions[name])
-            if self.extension is not None:
-                self.extension.set_fallback(k, fast)  # anything but one state per argument: _Fast
-                fast = getattr(self.extension, name)
-            object.__setattr__(self, name, fast)
-        for name in CARTESIAN:
-            object.__setattr__(self, name, _Guarded(getattr(self, name), self.det_J))
+        _bind(self, CARTESIAN, "det_J", "det J", "sin q3 = 0 or l2 cos q2 + l3 cos(q2+q3) = 0")
+
+
+def _bind(obj, guarded: tuple[str, ...], guard: str, measure: str, singular_set: str) -> None:
+    """Each of ``obj.functions`` as an attribute (the extension's wrapper where there is one, else _Fast);
+    the ``guarded`` ones refuse states where |``guard``| < SINGULAR_TOL."""
+    for k, name in enumerate(obj.functions):
+        fast = _Fast(obj.functions[name])
+        if obj.extension is not None:
+            obj.extension.set_fallback(k, fast)  # anything but one state per argument: _Fast
+            fast = getattr(obj.extension, name)
+        object.__setattr__(obj, name, fast)
+    for name in guarded:
+        object.__setattr__(obj, name, _Guarded(getattr(obj, name), getattr(obj, guard), measure, singular_set))
 
 
 class _Guarded:
-    """A Cartesian term (D*, H*: J⁻¹ inside) that refuses the singular set as ``SymbolicArm.evaluate``
-    does (|det J| < SINGULAR_TOL): a single call raises ``SingularConfigurationError``; a batch raises
-    naming the singular rows, or with ``on_singular="nan"`` returns NaN in those rows."""
+    """A term with J⁻¹ or (J D⁻¹ Jᵀ)⁻¹ inside that refuses the singular set as ``SymbolicArm.evaluate`` does
+    (|det J|, or the manipulability, < SINGULAR_TOL): a single call raises ``SingularConfigurationError``; a
+    batch raises naming the singular rows, or with ``on_singular="nan"`` returns NaN in those rows."""
 
-    def __init__(self, fast: _Fast, det: _Fast):
+    def __init__(self, fast: _Fast, det: _Fast, measure: str, singular_set: str):
         self.fast, self.det, self.name = fast, det, getattr(fast, "name", None) or fast.__name__
+        self.measure, self.singular_set = measure, singular_set
 
     def __call__(self, q, *args, on_singular: str = "raise"):
         if on_singular not in ("raise", "nan"):
@@ -474,7 +485,8 @@ class _Guarded:
         bad = np.nonzero(~(np.abs(det) >= SINGULAR_TOL))[0]  # NaN counts as singular
         if bad.size and (qa.ndim == 1 or on_singular == "raise"):
             rows = None if qa.ndim == 1 else bad.tolist()
-            raise SingularConfigurationError(qa if qa.ndim == 1 else qa[bad[0]], float(det[bad[0]]), rows)
+            raise SingularConfigurationError(qa if qa.ndim == 1 else qa[bad[0]], float(det[bad[0]]), rows,
+                                             self.measure, self.singular_set)
         out = self.fast(qa, *args)
         if bad.size:
             out = np.array(out, dtype=float)
@@ -482,9 +494,15 @@ class _Guarded:
         return out
 
 
-def numeric(params: ArmParameters | None = None) -> NumericArm:
-    """Compile (or load from the cache) the numeric dynamics of ``params`` (default Table 1); loaded once
-    per process."""
+def numeric(params: ArmParameters | Robot | None = None, task: str = "position") -> NumericArm | NumericRobot:
+    """Compile (or load from the cache) the numeric dynamics of ``params`` (default Table 1: a ``NumericArm``),
+    or of any ``Robot`` for ``task`` (a ``NumericRobot``); loaded once per process."""
+    if isinstance(params, Robot):
+        task_size(task)
+        return _numeric_robot(params, task, compiler())
+    if task != "position":
+        raise ValueError(f"the paper's arm (ArmParameters) has the position task only; for task={task!r} pass "
+                         "Robot.from_params(params)")
     return _numeric(params if params is not None else ArmParameters(), compiler())
 
 
@@ -504,3 +522,87 @@ def _numeric(params: ArmParameters, cc: str | None) -> NumericArm:
         so = compile_shared(lambda: casadi_functions(params), name, key, cc)
         funcs = {k: ca.external(k, str(so)) for k in FUNCTION_NAMES}
     return NumericArm(params, funcs, so, _extension(lambda: casadi_functions(params), funcs, key, cc))
+
+
+# --- any robot ----------------------------------------------------------------------------------------------
+
+GUARDED = ("Lambda", "task_bias", "J_bar", "D_star", "H_star")  # need (J D⁻¹ Jᵀ)⁻¹ or J⁻¹
+
+
+def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Function]:
+    """The numeric functions of any robot as ``casadi.Function`` objects (see ``NumericRobot``)."""
+    t = derive_robot(robot, task)
+    q, qd, tau = t.q, t.qd, ca.SX.sym("tau", robot.n)
+    sx = t.sx
+    # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
+    _, Rq = ca.qr(sx["J"].T)
+    manip = ca.fabs(ca.mtimes([Rq[i, i] for i in range(sx["J"].shape[0])]))
+    qdd = ca.solve(sx["D"], tau - sx["C"] - sx["G"] - sx["friction"])
+    F = ca.Function
+    out = {
+        "dynamics": F("dynamics", [q, qd], [sx["D"], sx["C"], sx["G"]], ["q", "qd"], ["D", "C", "G"]),
+        "forward_dynamics": F("forward_dynamics", [q, qd, tau], [qdd], ["q", "qd", "tau"], ["qdd"]),
+        "manipulability": F("manipulability", [q], [manip], ["q"], ["w"]),
+        "friction": F("friction", [qd], [sx["friction"]], ["qd"], ["friction"]),
+    }
+    for name, expr in sx.items():
+        if name in out:
+            continue
+        if ca.depends_on(expr, qd):
+            out[name] = F(name, [q, qd], [expr], ["q", "qd"], [name])
+        else:
+            out[name] = F(name, [q], [expr], ["q"], [name])
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class NumericRobot:
+    """Compiled numeric functions of any robot (numpy in and out, (N, n) batches, as ``NumericArm``):
+    ``fk, orientation, J, Jdot, D, C, C_mat, G, dynamics, potential, friction, forward_dynamics,
+    manipulability`` (√det(J Jᵀ)), the operational-space ``Lambda, task_bias, J_bar`` and, for a square J,
+    ``D_star, C_star, G_star, H_star``. Those with an inverse inside raise ``SingularConfigurationError`` where
+    the manipulability is below SINGULAR_TOL (``on_singular="nan"`` for NaN rows in a batch)."""
+
+    robot: Robot
+    task: str
+    functions: dict
+    library: Path | None
+    extension: object | None = None
+
+    def __post_init__(self) -> None:
+        guarded = tuple(name for name in GUARDED if name in self.functions)
+        _bind(self, guarded, "manipulability", "manipulability sqrt(det(J J^T))",
+              f"J of {self.robot.name} loses rank")
+
+
+@lru_cache(maxsize=16)
+def _numeric_robot(robot: Robot, task: str, cc: str | None) -> NumericRobot:
+    def build() -> dict[str, ca.Function]:
+        return robot_functions(robot, task)
+
+    if cc is None:
+        warnings.warn("no C compiler found: tdcsym.numeric() runs in the CasADi virtual machine (slower)",
+                      RuntimeWarning, stacklevel=3)
+        return NumericRobot(robot, task, build(), None)
+    key = cache.digest(robot.digest(), task, _ROBOT_CODE_HASH)
+    name = "tdcsym_robot_" + "".join(ch if ch.isalnum() else "_" for ch in robot.name)[:40]
+    so = compile_shared(build, name, key, cc)
+    names = _robot_names(robot, task)
+    try:
+        funcs = {k: ca.external(k, str(so)) for k in names}
+    except RuntimeError:  # unloadable although its checksum matched: rebuild, never trust it
+        so.unlink(missing_ok=True)
+        so = compile_shared(build, name, key, cc)
+        funcs = {k: ca.external(k, str(so)) for k in names}
+    return NumericRobot(robot, task, funcs, so, _extension(build, funcs, key, cc))
+
+
+def _robot_names(robot: Robot, task: str) -> list[str]:
+    """The functions ``robot_functions`` builds (known without building them, so a warm load derives nothing)."""
+    square = robot.n == task_size(task)
+    return ["dynamics", "forward_dynamics", "manipulability", "friction",
+            *(k for k in (*BASE, *OPERATIONAL, *(TERMS_CARTESIAN if square else ())) if k != "friction")]
+
+
+_ROBOT_CODE_HASH = cache.source_hash(Path(__file__), *(Path(__file__).with_name(f) for f in
+                                                        ("kinematics.py", "terms.py", "robot.py", "_urdf.py")))

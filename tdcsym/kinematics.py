@@ -9,7 +9,7 @@ For body k (centre of mass x_k, mass m_k, world inertia I_k = R_k I_k⁰ R_kᵀ)
 angular Jacobian Jw_k (columns j ≤ k: z_j × (x − a_j), z_j for a revolute joint j with world axis z_j through a_j;
 z_j, 0 for a prismatic one):
 
-    D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k
+    D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k  (+ the armature on the diagonal)
     C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ (I_k J̇w_k + [ω_k]× I_k Jw_k)      (Ḋ − 2 C_mat is skew; C = C_mat q̇)
     G     = −Σ_k m_k Jv_kᵀ g,    V = −Σ_k m_k gᵀ x_k
 
@@ -48,6 +48,7 @@ class Constants:
     tool_p: np.ndarray
     gravity: np.ndarray
     revolute: tuple
+    armature: tuple
 
 
 def _rational(x: float) -> Fraction:
@@ -114,7 +115,7 @@ def constants(robot: Robot, exact: bool) -> Constants:
         axis=tuple(unit(j.axis) for j in js), mass=tuple(num(j.body.mass) for j in js),
         com=tuple(vec(j.body.com) for j in js), inertia=tuple(mat(j.body.inertia) for j in js),
         tool_R=rot(robot.tool_rotation), tool_p=vec(robot.tool_translation), gravity=vec(robot.gravity),
-        revolute=tuple(j.type == "revolute" for j in js))
+        revolute=tuple(j.type == "revolute" for j in js), armature=tuple(num(j.armature) for j in js))
 
 
 def _cross(a, b):
@@ -158,9 +159,9 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         if K.revolute[k]:
             R = R @ _axis_rotation(K.axis[k], c[k], s[k])
             w = w + z * qd[k]
-        else:
+        else:  # the new origin, as a point of the parent body, moves with it; and slides along z
+            v = v + _cross(w, z * q[k]) + z * qd[k]
             p = p + z * q[k]
-            v = v + z * qd[k]
         omegas.append(w)
         x = p + R @ K.com[k]
         bodies.append((x, v + _cross(w, x - p), R @ K.inertia[k] @ R.T))
@@ -205,6 +206,8 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         C_mat = C_mat + m * (Jv.T @ Jvd) + Jw.T @ (I @ Jwd + _skew(omegas[k]) @ IJw)
         G = G - m * (Jv.T @ K.gravity)
         V = V - m * (K.gravity @ x)
+    for k in range(n):
+        D[k, k] = D[k, k] + K.armature[k]
     Jt, Jtd = point_jacobian(n - 1, tip, tip_vel)
     if task == "pose":
         Jw, Jwd = angular_jacobian(n - 1)

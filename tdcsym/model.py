@@ -31,6 +31,7 @@ from . import ring as rg
 from .errors import SingularConfigurationError
 from .params import ArmParameters
 from .ring import TO_Q, Mat, f_c, f_v, g, l, m, q, qd, qdd, to_ring
+from .robot import Robot
 from .serial import decode_matrices, encode_matrices
 
 __all__ = ["SymbolicArm", "derive", "parameter_symbols", "trig_reduce", "SINGULAR_TOL"]
@@ -272,15 +273,27 @@ def _vector(v, label: str) -> np.ndarray:
     return a
 
 
-def derive(params: ArmParameters | None = None, symbolic: bool = False) -> SymbolicArm:
-    """Derive the 3-link dynamics and Cartesian terms (eqs. 1–4) by Euler–Lagrange.
+def derive(params: ArmParameters | Robot | None = None, symbolic: bool = False, task: str = "position"):
+    """Derive the dynamics and Cartesian terms (eqs. 1–4).
 
-    ``params`` defaults to Table 1 (``ArmParameters()``). With ``symbolic=True`` masses, lengths,
-    g and the friction coefficients stay symbols (``parameter_symbols()``); ``params`` then only
-    selects the mass model. Results are cached on disk.
+    ``params`` defaults to Table 1 (``ArmParameters()``): the 3-link arm by Euler–Lagrange, exactly, as trig
+    polynomials (a ``SymbolicArm``). With ``symbolic=True`` masses, lengths, g and the friction coefficients stay
+    symbols (``parameter_symbols()``); ``params`` then only selects the mass model. Results are cached on disk.
+
+    ``params`` may be any ``tdcsym.Robot`` (URDF, DH, or ``Robot.from_params``): then the terms for ``task``
+    ("position" or "pose"), with the operational-space Λ, μ + p and J̄, as a ``tdcsym.terms.RobotTerms``
+    (CasADi SX, exact evaluation at rational points; for the paper's arm its ``.arm`` is the exact derivation).
     """
+    if isinstance(params, Robot):
+        if symbolic:
+            raise ValueError("symbolic=True needs ArmParameters (the paper's arm); a Robot's numbers are fixed")
+        from .terms import derive_robot
+
+        return derive_robot(params, task)
+    if task != "position":
+        raise ValueError(f"the paper's arm (ArmParameters) has the position task only; for task={task!r} pass "
+                         "Robot.from_params(params)")
     params = params if params is not None else ArmParameters()
     if not isinstance(params, ArmParameters):
-        raise TypeError(f"params must be an ArmParameters, got {type(params).__name__}")
+        raise TypeError(f"params must be an ArmParameters or a Robot, got {type(params).__name__}")
     return SymbolicArm(params, symbolic, _derive(params, symbolic))
-

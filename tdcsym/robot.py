@@ -62,9 +62,10 @@ def _rotation(x, what: str) -> Mat3:
 class Body:
     """A rigid body: ``mass`` (kg), ``com`` (m) and ``inertia`` about the com (kg m²), in its own frame.
 
-    The inertia must be symmetric and physically consistent: positive semidefinite with principal moments that
-    satisfy the triangle inequality (the paper's slender rods have a zero moment about their axis, so
-    semidefinite, not definite)."""
+    The inertia must be symmetric positive semidefinite (semidefinite, not definite: the paper's slender rods
+    have no moment about their own axis). The triangle inequality of the principal moments is not required:
+    published models lump rotor inertias into links (Armstrong et al.'s Puma 560 has a massless link 1 with
+    I_yy = 0.35 kg m²)."""
 
     mass: float = 0.0
     com: Vec = _ZERO
@@ -86,11 +87,6 @@ class Body:
         tol = 1e-12 * scale
         if eig[0] < -tol:
             raise ValueError(f"{label}: inertia is not positive semidefinite (eigenvalues {eig.tolist()})")
-        if eig[2] > eig[0] + eig[1] + tol:
-            raise ValueError(f"{label}: inertia violates the triangle inequality of principal moments "
-                             f"({eig.tolist()})")
-        if self.mass == 0 and eig[2] > tol:
-            raise ValueError(f"{label}: a massless body with nonzero inertia {eig.tolist()}")
         object.__setattr__(self, "inertia", _mat3(I, f"{label}: inertia"))
 
     def moved(self, R: np.ndarray, p: np.ndarray) -> Body:
@@ -118,7 +114,9 @@ class Joint:
     """One moving joint of the chain and the body it moves (see the module docstring for the frames).
 
     ``lower``/``upper`` (rad or m), ``effort`` (N m or N, the torque limit), ``velocity``: ±inf where not
-    given; ``coulomb`` and ``viscous`` friction coefficients (τ_f = coulomb·sign(q̇) + viscous·q̇)."""
+    given; ``coulomb`` and ``viscous`` friction coefficients (τ_f = coulomb·sign(q̇) + viscous·q̇);
+    ``armature``: the rotor inertia reflected at the joint (J_m·G², added to D's diagonal, as Pinocchio's
+    ``model.armature``)."""
 
     name: str
     type: str
@@ -132,6 +130,7 @@ class Joint:
     velocity: float = math.inf
     coulomb: float = 0.0
     viscous: float = 0.0
+    armature: float = 0.0
 
     def __post_init__(self) -> None:
         if self.type not in JOINT_TYPES:
@@ -143,17 +142,18 @@ class Joint:
         object.__setattr__(self, "axis", _vec(axis / norm, "axis"))
         object.__setattr__(self, "origin_rotation", _rotation(self.origin_rotation, f"joint {self.name!r}: origin"))
         object.__setattr__(self, "origin_translation", _vec(self.origin_translation, f"joint {self.name!r}: origin"))
-        for name in ("lower", "upper", "effort", "velocity", "coulomb", "viscous"):
+        for name in ("lower", "upper", "effort", "velocity", "coulomb", "viscous", "armature"):
             v = getattr(self, name)
             if not isinstance(v, (int, float)) or math.isnan(v):
                 raise ValueError(f"joint {self.name!r}: {name} must be a number, got {v!r}")
             object.__setattr__(self, name, float(v))
         if self.lower > self.upper:
             raise ValueError(f"joint {self.name!r}: lower limit {self.lower} > upper limit {self.upper}")
-        for name in ("effort", "velocity", "coulomb", "viscous"):
+        for name in ("effort", "velocity", "coulomb", "viscous", "armature"):
             v = getattr(self, name)
-            if v < 0 or (name in ("coulomb", "viscous") and not math.isfinite(v)):
-                raise ValueError(f"joint {self.name!r}: {name} must be >= 0 (and finite for friction), got {v!r}")
+            if v < 0 or (name in ("coulomb", "viscous", "armature") and not math.isfinite(v)):
+                raise ValueError(f"joint {self.name!r}: {name} must be >= 0 (and finite for friction and "
+                                 f"armature), got {v!r}")
         if self.effort == 0:
             raise ValueError(f"joint {self.name!r}: effort limit 0 leaves the joint without torque")
 
@@ -246,8 +246,9 @@ class Robot:
     @classmethod
     def from_urdf(cls, path: str | Path, base: str | None = None, tip: str | None = None,
                   q0: Sequence[float] | None = None) -> Robot:
-        """The chain from ``base`` (default: the root link) to ``tip`` (default: the unique last moving body)
-        of a URDF file. ``q0`` defaults to the middle of each joint's limits, moved off 0 by 0.3 rad where the
+        """The chain from ``base`` (default: the root link) to ``tip`` of a URDF file. ``tip`` defaults to the
+        unique last moving body, or to the one link fixed below it if there is exactly one (a tool flange); a
+        chain that branches needs ``tip``. ``q0`` defaults to the middle of each joint's limits, moved off 0 by 0.3 rad where the
         middle is 0 (a straight arm is singular); check it with ``tdcsym.numeric(robot)``."""
         from ._urdf import chain_from_urdf
 
@@ -283,7 +284,7 @@ class Robot:
             before = link_in_joint
             body = Body(row.mass, row.com, row.inertia, name).moved(*link_in_joint)
             joints.append(Joint(name, row.type, (0, 0, 1), body, origin[0], origin[1], row.lower, row.upper,
-                                row.effort, math.inf, row.coulomb, row.viscous))
+                                row.effort, math.inf, row.coulomb, row.viscous, row.armature))
         tool = before
         if q0 is None:
             q0 = [_default_q0(j.lower, j.upper) for j in joints]
@@ -311,6 +312,7 @@ class DHLink:
     effort: float = math.inf
     coulomb: float = 0.0
     viscous: float = 0.0
+    armature: float = 0.0
     name: str = ""
 
     def __post_init__(self) -> None:

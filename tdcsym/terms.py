@@ -247,8 +247,8 @@ def solve_exact(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 def exact(robot: Robot, task: str, t, qd=None, q=None) -> dict[str, np.ndarray]:
     """Every term of ``robot`` exactly at c_i = (1−t_i²)/(1+t_i²), s_i = 2t_i/(1+t_i²) (revolute joints) and
     q_i (prismatic joints, rational), with rational q̇; the robot's numbers as exact rationals with exactly
-    orthogonal rotations (``kinematics.constants(exact=True)``). Also ``Ddot`` (Ḋ, by dual numbers: an
-    independent route from the C_mat formula). Raises ``ZeroDivisionError`` on the singular set."""
+    orthogonal rotations (``kinematics.constants(exact=True)``). Also, by dual numbers (a route independent of
+    the closed forms of C_mat, J̇ and G): ``Ddot`` (Ḋ), ``Jdot_dual`` (dJ/dt) and ``Vdot`` (dV/dt). Raises ``ZeroDivisionError`` on the singular set."""
     m = task_size(task)
     n = robot.n
     c, s = kin.torus_point(t)
@@ -261,7 +261,8 @@ def exact(robot: Robot, task: str, t, qd=None, q=None) -> dict[str, np.ndarray]:
     out = kin.terms(K, c, s, q, qd_arr, task)
     out |= operational(out["D"], out["C"], out["G"], out["J"], out["Jdot"], qd_arr, solve_exact, n == m)
     dual = kin.terms(K, *kin.dual_state(c, s, q, qd), task)
-    out["Ddot"] = np.vectorize(lambda d: d.b, otypes=[object])(dual["D"])
+    rate = np.vectorize(lambda d: d.b, otypes=[object])
+    out["Ddot"], out["Jdot_dual"], out["Vdot"] = rate(dual["D"]), rate(dual["J"]), dual["potential"].b
     return out
 
 
@@ -269,7 +270,8 @@ def exact_checks(robot: Robot, task: str = "position", points: int = 3, seed: in
     """The instance-level identities, decided exactly at ``points`` random rational states:
     (3) F = D*Ẍ + H* equals J⁻ᵀτ for τ = D q̈ + C + G, Ẍ = J q̈ + J̇ q̇ (square J);
     Λ = D* and μ + p = H* (square J); J D⁻¹ (I − Jᵀ J̄ᵀ) = 0 (any n: the null space leaves the task alone);
-    D symmetric positive definite; Ḋ − 2 C_mat skew; C = C_mat q̇. Points exactly on the singular set are
+    D symmetric positive definite; Ḋ − 2 C_mat skew; C = C_mat q̇; J̇ = dJ/dt and G·q̇ = dV/dt (dual numbers).
+    Points exactly on the singular set are
     skipped (drawn again). Each row: (name, holds, detail)."""
     rng = np.random.default_rng(seed)
     n, m = robot.n, task_size(task)
@@ -302,6 +304,8 @@ def exact_checks(robot: Robot, task: str = "position", points: int = 3, seed: in
         S = e["Ddot"] - 2 * e["C_mat"]
         record("Ddot - 2 C_mat skew", bool(np.all(S == -S.T)), where)
         record("C = C_mat qd", bool(np.all(e["C"] == e["C_mat"] @ np.array(qdv, dtype=object))), where)
+        record("Jdot = dJ/dt", bool(np.all(e["Jdot"] == e["Jdot_dual"])), where)
+        record("G = dV/dq", e["Vdot"] == e["G"] @ np.array(qdv, dtype=object), where)
         null = J @ solve_exact(D, np.eye(n, dtype=int).astype(object) - J.T @ e["J_bar"].T)
         record("J D^-1 (I - J^T J_bar^T) = 0", bool(np.all(null == 0)), where)
         if n == m:

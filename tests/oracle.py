@@ -36,3 +36,43 @@ def pinocchio_arm(params: ArmParameters):
         model.appendBodyToJoint(j, inertia, pin.SE3.Identity())
     tip = model.addFrame(pin.Frame("tip", j3, 0, pin.SE3(np.eye(3), np.array([l3, 0, 0])), pin.FrameType.OP_FRAME))
     return model, model.createData(), tip
+
+
+def robots_dir():
+    """example-robot-data's URDFs (a dev dependency: installed with the cmeel prefix beside site-packages)."""
+    import sysconfig
+    from pathlib import Path
+
+    return Path(sysconfig.get_paths()["purelib"]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+
+
+def pinocchio_chain(urdf, robot):
+    """(model, data, tip frame id): Pinocchio's own parse of the URDF, every joint off ``robot``'s chain locked
+    at its neutral value (``buildReducedModel``)."""
+    full = pin.buildModelFromUrdf(str(urdf))
+    keep = {j.name for j in robot.joints}
+    lock = [i for i in range(1, full.njoints) if full.names[i] not in keep]
+    model = pin.buildReducedModel(full, lock, pin.neutral(full)) if lock else full
+    return model, model.createData(), model.getFrameId(robot.tip_name)
+
+
+def pinocchio_state(model, data, frame: int, q, qd, task: str) -> dict:
+    """Pinocchio's D (CRBA), C + G (RNEA), G, tool position and rotation, J (LOCAL_WORLD_ALIGNED), J̇q̇ (the
+    frame's classical acceleration at q̈ = 0), and Λ, μ + p, J̄ formed from its D and J."""
+    D = pin.crba(model, data, q)
+    D = np.triu(D) + np.triu(D, 1).T
+    nle = pin.rnea(model, data, q, qd, np.zeros(model.nv))
+    G = pin.computeGeneralizedGravity(model, data, q)
+    pin.computeJointJacobians(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+    pin.forwardKinematics(model, data, q, qd, np.zeros(model.nv))
+    acc = pin.getFrameClassicalAcceleration(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+    Jdqd = np.r_[acc.linear, acc.angular]
+    if task == "position":
+        J, Jdqd = J[:3], Jdqd[:3]
+    Dinv = np.linalg.inv(D)
+    Lam = np.linalg.inv(J @ Dinv @ J.T)
+    return {"D": D, "C+G": nle, "G": G, "fk": data.oMf[frame].translation.copy(),
+            "orientation": data.oMf[frame].rotation.copy(), "J": J, "Jdot qd": Jdqd, "Lambda": Lam,
+            "task_bias": Lam @ (J @ Dinv @ nle - Jdqd), "J_bar": Dinv @ J.T @ Lam}

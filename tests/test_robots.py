@@ -1,0 +1,298 @@
+"""Any serial robot (``tdcsym.Robot``): its compiled terms against Pinocchio built from the same URDF (and from
+the paper's parameters), against robotics-toolbox-python for DH robots, and exactly against the arm's
+Euler–Lagrange derivation; the exact instance checks, shown able to fail; the descriptions refused."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import tdcsym
+from tdcsym import ArmParameters, Robot, SingularConfigurationError
+from tdcsym import kinematics as kin
+from tdcsym.terms import exact, exact_checks
+
+from oracle import pinocchio_arm, pinocchio_chain, pinocchio_state, robots_dir
+
+DATA = Path(__file__).parent / "data"
+STATES = 100
+
+
+def _urdf_cases():
+    erd = robots_dir()
+    return {
+        "ur5": (erd / "ur_description" / "urdf" / "ur5_robot.urdf", None, "pose"),
+        "panda": (erd / "panda_description" / "urdf" / "panda.urdf", "panda_hand_tcp", "pose"),
+        "rpr": (DATA / "rpr_arm.urdf", None, "position"),
+    }
+
+
+def _close(ours, theirs, what: str) -> None:
+    ours, theirs = np.asarray(ours, dtype=float), np.asarray(theirs, dtype=float)
+    scale = max(1.0, float(np.abs(theirs).max()))
+    err = float(np.abs(ours - theirs).max()) / scale
+    assert err <= 1e-10, f"{what}: relative error {err:.2e}"
+
+
+def _states(robot: Robot, rng, count: int = STATES):
+    lo = np.array([max(j.lower, -np.pi) for j in robot.joints])
+    hi = np.array([min(j.upper, np.pi) for j in robot.joints])
+    for _ in range(count):
+        yield rng.uniform(lo, hi), rng.uniform(-2, 2, robot.n)
+
+
+def _compare(num, model, data, frame, task: str, seed: int) -> int:
+    rng = np.random.default_rng(seed)
+    checked = 0
+    for q, qd in _states(num.robot, rng):
+        ref = pinocchio_state(model, data, frame, q, qd, task)
+        D, C, G = num.dynamics(q, qd)
+        _close(D, ref["D"], "D")
+        _close(C + G, ref["C+G"], "C + G")
+        _close(num.G(q), ref["G"], "G")
+        _close(num.fk(q), ref["fk"], "fk")
+        _close(num.orientation(q), ref["orientation"], "orientation")
+        _close(num.J(q), ref["J"], "J")
+        _close(num.Jdot(q, qd) @ qd, ref["Jdot qd"], "Jdot qd")
+        _close(num.C_mat(q, qd) @ qd, ref["C+G"] - ref["G"], "C_mat qd")
+        if num.manipulability(q) > 1e-3:  # Λ's conditioning: compare away from the singular set
+            _close(num.Lambda(q), ref["Lambda"], "Lambda")
+            _close(num.task_bias(q, qd), ref["task_bias"], "task_bias")
+            _close(num.J_bar(q), ref["J_bar"], "J_bar")
+            checked += 1
+    return checked
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "rpr"])
+def test_urdf_robots_against_pinocchio(name):
+    path, tip, task = _urdf_cases()[name]
+    robot = Robot.from_urdf(path, tip=tip)
+    model, data, frame = pinocchio_chain(path, robot)
+    assert model.nq == robot.n
+    num = tdcsym.numeric(robot, task)
+    assert _compare(num, model, data, frame, task, seed=1) >= STATES // 2
+
+
+@pytest.mark.parametrize("mass_model", ["rod", "point"])
+def test_table1_arm_against_pinocchio(mass_model):
+    params = ArmParameters(mass_model=mass_model)
+    model, data, frame = pinocchio_arm(params)
+    num = tdcsym.numeric(Robot.from_params(params))
+    assert _compare(num, model, data, frame, "position", seed=2) >= STATES // 2
+
+
+def test_batches_equal_single_calls():
+    path, tip, task = _urdf_cases()["panda"]
+    num = tdcsym.numeric(Robot.from_urdf(path, tip=tip), task)
+    rng = np.random.default_rng(3)
+    Q, QD = rng.uniform(-1, 1, (50, 7)), rng.uniform(-1, 1, (50, 7))
+    D, C, G = num.dynamics(Q, QD)
+    assert D.shape == (50, 7, 7) and C.shape == (50, 7)
+    for k in range(0, 50, 7):
+        np.testing.assert_array_equal(D[k], num.D(Q[k]))
+        np.testing.assert_array_equal(num.Lambda(Q)[k], num.Lambda(Q[k]))
+
+
+@pytest.mark.parametrize("mass_model", ["rod", "point"])
+@pytest.mark.parametrize("params", [ArmParameters(), ArmParameters(masses=(12, 12, 12), lengths=(0.5, 0.25, 0.75))],
+                         ids=["table1", "binary-exact"])
+def test_generic_core_is_the_arms_euler_lagrange_derivation(mass_model, params):
+    """Jacobian sums (kinematics) and the Lagrangian trig polynomials (model) are two derivations: equal at
+    rational points of the torus — exactly where the rods' m l²/12 is a float without rounding (the second
+    parameter set), to the rounding of m l²/12 in binary (1e-15 relative) for Table 1."""
+    import sympy as sp
+
+    from tdcsym.ring import c, qd, s
+
+    params = ArmParameters(**{**params.as_dict(), "mass_model": mass_model})
+    arm = tdcsym.derive(params)
+    robot = Robot.from_params(params)
+    exactly = params.masses == (12, 12, 12) or mass_model == "point"
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        t = [Fraction(int(rng.integers(-9, 10)), int(rng.integers(1, 9))) for _ in range(3)]
+        v = [Fraction(int(rng.integers(-9, 10)), 7) for _ in range(3)]
+        e = exact(robot, "position", t, v)
+        cs, ss = kin.torus_point(t)
+        subs = {**{c[i]: sp.Rational(cs[i].numerator, cs[i].denominator) for i in range(3)},
+                **{s[i]: sp.Rational(ss[i].numerator, ss[i].denominator) for i in range(3)},
+                **{qd[i]: sp.Rational(v[i].numerator, v[i].denominator) for i in range(3)}}
+        for name in ("D", "C", "G", "fk", "J", "Jdot", "D_star", "H_star"):
+            ref = np.array(arm.cs[name].xreplace(subs), dtype=object)
+            ours = np.asarray(e[name], dtype=object).reshape(ref.shape)
+            diff = np.array([sp.Rational(ours[i].numerator, ours[i].denominator) - ref[i] for i in np.ndindex(ref.shape)])
+            if exactly:
+                assert all(d == 0 for d in diff), f"{name} differs at t = {t}"
+            else:
+                scale = max(1, max(abs(float(x)) for x in ref.flat))
+                assert max(abs(float(d)) for d in diff) <= 1e-15 * scale, f"{name} differs at t = {t}"
+
+
+def test_table1_expressions_unchanged():
+    """The arm's stored expressions, hashed: the digests at commit 8963872, before any-robot support."""
+    from tdcsym.model import derivation_digest
+
+    assert derivation_digest(ArmParameters()) == RECORDED["rod"]
+    assert derivation_digest(ArmParameters(mass_model="point")) == RECORDED["point"]
+
+
+RECORDED = {"rod": "e955ac8b0fbd0b21e0a6562b88b9ea34d1f05fe031463965283cc6f473f11512",
+            "point": "a875f22b0956f5799108d66c63acf61c1e7cf276894e2c892f36e3396790d01d"}  # at 8963872
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "rpr", "arm"])
+def test_exact_checks_hold(name):
+    if name == "arm":
+        robot, task = Robot.from_params(), "position"
+    else:
+        path, tip, task = _urdf_cases()[name]
+        robot = Robot.from_urdf(path, tip=tip)
+    rows = exact_checks(robot, task, points=2)
+    assert rows and all(ok for _, ok, _ in rows), rows
+    expected = {"D symmetric", "D positive definite", "Ddot - 2 C_mat skew", "C = C_mat qd", "Jdot = dJ/dt",
+                "G = dV/dq", "J D^-1 (I - J^T J_bar^T) = 0"}
+    if robot.n == (3 if task == "position" else 6):
+        expected |= {"eq. (3): D* Xdd + H* = J^-T tau", "Lambda = D*", "task_bias = H*"}
+    assert {r[0] for r in rows} == expected
+
+
+def _mutated(monkeypatch, change):
+    real = kin.terms
+
+    def wrong(*args, **kwargs):
+        out = real(*args, **kwargs)
+        change(out)
+        return out
+
+    monkeypatch.setattr(kin, "terms", wrong)
+
+
+@pytest.mark.parametrize("mutation,fails", [
+    ("C_mat transposed", "C = C_mat qd"),  # transposing keeps Ḋ − 2C_mat skew: C = C_mat q̇ sees it
+    ("C_mat doubled", "Ddot - 2 C_mat skew"),
+    ("Jdot dropped", "Jdot = dJ/dt"),
+    ("G halved", "G = dV/dq"),
+    ("D not symmetric", "D symmetric"),
+    ("D indefinite", "D positive definite"),
+    ("G of the wrong sign in H*", "eq. (3): D* Xdd + H* = J^-T tau"),
+])
+def test_exact_checks_fail_on_wrong_terms(monkeypatch, mutation, fails):
+    import tdcsym.terms as terms
+
+    real_terms, real_op = kin.terms, terms.operational
+
+    def wrong_terms(*args, **kwargs):
+        out = real_terms(*args, **kwargs)
+        if mutation == "C_mat transposed":
+            out["C_mat"] = out["C_mat"].T
+        elif mutation == "C_mat doubled":
+            out["C_mat"] = 2 * out["C_mat"]
+        elif mutation == "Jdot dropped":
+            out["Jdot"] = out["Jdot"] * 0
+        elif mutation == "D not symmetric":
+            out["D"][0, 1] = out["D"][0, 1] + Fraction(1, 1000)
+        elif mutation == "G halved":
+            out["G"] = out["G"] / 2
+        elif mutation == "D indefinite":
+            out["D"] = out["D"] - 100 * np.eye(3, dtype=int).astype(object)
+        return out
+
+    def wrong_op(D, C, G, J, Jdot, qd, solve, square):
+        return real_op(D, C, -G if mutation.startswith("G of") else G, J, Jdot, qd, solve, square)
+
+    monkeypatch.setattr(kin, "terms", wrong_terms)
+    monkeypatch.setattr(terms, "operational", wrong_op)
+    rows = {name: ok for name, ok, _ in exact_checks(Robot.from_params(), "position", points=1)}
+    assert rows[fails] is False
+    assert sum(not ok for ok in rows.values()) >= 1
+
+
+def test_ur5_wrist_singularity_is_refused():
+    path, tip, task = _urdf_cases()["ur5"]
+    robot = Robot.from_urdf(path, tip=tip)
+    num = tdcsym.numeric(robot, task)
+    q = np.array([0.3, -1.0, 1.2, 0.4, 0.0, 0.5])  # q5 = 0: wrist axes 4 and 6 aligned
+    assert num.manipulability(q) < 1e-12
+    with pytest.raises(SingularConfigurationError, match="manipulability"):
+        num.Lambda(q)
+    with pytest.raises(SingularConfigurationError):
+        num.D_star(q)
+    out = num.H_star(np.array([q, robot.q0]), np.zeros((2, 6)), on_singular="nan")
+    assert np.isnan(out[0]).all() and np.isfinite(out[1]).all()
+
+
+# --- DH robots against robotics-toolbox-python ----------------------------------------------------------
+
+def _from_rtb(rtb_robot, convention: str) -> Robot:
+    rows = []
+    for L in rtb_robot.links:
+        rows.append(tdcsym.DHLink(a=L.a, alpha=L.alpha, d=L.d, offset=L.offset, mass=L.m, com=tuple(L.r),
+                                  inertia=np.asarray(L.I), armature=float(L.Jm * L.G**2),
+                                  lower=float(L.qlim[0]), upper=float(L.qlim[1])))
+    return Robot.from_dh(rows, convention=convention, name=rtb_robot.name, gravity=(0, 0, -9.81))
+
+
+@pytest.mark.parametrize("model,convention", [("Puma560", "standard"), ("Panda", "modified")])
+def test_dh_robots_against_robotics_toolbox(model, convention):
+    rtb = pytest.importorskip("roboticstoolbox")
+    ref = getattr(rtb.models.DH, model)()
+    assert ref.mdh == (convention == "modified")
+    robot = _from_rtb(ref, convention)
+    num = tdcsym.numeric(robot)
+    plain = ref.nofriction(coulomb=True, viscous=True)
+    rng = np.random.default_rng(5)
+    for q, qd in _states(robot, rng, 30):
+        _close(num.D(q), ref.inertia(q), "D (inertia)")
+        _close(num.G(q), ref.gravload(q, gravity=[0, 0, -9.81]), "G (gravload)")
+        _close(num.C(q, qd), plain.rne(q, qd, np.zeros(robot.n), gravity=[0, 0, 0]), "C (rne at g = 0)")
+        _close(num.C(q, qd), ref.coriolis(q, qd) @ qd, "C (coriolis)")
+        _close(num.fk(q), ref.fkine(q).t, "fk")
+        _close(num.J(q), ref.jacob0(q)[:3], "J (jacob0)")
+
+
+# --- descriptions refused, one message naming the culprit ------------------------------------------------
+
+def _urdf(tmp_path, body: str) -> Path:
+    path = tmp_path / "bad.urdf"
+    path.write_text(f'<?xml version="1.0"?><robot name="bad">{body}</robot>')
+    return path
+
+
+_LINK = ('<link name="{n}"><inertial><mass value="1"/><inertia ixx="{i}" ixy="0" ixz="0" iyy="0.1" iyz="0" '
+         'izz="0.1"/></inertial></link>')
+
+
+def _joint(name, kind, parent, child):
+    return (f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+            '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="10" velocity="1"/></joint>')
+
+
+@pytest.mark.parametrize("body,match", [
+    ('<link name="a"/>' + _LINK.format(n="b", i=0.1) + _LINK.format(n="c", i=0.1)
+     + _joint("j1", "revolute", "a", "b") + _joint("j2", "revolute", "a", "c"), "branches"),
+    ('<link name="a"/>' + _LINK.format(n="b", i=0.1) + _joint("p", "planar", "a", "b"), "'p'.*planar"),
+    ('<link name="a"/>' + _LINK.format(n="b", i=0.1) + _joint("f", "floating", "a", "b"), "'f'.*floating"),
+    ('<link name="a"/><link name="b"/>' + _joint("j", "revolute", "a", "b"), "'b'.*no <inertial>"),
+    ('<link name="a"/>' + _LINK.format(n="b", i=-0.1) + _joint("j", "revolute", "a", "b"),
+     "'b'.*positive semidefinite"),
+    ('<link name="a"/>' + _LINK.format(n="b", i=0.1) + _joint("j", "helical", "a", "b"), "unknown joint type|'j'"),
+])
+def test_bad_urdf_raises_naming_the_culprit(tmp_path, body, match):
+    with pytest.raises(ValueError, match=match):
+        Robot.from_urdf(_urdf(tmp_path, body))
+
+
+def test_bad_tip_and_file(tmp_path):
+    path, _, _ = _urdf_cases()["panda"]
+    with pytest.raises(ValueError, match="tip link 'nope'"):
+        Robot.from_urdf(path, tip="nope")
+    with pytest.raises(ValueError, match="not found"):
+        Robot.from_urdf(tmp_path / "missing.urdf")
+    (tmp_path / "junk.urdf").write_text("<robot")
+    with pytest.raises(ValueError, match="cannot read URDF"):
+        Robot.from_urdf(tmp_path / "junk.urdf")
+    with pytest.raises(ValueError, match="q0 of joint"):
+        Robot.from_urdf(path, tip="panda_hand", q0=[0, 0, 0, 0, 0, 0, 0])  # joint 4 ∈ [−3.07, −0.07]
