@@ -70,6 +70,15 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
     if base not in links:
         raise ValueError(f"base link {base!r} is not in {path.name} (links: {', '.join(links)})")
 
+    def reject_free(name: str) -> None:
+        for j in children[name]:
+            if j.type in ("floating", "planar"):
+                raise ValueError(f"joint {j.name!r}: a {j.type} joint cannot be part of a serial chain, nor be held "
+                                 "fixed")
+            reject_free(j.child)
+
+    reject_free(base)
+
     def subtree_moving(name: str) -> bool:
         return any(j.type in _MOVING or subtree_moving(j.child) for j in children[name])
 
@@ -112,8 +121,6 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
     path_joints.reverse()
     on_path = {j.name for j in path_joints}
     for j in path_joints:
-        if j.type in ("floating", "planar"):
-            raise ValueError(f"joint {j.name!r}: a {j.type} joint cannot be part of a serial chain")
         if j.type in _MOVING and j.mimic is not None:
             raise ValueError(f"joint {j.name!r}: a mimic joint on the chain is not supported")
 
@@ -124,8 +131,6 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
         for j in children[name]:
             if j.name in on_path and j.type in _MOVING:
                 continue  # the next body of the chain
-            if j.type in ("floating", "planar"):
-                raise ValueError(f"joint {j.name!r}: a {j.type} joint off the chain cannot be held fixed")
             total = total + rigid(j.child, _compose(frame, _frame(j.origin)))
         return total
 

@@ -4,6 +4,7 @@ Euler–Lagrange derivation; the exact instance checks, shown able to fail; the 
 
 from __future__ import annotations
 
+from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -232,7 +233,12 @@ def _from_rtb(rtb_robot, convention: str) -> Robot:
         rows.append(tdcsym.DHLink(a=L.a, alpha=L.alpha, d=L.d, offset=L.offset, mass=L.m, com=tuple(L.r),
                                   inertia=np.asarray(L.I), armature=float(L.Jm * L.G**2),
                                   lower=float(L.qlim[0]), upper=float(L.qlim[1])))
-    return Robot.from_dh(rows, convention=convention, name=rtb_robot.name, gravity=(0, 0, -9.81))
+    robot = Robot.from_dh(rows, convention=convention, name=rtb_robot.name, gravity=(0, 0, -9.81))
+    # the toolbox's tool frame, appended to the last link's frame (its base is the identity in both models)
+    assert np.allclose(rtb_robot.base.A, np.eye(4))
+    R_last, p_last = np.asarray(robot.tool_rotation), np.asarray(robot.tool_translation)
+    tool = rtb_robot.tool.A
+    return replace(robot, tool_rotation=R_last @ tool[:3, :3], tool_translation=p_last + R_last @ tool[:3, 3])
 
 
 @pytest.mark.parametrize("model,convention", [("Puma560", "standard"), ("Panda", "modified")])
