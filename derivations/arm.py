@@ -144,6 +144,37 @@ def initial_position(mass_model: str = "rod", mutant: bool = False) -> bool:
     return X0 == sp.Matrix([sp.Rational(3, 10), sp.Rational(3, 10), sp.Rational(1, 2)])
 
 
+def operational_space(mass_model: str = "rod", mutant: bool = False) -> bool:
+    """Λ = D*, μ + p = H* and J̄ = J⁻¹ for the arm (entries 3Λ, 3μ, 3J̄), exactly at 3 rational states of the
+    torus, with Λ, μ + p, J̄ from the any-robot core (tdcsym.terms) and D*, H* from the Euler–Lagrange model
+    (mutant: J D⁻¹ Jᵀ, Λ's inverse, claimed equal to D*)."""
+    from fractions import Fraction
+
+    from tdcsym.kinematics import torus_point
+    from tdcsym.ring import c, qd, s
+    from tdcsym.robot import Robot
+    from tdcsym.terms import exact, solve_exact
+
+    params = ArmParameters(mass_model=mass_model)
+    arm = derive(params)
+    robot = Robot.from_params(params)
+    ok = True
+    for t, v in (((1, 2), (2, 1)), ((-3, 4), (1, 3)), ((2, 5), (-4, 5))):
+        tt = [Fraction(*t), Fraction(t[1], t[0]), Fraction(-t[0], t[1] + 2)]
+        vv = [Fraction(*v), Fraction(-v[1], 2), Fraction(v[0], 3)]
+        e = exact(robot, "position", tt, vv)
+        cs, ss = torus_point(tt)
+        subs = {**dict(zip(c, map(sp.Rational, cs))), **dict(zip(s, map(sp.Rational, ss))),
+                **dict(zip(qd, map(sp.Rational, vv)))}
+        D_star = np.array(arm.cs["D_star"].xreplace(subs), dtype=object)
+        H_star = np.array(arm.cs["H_star"].xreplace(subs), dtype=object).reshape(-1)
+        Lam = solve_exact(e["Lambda"], np.eye(3, dtype=int).astype(object)) if mutant else e["Lambda"]
+        J_inv = solve_exact(e["J"], np.eye(3, dtype=int).astype(object))
+        ok &= bool(np.all(Lam - D_star == 0) and np.all(e["task_bias"] - H_star == 0)
+                   and np.all(e["J_bar"] == J_inv))
+    return ok
+
+
 CHECKS = {
     "1: D symmetric": ("1", inertia_symmetric, "symbolic (trig-polynomial normal form)"),
     "1: D positive definite": ("1", inertia_positive_definite, "numeric, 2000 random states"),
@@ -154,4 +185,6 @@ CHECKS = {
     "2: fk(q0) = (3/10, 3/10, 1/2)": ("2", initial_position, "exact"),
     "3: D*Ẍ + C* + G* = J⁻ᵀ(Dq̈ + C + G)": ("3", cartesian_dynamics, "symbolic (trig-polynomial normal form)"),
     "3: stored D*, C*, G* = printed (3)": ("3", stored_cartesian_terms, "symbolic (trig-polynomial normal form)"),
+    "3Λ: Λ = D*, μ + p = H*, J̄ = J⁻¹ (Euler–Lagrange D*, H* vs the any-robot core)":
+        ("3Λ", operational_space, "exact (rational points of the torus)"),
 }

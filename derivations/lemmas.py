@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
-from tdcsym.algebra import EXACT, Backend, evaluate, matrices, prove, transpose
+from tdcsym.algebra import EXACT, Backend, evaluate, inv, matrices, prove, transpose
 
 from . import EQUATIONS
 from .base import D_bar, D_star, zeta_prev
@@ -180,7 +180,30 @@ def rms_without_mean(eqs: dict | None = None, mutant: bool = False) -> tuple[boo
     return holds, "exact (SymPy summation)", f"P_error = {P}; P(N=10⁴)/P(N=10³) = {ratio}"
 
 
+def null_space(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """For a wide J (m×n, m < n) and a symmetric D, J̄ and Λ as entry 3J̄ defines them: J D⁻¹(I − JᵀJ̄ᵀ) = 0,
+    so a null-space torque (I − JᵀJ̄ᵀ)τ₀ leaves the task acceleration alone (proved, any m < n). The mutant
+    drops D⁻¹ (J(I − JᵀJ̄ᵀ) = 0, true only for square J): refuted at unequal sizes."""
+    from .base import J_T, D, J
+    from .operational_space import J_bar, Lambda
+
+    eqs = EQUATIONS if eqs is None else eqs
+    defs = {a.atom: a.expr for a in eqs["3J̄"].design}
+    (Ds,) = matrices("D_s", symmetric=True)
+    (Jw,) = matrices("J_w", shape=("m", "n"))
+    wide = {D: Ds, J: Jw, J_T: transpose(Jw)}
+    # J̄ as the entry defines it; Λ formed anew for the wide J (the entry's (J D⁻¹ Jᵀ)⁻¹ is already split
+    # into Jᵀ⁻¹ D J⁻¹, which exists only for a square J)
+    Lam = inv(Jw * inv(Ds) * transpose(Jw))
+    Jbar = defs[J_bar].xreplace({**wide, Lambda: Lam})
+    projector = 1 - transpose(Jw) * transpose(Jbar)
+    lhs = (Jw if mutant else Jw * sp.Pow(Ds, -1)) * projector
+    v = prove(lhs, 0 * Jw)
+    return v.holds is True, "free-algebra proof (certificate), m×n J", f"J̄ = {Jbar}: {v.reason}"
+
+
 LEMMAS = {
+    "3J̄: wide J: J D⁻¹(I − JᵀJ̄ᵀ) = 0 (null space leaves the task alone)": null_space,
     "41: (41) bounds the matrix of the recursion (40)": recursion_matrix,
     "41: norm bound ⇒ bounded ζ": norm_bound_lemma,
     "41: ‖I − αD*⁻¹‖₂ < 1 ⇔ 0 < α < 2λ_min(D*)": spd_lemma,

@@ -52,8 +52,12 @@ class Constants:
 
 
 def _rational(x: float) -> Fraction:
-    """The decimal a user wrote (0.3 → 3/10), as ``tdcsym.model`` reads Table 1."""
-    return Fraction(repr(float(x)))
+    """The rational a float stands for: one with a denominator ≤ 10⁶ that rounds to it (m l²/12 = 5/24 for
+    Table 1's link 1), else the decimal it prints as (0.089159); 0.3 → 3/10 either way, as ``tdcsym.model``
+    reads Table 1. Both round back to x exactly, so the exact and the float models are the same robot."""
+    x = float(x)
+    simple = Fraction(x).limit_denominator(10**6)
+    return simple if float(simple) == x else Fraction(repr(x))
 
 
 def _rational_rotation(R: np.ndarray) -> np.ndarray:

@@ -22,6 +22,7 @@ import hashlib
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field, fields, replace
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -228,10 +229,15 @@ class Robot:
         if not isinstance(p, ArmParameters):
             raise TypeError(f"params must be an ArmParameters, got {type(p).__name__}")
         (m1, m2, m3), (l1, l2, l3) = p.masses, p.lengths
+
+        def rod(m: float, length: float) -> float:
+            """m l²/12 rounded once (from the decimals as written), so it reads back as that rational."""
+            return float(Fraction(repr(float(m))) * Fraction(repr(float(length))) ** 2 / 12)
+
         if p.mass_model == "rod":
-            bodies = [Body(m1, (0, 0, l1 / 2), np.diag([m1 * l1**2 / 12, m1 * l1**2 / 12, 0]), "link1"),
-                      Body(m2, (l2 / 2, 0, 0), np.diag([0, m2 * l2**2 / 12, m2 * l2**2 / 12]), "link2"),
-                      Body(m3, (l3 / 2, 0, 0), np.diag([0, m3 * l3**2 / 12, m3 * l3**2 / 12]), "link3")]
+            bodies = [Body(m1, (0, 0, l1 / 2), np.diag([rod(m1, l1), rod(m1, l1), 0]), "link1"),
+                      Body(m2, (l2 / 2, 0, 0), np.diag([0, rod(m2, l2), rod(m2, l2)]), "link2"),
+                      Body(m3, (l3 / 2, 0, 0), np.diag([0, rod(m3, l3), rod(m3, l3)]), "link3")]
         else:  # point masses at the far ends: link 1's at the shoulder, on the joint-1 axis
             bodies = [Body(m1, (0, 0, l1), np.zeros((3, 3)), "link1"), Body(m2, (l2, 0, 0), np.zeros((3, 3)), "link2"),
                       Body(m3, (l3, 0, 0), np.zeros((3, 3)), "link3")]

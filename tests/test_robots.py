@@ -98,12 +98,11 @@ def test_batches_equal_single_calls():
 
 
 @pytest.mark.parametrize("mass_model", ["rod", "point"])
-@pytest.mark.parametrize("params", [ArmParameters(), ArmParameters(masses=(12, 12, 12), lengths=(0.5, 0.25, 0.75))],
-                         ids=["table1", "binary-exact"])
-def test_generic_core_is_the_arms_euler_lagrange_derivation(mass_model, params):
-    """Jacobian sums (kinematics) and the Lagrangian trig polynomials (model) are two derivations: equal at
-    rational points of the torus — exactly where the rods' m l²/12 is a float without rounding (the second
-    parameter set), to the rounding of m l²/12 in binary (1e-15 relative) for Table 1."""
+@pytest.mark.parametrize("params", [ArmParameters(), ArmParameters(masses=(7, 2, 5), lengths=(0.45, 0.35, 0.25))],
+                         ids=["table1", "other"])
+def test_generic_core_is_the_arms_euler_lagrange_derivation_exactly(mass_model, params):
+    """Jacobian sums (kinematics) and the Lagrangian trig polynomials (model) are two derivations: equal as
+    exact rationals at rational points of the torus."""
     import sympy as sp
 
     from tdcsym.ring import c, qd, s
@@ -111,7 +110,6 @@ def test_generic_core_is_the_arms_euler_lagrange_derivation(mass_model, params):
     params = ArmParameters(**{**params.as_dict(), "mass_model": mass_model})
     arm = tdcsym.derive(params)
     robot = Robot.from_params(params)
-    exactly = params.masses == (12, 12, 12) or mass_model == "point"
     rng = np.random.default_rng(4)
     for _ in range(5):
         t = [Fraction(int(rng.integers(-9, 10)), int(rng.integers(1, 9))) for _ in range(3)]
@@ -125,11 +123,7 @@ def test_generic_core_is_the_arms_euler_lagrange_derivation(mass_model, params):
             ref = np.array(arm.cs[name].xreplace(subs), dtype=object)
             ours = np.asarray(e[name], dtype=object).reshape(ref.shape)
             diff = np.array([sp.Rational(ours[i].numerator, ours[i].denominator) - ref[i] for i in np.ndindex(ref.shape)])
-            if exactly:
-                assert all(d == 0 for d in diff), f"{name} differs at t = {t}"
-            else:
-                scale = max(1, max(abs(float(x)) for x in ref.flat))
-                assert max(abs(float(d)) for d in diff) <= 1e-15 * scale, f"{name} differs at t = {t}"
+            assert all(d == 0 for d in diff), f"{name} differs at t = {t}"
 
 
 def test_table1_expressions_unchanged():

@@ -5,7 +5,8 @@ evaluated at the chosen values and must be exactly 0 before a value of lhs − r
 counterexample. Free atoms are sampled (random exact rationals, invertible where square, symmetric
 where declared); the atoms a hypothesis defines are solved for (x = −L⁻¹·rest for a hypothesis
 L·x + rest = 0, or x = −rest·R⁻¹), in dependency order. Dimensions are tried at n = 3, then 4 (the
-standard polynomial s₆ vanishes on 3×3 matrices but not on 4×4), then unequal labels.
+standard polynomial s₆ vanishes on 3×3 matrices but not on 4×4), then unequal labels (2, 3, … in every
+order, then random).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass
 from fractions import Fraction
+from itertools import islice, permutations
 
 import sympy as sp
 
@@ -215,6 +217,8 @@ def find_model(goal: sp.Expr, hypotheses: list[sp.Expr], targets: list[list], tr
     configs = [dict.fromkeys(labels, 3), dict.fromkeys(labels, 4)]
     rng = random.Random(seed)
     if len(labels) > 1:
+        # unequal sizes in every order (up to 6 of them): an identity of a wide J can hold for square J only
+        configs += [dict(zip(labels, sizes)) for sizes in islice(permutations(range(2, 2 + len(labels))), 6)]
         configs.append({lab: rng.randint(2, 5) for lab in labels})
     # choose which atom each hypothesis defines (distinct atoms)
     chosen: dict = {}
