@@ -22,8 +22,6 @@ _KNOWN = set(_MOVING) | {"fixed", "floating", "planar"}
 def _load(path: Path):
     import yourdfpy
 
-    if not path.is_file():
-        raise ValueError(f"URDF file not found: {str(path)!r}")
     try:
         urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, build_collision_scene_graph=False,
                                   load_meshes=False, load_collision_meshes=False)
@@ -96,7 +94,7 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
         leaves = [name for name in leaves if by_child.get(name) is None or by_child[name].type in _MOVING] or leaves
         if len(leaves) != 1:
             raise ValueError(f"URDF {path.name}: the chain from {base!r} branches (moving leaves: "
-                             f"{', '.join(leaves) or 'none'}); pass tip=LINK")
+                             f"{', '.join(leaves) or 'none'}); pass tip=LINK (--tip LINK)")
         tip = leaves[0]
         fixed_leaves = []
 

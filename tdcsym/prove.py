@@ -530,7 +530,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--only", metavar="A-B", help="only equations numbered A to B (29-41, 5-, -7, 13)")
     parser.add_argument("--list", action="store_true", help="list the equations and exit")
     parser.add_argument("--no-instance", action="store_true", help="skip the 3-link instance checks")
+    parser.add_argument("--urdf", metavar="FILE", help="instead: the instance checks for this robot (eq. (3), "
+                        "Λ = D* where J is square, D SPD, Ḋ − 2C_mat skew, …), exactly at rational states")
+    parser.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link (default: its unique leaf)")
+    parser.add_argument("--base", metavar="LINK", help="with --urdf: the chain's first link (default: the root)")
+    parser.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task of J (default: pose "
+                        "for 6 joints, else position)")
+    parser.add_argument("--points", type=int, default=3, metavar="N", help="with --urdf: rational states (3)")
     args = parser.parse_args(argv)
+    if args.urdf:
+        return _main_urdf(args)
+    if args.tip or args.base or args.task:
+        return _fail("--tip, --base and --task need --urdf FILE")
     from tdcsym.derivations import EQUATIONS
 
     try:
@@ -568,6 +579,33 @@ def main(argv: list[str] | None = None) -> int:
         with open(args.markdown, "w", encoding="utf-8") as fh:
             fh.write(markdown(report))
     return 0 if not report.failed else 1
+
+
+def _main_urdf(args) -> int:
+    """``--urdf``: the exact instance checks of one robot (``tdcsym.terms.exact_checks``), one row each."""
+    from .robot import Robot
+    from .terms import exact_checks
+
+    if not 1 <= args.points <= 100:
+        return _fail(f"--points must be between 1 and 100, got {args.points}")
+    if args.json or args.markdown or args.only or args.list or args.no_instance:
+        return _fail("--urdf takes only --tip, --base, --task and --points")
+    try:
+        robot = Robot.from_urdf(args.urdf, base=args.base, tip=args.tip)
+    except (ValueError, OSError) as exc:
+        return _fail(f"--urdf {args.urdf!r}: {exc}")
+    task = args.task or ("pose" if robot.n == 6 else "position")
+    t0 = time.perf_counter()
+    rows = exact_checks(robot, task, points=args.points)
+    print(f"{robot.name}: {robot.n} joints ({', '.join(j.name for j in robot.joints)}), {robot.base_name} → "
+          f"{robot.tip_name}, {task} task")
+    width = max(len(name) for name, _, _ in rows)
+    for name, ok, detail in rows:
+        print(f"  {name.ljust(width)}  {'proved' if ok else 'FAILED'}  {detail}")
+    failed = sum(not ok for _, ok, _ in rows)
+    print(f"{len(rows)} checks: {len(rows) - failed} proved, {failed} failed ({time.perf_counter() - t0:.1f} s; "
+          "exact rational arithmetic, the robot's numbers read as the rationals they print as)")
+    return 0 if not failed else 1
 
 
 if __name__ == "__main__":

@@ -258,7 +258,17 @@ class Robot:
         middle is 0 (a straight arm is singular); check it with ``tdcsym.numeric(robot)``."""
         from ._urdf import chain_from_urdf
 
-        return chain_from_urdf(cls, Path(path), base, tip, q0)
+        path = Path(path)
+        if not path.is_file():
+            raise ValueError(f"URDF file not found: {str(path)!r}")
+        # the parsed chain is cached by the file's contents: a warm load skips importing the parser (0.6 s)
+        from importlib.metadata import version
+
+        from . import cache
+
+        key = cache.digest(hashlib.sha256(path.read_bytes()).hexdigest(), base, tip, None if q0 is None else
+                           tuple(float(v) for v in q0), version("yourdfpy"), _CODE_HASH)
+        return cache.cached("urdf", key, lambda: chain_from_urdf(cls, path, base, tip, q0), to_json, from_json)
 
     @classmethod
     def from_dh(cls, links: Sequence[DHLink], convention: str = "standard", name: str = "dh_robot",
@@ -356,3 +366,23 @@ def _default_q0(lower: float, upper: float) -> float:
     if abs(mid) < 1e-9:
         mid = min(0.3, upper) if upper > 0 else mid
     return mid
+
+
+def to_json(robot: Robot) -> dict:
+    """A robot as plain JSON data (numbers, strings, lists; no code)."""
+    if robot.params is not None:
+        raise ValueError("the paper's arm is described by its ArmParameters, not stored")
+    out = {f.name: getattr(robot, f.name) for f in fields(robot) if f.name not in ("joints", "params")}
+    out["joints"] = [{**{f.name: getattr(j, f.name) for f in fields(j) if f.name != "body"},
+                      "body": {f.name: getattr(j.body, f.name) for f in fields(j.body)}} for j in robot.joints]
+    return out
+
+
+def from_json(data: dict) -> Robot:
+    """The inverse of ``to_json``: every value goes through the constructors' validation again."""
+    joints = tuple(Joint(**{**j, "body": Body(**j["body"])}) for j in data["joints"])
+    return Robot(**{**data, "joints": joints})
+
+
+_CODE_HASH = hashlib.sha256(b"".join(Path(__file__).with_name(f).read_bytes()
+                                     for f in ("robot.py", "_urdf.py"))).hexdigest()[:16]

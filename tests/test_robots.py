@@ -296,3 +296,43 @@ def test_bad_tip_and_file(tmp_path):
         Robot.from_urdf(tmp_path / "junk.urdf")
     with pytest.raises(ValueError, match="q0 of joint"):
         Robot.from_urdf(path, tip="panda_hand", q0=[0, 0, 0, 0, 0, 0, 0])  # joint 4 ∈ [−3.07, −0.07]
+
+
+def test_parsed_urdf_is_cached_and_revalidated(tmp_path, monkeypatch):
+    """A warm from_urdf reads the chain from the cache (no parser); a tampered entry is a miss, not trusted."""
+    import json
+
+    from tdcsym import cache
+
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "cache"))
+    path = DATA / "rpr_arm.urdf"
+    first = Robot.from_urdf(path)
+    entries = list((tmp_path / "cache").glob("urdf-*.json"))
+    assert len(entries) == 1
+    import tdcsym._urdf as urdf
+
+    monkeypatch.setattr(urdf, "chain_from_urdf", lambda *a: pytest.fail("parsed again"))
+    assert Robot.from_urdf(path) == first
+    # an entry whose numbers no longer describe a valid robot (negative mass) is rebuilt from the file
+    blob = entries[0].read_bytes()
+    payload = json.loads(blob[len(cache.MAGIC) + 32:])
+    payload["joints"][0]["body"]["mass"] = -1.0
+    cache.store(entries[0], payload)
+    monkeypatch.undo()
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "cache"))
+    assert Robot.from_urdf(path) == first
+
+
+def test_prove_urdf_cli(capsys):
+    from tdcsym.prove import main
+
+    assert main(["--urdf", str(DATA / "rpr_arm.urdf"), "--points", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "rpr_arm: 3 joints" in out and "FAILED" not in out and "Ddot - 2 C_mat skew" in out
+    path, _, _ = _urdf_cases()["panda"]
+    assert main(["--urdf", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "branches" in err and "--tip" in err
+    assert main(["--urdf", str(path), "--tip", "panda_hand", "--points", "1"]) == 0
+    assert main(["--tip", "panda_hand"]) == 2
+    assert main(["--urdf", str(DATA / "rpr_arm.urdf"), "--points", "0"]) == 2

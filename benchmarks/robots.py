@@ -1,0 +1,211 @@
+"""Any robot (UR5, Panda): derive + compile cold and warm, and the compiled D, C, G against Pinocchio, as ratios.
+
+In one run, on the same machine:
+1. ``Robot.from_urdf`` + ``numeric(robot)`` in a fresh process with an empty cache (cold: SX derivation, C
+   generation, gcc) and again with that cache (warm), each split into its parts;
+2. per call from Python, interleaved rounds (min, median): ``dynamics`` (D, C, G in one call) against
+   Pinocchio's ``crba`` + ``rnea`` (two calls), ``D`` against ``crba``;
+3. per state over a batch of 10⁵ states: ours through CasADi's serial ``map`` behind a buffer (and the
+   2-thread map ``numeric`` uses), against a Python loop of crba + rnea;
+4. the compiled code alone, called from a C loop (dlopen), against Pinocchio's own C++ time, estimated as its
+   Python per-call time minus the call overhead of the bindings (measured by ``pin.normalize(model, q)``,
+   which converts the same q and returns a vector while doing almost no work; the estimate is an upper
+   bound on the overhead of crba/rnea's conversions, so Pinocchio's C++ time may be somewhat lower).
+
+Run: ``python benchmarks/robots.py`` (about two minutes).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import textwrap
+import timeit
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+import tdcsym
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from oracle import pinocchio_chain, robots_dir  # noqa: E402
+
+ROBOTS = {"ur5": ("ur_description/urdf/ur5_robot.urdf", None, "pose"),
+          "panda": ("panda_description/urdf/panda.urdf", "panda_hand_tcp", "pose")}
+
+_TIMED = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import tdcsym
+from tdcsym.terms import derive_robot
+t1 = time.perf_counter()
+robot = tdcsym.Robot.from_urdf(sys.argv[1], tip=sys.argv[2] or None)
+t2 = time.perf_counter()
+num = tdcsym.numeric(robot, sys.argv[3])
+num.D(robot.q0)
+t3 = time.perf_counter()
+terms = derive_robot(robot, sys.argv[3])
+t4 = time.perf_counter()
+print(json.dumps({"import": t1 - t0, "urdf": t2 - t1, "numeric": t3 - t2, "derive (SX)": t4 - t3,
+                  "sizes": terms.sizes() if sys.argv[4] == "1" else None}))
+"""
+
+
+def first_calls(path: Path, tip: str | None, task: str) -> dict:
+    """Cold and warm: fresh processes, an empty cache, then the same cache."""
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "TDCSYM_CACHE_DIR": cache}
+        for label, sizes in (("cold", "0"), ("warm", "1")):
+            proc = subprocess.run([sys.executable, "-c", _TIMED, str(path), tip or "", task, sizes], env=env,
+                                  capture_output=True, text=True, check=True)
+            out[label] = json.loads(proc.stdout.strip().splitlines()[-1])
+    return out
+
+
+def interleaved(fns: dict, rounds: int = 7, n: int = 20000) -> dict:
+    """µs per call of each function, in rounds that alternate their order: {name: (min, median)}."""
+    times = {k: [] for k in fns}
+    for f in fns.values():
+        f()
+    for r in range(rounds):
+        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
+            times[k].append(timeit.timeit(fns[k], number=n) / n * 1e6)
+    return {k: (min(v), float(np.median(v))) for k, v in times.items()}
+
+
+def ratio(ours: float, base: float) -> str:
+    r = ours / base
+    return f"{r:.2f}x ({'slower' if r > 1 else 'faster'})"
+
+
+class SerialBatch:
+    """D, C, G at N states through CasADi's serial map behind a FunctionBuffer (no threads)."""
+
+    def __init__(self, f: ca.Function, n: int, dof: int):
+        self.fm = f.map(n, "serial")
+        self.q, self.qd = np.zeros(n * dof), np.zeros(n * dof)
+        self.out = [np.zeros(n * dof * dof), np.zeros(n * dof), np.zeros(n * dof)]
+        self.buf, self.run = self.fm.buffer()
+        self.buf.set_arg(0, memoryview(self.q))
+        self.buf.set_arg(1, memoryview(self.qd))
+        for i, o in enumerate(self.out):
+            self.buf.set_res(i, memoryview(o))
+
+    def __call__(self, Q: np.ndarray, QD: np.ndarray) -> None:
+        self.q[:] = Q.reshape(-1)
+        self.qd[:] = QD.reshape(-1)
+        self.run()
+
+
+_C_LOOP = r"""
+#include <dlfcn.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+typedef long long casadi_int;
+typedef int (*fn_t)(const double**, double**, casadi_int*, double*, int);
+typedef int (*work_t)(casadi_int*, casadi_int*, casadi_int*, casadi_int*);
+int main(int argc, char** argv) {
+  void* h = dlopen(argv[1], RTLD_NOW);
+  if (!h) { fprintf(stderr, "%s\n", dlerror()); return 1; }
+  fn_t f = (fn_t)dlsym(h, "dynamics");
+  work_t wk = (work_t)dlsym(h, "dynamics_work");
+  int n = atoi(argv[2]), reps = atoi(argv[3]);
+  casadi_int a, r, iw_n, w_n; wk(&a, &r, &iw_n, &w_n);
+  casadi_int* iw = malloc(sizeof(casadi_int) * (iw_n + 1)); double* w = malloc(sizeof(double) * (w_n + 1));
+  double q[16], qd[16], D[256], C[16], G[16], sink = 0;
+  const double* arg[2] = {q, qd}; double* res[3] = {D, C, G};
+  double best = 1e30;
+  for (int round = 0; round < 7; ++round) {
+    struct timespec t0, t1; clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (int k = 0; k < reps; ++k) {
+      for (int i = 0; i < n; ++i) { q[i] = 0.1 * i + 1e-6 * k; qd[i] = 0.2 - 0.05 * i; }
+      f(arg, res, iw, w, 0); sink += D[0] + C[0] + G[0];
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double ns = ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / reps;
+    if (ns < best) best = ns;
+  }
+  printf("%.3f %g\n", best, sink);
+  return 0;
+}
+"""
+
+
+def c_loop_ns(so: Path, dof: int) -> float:
+    """ns per call of the compiled ``dynamics`` (D, C, G) from a plain C loop, best of 7 rounds."""
+    with tempfile.TemporaryDirectory() as tmp:
+        src, exe = Path(tmp, "loop.c"), Path(tmp, "loop")
+        src.write_text(_C_LOOP)
+        subprocess.run(["cc", "-O2", str(src), "-o", str(exe), "-ldl"], check=True)
+        out = subprocess.run([str(exe), str(so), str(dof), "200000"], capture_output=True, text=True, check=True)
+        return float(out.stdout.split()[0])
+
+
+def main() -> None:
+    for name, (rel, tip, task) in ROBOTS.items():
+        path = robots_dir() / rel
+        robot = tdcsym.Robot.from_urdf(path, tip=tip)
+        n = robot.n
+        print(f"\n## {name}: {n} joints, {task} task")
+        fc = first_calls(path, tip, task)
+        for label in ("cold", "warm"):
+            t = fc[label]
+            total = t["urdf"] + t["numeric"]
+            print(f"{label:5s} from_urdf + numeric: {total:6.2f} s  (urdf {t['urdf']:.2f} s, numeric {t['numeric']:.2f} s;"
+                  f" import tdcsym {t['import']:.2f} s)")
+        sizes = fc["warm"]["sizes"]
+        print("expression sizes (operations after CasADi CSE): " +
+              ", ".join(f"{k} {v}" for k, v in sizes.items() if k in ("D", "C", "G", "Lambda", "task_bias", "J_bar",
+                                                                      "D_star", "H_star")))
+
+        num = tdcsym.numeric(robot, task)
+        model, data, _ = pinocchio_chain(path, robot)
+        rng = np.random.default_rng(0)
+        q, qd, zero = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), np.zeros(n)
+        per = interleaved({
+            "ours dynamics": lambda: num.dynamics(q, qd),
+            "pin crba+rnea": lambda: (pin.crba(model, data, q), pin.rnea(model, data, q, qd, zero)),
+            "ours D": lambda: num.D(q),
+            "pin crba": lambda: pin.crba(model, data, q),
+            "pin overhead": lambda: pin.normalize(model, q),
+        })
+        print("per call from Python (µs, min / median of 7 interleaved rounds)")
+        for k, (lo, med) in per.items():
+            print(f"  {k:15s} {lo:7.3f} / {med:7.3f}")
+        print(f"  dynamics vs crba+rnea: {ratio(per['ours dynamics'][1], per['pin crba+rnea'][1])}; "
+              f"D vs crba: {ratio(per['ours D'][1], per['pin crba'][1])} (medians)")
+
+        N = 100_000
+        Q, QD = rng.uniform(-1, 1, (N, n)), rng.uniform(-1, 1, (N, n))
+        serial = SerialBatch(num.functions["dynamics"], N, n)
+        t_serial = min(timeit.repeat(lambda: serial(Q, QD), number=1, repeat=3)) / N * 1e6
+        t_thread = min(timeit.repeat(lambda: num.dynamics(Q, QD), number=1, repeat=3)) / N * 1e6
+
+        def pin_loop():
+            for k in range(N):
+                pin.crba(model, data, Q[k])
+                pin.rnea(model, data, Q[k], QD[k], zero)
+
+        t_pin = min(timeit.repeat(pin_loop, number=1, repeat=3)) / N * 1e6
+        print(f"batch of 10⁵ (µs per state): ours serial map {t_serial:.3f}, ours 2-thread map {t_thread:.3f}, "
+              f"Pinocchio Python loop {t_pin:.3f} → serial {ratio(t_serial, t_pin)}, threads {ratio(t_thread, t_pin)}")
+
+        c_ns = c_loop_ns(num.library, n)
+        pin_cpp = (per["pin crba+rnea"][0] - 2 * per["pin overhead"][0]) * 1e3
+        print(f"compiled D + C + G from C: {c_ns:.0f} ns; Pinocchio C++ estimate (crba + rnea per-call min minus "
+              f"2 × binding overhead): {pin_cpp:.0f} ns → {ratio(c_ns, pin_cpp)}")
+    print(textwrap.dedent("""
+        Aims (issue 'Any serial robot'): cold derive + compile ≤ 60 s for the Panda, warm ≤ 0.5 s; batched
+        D + C + G at least as fast per state as Pinocchio in a Python loop; the C code within 2× of Pinocchio's C++."""))
+
+
+if __name__ == "__main__":
+    main()
