@@ -17,7 +17,6 @@ Run: ``python benchmarks/robots.py`` (about two minutes).
 
 from __future__ import annotations
 
-import ctypes
 import json
 import os
 import subprocess
@@ -151,60 +150,64 @@ def c_loop_ns(so: Path, dof: int) -> float:
 
 def main() -> None:
     for name, (rel, tip, task) in ROBOTS.items():
-        path = robots_dir() / rel
-        robot = tdcsym.Robot.from_urdf(path, tip=tip)
-        n = robot.n
-        print(f"\n## {name}: {n} joints, {task} task")
-        fc = first_calls(path, tip, task)
-        for label in ("cold", "warm"):
-            t = fc[label]
-            total = t["urdf"] + t["numeric"]
-            print(f"{label:5s} from_urdf + numeric: {total:6.2f} s  (urdf {t['urdf']:.2f} s, numeric {t['numeric']:.2f} s;"
-                  f" import tdcsym {t['import']:.2f} s)")
-        sizes = fc["warm"]["sizes"]
-        print("expression sizes (operations after CasADi CSE): " +
-              ", ".join(f"{k} {v}" for k, v in sizes.items() if k in ("D", "C", "G", "Lambda", "task_bias", "J_bar",
-                                                                      "D_star", "H_star")))
-
-        num = tdcsym.numeric(robot, task)
-        model, data, _ = pinocchio_chain(path, robot)
-        rng = np.random.default_rng(0)
-        q, qd, zero = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), np.zeros(n)
-        per = interleaved({
-            "ours dynamics": lambda: num.dynamics(q, qd),
-            "pin crba+rnea": lambda: (pin.crba(model, data, q), pin.rnea(model, data, q, qd, zero)),
-            "ours D": lambda: num.D(q),
-            "pin crba": lambda: pin.crba(model, data, q),
-            "pin overhead": lambda: pin.normalize(model, q),
-        })
-        print("per call from Python (µs, min / median of 7 interleaved rounds)")
-        for k, (lo, med) in per.items():
-            print(f"  {k:15s} {lo:7.3f} / {med:7.3f}")
-        print(f"  dynamics vs crba+rnea: {ratio(per['ours dynamics'][1], per['pin crba+rnea'][1])}; "
-              f"D vs crba: {ratio(per['ours D'][1], per['pin crba'][1])} (medians)")
-
-        N = 100_000
-        Q, QD = rng.uniform(-1, 1, (N, n)), rng.uniform(-1, 1, (N, n))
-        serial = SerialBatch(num.functions["dynamics"], N, n)
-        t_serial = min(timeit.repeat(lambda: serial(Q, QD), number=1, repeat=3)) / N * 1e6
-        t_thread = min(timeit.repeat(lambda: num.dynamics(Q, QD), number=1, repeat=3)) / N * 1e6
-
-        def pin_loop():
-            for k in range(N):
-                pin.crba(model, data, Q[k])
-                pin.rnea(model, data, Q[k], QD[k], zero)
-
-        t_pin = min(timeit.repeat(pin_loop, number=1, repeat=3)) / N * 1e6
-        print(f"batch of 10⁵ (µs per state): ours serial map {t_serial:.3f}, ours 2-thread map {t_thread:.3f}, "
-              f"Pinocchio Python loop {t_pin:.3f} → serial {ratio(t_serial, t_pin)}, threads {ratio(t_thread, t_pin)}")
-
-        c_ns = c_loop_ns(num.library, n)
-        pin_cpp = (per["pin crba+rnea"][0] - 2 * per["pin overhead"][0]) * 1e3
-        print(f"compiled D + C + G from C: {c_ns:.0f} ns; Pinocchio C++ estimate (crba + rnea per-call min minus "
-              f"2 × binding overhead): {pin_cpp:.0f} ns → {ratio(c_ns, pin_cpp)}")
+        bench(name, robots_dir() / rel, tip, task)
     print(textwrap.dedent("""
         Aims (issue 'Any serial robot'): cold derive + compile ≤ 60 s for the Panda, warm ≤ 0.5 s; batched
-        D + C + G at least as fast per state as Pinocchio in a Python loop; the C code within 2× of Pinocchio's C++."""))
+        D + C + G at least as fast per state as Pinocchio in a Python loop; the C code within 2× of Pinocchio's
+        C++."""))
+
+
+def bench(name: str, path: Path, tip: str | None, task: str) -> None:
+    robot = tdcsym.Robot.from_urdf(path, tip=tip)
+    n = robot.n
+    print(f"\n## {name}: {n} joints, {task} task")
+    fc = first_calls(path, tip, task)
+    for label in ("cold", "warm"):
+        t = fc[label]
+        total = t["urdf"] + t["numeric"]
+        print(f"{label:5s} from_urdf + numeric: {total:6.2f} s  (urdf {t['urdf']:.2f} s, numeric "
+              f"{t['numeric']:.2f} s; import tdcsym {t['import']:.2f} s)")
+    sizes = fc["warm"]["sizes"]
+    print("expression sizes (operations after CasADi CSE): " +
+          ", ".join(f"{k} {v}" for k, v in sizes.items() if k in ("D", "C", "G", "Lambda", "task_bias", "J_bar",
+                                                                  "D_star", "H_star")))
+
+    num = tdcsym.numeric(robot, task)
+    model, data, _ = pinocchio_chain(path, robot)
+    rng = np.random.default_rng(0)
+    q, qd, zero = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n), np.zeros(n)
+    per = interleaved({
+        "ours dynamics": lambda: num.dynamics(q, qd),
+        "pin crba+rnea": lambda: (pin.crba(model, data, q), pin.rnea(model, data, q, qd, zero)),
+        "ours D": lambda: num.D(q),
+        "pin crba": lambda: pin.crba(model, data, q),
+        "pin overhead": lambda: pin.normalize(model, q),
+    })
+    print("per call from Python (µs, min / median of 7 interleaved rounds)")
+    for k, (lo, med) in per.items():
+        print(f"  {k:15s} {lo:7.3f} / {med:7.3f}")
+    print(f"  dynamics vs crba+rnea: {ratio(per['ours dynamics'][1], per['pin crba+rnea'][1])}; "
+          f"D vs crba: {ratio(per['ours D'][1], per['pin crba'][1])} (medians)")
+
+    N = 100_000
+    Q, QD = rng.uniform(-1, 1, (N, n)), rng.uniform(-1, 1, (N, n))
+    serial = SerialBatch(num.functions["dynamics"], N, n)
+    t_serial = min(timeit.repeat(lambda: serial(Q, QD), number=1, repeat=3)) / N * 1e6
+    t_thread = min(timeit.repeat(lambda: num.dynamics(Q, QD), number=1, repeat=3)) / N * 1e6
+
+    def pin_loop():
+        for k in range(N):
+            pin.crba(model, data, Q[k])
+            pin.rnea(model, data, Q[k], QD[k], zero)
+
+    t_pin = min(timeit.repeat(pin_loop, number=1, repeat=3)) / N * 1e6
+    print(f"batch of 10⁵ (µs per state): ours serial map {t_serial:.3f}, ours 2-thread map {t_thread:.3f}, "
+          f"Pinocchio Python loop {t_pin:.3f} → serial {ratio(t_serial, t_pin)}, threads {ratio(t_thread, t_pin)}")
+
+    c_ns = c_loop_ns(num.library, n)
+    pin_cpp = (per["pin crba+rnea"][0] - 2 * per["pin overhead"][0]) * 1e3
+    print(f"compiled D + C + G from C: {c_ns:.0f} ns; Pinocchio C++ estimate (crba + rnea per-call min minus "
+          f"2 × binding overhead): {pin_cpp:.0f} ns → {ratio(c_ns, pin_cpp)}")
 
 
 if __name__ == "__main__":

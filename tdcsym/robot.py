@@ -254,8 +254,9 @@ class Robot:
                   q0: Sequence[float] | None = None) -> Robot:
         """The chain from ``base`` (default: the root link) to ``tip`` of a URDF file. ``tip`` defaults to the
         unique last moving body, or to the one link fixed below it if there is exactly one (a tool flange); a
-        chain that branches needs ``tip``. ``q0`` defaults to the middle of each joint's limits, moved off 0 by 0.3 rad where the
-        middle is 0 (a straight arm is singular); check it with ``tdcsym.numeric(robot)``."""
+        chain that branches needs ``tip``. ``q0`` defaults to the middle of each joint's limits, moved off 0 by
+        0.3 rad where the middle is 0 (a straight arm is singular); check it with ``tdcsym.numeric(robot)``.
+        The parsed chain is cached by the file's contents."""
         from ._urdf import chain_from_urdf
 
         path = Path(path)

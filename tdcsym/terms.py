@@ -248,7 +248,8 @@ def exact(robot: Robot, task: str, t, qd=None, q=None) -> dict[str, np.ndarray]:
     """Every term of ``robot`` exactly at c_i = (1−t_i²)/(1+t_i²), s_i = 2t_i/(1+t_i²) (revolute joints) and
     q_i (prismatic joints, rational), with rational q̇; the robot's numbers as exact rationals with exactly
     orthogonal rotations (``kinematics.constants(exact=True)``). Also, by dual numbers (a route independent of
-    the closed forms of C_mat, J̇ and G): ``Ddot`` (Ḋ), ``Jdot_dual`` (dJ/dt) and ``Vdot`` (dV/dt). Raises ``ZeroDivisionError`` on the singular set."""
+    the closed forms of C_mat, J̇ and G): ``Ddot`` (Ḋ), ``Jdot_dual`` (dJ/dt) and ``Vdot`` (dV/dt). Raises
+    ``ZeroDivisionError`` on the singular set."""
     m = task_size(task)
     n = robot.n
     c, s = kin.torus_point(t)

@@ -10,13 +10,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from oracle import pinocchio_arm, pinocchio_chain, pinocchio_state, robots_dir
 
 import tdcsym
 from tdcsym import ArmParameters, Robot, SingularConfigurationError
 from tdcsym import kinematics as kin
 from tdcsym.terms import exact, exact_checks
-
-from oracle import pinocchio_arm, pinocchio_chain, pinocchio_state, robots_dir
 
 DATA = Path(__file__).parent / "data"
 STATES = 100
@@ -122,7 +121,7 @@ def test_generic_core_is_the_arms_euler_lagrange_derivation_exactly(mass_model, 
         for name in ("D", "C", "G", "fk", "J", "Jdot", "D_star", "H_star"):
             ref = np.array(arm.cs[name].xreplace(subs), dtype=object)
             ours = np.asarray(e[name], dtype=object).reshape(ref.shape)
-            diff = np.array([sp.Rational(ours[i].numerator, ours[i].denominator) - ref[i] for i in np.ndindex(ref.shape)])
+            diff = [sp.Rational(ours[i].numerator, ours[i].denominator) - ref[i] for i in np.ndindex(ref.shape)]
             assert all(d == 0 for d in diff), f"{name} differs at t = {t}"
 
 
