@@ -335,3 +335,22 @@ def test_prove_urdf_cli(capsys):
     assert main(["--urdf", str(path), "--tip", "panda_hand", "--points", "1"]) == 0
     assert main(["--tip", "panda_hand"]) == 2
     assert main(["--urdf", str(DATA / "rpr_arm.urdf"), "--points", "0"]) == 2
+
+
+def test_arm_through_the_generic_core_matches_the_arm_pipeline():
+    """numeric(Robot.from_params(p)) (Jacobian sums, QR solves) and numeric(p) (Euler–Lagrange, adjugates) agree."""
+    generic, exact_route = tdcsym.numeric(Robot.from_params()), tdcsym.numeric()
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
+        if abs(exact_route.det_J(q)) < 1e-2:
+            continue
+        for name in ("D", "G", "fk", "J"):
+            _close(getattr(generic, name)(q), getattr(exact_route, name)(q), name)
+        _close(generic.C(q, qd), exact_route.C(q, qd), "C")
+        _close(generic.Jdot(q, qd), exact_route.Jdot(q, qd), "Jdot")
+        for name in ("D_star", "H_star"):
+            args = (q,) if name == "D_star" else (q, qd)
+            ours, ref = getattr(generic, name)(*args), getattr(exact_route, name)(*args)
+            scale = max(1.0, np.abs(ref).max())
+            assert np.abs(ours - ref).max() <= 1e-9 * scale, name  # J⁻¹ by QR vs by adjugate: conditioning
