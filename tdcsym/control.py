@@ -31,30 +31,31 @@ MODEL_BASED = ("dob_model", "tdc_model")
 SX = Backend(eye=ca.SX.eye, inv=ca.inv, number=lambda x: float(x), is_singular=lambda M: False)
 
 
-def _rhs(number: str, values: dict) -> ca.SX:
-    return evaluate(EQUATIONS[number].rhs, values, 3, SX)
+def _rhs(number: str, values: dict, m: int = 3) -> ca.SX:
+    return evaluate(EQUATIONS[number].rhs, values, m, SX)
 
 
 KT_ON = ("torque", "command")
 
 
-def law(controller: str, signals: dict[sp.Symbol, ca.SX], kT_on: str = "torque") -> ca.SX:
-    """The Cartesian force F(t) of ``controller`` from the signals (keys: derivations.base symbols)."""
+def law(controller: str, signals: dict[sp.Symbol, ca.SX], kT_on: str = "torque", m: int = 3) -> ca.SX:
+    """The task-space force F(t) of ``controller`` from the signals (keys: derivations.base symbols), for a task
+    of dimension ``m`` (3 for the paper's position task)."""
     v = dict(signals)
     if controller == "pd":
-        return _rhs("PD", v)
+        return _rhs("PD", v, m)
     if controller == "tdc":
-        return _rhs("27k" if kT_on == "command" else "27", v)
+        return _rhs("27k" if kT_on == "command" else "27", v, m)
     if controller == "tdc_model":
-        return _rhs("26", v)
+        return _rhs("26", v, m)
     if controller == "dob_model":
-        v[b.V] = _rhs("6", v)
-        return _rhs("14", v)
+        v[b.V] = _rhs("6", v, m)
+        return _rhs("14", v, m)
     if controller == "dob_nonmodel":
-        v[b.F_est_prev] = evaluate(delayed(EQUATIONS["19"].rhs), v, 3, SX)
-        v[b.F_hat_ud_prev] = evaluate(delayed(EQUATIONS["10"].rhs), v, 3, SX)
-        v[b.V] = _rhs("6", v)
-        return _rhs("18a", v)
+        v[b.F_est_prev] = evaluate(delayed(EQUATIONS["19"].rhs), v, m, SX)
+        v[b.F_hat_ud_prev] = evaluate(delayed(EQUATIONS["10"].rhs), v, m, SX)
+        v[b.V] = _rhs("6", v, m)
+        return _rhs("18a", v, m)
     raise ValueError(f"unknown controller {controller!r}; known: {', '.join(CONTROLLERS)}")
 
 
@@ -66,16 +67,26 @@ def torque_gain(controller: str, kT_on: str) -> bool:
 
 def sample(controller: str, J: ca.SX, X: ca.SX, Xdot: ca.SX, ref: ca.SX, Xdd_prev: ca.SX, F_prev: ca.SX,
            alpha: ca.SX, kT: ca.SX, Kp: ca.SX, Kd: ca.SX, tau_max: ca.SX, model: dict | None = None,
-           kT_on: str = "torque"):
-    """One controller sample at t_k: (τ_k, F_k, e_k). ``ref`` = (X_d, Ẋ_d, Ẍ_d) stacked; ``model`` the
-    D̂*, Ĥ* at t and t − T for the model-based laws. τ_k = sat(K_T Jᵀ F_k, ±τ_max) with K_T = diag(kT) (28k),
-    or, with ``kT_on="command"``, τ_k = sat(Jᵀ F_k) and k_T = kT[0] inside the law (27k)."""
-    Xd, Xd_d, Xd_dd = ref[0:3], ref[3:6], ref[6:9]
-    e, e_d = Xd - X, Xd_d - Xdot
-    eye = ca.SX.eye(3)
+           kT_on: str = "torque", errors: tuple | None = None, tau_null: ca.SX | None = None):
+    """One controller sample at t_k: (τ_k, F_k, e_k). ``ref`` = (X_d, Ẋ_d, Ẍ_d) stacked (m each, m = rows of J);
+    or ``errors`` = (e, ė, Ẍ_d) given directly (the pose task's orientation error). ``model`` the D̂*, Ĥ* at t
+    and t − T for the model-based laws. τ_k = sat(K_T Jᵀ F_k + τ_null, ±τ_max) with K_T = diag(kT) (28k), or,
+    with ``kT_on="command"``, τ_k = sat(Jᵀ F_k + τ_null) and k_T = kT[0] inside the law (27k); ``tau_null`` is
+    a redundant robot's null-space torque (I − JᵀJ̄ᵀ)τ₀ (None: none)."""
+    m, n = J.shape
+    if errors is None:
+        Xd, Xd_d, Xd_dd = ref[0:m], ref[m:2 * m], ref[2 * m:3 * m]
+        e, e_d = Xd - X, Xd_d - Xdot
+    else:
+        e, e_d, Xd_dd = errors
+    eye = ca.SX.eye(m)
+    D_bar = ca.diag(alpha) if alpha.numel() > 1 else alpha * eye  # diag(α): α*I, or a diagonal D̄*
     signals = {b.e: e, b.e_d: e_d, b.X_dd_d: Xd_dd, b.X_dd_prev: Xdd_prev, b.F_prev: F_prev,
-               b.D_bar: alpha * eye, b.K_P: Kp * eye, b.K_D: Kd * eye, b.k_T: kT[0], **(model or {})}
-    F = law(controller, signals, kT_on)
-    gain = ca.diag(kT) if torque_gain(controller, kT_on) else eye
-    tau = ca.fmin(tau_max, ca.fmax(-tau_max, gain @ J.T @ F))
+               b.D_bar: D_bar, b.K_P: Kp * eye, b.K_D: Kd * eye, b.k_T: kT[0], **(model or {})}
+    F = law(controller, signals, kT_on, m)
+    gain = ca.diag(kT) if torque_gain(controller, kT_on) else ca.SX.eye(n)
+    command = gain @ J.T @ F
+    if tau_null is not None:
+        command = command + tau_null
+    tau = ca.fmin(tau_max, ca.fmax(-tau_max, command))
     return tau, F, e

@@ -217,7 +217,7 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         Jw, Jwd = angular_jacobian(n - 1)
         Jt, Jtd = np.vstack([Jt, Jw]), np.vstack([Jtd, Jwd])
     return {"D": D, "C_mat": C_mat, "C": C_mat @ np.asarray(qd, dtype=object), "G": G, "potential": V,
-            "fk": tip, "orientation": R @ K.tool_R, "J": Jt, "Jdot": Jtd}
+            "fk": tip, "orientation": R @ K.tool_R, "J": Jt, "Jdot": Jtd, "anchors": anchors}
 
 
 # --- exact evaluation: rational points of the torus, dual numbers for time derivatives ---------------------

@@ -218,6 +218,15 @@ class Robot:
     def with_q0(self, q0: Sequence[float]) -> Robot:
         return replace(self, q0=tuple(q0))
 
+    def scaled(self, factor: float) -> Robot:
+        """The same chain with every link's mass and inertia times ``factor`` (a nominal model with a
+        relative mass error); its name says so."""
+        if not factor > 0:
+            raise ValueError(f"mass scale factor must be > 0, got {factor!r}")
+        joints = tuple(replace(j, body=Body(j.body.mass * factor, j.body.com,
+                                            np.asarray(j.body.inertia) * factor, j.body.name)) for j in self.joints)
+        return replace(self, name=f"{self.name}*{factor:g}", joints=joints, params=None)
+
     # --- constructors -----------------------------------------------------------------------------------
 
     @classmethod

@@ -58,7 +58,7 @@ import numbers
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -71,7 +71,10 @@ from tdcsym.derivations import base as b
 from . import cache
 from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
 from .control import CONTROLLERS, KT_ON, MODEL_BASED, sample, torque_gain
+from .kinematics import TASKS
 from .params import ArmParameters
+from .robot import Robot
+from .trajectory import Circle, Waypoints, check_path
 
 __all__ = ["SimConfig", "SimResult", "p_error", "simulate", "simulate_batch", "simulate_many", "trajectory",
            "verdict", "MAX_QD", "MAX_ERROR", "MIN_DET", "CHATTER_LIMIT", "SATURATION_LIMIT", "VERDICTS"]
@@ -89,7 +92,7 @@ class SimConfig:
 
     controller: str = "tdc"
     T: float = 0.001
-    alpha: float = 1.0
+    alpha: float | tuple[float, ...] = 1.0
     kT: float | tuple[float, float, float] = 1.0
     Kp: float = 100.0
     Kd: float = 20.0
@@ -109,6 +112,11 @@ class SimConfig:
     max_samples: int = 1_000_000
     max_substeps: int = 10_000
     max_memory_mb: float = 2048.0
+    robot: Robot | None = None
+    task: str = "position"
+    trajectory: Circle | Waypoints | None = None
+    K_null: float = 10.0
+    k_q: float = 1.0
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:
@@ -125,15 +133,23 @@ class SimConfig:
 
         if self.controller not in CONTROLLERS:
             raise ValueError(f"SimConfig.controller must be one of {CONTROLLERS}, got {self.controller!r}")
-        for name in ("T", "alpha", "Kp", "Kd", "period", "radius", "plant_dt", "max_memory_mb"):
+        for name in ("T", "Kp", "Kd", "period", "radius", "plant_dt", "max_memory_mb"):
             object.__setattr__(self, name, positive(name, getattr(self, name)))
         for name in ("max_samples", "max_substeps"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 2:
                 raise ValueError(f"SimConfig.{name} must be an integer ≥ 2, got {v!r}")
+        self._check_robot()
+        alpha = np.atleast_1d(np.asarray(self.alpha, dtype=object))
+        if alpha.ndim != 1 or len(alpha) not in (1, self.m) or (len(alpha) > 1 and self.robot is None):
+            # the paper's arm keeps D̄* = α*I (its bound and tables are in one α*)
+            raise ValueError(f"SimConfig.alpha must be a number, or {self.m} numbers (a diagonal D̄*) for a robot's "
+                             f"task, got {self.alpha!r}")
+        alpha = tuple(positive("alpha", v) for v in alpha)
+        object.__setattr__(self, "alpha", alpha[0] if len(alpha) == 1 else alpha)
         kT = np.atleast_1d(np.asarray(self.kT, dtype=object))
-        if kT.ndim != 1 or len(kT) not in (1, 3):
-            raise ValueError(f"SimConfig.kT must be a number or 3 numbers, got {self.kT!r}")
+        if kT.ndim != 1 or len(kT) not in (1, self.n):
+            raise ValueError(f"SimConfig.kT must be a number or {self.n} numbers, got {self.kT!r}")
         kT = tuple(positive("kT", v) for v in kT)
         object.__setattr__(self, "kT", kT[0] if len(kT) == 1 else kT)
         ratio = self.T / self.plant_dt
@@ -166,6 +182,31 @@ class SimConfig:
                              f"got controller {self.controller!r}, kT = {self.kT!r}")
         self._check_size()
 
+    def _check_robot(self) -> None:
+        if self.robot is not None:
+            if not isinstance(self.robot, Robot):
+                raise ValueError(f"SimConfig.robot must be a tdcsym.Robot, got {type(self.robot).__name__}")
+            if self.robot.params is not None:  # the paper's arm: its exact pipeline, as params=
+                object.__setattr__(self, "params", self.robot.params)
+                object.__setattr__(self, "robot", None)
+        if self.task not in TASKS:
+            raise ValueError(f"SimConfig.task must be one of {TASKS}, got {self.task!r}")
+        if self.n < self.m:
+            name = self.robot.name if self.robot is not None else "the paper's arm"
+            raise ValueError(f"SimConfig.task = {self.task!r} has {self.m} dimensions but {name} has {self.n} joints")
+        if self.robot is not None:
+            for j in self.robot.joints:
+                if not math.isfinite(j.effort):
+                    raise ValueError(f"SimConfig.robot: joint {j.name!r} has no effort (torque) limit; the simulator "
+                                     "saturates at each joint's limit")
+        if self.trajectory is not None and not isinstance(self.trajectory, (Circle, Waypoints)):
+            raise ValueError(f"SimConfig.trajectory must be a Circle, Waypoints or None, got {self.trajectory!r}")
+        for name in ("K_null", "k_q"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(float(v)) or v < 0:
+                raise ValueError(f"SimConfig.{name} must be a finite number >= 0, got {v!r}")
+            object.__setattr__(self, name, float(v))
+
     def _check_size(self) -> None:
         """Refuse, before anything is built, a run too short to mean anything or too big for memory."""
         n = self.samples
@@ -187,16 +228,45 @@ class SimConfig:
     def estimated_mb(self) -> float:
         """Memory of one run: per sample its outputs, its inputs (reference, parameters) and the
         compiled loop's work (~500 bytes, measured), plus the results' copies as numpy arrays."""
-        per_sample = 8 * (2 * _size(OUTPUT) + 9 + _size(PARAMS)) + 500
+        lay = _layouts(self.n, self.m)
+        per_sample = 8 * (2 * _size(lay["output"]) + lay["ref"] + _size(lay["params"])) + 500
         return self.samples * per_sample / 2**20
+
+    @property
+    def n(self) -> int:
+        """Joints: 3 for the paper's arm."""
+        return 3 if self.robot is None else self.robot.n
+
+    @property
+    def m(self) -> int:
+        """Task dimensions: 3 (position) or 6 (pose: position and orientation)."""
+        return 3 if self.task == "position" else 6
+
+    @property
+    def path(self) -> Circle | Waypoints:
+        """The desired path: ``trajectory``, or the circle of the fields radius, normal, period, center, ramp."""
+        if self.trajectory is not None:
+            return self.trajectory
+        return Circle(self.radius, tuple(self.normal), self.period, self.center, self.ramp)
+
+    @property
+    def tau_max_vector(self) -> np.ndarray:
+        """The torque limits per joint: Table 1's τ_max for the arm, each joint's effort for a robot."""
+        return np.full(3, self.params.tau_max) if self.robot is None else self.robot.tau_max
+
+    @property
+    def alpha_vector(self) -> np.ndarray:
+        """The diagonal of D̄* (α*I: α* m times, unless a robot's task gives m values)."""
+        return np.broadcast_to(np.asarray(self.alpha, dtype=float), (self.m,)).copy()
+
     @property
     def kT_vector(self) -> np.ndarray:
-        return np.broadcast_to(np.asarray(self.kT, dtype=float), (3,)).copy()
+        return np.broadcast_to(np.asarray(self.kT, dtype=float), (self.n,)).copy()
 
     @property
     def kT_torque(self) -> np.ndarray:
         """The K_T between F and τ: kT (28k), or ones when k_T is on the commanded acceleration (27k)."""
-        return self.kT_vector if torque_gain(self.controller, self.kT_on) else np.ones(3)
+        return self.kT_vector if torque_gain(self.controller, self.kT_on) else np.ones(self.n)
 
     @property
     def substeps(self) -> int:
@@ -204,7 +274,7 @@ class SimConfig:
 
     @property
     def duration(self) -> float:
-        return self.period + self.ramp / 2
+        return self.path.duration
 
     @property
     def samples(self) -> int:
@@ -235,6 +305,8 @@ class SimResult:
     saturation: float | None
     bound_max: float
     alpha_range: tuple[float, float]
+    e_o: np.ndarray | None = None  # pose task: the orientation error vex(R_d Rᵀ)/2 per sample
+    orientation_rms: float | None = None
 
     @property
     def verdict(self) -> str:
@@ -246,8 +318,14 @@ class SimResult:
         keys = ("verdict", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "chatter",
                 "saturation", "bound_max", "alpha_range")
         out = {k: getattr(self, k) for k in keys}
-        out["config"] = {k: v for k, v in asdict(self.config).items() if k != "params"}
-        out["config"]["mass_model"] = self.config.params.mass_model
+        c = self.config
+        out["config"] = {k: getattr(c, k) for k in (f.name for f in fields(c)) if k not in ("params", "robot",
+                                                                                              "trajectory")}
+        out["config"]["trajectory"] = None if c.trajectory is None else asdict(c.trajectory)
+        if c.robot is None:
+            out["config"]["mass_model"] = c.params.mass_model
+        else:
+            out["config"]["robot"] = {"name": c.robot.name, "digest": c.robot.digest(), "joints": c.robot.n}
         return _finite(out)
 
 
@@ -299,44 +377,45 @@ def p_error(e_norm: np.ndarray) -> float:
 
 def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """X_d, Ẋ_d, Ẍ_d at times ``t`` (arrays (N, 3)), exactly as the module docstring defines them."""
-    p = config.params
-    q0 = np.asarray(p.q0)
-    l1, l2, l3 = p.lengths
-    r = l2 * math.cos(q0[1]) + l3 * math.cos(q0[1] + q0[2])
-    X0 = np.array([r * math.cos(q0[0]), r * math.sin(q0[0]), l1 + l2 * math.sin(q0[1]) + l3 * math.sin(q0[1] + q0[2])])
-    n = np.asarray(config.normal, dtype=float) / np.linalg.norm(config.normal)
-    rel = X0 - np.array([0.0, 0.0, l1])
-    u = rel - (rel @ n) * n
-    if np.linalg.norm(u) < 1e-12:
-        raise ValueError(f"SimConfig.normal = {config.normal!r} is parallel to X0 − shoulder: no circle direction")
-    u /= np.linalg.norm(u)
-    w = np.cross(n, u)
-    rho = config.radius
-    c = np.asarray(config.center, dtype=float) if config.center is not None else X0 - rho * u
-    omega = 2 * math.pi / config.period
-    t = np.asarray(t, dtype=float)
-    if config.ramp > 0:
-        a = omega / config.ramp
-        in_ramp = t < config.ramp
-        th = np.where(in_ramp, a * t**2 / 2, omega * (t - config.ramp / 2))
-        thd = np.where(in_ramp, a * t, omega)
-        thdd = np.where(in_ramp, a, 0.0)
-    else:
-        th, thd, thdd = omega * t, np.full_like(t, omega), np.zeros_like(t)
-    cs, sn = np.cos(th)[:, None], np.sin(th)[:, None]
-    Xd = c + rho * (cs * u + sn * w)
-    Xd_d = rho * thd[:, None] * (-sn * u + cs * w)
-    Xd_dd = rho * thdd[:, None] * (-sn * u + cs * w) - rho * (thd**2)[:, None] * (cs * u + sn * w)
-    return Xd, Xd_d, Xd_dd
+    X0, anchor = _start(config)
+    return config.path.sample(t, X0, anchor)
+
+
+def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's position at q0 and the circle's reference point (the shoulder: joint 2's origin)."""
+    if config.robot is None:  # the arm in closed form (the numbers the paper's runs were made with)
+        p = config.params
+        q0 = np.asarray(p.q0)
+        l1, l2, l3 = p.lengths
+        r = l2 * math.cos(q0[1]) + l3 * math.cos(q0[1] + q0[2])
+        return (np.array([r * math.cos(q0[0]), r * math.sin(q0[0]),
+                          l1 + l2 * math.sin(q0[1]) + l3 * math.sin(q0[1] + q0[2])]), np.array([0.0, 0.0, l1]))
+    from .kinematics import constants, terms
+
+    q0 = np.asarray(config.robot.q0)
+    t = terms(constants(config.robot, False), np.cos(q0), np.sin(q0), q0, np.zeros(config.n))
+    anchors = t["anchors"]
+    return np.asarray(t["fk"], dtype=float), np.asarray(anchors[min(1, len(anchors) - 1)], dtype=float)
 
 
 # --- the compiled closed loop ----------------------------------------------------------------------
 
-STATE = (("q", 3), ("qd", 3), ("F_prev", 3), ("Xdot_prev", 3), ("Xdd_exact", 3), ("Dhat_prev", 9),
-         ("Hhat_prev", 3), ("halted", 1))
-OUTPUT = (("X", 3), ("q", 3), ("qd", 3), ("tau", 3), ("F", 3), ("norm2", 1), ("rho", 1), ("lam_min", 1),
-          ("det_J", 1), ("flag", 1))
-PARAMS = (("alpha", 1), ("kT", 3), ("Kp", 1), ("Kd", 1), ("tau_max", 1), ("T", 1))
+def _layouts(n: int, m: int) -> dict:
+    """The loop's state, outputs, parameters and reference width for n joints and an m-dimensional task. With
+    m = 3 the bound (41) is computed in the loop in closed form; otherwise the loop outputs the m×m matrices
+    J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ and the bound is taken from them afterwards (``_bound``)."""
+    state = (("q", n), ("qd", n), ("F_prev", m), ("Xdot_prev", m), ("Xdd_exact", m), ("Dhat_prev", m * m),
+             ("Hhat_prev", m), ("halted", 1))
+    bound = (("norm2", 1), ("rho", 1), ("lam_min", 1)) if m == 3 else (("mobility", m * m), ("gain", m * m))
+    output = (("X", 3), *((("e_o", 3),) if m == 6 else ()), ("q", n), ("qd", n), ("tau", n), ("F", m), *bound,
+              ("det_J", 1), ("flag", 1))
+    params = (("alpha", m), ("kT", n), ("Kp", 1), ("Kd", 1), ("tau_max", n), ("T", 1),
+              *((("K_null", 1), ("k_q", 1), ("q0", n)) if n > m else ()))
+    return {"state": state, "output": output, "params": params, "ref": 9 if m == 3 else 3 + 9 + 2 * m}
+
+
+_ARM = _layouts(3, 3)
+STATE, OUTPUT, PARAMS = _ARM["state"], _ARM["output"], _ARM["params"]
 
 
 def _split(x, layout) -> dict:
@@ -352,28 +431,61 @@ def _size(layout) -> int:
     return sum(n for _, n in layout)
 
 
+def _scaled(plant, factor: float):
+    """The controller's nominal model: the plant with every mass (and inertia) scaled by ``factor``."""
+    if isinstance(plant, ArmParameters):
+        return replace(plant, masses=tuple(m * factor for m in plant.masses))
+    return plant.scaled(factor)
+
+
 def _structure(config: SimConfig) -> tuple:
-    """What the compiled code depends on: the laws, the options that change the graph and the arm.
-    T, the sub-step count, the run length, gains, α*, k_T and the trajectory are runtime inputs."""
-    model = (replace(config.params, masses=tuple(m * (1 + config.mass_error) for m in config.params.masses))
-             if config.controller in MODEL_BASED else None)
-    return (config.controller, config.accel, config.memory, config.params, model, config.kT_on)
+    """What the compiled code depends on: the laws, the options that change the graph, the plant (the arm's
+    parameters or a Robot) and the task. T, the sub-step count, the run length, gains, α*, k_T and the
+    trajectory are runtime inputs."""
+    plant = config.params if config.robot is None else config.robot
+    model = _scaled(plant, 1 + config.mass_error) if config.controller in MODEL_BASED else None
+    return (config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task)
 
 
 PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
 
 
-def plant_rk4(params: ArmParameters, h: float | None = None) -> ca.Function:
+def _plant_terms(plant, task: str) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
+    """(inputs q, qd, tau; the plant's terms as SX): the arm's exact derivation, or any robot's (with its
+    tool orientation for the pose task)."""
+    if isinstance(plant, ArmParameters):
+        return casadi_terms(plant, PLANT_TERMS)
+    from .terms import derive_robot
+
+    t = derive_robot(plant, task)
+    names = (*PLANT_TERMS, "orientation")
+    return {"q": t.q, "qd": t.qd, "tau": ca.SX.sym("tau", plant.n)}, {k: t.sx[k] for k in names}
+
+
+def _model_terms(model, task: str) -> ca.Function:
+    """The nominal model's D̂*, Ĥ* at (q, q̇): eq. (3)'s D*, H* for the arm, Λ and μ + p for any robot (the
+    same where J is square: entries 3Λ, 3μ)."""
+    if isinstance(model, ArmParameters):
+        minp, mt = casadi_terms(model, ("D_star", "H_star"))
+        return ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
+    from .terms import derive_robot
+
+    t = derive_robot(model, task)
+    return ca.Function("model", [t.q, t.qd], [t.sx["Lambda"], t.sx["task_bias"]])
+
+
+def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position") -> ca.Function:
     """One RK4 step of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by a linear
     solve, not an inverse). With ``h`` None the step length is the function's third input."""
-    inp, t = casadi_terms(params, PLANT_TERMS)
+    inp, t = _plant_terms(params, task)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
+    n = q.shape[0]
     f_dyn = ca.Function("plant", [q, qd, tau], [ca.solve(t["D"], tau - t["C"] - t["G"] - t["friction"])])
-    x = ca.SX.sym("x", 6)
+    x = ca.SX.sym("x", 2 * n)
     hs = ca.SX.sym("h") if h is None else h
 
     def deriv(xx):
-        return ca.vertcat(xx[3:], f_dyn(xx[:3], xx[3:], tau))
+        return ca.vertcat(xx[n:], f_dyn(xx[:n], xx[n:], tau))
 
     k1 = deriv(x)
     k2 = deriv(x + hs / 2 * k1)
@@ -385,66 +497,100 @@ def plant_rk4(params: ArmParameters, h: float | None = None) -> ca.Function:
     return ca.Function("rk4", [x, tau], [x_next], ["x", "tau"], ["x_next"])
 
 
+def _vex(M: ca.SX) -> ca.SX:
+    """The vector of the skew part of a 3×3 matrix: vex(M − Mᵀ)/2."""
+    return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+
+
 @lru_cache(maxsize=16)
 def _parts(structure: tuple) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
     sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
-    controller, accel, memory, plant_params, model_params, kT_on = structure
-    inp, t = casadi_terms(plant_params, PLANT_TERMS)
+    controller, accel, memory, plant, model_plant, kT_on, task = structure
+    inp, t = _plant_terms(plant, task)
+    n = inp["q"].shape[0]
+    m = 3 if task == "position" else 6
+    lay = _layouts(n, m)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
-    if model_params is not None:
-        minp, mt = casadi_terms(model_params, ("D_star", "H_star"))
-        model = ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
+    model = _model_terms(model_plant, task) if model_plant is not None else None
 
-    xs = ca.SX.sym("state", _size(STATE))
-    ref = ca.SX.sym("ref", 9)
-    par = ca.SX.sym("par", _size(PARAMS))
-    s, p = _split(xs, STATE), _split(par, PARAMS)
+    xs = ca.SX.sym("state", _size(lay["state"]))
+    ref = ca.SX.sym("ref", lay["ref"])
+    par = ca.SX.sym("par", _size(lay["params"]))
+    s, p = _split(xs, lay["state"]), _split(par, lay["params"])
     J = fun["J"](s["q"], s["qd"])
     X = fun["fk"](s["q"], s["qd"])
     Xdot = J @ s["qd"]
     Xdd_prev = (Xdot - s["Xdot_prev"]) / p["T"] if accel == "difference" else s["Xdd_exact"]
-    I3 = ca.SX.eye(3)
+    I3 = ca.SX.eye(m)
     models = None
-    if model_params is not None:
+    if model is not None:
         Dhat, Hhat = model(s["q"], s["qd"])
-        models = {b.D_hat: Dhat, b.H_hat: Hhat, b.D_hat_prev: ca.reshape(s["Dhat_prev"], 3, 3),
+        models = {b.D_hat: Dhat, b.H_hat: Hhat, b.D_hat_prev: ca.reshape(s["Dhat_prev"], m, m),
                   b.H_hat_prev: s["Hhat_prev"]}
     else:
-        Dhat, Hhat = ca.SX.zeros(3, 3), ca.SX.zeros(3, 1)
-    tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
-                         p["Kd"], p["tau_max"], models, kT_on)
-    on_torque = torque_gain(controller, kT_on)
-    kT_torque = p["kT"] if on_torque else ca.DM.ones(3)  # the K_T between F and τ (none for 27k)
-    KT = ca.diag(kT_torque)
-    F_mem = {"commanded": F, "applied": ca.solve(J.T, tau_k / kT_torque), "torque": ca.solve(J.T, tau_k)}[memory]
+        Dhat, Hhat = ca.SX.zeros(m, m), ca.SX.zeros(m, 1)
     D = fun["D"](s["q"], s["qd"])
+    errors, e_o = None, None
+    if m == 6:  # position and orientation: e_o = vex(R_d Rᵀ)/2 (sin θ times the axis; module docstring)
+        R_d = ca.reshape(ref[3:12], 3, 3)
+        e_o = _vex(R_d @ fun["orientation"](s["q"], s["qd"]).T)
+        Xd_d, Xd_dd = ref[12:18], ref[18:24]
+        errors = (ca.vertcat(ref[0:3] - X, e_o), Xd_d - Xdot, Xd_dd)
+    tau_null, Jbar_T = None, None
+    if n > m:  # redundant: τ₀ = −K_null (q̇ + k_q (q − q0)) through the dynamically consistent null space
+        DJ = ca.solve(D, J.T)
+        Jbar_T = ca.solve(J @ DJ, DJ.T)  # J̄ᵀ = Λ J D⁻¹ (Λ, D symmetric)
+        tau0 = -p["K_null"] * (s["qd"] + p["k_q"] * (s["q"] - p["q0"]))
+        tau_null = tau0 - J.T @ (Jbar_T @ tau0)
+    tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
+                         p["Kd"], p["tau_max"], models, kT_on, errors, tau_null)
+    on_torque = torque_gain(controller, kT_on)
+    kT_torque = p["kT"] if on_torque else ca.DM.ones(n)  # the K_T between F and τ (none for 27k)
+    KT = ca.diag(kT_torque)
+
+    def task_force(x):  # the F that the torque x would exert: J⁻ᵀx (square) or J̄ᵀx (redundant; J̄ᵀN = 0)
+        return ca.solve(J.T, x) if Jbar_T is None else Jbar_T @ x
+
+    F_mem = {"commanded": F, "applied": task_force(tau_k / kT_torque), "torque": task_force(tau_k)}[memory]
     qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
                        - fun["friction"](s["q"], s["qd"]))
     Xdd_now = J @ qdd_now + fun["Jdot"](s["q"], s["qd"]) @ s["qd"]
-    # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it); ‖A‖₂ from the
-    # eigenvalues of AᵀA, ρ(A) from the characteristic cubic, λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ)
+    # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
+    # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
+    # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
     mobility = J @ ca.solve(D, J.T)
-    lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
-    A = I3 - p["alpha"] * (J @ ca.solve(D, KT @ J.T))
-    rho = spectral_radius3(A)
-    ATA = A.T @ A
-    norm2 = ca.sqrt(ca.fmax(0, sym_eig3((ATA + ATA.T) / 2)[2]))
-    det_J = ca.det(J)
+    gain = J @ ca.solve(D, KT @ J.T)
+    if m == 3:
+        lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
+        A = I3 - gain @ ca.diag(p["alpha"])
+        rho = spectral_radius3(A)
+        ATA = A.T @ A
+        norm2 = ca.sqrt(ca.fmax(0, sym_eig3((ATA + ATA.T) / 2)[2]))
+        bound = [norm2, rho, lam_min]
+    else:
+        bound = [ca.reshape(mobility, m * m, 1), ca.reshape(gain, m * m, 1)]
+    if n == m and m == 3:
+        det_J = ca.det(J)
+    else:  # the manipulability √det(J Jᵀ) = |Π R_ii| of Jᵀ = QR
+        _, Rq = ca.qr(J.T)
+        det_J = ca.fabs(ca.mtimes([Rq[i, i] for i in range(m)]))
     # instability, checked on the state at t_k (before the new torque acts)
-    finite = ca.logic_and(ca.sum1(ca.fabs(xs[:6])) < 1e12, ca.sum1(ca.fabs(xs[:6])) == ca.sum1(ca.fabs(xs[:6])))
+    x_abs = ca.sum1(ca.fabs(xs[:2 * n]))
+    finite = ca.logic_and(x_abs < 1e12, x_abs == x_abs)
     flag = ca.if_else(ca.logic_not(finite), 1,
                       ca.if_else(ca.norm_2(s["qd"]) > MAX_QD, 2,
-                                 ca.if_else(ca.norm_2(e) > MAX_ERROR, 3,
+                                 ca.if_else(ca.norm_2(e[0:3]) > MAX_ERROR, 3,
                                             ca.if_else(ca.fabs(det_J) < MIN_DET, 4, 0))))
     halted = ca.logic_or(s["halted"] > 0, flag > 0)
-    memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, 9, 1), Hhat)
-    out = ca.vertcat(X, s["q"], s["qd"], tau_k, F, norm2, rho, lam_min, det_J, ca.if_else(s["halted"] > 0, 9, flag))
+    memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, m * m, 1), Hhat)
+    out = ca.vertcat(X, *([e_o] if e_o is not None else []), s["q"], s["qd"], tau_k, F, *bound, det_J,
+                     ca.if_else(s["halted"] > 0, 9, flag))
     ctrl = ca.Function("ctrl", [xs, ref, par], [tau_k, memory_next, halted, out])
-    return {"ctrl": ctrl, "rk4": plant_rk4(plant_params)}
+    return {"ctrl": ctrl, "rk4": plant_rk4(plant, task=task)}
 
 
-# The driver: the whole run as one C call over preallocated numpy buffers (refs (N, 9) and outputs
+# The driver: the whole run as one C call over preallocated numpy buffers (refs (N, N_REF) and outputs
 # (N, n_out), row-major). Per sample: the controller, then n_sub RK4 steps of length h with τ held
 # (zero-order hold); a halted run keeps its state, so the loop never computes on garbage.
 _DRIVER = r"""
@@ -453,6 +599,8 @@ _DRIVER = r"""
 
 #define N_STATE {n_state}
 #define N_OUT {n_out}
+#define N_REF {n_ref}
+#define N_Q {n_q}
 
 static int tdcsym_work(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
                        casadi_int* sz) {{
@@ -467,10 +615,10 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
   casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + (zc[2] > zr[2] ? zc[2] : zr[2])));
   double* w = (double*)malloc(sizeof(double) * (size_t)(1 + (zc[3] > zr[3] ? zc[3] : zr[3])));
   if (!iw || !w) {{ free(iw); free(w); return 1; }}
-  double state[N_STATE], tau[3], mem[N_STATE - 7], halted, x[6], xn[6];
+  double state[N_STATE], tau[N_Q], mem[N_STATE - 2 * N_Q - 1], halted, x[2 * N_Q], xn[2 * N_Q];
   memcpy(state, x0, sizeof(state));
   for (long k = 0; k < n; ++k) {{
-    const double* ca_[3] = {{state, refs + 9 * k, par}};
+    const double* ca_[3] = {{state, refs + N_REF * k, par}};
     double* cr[4] = {{tau, mem, &halted, outs + N_OUT * k}};
     if (ctrl(ca_, cr, iw, w, 0)) {{ free(iw); free(w); return 2; }}
     if (halted != 0) {{ state[N_STATE - 1] = 1; continue; }}
@@ -482,7 +630,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
       memcpy(x, xn, sizeof(x));
     }}
     memcpy(state, x, sizeof(x));
-    memcpy(state + 6, mem, sizeof(mem));
+    memcpy(state + 2 * N_Q, mem, sizeof(mem));
     state[N_STATE - 1] = 0;
   }}
   free(iw);
@@ -503,21 +651,33 @@ def _runner(structure: tuple):
     cc = compiler()
     if cc is None:
         return _VMRunner(_parts(structure))
-    model = structure[4]
-    key = "|".join(map(str, (_CODE_HASH, expressions_key(structure[3]), structure,
-                             expressions_key(model) if model else "")))
-    driver = _DRIVER.format(n_state=_size(STATE), n_out=_size(OUTPUT))
+    plant, model, task = structure[3], structure[4], structure[6]
+    key = "|".join(map(str, (_CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
+                             _plant_key(model) if model else "")))
+    lay = _layouts(_joints(plant), 3 if task == "position" else 6)
+    driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
+                            n_q=_joints(plant))
     # the CasADi graph is built only when the object is not in the cache yet
     so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
-    return _CRunner(str(so))
+    return _CRunner(str(so), _size(lay["output"]))
+
+
+def _plant_key(plant) -> str:
+    """The expressions a plant's code comes from: the arm's derivation, or the robot's description."""
+    return expressions_key(plant) if isinstance(plant, ArmParameters) else plant.digest()
+
+
+def _joints(plant) -> int:
+    return 3 if isinstance(plant, ArmParameters) else plant.n
 
 
 class _CRunner:
     """``tdcsym_run`` through ctypes: one call per run, the GIL released while it runs."""
 
-    def __init__(self, path: str):
+    def __init__(self, path: str, n_out: int):
         import ctypes
 
+        self.n_out = n_out
         lib = ctypes.CDLL(path)
         self._lib = lib
         f = lib.tdcsym_run
@@ -528,7 +688,7 @@ class _CRunner:
 
     def __call__(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
         n = refs.shape[0]
-        out = np.empty((n, _size(OUTPUT)))
+        out = np.empty((n, self.n_out))
         args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
         rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
         if rc != 0:
@@ -541,50 +701,89 @@ class _VMRunner:
 
     def __init__(self, parts: dict):
         self.ctrl, self.rk4 = parts["ctrl"], parts["rk4"]
+        self.n_q = self.rk4.size1_in(1)
 
     def __call__(self, x0, refs, par, n_sub, h):
         state = np.array(x0, dtype=float)
-        outs = np.empty((refs.shape[0], _size(OUTPUT)))
+        outs = np.empty((refs.shape[0], self.ctrl.size1_out(3)))
         for k in range(refs.shape[0]):
             tau, mem, halted, out = (np.asarray(v).ravel() for v in self.ctrl(state, refs[k], par))
             outs[k] = out
             if halted[0] != 0:
                 state[-1] = 1
                 continue
-            x = state[:6]
+            x = state[:2 * self.n_q]
             for _ in range(n_sub):
                 x = np.asarray(self.rk4(x, tau, h)).ravel()
             state = np.concatenate([x, mem, [0.0]])
         return outs
 
 
-def _initial_state(config: SimConfig) -> np.ndarray:
+def _numeric(plant, task: str):
     from .compiled import numeric
 
-    arm = numeric(config.params)
-    q0 = np.asarray(config.params.q0, dtype=float)
-    F0 = np.zeros(3)
-    if config.start == "gravity":
-        F0 = np.linalg.solve(arm.J(q0).T, arm.G(q0) / config.kT_torque)
-    Dhat0, Hhat0 = np.zeros(9), np.zeros(3)
+    return numeric(plant) if isinstance(plant, ArmParameters) else numeric(plant, task)
+
+
+def _initial_state(config: SimConfig) -> np.ndarray:
+    plant = _structure(config)[3]
+    num = _numeric(plant, config.task)
+    n, m = config.n, config.m
+    q0 = np.asarray(plant.q0, dtype=float)
+    F0 = np.zeros(m)
+    if config.start == "gravity":  # the force that holds the arm: J⁻ᵀ K_T⁻¹ G (J̄ᵀ for a redundant robot)
+        G = num.G(q0) / config.kT_torque
+        F0 = np.linalg.solve(num.J(q0).T, G) if n == m else num.J_bar(q0).T @ G
+    Dhat0, Hhat0 = np.zeros(m * m), np.zeros(m)
     if config.controller in MODEL_BASED:
-        model = numeric(_structure(config)[4])
-        Dhat0 = model.D_star(q0).reshape(-1, order="F")
-        Hhat0 = model.H_star(q0, np.zeros(3))
-    return np.concatenate([q0, np.zeros(3), F0, np.zeros(3), np.zeros(3), Dhat0, Hhat0, [0.0]])
+        model = _numeric(_structure(config)[4], config.task)
+        if isinstance(plant, ArmParameters):
+            Dhat0, Hhat0 = model.D_star(q0).reshape(-1, order="F"), model.H_star(q0, np.zeros(n))
+        else:
+            Dhat0, Hhat0 = model.Lambda(q0).reshape(-1, order="F"), model.task_bias(q0, np.zeros(n))
+    return np.concatenate([q0, np.zeros(n), F0, np.zeros(m), np.zeros(m), Dhat0, Hhat0, [0.0]])
+
+
+def _orientation_target(config: SimConfig) -> np.ndarray:
+    """R_d of the pose task: the Waypoints' R, or the tool's orientation at q0."""
+    traj = config.trajectory
+    if isinstance(traj, Waypoints) and traj.R is not None:
+        return np.asarray(traj.R, dtype=float)
+    return _numeric(config.robot, config.task).orientation(np.asarray(config.robot.q0))
 
 
 def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t, X_d, refs (N, 9), par, x0): what the compiled loop is fed for one run."""
+    """(t, X_d, refs (N, width), par, x0): what the compiled loop is fed for one run."""
     N = config.samples
     t = np.arange(N) * config.T
     Xd, Xd_d, Xd_dd = trajectory(config, t)
-    refs = np.hstack([Xd, Xd_d, Xd_dd])
-    par = np.concatenate([[config.alpha], config.kT_vector, [config.Kp, config.Kd, config.params.tau_max, config.T]])
-    return t, Xd, refs, par, _initial_state(config)
+    if config.m == 3:
+        refs = np.hstack([Xd, Xd_d, Xd_dd])
+    else:  # position, R_d (column-major, as CasADi reshapes), then (v_d, ω_d = 0) and (a_d, ω̇_d = 0)
+        R_d = np.tile(_orientation_target(config).reshape(-1, order="F"), (N, 1))
+        zero = np.zeros((N, 3))
+        refs = np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero])
+    par = [config.alpha_vector, config.kT_vector, [config.Kp, config.Kd], config.tau_max_vector, [config.T]]
+    if config.n > config.m:
+        par += [[config.K_null, config.k_q], np.asarray(config.robot.q0)]
+    return t, Xd, refs, np.concatenate(par), _initial_state(config)
+
+
+@lru_cache(maxsize=64)
+def _checked_path(robot: Robot, task: str, path) -> None:
+    """The path is reachable and away from the singular set (``trajectory.check_path``, 201 points)."""
+    config = SimConfig(robot=robot, task=task, trajectory=path)
+    t = np.linspace(0.0, config.duration, 201)
+    Xd = trajectory(config, t)[0]
+    num = _numeric(robot, task)
+    check_path(num, np.asarray(robot.q0), Xd, _orientation_target(config) if task == "pose" else None, t,
+               np.array([j.lower for j in robot.joints]), np.array([j.upper for j in robot.joints]),
+               f"SimConfig.trajectory ({robot.name}, {task} task)")
 
 
 def _run(config: SimConfig) -> SimResult:
+    if config.robot is not None:
+        _checked_path(config.robot, config.task, config.path)
     feed = _inputs(config)
     return _result(config, feed[0], feed[1], _loop_only(config, feed).T)
 
@@ -622,18 +821,16 @@ def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult
 
 def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
     N = config.samples
-    y = _split_rows(out)
+    y = _split_rows(out, _layouts(config.n, config.m)["output"])
     flags = y["flag"][:, 0].astype(int)
     bad = np.nonzero(flags)[0]
     stable = bad.size == 0
     k_bad = int(bad[0]) if bad.size else N
-    kT = config.kT_torque
-    lam = y["lam_min"][:, 0]
-    bound = {"norm2": y["norm2"][:, 0], "spectral_radius": y["rho"][:, 0], "lambda_min_D_star": lam,
-             "alpha_max": 2 * lam / kT.max(), "det_J": y["det_J"][:, 0]}
+    bound = _bound(config, y)
     valid = slice(0, k_bad)
     alpha_range = (0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan"))
     err = Xd - y["X"]
+    tmax = config.tau_max_vector
     metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None)
     if stable:
         sq = np.sum(err**2, axis=1)
@@ -641,19 +838,43 @@ def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -
         every = 1 if config.metric_dt is None else round(config.metric_dt / config.T)
         metrics = dict(rms_paper=p_error(np.sqrt(sq[::every])), rms=float(np.sqrt(sq.mean())),
                        max_error=float(np.sqrt(sq.max())), axis_rms=np.sqrt(np.mean(err**2, axis=0)),
-                       chatter=float(dtau.mean() / config.params.tau_max),
-                       saturation=float(np.mean(np.abs(y["tau"]) >= config.params.tau_max * (1 - 1e-12))))
+                       chatter=float(np.mean(dtau.mean(axis=0) / tmax)),
+                       saturation=float(np.mean(np.abs(y["tau"]) >= tmax * (1 - 1e-12))))
+    e_o = y.get("e_o")
     return SimResult(config=config, t=t, X=y["X"], X_d=Xd, q=y["q"], qd=y["qd"], tau=y["tau"], F=y["F"],
                      bound=bound, stable=stable,
                      reason="stable" if stable else REASONS[int(flags[k_bad])],
                      t_unstable=None if stable else float(t[k_bad]),
                      bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
-                     alpha_range=alpha_range, **metrics)
+                     alpha_range=alpha_range, e_o=e_o,
+                     orientation_rms=float(np.sqrt(np.mean(np.sum(e_o**2, axis=1)))) if stable and e_o is not None
+                     else None, **metrics)
 
 
-def _split_rows(out: np.ndarray) -> dict[str, np.ndarray]:
+def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
+    """The bound (41) per sample: ‖A‖₂, ρ(A), λ_min(D*) (λ_min(Λ) for any robot), α*'s upper limit
+    2 λ_min / max k_T and det J (the manipulability for a robot) — from the loop's closed forms (m = 3), or
+    from its J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by numpy's eigenvalue routines (m = 6)."""
+    kT = config.kT_torque
+    if "lam_min" in y:
+        lam, norm2, rho = y["lam_min"][:, 0], y["norm2"][:, 0], y["rho"][:, 0]
+    else:
+        m = config.m
+        M = y["mobility"].reshape(-1, m, m).transpose(0, 2, 1)  # CasADi's column-major blocks
+        B = y["gain"].reshape(-1, m, m).transpose(0, 2, 1)
+        ok = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(B).all(axis=(1, 2))
+        lam, norm2, rho = (np.full(len(M), np.nan) for _ in range(3))
+        A = np.eye(m) - B[ok] * config.alpha_vector  # B D̄* with D̄* = diag(α)
+        lam[ok] = 1 / np.linalg.eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)[:, -1]
+        norm2[ok] = np.linalg.norm(A, 2, axis=(1, 2))
+        rho[ok] = np.abs(np.linalg.eigvals(A)).max(axis=1)
+    return {"norm2": norm2, "spectral_radius": rho, "lambda_min_D_star": lam, "alpha_max": 2 * lam / kT.max(),
+            "det_J": y["det_J"][:, 0]}
+
+
+def _split_rows(out: np.ndarray, layout=OUTPUT) -> dict[str, np.ndarray]:
     """The loop's outputs by name, one row per sample."""
-    return {name: rows.T.copy() for name, rows in _split(out, OUTPUT).items()}
+    return {name: rows.T.copy() for name, rows in _split(out, layout).items()}
 
 
 def _progress(iterable, total: int, desc: str):
@@ -712,7 +933,7 @@ def plot(result: SimResult, path: str) -> None:
     ax3.legend(["x", "y", "z"], fontsize=8)
     status = (f"rms_paper = {result.rms_paper:.4f}" if result.stable
               else f"UNSTABLE at t = {result.t_unstable:.2f} s ({result.reason})")
-    fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha:g}, k_T = {c.kT}; {status}")
+    fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha}, k_T = {c.kT}; {status}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
