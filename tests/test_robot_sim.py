@@ -1,0 +1,214 @@
+"""The simulator on any robot (UR5, Panda): against an independent Python loop with Pinocchio's ``aba`` as the
+plant, the recursion (37) at every sample, the null space, energy, TDC ≡ nonmodel DOB, paths and validation."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from oracle import pinocchio_chain, robots_dir
+
+import tdcsym
+from tdcsym import Robot, SimConfig, simulate
+from tdcsym.simulator import plant_rk4, trajectory
+from tdcsym.trajectory import Circle, Waypoints
+
+UR5 = robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+PANDA = robots_dir() / "panda_description" / "urdf" / "panda.urdf"
+POSE_ALPHA = (1.0, 1.0, 1.0, 0.01, 0.01, 0.01)  # D̄* = diag(α_p I, α_o I): kg and kg m²
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return Robot.from_urdf(UR5)
+
+
+@pytest.fixture(scope="module")
+def panda():
+    return Robot.from_urdf(PANDA, tip="panda_hand_tcp")
+
+
+def _vex(M):
+    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+
+
+def _pinocchio_loop(cfg: SimConfig):
+    """The same closed loop written again with numpy and Pinocchio only: TDC (27) in the pose task, the
+    orientation error vex(R_d Rᵀ)/2, Ẍ(t−T) by difference, τ = sat(K_T JᵀF), RK4 of ``aba`` at plant_dt."""
+    model, data, frame = pinocchio_chain(UR5, cfg.robot)
+    n, T, h = model.nv, cfg.T, cfg.plant_dt
+    t = np.arange(cfg.samples) * T
+    Xd, Xd_d, Xd_dd = trajectory(cfg, t)
+    q, qd = np.array(cfg.robot.q0), np.zeros(n)
+    pin.framesForwardKinematics(model, data, q)
+    R_d = data.oMf[frame].rotation.copy()
+    Dbar, Kp, Kd = np.diag(cfg.alpha_vector), cfg.Kp, cfg.Kd
+    tmax, kT = cfg.tau_max_vector, cfg.kT_vector
+    F_prev, Xdot_prev = np.zeros(6), np.zeros(6)
+    qs, taus = [], []
+
+    def f(x, tau):
+        return np.concatenate([x[n:], pin.aba(model, data, x[:n], x[n:], tau)])
+
+    for k in range(len(t)):
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
+        X, R = data.oMf[frame].translation, data.oMf[frame].rotation
+        Xdot = J @ qd
+        e = np.concatenate([Xd[k] - X, _vex(R_d @ R.T)])
+        e_d = np.concatenate([Xd_d[k], np.zeros(3)]) - Xdot
+        V = np.concatenate([Xd_dd[k], np.zeros(3)]) + Kd * e_d + Kp * e
+        F = Dbar @ V + F_prev - Dbar @ ((Xdot - Xdot_prev) / T)
+        tau = np.clip(kT * (J.T @ F), -tmax, tmax)
+        qs.append(q.copy())
+        taus.append(tau)
+        x = np.concatenate([q, qd])
+        for _ in range(cfg.substeps):
+            k1 = f(x, tau)
+            k2 = f(x + h / 2 * k1, tau)
+            k3 = f(x + h / 2 * k2, tau)
+            k4 = f(x + h * k3, tau)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        q, qd = x[:n], x[n:]
+        F_prev, Xdot_prev = F, Xdot
+    return np.array(qs), np.array(taus)
+
+
+def test_ur5_against_a_pinocchio_aba_loop(ur5):
+    cfg = SimConfig(robot=ur5, task="pose", controller="tdc", T=0.001, alpha=POSE_ALPHA,
+                    trajectory=Circle(radius=0.1, period=2.0))
+    res = simulate(cfg)
+    assert res.verdict == "tracks"
+    q_ref, tau_ref = _pinocchio_loop(cfg)
+    assert np.abs(res.q - q_ref).max() < 1e-9
+    assert np.abs(res.tau - tau_ref).max() / np.abs(tau_ref).max() < 1e-9
+
+
+def test_tdc_and_nonmodel_dob_are_one_law_on_the_ur5(ur5):
+    kw = dict(robot=ur5, task="pose", T=0.001, alpha=POSE_ALPHA, trajectory=Circle(radius=0.1, period=1.0))
+    a, b = simulate(SimConfig(controller="tdc", **kw)), simulate(SimConfig(controller="dob_nonmodel", **kw))
+    assert a.stable and b.stable
+    assert np.abs(a.q - b.q).max() < 1e-12 and np.abs(a.tau - b.tau).max() < 1e-9
+
+
+def test_recursion_37_at_every_sample_on_the_ur5(ur5):
+    """ζ_k = (I − D*⁻¹D̄*)ζ_{k−1} + r_k, r from (38) with D* = Λ, H̄* = H* (no friction), exact Ẍ, evaluated with
+    numpy from the run's states: the paper's recursion for a 6-joint robot in the pose task."""
+    cfg = SimConfig(robot=ur5, task="pose", controller="tdc", T=0.002, alpha=POSE_ALPHA, accel="exact",
+                    trajectory=Circle(radius=0.1, period=1.0))
+    res = simulate(cfg)
+    assert res.stable and res.saturation == 0.0
+    num = tdcsym.numeric(ur5, "pose")
+    _, Xd_d, Xd_dd = trajectory(cfg, res.t)
+    Dbar = np.diag(cfg.alpha_vector)
+    zeta, V, Dst, Hb, Xdd = [], [], [], [], []
+    for k in range(len(res.t)):
+        q, qd, tau = res.q[k], res.qd[k], res.tau[k]
+        J = num.J(q)
+        e = np.concatenate([res.X_d[k] - res.X[k], res.e_o[k]])
+        e_d = np.concatenate([Xd_d[k], np.zeros(3)]) - J @ qd
+        V.append(np.concatenate([Xd_dd[k], np.zeros(3)]) + cfg.Kd * e_d + cfg.Kp * e)
+        Xdd.append(J @ num.forward_dynamics(q, qd, tau) + num.Jdot(q, qd) @ qd)
+        Dst.append(num.D_star(q))
+        Hb.append(num.H_star(q, qd))
+        zeta.append(Xdd[-1] - V[-1])
+    worst = 0.0
+    for k in range(1, len(res.t)):
+        Di = np.linalg.inv(Dst[k])
+        A = np.eye(6) - Di @ Dbar
+        r = A @ (V[k - 1] - V[k]) - (np.eye(6) - Di @ Dst[k - 1]) @ Xdd[k - 1] + Di @ (Hb[k - 1] - Hb[k])
+        worst = max(worst, np.abs(zeta[k] - A @ zeta[k - 1] - r).max() / max(1, np.abs(zeta[k]).max()))
+    # rounding, amplified by D*⁻¹: the pose task's D* spans kg and kg m² (condition number ~10³–10⁴)
+    cond = max(np.linalg.cond(D) for D in Dst)
+    assert worst < 1e-12 * cond
+    # and the bound the run reports is ‖A_k‖₂ at its own states
+    for k in (0, 200, len(res.t) - 1):
+        A = np.eye(6) - np.linalg.inv(num.Lambda(res.q[k])) @ Dbar
+        assert res.bound["norm2"][k] == pytest.approx(np.linalg.norm(A, 2), rel=1e-9)
+
+
+def test_null_space_torque_leaves_the_task_alone(panda):
+    """Redundant Panda, position task: the run's torque minus K_T JᵀF is the null-space term, and
+    J D⁻¹ of it vanishes at every sample (numerically; proved for every m < n by the lemma 3J̄)."""
+    cfg = SimConfig(robot=panda, task="position", controller="tdc", T=0.001, alpha=0.5, K_null=10.0,
+                    trajectory=Circle(radius=0.1, period=1.0))
+    res = simulate(cfg)
+    assert res.verdict == "tracks" and res.saturation == 0.0
+    num = tdcsym.numeric(panda, "position")
+    worst, size = 0.0, 0.0
+    for k in range(0, len(res.t), 25):
+        q = res.q[k]
+        J, D = num.J(q), num.D(q)
+        tau_null = res.tau[k] - cfg.kT_vector * (J.T @ res.F[k])
+        size = max(size, np.abs(tau_null).max())
+        worst = max(worst, np.abs(J @ np.linalg.solve(D, tau_null)).max())
+    assert size > 1e-3 and worst < 1e-9 * max(1.0, size)
+
+
+def test_energy_conserved_without_torque(ur5):
+    num = tdcsym.numeric(ur5, "pose")
+    h, steps = 1e-4, 20000
+    run = plant_rk4(ur5, h, "pose").mapaccum(steps)
+    x0 = np.concatenate([np.array(ur5.q0), np.array([0.5, -0.4, 0.8, 0.2, -0.3, 0.1])])
+    xs = np.asarray(run(x0, np.zeros((6, steps))))
+
+    def energy(x):
+        return 0.5 * x[6:] @ num.D(x[:6]) @ x[6:] + num.potential(x[:6])
+
+    E0 = energy(x0)
+    drift = max(abs(energy(xs[:, k]) - E0) for k in range(0, steps, 500))
+    assert drift / max(1.0, abs(E0)) < 1e-6
+
+
+def test_waypoints_spline():
+    wp = Waypoints(t=(0.0, 1.0, 2.5, 3.0), X=((0, 0, 0), (0.1, 0.2, 0.0), (0.3, -0.1, 0.2), (0.2, 0.0, 0.1)))
+    X, Xd, Xdd = wp.sample(np.array(wp.t))
+    np.testing.assert_allclose(X, np.asarray(wp.X), atol=1e-15)
+    np.testing.assert_allclose(Xd[[0, -1]], 0.0, atol=1e-12)  # clamped ends
+    eps = 1e-7
+    for knot in wp.t[1:-1]:  # C²: velocity and acceleration continuous across interior knots
+        a, b = wp.sample(np.array([knot - eps, knot + eps]))[1:], None
+        assert np.abs(a[0][0] - a[0][1]).max() < 1e-5 and np.abs(a[1][0] - a[1][1]).max() < 1e-5
+        del b
+    t = np.linspace(0.1, 2.9, 50)
+    X1, Xd1, _ = wp.sample(t)
+    X2 = wp.sample(t + 1e-6)[0]
+    np.testing.assert_allclose((X2 - X1) / 1e-6, Xd1, atol=1e-5)  # Ẋ_d is the derivative of X_d
+    with pytest.raises(ValueError, match="increase"):
+        Waypoints(t=(0.0, 2.0, 1.0), X=((0, 0, 0),) * 3)
+
+
+def test_waypoints_drive_a_robot(ur5):
+    num = tdcsym.numeric(ur5, "position")
+    X0 = num.fk(np.array(ur5.q0))
+    wp = Waypoints(t=(0.0, 0.5, 1.0), X=(tuple(X0), tuple(X0 + [0.05, 0.05, 0.0]), tuple(X0 + [0.1, 0.0, 0.05])))
+    res = simulate(SimConfig(robot=ur5, task="position", T=0.001, alpha=1.0, trajectory=wp))
+    assert res.verdict == "tracks" and res.max_error < 5e-3
+
+
+def test_paths_outside_the_workspace_are_refused(ur5):
+    with pytest.raises(ValueError, match="leaves the reachable set at t = "):
+        simulate(SimConfig(robot=ur5, task="position", T=0.01, trajectory=Circle(radius=1.5, period=2.0)))
+
+
+@pytest.mark.parametrize("kwargs,needle", [
+    (dict(task="pose"), "task = 'pose' has 6 dimensions but the paper's arm has 3 joints"),
+    (dict(alpha=(1.0, 2.0, 3.0)), "alpha"),
+    (dict(task="twist"), "task"),
+    (dict(K_null=-1.0), "K_null"),
+])
+def test_bad_robot_configs(kwargs, needle):
+    with pytest.raises(ValueError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+        SimConfig(**kwargs)
+
+
+def test_robot_config_validation(ur5, panda):
+    with pytest.raises(ValueError, match="kT must be a number or 7 numbers"):
+        SimConfig(robot=panda, kT=(1.0, 2.0, 3.0))
+    no_limit = Robot(ur5.name, tuple(j if k else type(j)(**{**j.__dict__, "effort": float("inf")})
+                                     for k, j in enumerate(ur5.joints)), ur5.q0)
+    with pytest.raises(ValueError, match="no effort"):
+        SimConfig(robot=no_limit)
+    arm = SimConfig(robot=Robot.from_params())
+    assert arm.robot is None and arm.params == tdcsym.ArmParameters()  # the paper's arm: its exact pipeline
