@@ -13,6 +13,9 @@ A spec (TOML) names the axes and the fixed settings::
     alpha = { start = 0.05, stop = 2.0, num = 40, scale = "log" }   # or "linear"
     kT = [0.5, 1, 2, 5, 10]
 
+Any robot: ``robot = "ur5.urdf"`` (and ``tip = "LINK"``, ``task = "pose"``) among the fixed settings; its rows
+carry ``robot_name`` and ``robot_digest``, and the chunks are addressed by the description, not the path.
+
 Runs of one structure (``simulator._structure``) are split into chunks, each run as one compiled
 call (``simulate_batch``: the loop mapped over the chunk's runs, 2 threads). A chunk's results are
 written to ``DIR/chunks/<id>.parquet`` as soon as it finishes, ``id`` a hash of its runs and of the
@@ -39,6 +42,7 @@ import tomllib
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, fields
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -56,8 +60,9 @@ UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": 
          "t_unstable": "time of instability, s"}
 LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)", "radius": "radius (m)",
           "Kp": "K_P (1/s²)", "Kd": "K_D (1/s)", "mass_model": "mass model", "plant_dt": "plant step (s)"}
-_SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params"}
+_SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params", "trajectory"}
 _ARM_FIELDS = {"mass_model"}
+_ROBOT_FIELDS = {"robot", "tip"}  # robot = "path.urdf" (relative to the working directory), tip = "LINK"
 
 
 @dataclass(frozen=True)
@@ -79,11 +84,26 @@ class SweepSpec:
                 for combo in itertools.product(*(self.axes[n] for n in names))]
 
 
+@lru_cache(maxsize=16)
+def _robot(path: str, tip: str | None):
+    from .robot import Robot
+
+    return Robot.from_urdf(path, tip=tip)
+
+
 def _config(values: dict) -> SimConfig:
     settings = dict(values)
     arm = {k: settings.pop(k) for k in list(settings) if k in _ARM_FIELDS}
-    if "kT" in settings and isinstance(settings["kT"], list):
-        settings["kT"] = tuple(settings["kT"])
+    robot, tip = settings.pop("robot", None), settings.pop("tip", None)
+    if robot is not None:
+        if arm:
+            raise ValueError("sweep spec: mass_model is the paper's arm's; it does not apply to a robot")
+        settings["robot"] = _robot(str(robot), tip)
+    elif tip is not None:
+        raise ValueError("sweep spec: tip needs robot = \"path.urdf\"")
+    for name in ("kT", "alpha"):
+        if name in settings and isinstance(settings[name], list):
+            settings[name] = tuple(settings[name])
     if "normal" in settings:
         settings["normal"] = tuple(settings["normal"])
     return SimConfig(**settings, params=ArmParameters(**arm))
@@ -140,8 +160,10 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     axes_raw = raw.get("axes", {})
     if not axes_raw:
         raise ValueError("sweep spec: [axes] is missing or empty")
-    allowed = _SIM_FIELDS | _ARM_FIELDS
+    allowed = _SIM_FIELDS | _ARM_FIELDS | _ROBOT_FIELDS
     for name in axes_raw:
+        if name in _ROBOT_FIELDS:
+            raise ValueError(f"sweep spec: {name!r} must be a fixed setting in [sweep], not an axis")
         if name not in allowed:
             raise ValueError(f"sweep spec: unknown axis {name!r}; axes can be {sorted(allowed)}")
     axes = {name: _axis_values(name, v) for name, v in axes_raw.items()}
@@ -159,6 +181,11 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
             raise ValueError(f"sweep spec: unknown setting sweep.{name}; settings can be {sorted(allowed)}")
         if name in axes:
             raise ValueError(f"sweep spec: {name!r} is both an axis and a fixed setting")
+    if "robot" in fixed:
+        try:
+            _robot(str(fixed["robot"]), fixed.get("tip"))
+        except (ValueError, OSError) as err:
+            raise ValueError(f"sweep spec: sweep.robot = {fixed['robot']!r}: {err}") from None
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"sweep spec: sweep.chunk must be a positive integer, got {chunk!r}")
     names = list(axes)
@@ -191,10 +218,13 @@ class Chunk:
     settings: tuple  # one dict of SimConfig settings per run
 
 
-def _settings(c: SimConfig, names) -> dict:
-    d = {n: getattr(c, n) for n in names if n != "mass_model"}
+def _settings(c: SimConfig, names, fixed: dict) -> dict:
+    d = {n: getattr(c, n) for n in names if n not in ("mass_model", "robot", "tip")}
     if "mass_model" in names:
         d["mass_model"] = c.params.mass_model
+    for n in ("robot", "tip"):  # as the spec gives them (a path and a link name), so a chunk can be rebuilt
+        if n in fixed:
+            d[n] = fixed[n]
     return d
 
 
@@ -208,18 +238,23 @@ def plan(spec: SweepSpec) -> list[Chunk]:
         raise ValueError(f"sweep spec: {err}") from None
     groups: dict = {}
     for c in configs:
-        groups.setdefault(_structure(c), []).append(_settings(c, keys))
+        groups.setdefault(_structure(c), []).append(_settings(c, keys, spec.fixed))
+    # the robot's description itself (not only its path) addresses the chunks: an edited URDF is recomputed
+    robot = configs[0].robot.digest() if configs and configs[0].robot is not None else None
     chunks = []
     for runs in groups.values():
         for i in range(0, len(runs), spec.chunk):
             part = tuple(runs[i:i + spec.chunk])
-            digest = hashlib.sha256(repr((part, _CODE_HASH)).encode()).hexdigest()[:24]
+            digest = hashlib.sha256(repr((part, _CODE_HASH, robot)).encode()).hexdigest()[:24]
             chunks.append(Chunk(digest, part))
     return chunks
 
 
 def _row(settings: dict, res: SimResult | None, error: str | None) -> dict:
     row = {k: (str(v) if isinstance(v, tuple) else v) for k, v in settings.items()}
+    if "robot" in settings:  # which robot, by name and by the hash of its description
+        robot = _robot(str(settings["robot"]), settings.get("tip"))
+        row.update(robot_name=robot.name, robot_digest=robot.digest())
     if res is None:
         row.update(stable=None, verdict=None, reason=f"error: {error}", **{m: None for m in METRICS})
         return row
@@ -231,7 +266,8 @@ def _row(settings: dict, res: SimResult | None, error: str | None) -> dict:
 
 
 def run_chunk(chunk: Chunk, threads: int = 2) -> list[dict]:
-    """Simulate one chunk (one compiled batched call on ``threads`` threads) and return its rows."""
+    """Simulate one chunk (one compiled batched call on ``threads`` threads) and return its rows (with the
+    robot's name and description hash when the sweep is on a robot)."""
     results = simulate_batch([_config(s) for s in chunk.settings], threads)
     return [_row(s, r, None) for s, r in zip(chunk.settings, results)]
 

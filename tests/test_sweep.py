@@ -268,3 +268,42 @@ def test_ctrl_c_is_one_line(tmp_path):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130 and "Traceback" not in err
     assert "chunks are saved" in err and "resume" in err
+
+
+def test_sweep_on_a_robot_from_urdf(tmp_path):
+    """robot = "path.urdf" in the spec: rows carry its name and hash; an edited URDF is a new plan."""
+    import shutil
+    from pathlib import Path
+
+    from tdcsym.sweep import load_spec, plan, run_sweep
+
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(Path(__file__).parent / "data" / "rpr_arm.urdf", urdf)
+    text = f"""
+[sweep]
+robot = "{urdf}"
+controller = "tdc"
+T = 0.01
+period = 1.0
+radius = 0.02
+chunk = 2
+[axes]
+alpha = [0.5, 1.0, 2.0]
+"""
+    spec = load_spec(text)
+    out = run_sweep(spec, tmp_path / "out", workers=1, progress=False)
+    rows = out["rows"]
+    assert len(rows) == 3 and {r["robot_name"] for r in rows} == {"rpr_arm"}
+    assert len({r["robot_digest"] for r in rows}) == 1 and all(r["verdict"] for r in rows), rows
+    again = run_sweep(spec, tmp_path / "out", workers=1, progress=False)
+    before = {c.id for c in plan(spec)}
+    assert again["computed"] == 0 and again["reused"] == len(before)
+    urdf.write_text(urdf.read_text().replace('<mass value="0.8"/>', '<mass value="0.9"/>'))
+    from tdcsym import sweep as sw
+
+    sw._robot.cache_clear()
+    assert {c.id for c in plan(load_spec(text))}.isdisjoint(before)
+    with pytest.raises(ValueError, match="sweep.robot"):
+        load_spec(text.replace(str(urdf), str(tmp_path / "missing.urdf")))
+    with pytest.raises(ValueError, match="fixed setting"):
+        load_spec(text + 'robot = ["a.urdf"]\n')
