@@ -1,4 +1,5 @@
-"""``python -m tdcsym.codegen --out DIR``: a self-contained C export of the dynamics and the TDC step.
+"""``python -m tdcsym.codegen --out DIR [--urdf FILE --tip LINK --task pose]``: a self-contained C export of
+the dynamics and the TDC step.
 
 Writes ``tdcsym_arm.c`` / ``tdcsym_arm.h`` (CasADi-generated, no dependency but libm) with the
 functions of ``tdcsym.numeric`` and ``tdc_step``, the Cartesian TDC law (27) for one sample:
@@ -8,6 +9,14 @@ functions of ``tdcsym.numeric`` and ``tdc_step``, the Cartesian TDC law (27) for
 
 with Ẍ(t−T) = (Ẋ − Ẋ_prev)/T; the caller keeps (F, Ẋ) for the next sample (start: F_prev = 0,
 Ẋ_prev = J q̇ at t = 0). Also writes ``README.md`` with a 1 kHz loop snippet.
+
+With ``--urdf`` the same for that robot (``tdcsym_<name>.c``), with n joints and an m-dimensional task:
+
+    inputs  q[n], qd[n], X_d[3], (R_d[9], column-major: pose task), Xd_d[m], Xdd_d[m], F_prev[m], Xdot_prev[m],
+            alpha[m] (the diagonal of D̄*), kT[n], Kp, Kd, T, tau_max[n], (K_null, k_q, q0[n]: n > m)
+    outputs tau[n] = sat(K_T Jᵀ F + (I − JᵀJ̄ᵀ)τ₀, ±tau_max), F[m], Xdot[m]
+
+(the pose error and the null-space term as ``tdcsym.control`` defines them; the simulator runs the same law).
 """
 
 from __future__ import annotations
@@ -18,9 +27,11 @@ from pathlib import Path
 
 import casadi as ca
 
-from .compiled import casadi_functions, casadi_terms
-from .control import sample
+from .compiled import casadi_functions, casadi_terms, robot_functions
+from .control import null_space_torque, pose_errors, sample
 from .params import ArmParameters
+from .robot import Robot
+from .terms import derive_robot
 
 __all__ = ["tdc_step_function", "export", "main"]
 
@@ -56,8 +67,10 @@ The work sizes above are this export's ({sizes}); `tdc_step_work` returns them a
 """
 
 
-def tdc_step_function(params: ArmParameters | None = None) -> ca.Function:
+def tdc_step_function(params: ArmParameters | Robot | None = None, task: str = "position") -> ca.Function:
     """The TDC sample step (27) as a casadi.Function (see the module docstring for its signature)."""
+    if isinstance(params, Robot):
+        return _robot_step(params, task)
     inp, t = casadi_terms(params)
     q, qd = inp["q"], inp["qd"]
     sym = {n: ca.SX.sym(n, 3) for n in ("X_d", "Xd_d", "Xdd_d", "F_prev", "Xdot_prev", "kT")}
@@ -70,6 +83,29 @@ def tdc_step_function(params: ArmParameters | None = None) -> ca.Function:
     names = ["q", "qd", "X_d", "Xd_d", "Xdd_d", "F_prev", "Xdot_prev", "alpha", "kT", "Kp", "Kd", "T", "tau_max"]
     args = [q, qd, *(sym[n] for n in names[2:7]), alpha, sym["kT"], Kp, Kd, T, tau_max]
     return ca.Function("tdc_step", args, [tau, F, Xdot], names, ["tau", "F", "Xdot"])
+
+
+def _robot_step(robot: Robot, task: str) -> ca.Function:
+    t = derive_robot(robot, task)
+    n, m = robot.n, t.m
+    sizes = {"X_d": 3, "R_d": 9, "Xd_d": m, "Xdd_d": m, "F_prev": m, "Xdot_prev": m, "alpha": m, "kT": n,
+             "Kp": 1, "Kd": 1, "T": 1, "tau_max": n, "K_null": 1, "k_q": 1, "q0": n}
+    names = ["q", "qd", "X_d", *(["R_d"] if m == 6 else []), "Xd_d", "Xdd_d", "F_prev", "Xdot_prev", "alpha", "kT",
+             "Kp", "Kd", "T", "tau_max", *(["K_null", "k_q", "q0"] if n > m else [])]
+    sym = {"q": t.q, "qd": t.qd} | {k: ca.SX.sym(k, sizes[k]) for k in names[2:]}
+    J, X = t.sx["J"], t.sx["fk"]
+    Xdot = J @ t.qd
+    errors = tau_null = None
+    if m == 6:
+        ref = ca.vertcat(sym["X_d"], sym["R_d"], sym["Xd_d"], sym["Xdd_d"])
+        errors, _ = pose_errors(X, t.sx["orientation"], Xdot, ref)
+    else:
+        ref = ca.vertcat(sym["X_d"], sym["Xd_d"], sym["Xdd_d"])
+    if n > m:
+        tau_null, _ = null_space_torque(J, t.sx["D"], t.q, t.qd, sym["q0"], sym["K_null"], sym["k_q"])
+    tau, F, _ = sample("tdc", J, X, Xdot, ref, (Xdot - sym["Xdot_prev"]) / sym["T"], sym["F_prev"], sym["alpha"],
+                       sym["kT"], sym["Kp"], sym["Kd"], sym["tau_max"], errors=errors, tau_null=tau_null)
+    return ca.Function("tdc_step", [sym[k] for k in names], [tau, F, Xdot], names, ["tau", "F", "Xdot"])
 
 
 # CasADi's generated functions share one signature whether or not they use every argument; a
@@ -91,24 +127,47 @@ def _work_sizes(code: str, name: str) -> dict[str, int]:
     return {k: int(v) for k, v in re.findall(r"if \((sz_\w+)\) \*\1 = (\d+);", body)}
 
 
-def export(out: Path, params: ArmParameters | None = None) -> list[Path]:
-    """Write the C pair and README into ``out``; returns the paths written."""
+def export(out: Path, params: ArmParameters | Robot | None = None, task: str = "position") -> list[Path]:
+    """Write the C pair and README into ``out`` for the arm (``params``) or any ``Robot``; returns the paths."""
     params = params if params is not None else ArmParameters()
     out.mkdir(parents=True, exist_ok=True)
-    funcs = casadi_functions(params) | {"tdc_step": tdc_step_function(params)}
-    cg = ca.CodeGenerator(f"{HEADER_NAME}.c", {"with_header": True})
+    if isinstance(params, Robot):
+        name = "tdcsym_" + "".join(ch if ch.isalnum() else "_" for ch in params.name)
+        funcs = robot_functions(params, task) | {"tdc_step": tdc_step_function(params, task)}
+    else:
+        name = HEADER_NAME
+        funcs = casadi_functions(params) | {"tdc_step": tdc_step_function(params)}
+    cg = ca.CodeGenerator(f"{name}.c", {"with_header": True})
     for f in funcs.values():
         cg.add(f)
     cg.generate(str(out) + "/")
-    c_file = out / f"{HEADER_NAME}.c"
+    c_file = out / f"{name}.c"
     code = _quiet_unused(c_file.read_text())
     c_file.write_text(code)
     sz = _work_sizes(code, "tdc_step")
     sizes = ", ".join(f"{k}={v}" for k, v in sz.items())
-    (out / "README.md").write_text(README.format(name=HEADER_NAME, params=params, sizes=sizes,
-                                                 sz_w=max(1, sz["sz_w"]), sz_w_exact=sz["sz_w"],
-                                                 sz_iw=max(1, sz["sz_iw"])))
-    return [c_file, out / f"{HEADER_NAME}.h", out / "README.md"]
+    if isinstance(params, Robot):
+        step = funcs["tdc_step"]
+        ins = ", ".join(f"{step.name_in(i)}[{step.nnz_in(i)}]" for i in range(step.n_in()))
+        readme = ROBOT_README.format(name=name, robot=params.name, n=params.n, task=task, ins=ins, sizes=sizes)
+    else:
+        readme = README.format(name=name, params=params, sizes=sizes, sz_w=max(1, sz["sz_w"]), sz_w_exact=sz["sz_w"],
+                               sz_iw=max(1, sz["sz_iw"]))
+    (out / "README.md").write_text(readme)
+    return [c_file, out / f"{name}.h", out / "README.md"]
+
+
+ROBOT_README = """# tdcsym C export: {robot}
+
+`{name}.c` / `{name}.h` were generated by `python -m tdcsym.codegen --urdf …` for `{robot}` ({n} joints, {task}
+task): the functions of `tdcsym.numeric(robot, "{task}")` (D, C, G, J, Lambda, J_bar, …) and `tdc_step`, the
+Cartesian TDC law (27) for one sample. Compile with any C99 compiler: `cc -O3 -c {name}.c`. CasADi's calling
+convention: `int f(const double** arg, double** res, casadi_int* iw, double* w, int mem)`, work sizes from
+`f_work(&sz_arg, &sz_res, &sz_iw, &sz_w)` (small and fixed: allocate once; no allocation in the loop).
+
+`tdc_step` arguments, in order: {ins}; results: tau, F, Xdot (keep F and Xdot for the next sample; start with
+F_prev = 0, Xdot_prev = J q̇). Work sizes of this export: {sizes}.
+"""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -118,11 +177,29 @@ def main(argv: list[str] | None = None) -> int:
     ap = Parser(prog=prog, description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True, type=Path, help="output directory")
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
+    ap.add_argument("--urdf", metavar="FILE", help="export this robot instead of the paper's arm")
+    ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link")
+    ap.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task (default: pose for 6 "
+                    "joints, else position)")
     a = ap.parse_args(argv)
 
     def work() -> int:
+        from .cli import UsageError
+
         out = check_dir(str(a.out), "--out")
-        for path in export(out, ArmParameters(mass_model=a.mass_model)):
+        if a.urdf is None:
+            if a.tip or a.task:
+                raise UsageError("--tip and --task need --urdf FILE")
+            plant, task = ArmParameters(mass_model=a.mass_model), "position"
+        else:
+            try:
+                plant = Robot.from_urdf(a.urdf, tip=a.tip)
+            except ValueError as err:
+                raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
+            task = a.task or ("pose" if plant.n == 6 else "position")
+            if plant.n < (3 if task == "position" else 6):
+                raise UsageError(f"--task {task}: {plant.name} has only {plant.n} joints")
+        for path in export(out, plant, task):
             print(f"wrote {path}")
         return 0
 

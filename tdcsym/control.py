@@ -23,7 +23,8 @@ from tdcsym.derivations.base import delayed
 
 from .algebra import Backend, evaluate
 
-__all__ = ["CONTROLLERS", "KT_ON", "MODEL_BASED", "SX", "law", "sample", "torque_gain"]
+__all__ = ["CONTROLLERS", "KT_ON", "MODEL_BASED", "SX", "law", "null_space_torque", "pose_errors", "sample",
+           "torque_gain"]
 
 CONTROLLERS = ("pd", "tdc", "dob_nonmodel", "dob_model", "tdc_model")
 MODEL_BASED = ("dob_model", "tdc_model")
@@ -90,3 +91,27 @@ def sample(controller: str, J: ca.SX, X: ca.SX, Xdot: ca.SX, ref: ca.SX, Xdd_pre
         command = command + tau_null
     tau = ca.fmin(tau_max, ca.fmax(-tau_max, command))
     return tau, F, e
+
+
+def vex(M: ca.SX) -> ca.SX:
+    """The vector of the skew part of a 3×3 matrix: vex(M − Mᵀ)/2."""
+    return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
+
+
+def pose_errors(X: ca.SX, R: ca.SX, Xdot: ca.SX, ref: ca.SX) -> tuple[tuple, ca.SX]:
+    """The pose task's (e, ė, Ẍ_d) and its orientation error e_o, from ``ref`` = (X_d (3), R_d (9, column-major),
+    Ẋ_d (6: v_d, ω_d), Ẍ_d (6)): e = (X_d − X, e_o) with e_o = vex(R_d Rᵀ)/2 = sin θ·axis of the rotation from R
+    to R_d (world frame; a first-order error, so |θ| < π/2 is assumed), ė = Ẋ_d − J q̇ with J's angular rows ω."""
+    R_d = ca.reshape(ref[3:12], 3, 3)
+    e_o = vex(R_d @ R.T)
+    return (ca.vertcat(ref[0:3] - X, e_o), ref[12:18] - Xdot, ref[18:24]), e_o
+
+
+def null_space_torque(J: ca.SX, D: ca.SX, q: ca.SX, qd: ca.SX, q0: ca.SX, K_null: ca.SX, k_q: ca.SX):
+    """A redundant robot's posture torque through the dynamically consistent null space, and J̄ᵀ:
+    τ_null = (I − JᵀJ̄ᵀ) τ₀, τ₀ = −K_null (q̇ + k_q (q − q0)), J̄ᵀ = Λ J D⁻¹ (Λ = (J D⁻¹ Jᵀ)⁻¹), so that
+    J D⁻¹ τ_null = 0 (lemma 3J̄): the task acceleration does not see it. The projector uses the robot's D."""
+    DJ = ca.solve(D, J.T)
+    Jbar_T = ca.solve(J @ DJ, DJ.T)
+    tau0 = -K_null * (qd + k_q * (q - q0))
+    return tau0 - J.T @ (Jbar_T @ tau0), Jbar_T

@@ -70,7 +70,7 @@ from tdcsym.derivations import base as b
 
 from . import cache
 from .compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
-from .control import CONTROLLERS, KT_ON, MODEL_BASED, sample, torque_gain
+from .control import CONTROLLERS, KT_ON, MODEL_BASED, null_space_torque, pose_errors, sample, torque_gain
 from .kinematics import TASKS
 from .params import ArmParameters
 from .robot import Robot
@@ -497,11 +497,6 @@ def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str =
     return ca.Function("rk4", [x, tau], [x_next], ["x", "tau"], ["x_next"])
 
 
-def _vex(M: ca.SX) -> ca.SX:
-    """The vector of the skew part of a 3×3 matrix: vex(M − Mᵀ)/2."""
-    return 0.5 * ca.vertcat(M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1])
-
-
 @lru_cache(maxsize=16)
 def _parts(structure: tuple) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
@@ -532,17 +527,11 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
         Dhat, Hhat = ca.SX.zeros(m, m), ca.SX.zeros(m, 1)
     D = fun["D"](s["q"], s["qd"])
     errors, e_o = None, None
-    if m == 6:  # position and orientation: e_o = vex(R_d Rᵀ)/2 (sin θ times the axis; module docstring)
-        R_d = ca.reshape(ref[3:12], 3, 3)
-        e_o = _vex(R_d @ fun["orientation"](s["q"], s["qd"]).T)
-        Xd_d, Xd_dd = ref[12:18], ref[18:24]
-        errors = (ca.vertcat(ref[0:3] - X, e_o), Xd_d - Xdot, Xd_dd)
+    if m == 6:  # position and orientation: e_o = vex(R_d Rᵀ)/2 (control.pose_errors)
+        errors, e_o = pose_errors(X, fun["orientation"](s["q"], s["qd"]), Xdot, ref)
     tau_null, Jbar_T = None, None
-    if n > m:  # redundant: τ₀ = −K_null (q̇ + k_q (q − q0)) through the dynamically consistent null space
-        DJ = ca.solve(D, J.T)
-        Jbar_T = ca.solve(J @ DJ, DJ.T)  # J̄ᵀ = Λ J D⁻¹ (Λ, D symmetric)
-        tau0 = -p["K_null"] * (s["qd"] + p["k_q"] * (s["q"] - p["q0"]))
-        tau_null = tau0 - J.T @ (Jbar_T @ tau0)
+    if n > m:  # redundant: a posture torque through the dynamically consistent null space
+        tau_null, Jbar_T = null_space_torque(J, D, s["q"], s["qd"], p["q0"], p["K_null"], p["k_q"])
     tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
                          p["Kd"], p["tau_max"], models, kT_on, errors, tau_null)
     on_torque = torque_gain(controller, kT_on)
@@ -925,8 +914,8 @@ def plot(result: SimResult, path: str) -> None:
     ax.legend(fontsize=8)
     ax2 = fig.add_subplot(1, 3, 2)
     ax2.plot(result.t, result.tau, lw=0.8)
-    ax2.set(xlabel="t (s)", ylabel="τ (Nm)", title="joint torques")
-    ax2.legend(["τ1", "τ2", "τ3"], fontsize=8)
+    ax2.set(xlabel="t (s)", ylabel="τ (N m or N)", title="joint torques")
+    ax2.legend([f"τ{i + 1}" for i in range(result.tau.shape[1])], fontsize=8)
     ax3 = fig.add_subplot(1, 3, 3)
     ax3.plot(result.t, result.X_d - result.X, lw=0.8)
     ax3.set(xlabel="t (s)", ylabel="error (m)", title="axis errors")
@@ -948,7 +937,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = Parser(prog=prog, description="Run one closed-loop simulation.")
     ap.add_argument("--controller", default="tdc", choices=CONTROLLERS)
     ap.add_argument("--T", type=float, default=0.001, help="sampling time (s)")
-    ap.add_argument("--alpha", type=float, default=1.0, help="constant inertia α*")
+    ap.add_argument("--alpha", type=float, nargs="+", default=[1.0],
+                    help="constant inertia α* (or m values: the diagonal of D̄* for a robot's task)")
     ap.add_argument("--kT", type=float, nargs="+", default=[1.0], help="torque constant (1 or 3 values)")
     ap.add_argument("--period", type=float, default=10.0)
     ap.add_argument("--accel", default="difference", choices=("difference", "exact"))
@@ -956,21 +946,34 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--kT-on", default="torque", choices=KT_ON, help="k_T on the torque (28k) or the command (27k)")
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
     ap.add_argument("--max-samples", type=int, default=SimConfig.max_samples, help="refuse longer runs")
+    ap.add_argument("--urdf", metavar="FILE", help="simulate this robot instead of the paper's arm")
+    ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link")
+    ap.add_argument("--task", default="position", choices=TASKS, help="position (m = 3) or pose (m = 6)")
+    ap.add_argument("--radius", type=float, default=0.2, help="circle radius (m)")
     ap.add_argument("--plot", metavar="FILE.png", help=f"figure ({', '.join(PLOT_SUFFIXES)})")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
 
     def work() -> int:
+        if a.tip and not a.urdf:
+            raise UsageError("--tip needs --urdf FILE")
         try:
-            cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha,
+            robot = Robot.from_urdf(a.urdf, tip=a.tip) if a.urdf else None
+        except ValueError as err:
+            raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
+        try:
+            cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
                             kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), period=a.period, accel=a.accel,
                             memory=a.memory, kT_on=a.kT_on, params=ArmParameters(mass_model=a.mass_model),
-                            max_samples=a.max_samples)
+                            max_samples=a.max_samples, robot=robot, task=a.task, radius=a.radius)
         except ValueError as err:
             raise UsageError(str(err)) from None
         plot_path = check_file(a.plot, "--plot", PLOT_SUFFIXES) if a.plot else None
         cache.cache_dir()  # an unsafe cache is refused before the work
-        res = simulate(cfg)
+        try:
+            res = simulate(cfg)
+        except ValueError as err:  # the path leaves the workspace (checked before the run)
+            raise UsageError(str(err)) from None
         summary = res.summary()
         if a.json:
             print(json.dumps(summary, indent=1, allow_nan=False))
@@ -981,9 +984,11 @@ def main(argv: list[str] | None = None) -> int:
                       f"saturation = {res.saturation:.3f}")
             else:
                 print(f"lost (unstable): {res.reason} at t = {res.t_unstable:.3f} s")
+            scalar = not isinstance(cfg.alpha, tuple)
             print(f"bound (41): max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ = {res.bound_max:.4f} "
                   f"({'< 1' if res.bound_max < 1 else '≥ 1'}); "
-                  f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}")
+                  + (f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}" if scalar else
+                     f"min λ_min(D*) over the run {np.nanmin(res.bound['lambda_min_D_star']):.4f} (D̄* diagonal)"))
         if plot_path:
             plot(res, str(plot_path))
             print(f"wrote {plot_path}", file=sys.stderr if a.json else sys.stdout)

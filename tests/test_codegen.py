@@ -59,3 +59,61 @@ def test_cli_writes_files(tmp_path, capsys):
     assert "1 kHz" in (tmp_path / "x" / "README.md").read_text()
     proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen"], capture_output=True, text=True)
     assert proc.returncode == 2 and "--out" in proc.stderr
+
+
+@pytest.mark.parametrize("name,task", [("ur5", "pose"), ("panda", "position")])
+def test_robot_export_replays_the_simulation_and_compiles_clean(tmp_path, name, task):
+    """python -m tdcsym.codegen --urdf: the exported tdc_step, driven from a plain C harness with the run's
+    measurements, gives the simulator's torques; the export compiles with -Wall -Wextra -Werror."""
+    from oracle import robots_dir
+
+    from tdcsym import Robot
+    from tdcsym.simulator import _orientation_target
+    from tdcsym.trajectory import Circle
+
+    urdf, tip = {"ur5": (robots_dir() / "ur_description/urdf/ur5_robot.urdf", None),
+                 "panda": (robots_dir() / "panda_description/urdf/panda.urdf", "panda_hand_tcp")}[name]
+    args = ["--out", str(tmp_path), "--urdf", str(urdf), "--task", task] + (["--tip", tip] if tip else [])
+    assert main(args) == 0
+    robot = Robot.from_urdf(urdf, tip=tip)
+    header = f"tdcsym_{robot.name}"
+    n, m = robot.n, 3 if task == "position" else 6
+    proc = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-c", str(tmp_path / f"{header}.c"),
+                           "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[:2000]
+    exe = tmp_path / "harness"
+    subprocess.run(["cc", "-O2", "-std=c99", f'-DHEADER="{header}.h"', f"-DN={n}", f"-DM={m}",
+                    f"-DPOSE={int(m == 6)}", f"-DREDUNDANT={int(n > m)}", "-I", str(tmp_path),
+                    str(HERE / "c" / "robot_step_harness.c"), str(tmp_path / f"{header}.c"), "-o", str(exe), "-lm"],
+                   check=True)
+    alpha = (1.0, 1.0, 1.0, 0.01, 0.01, 0.01) if m == 6 else 0.5
+    cfg = SimConfig(robot=robot, task=task, controller="tdc", T=0.001, alpha=alpha, kT=1.2,
+                    trajectory=Circle(radius=0.1, period=0.5))
+    res = simulate(cfg)
+    assert res.verdict == "tracks"
+    Xd, Xd_d, Xd_dd = trajectory(cfg, res.t)
+    par = [*cfg.alpha_vector, *cfg.kT_vector, cfg.Kp, cfg.Kd, cfg.T, *cfg.tau_max_vector]
+    if n > m:
+        par += [cfg.K_null, cfg.k_q, *robot.q0]
+    rows = []
+    for k in range(len(res.t)):
+        if m == 6:
+            R_d = _orientation_target(cfg).reshape(-1, order="F")
+            ref = [*Xd[k], *R_d, *Xd_d[k], 0, 0, 0, *Xd_dd[k], 0, 0, 0]
+        else:
+            ref = [*Xd[k], *Xd_d[k], *Xd_dd[k]]
+        rows.append(" ".join(f"{v:.17g}" for v in [*res.q[k], *res.qd[k], *ref]))
+    text = " ".join(f"{v:.17g}" for v in par) + "\n" + "\n".join(rows) + "\n"
+    out = subprocess.run([str(exe)], input=text, capture_output=True, text=True, check=True)
+    tau_c = np.array([[float(v) for v in line.split()] for line in out.stdout.splitlines()])
+    assert tau_c.shape == res.tau.shape
+    assert np.abs(tau_c - res.tau).max() <= 1e-9 * max(1.0, np.abs(res.tau).max())
+
+
+def test_cli_urdf_errors_are_one_line(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen", "--out", str(tmp_path), "--urdf",
+                           str(tmp_path / "none.urdf")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "not found" in proc.stderr and proc.stderr.count("\n") == 1
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen", "--out", str(tmp_path), "--tip", "x"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "--urdf" in proc.stderr
