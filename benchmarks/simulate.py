@@ -10,6 +10,7 @@
 4. Python loops with the same controller, RK4 and hold: (a) ``sympy.lambdify``'d dynamics, (b) Pinocchio's
    ``aba`` as the plant; they run the first ``--baseline-seconds`` (default 2 s) and are scaled to 10 s
    (they are linear in the run length; the printout says so).
+5. Any robot (UR5 pose task, Panda position task): simulate() against the Python + Pinocchio-aba loop.
 
 Run: ``python benchmarks/simulate.py [--rounds 7]``.
 """
@@ -221,6 +222,39 @@ def main() -> None:
               f"max |X − X_tdcsym| = {np.abs(X_pin - res.X[:n]).max():.1e} m")
     except ImportError:
         print("   (b) pinocchio not installed")
+    robots(a.rounds, a.baseline_seconds)
+
+
+def robots(rounds: int, baseline_seconds: float) -> None:
+    """5. Any robot: a 10 s TDC run at T = 1 ms for the UR5 (pose task) and the Panda (position task,
+    redundant) against the same loop in Python with Pinocchio's aba as the plant (tests/oracle.py, which the
+    tests hold to 1e-9 of simulate()), run for ``baseline_seconds`` and scaled (it is linear in the run)."""
+    from oracle import pinocchio_tdc_loop, robots_dir
+
+    from tdcsym.trajectory import Circle
+
+    erd = robots_dir()
+    cases = (("UR5, pose task", erd / "ur_description/urdf/ur5_robot.urdf", None, "pose", (1.0,) * 3 + (0.01,) * 3),
+             ("Panda, position task", erd / "panda_description/urdf/panda.urdf", "panda_hand_tcp", "position", 0.5))
+    print(f"\n5. any robot, 10 s at T = 1 ms ({rounds} interleaved rounds of simulate(); the Python + Pinocchio "
+          f"loop ran {baseline_seconds:g} s, scaled × {10 / baseline_seconds:g}):")
+    for label, urdf, tip, task, alpha in cases:
+        robot = tdcsym.Robot.from_urdf(urdf, tip=tip)
+        cfg = tdcsym.SimConfig(robot=robot, task=task, controller="tdc", T=0.001, alpha=alpha,
+                               trajectory=Circle(radius=0.1, period=10.0))
+        t0 = time.perf_counter()
+        res = tdcsym.simulate(cfg)
+        first = time.perf_counter() - t0
+        ours = interleaved({"ours": lambda: tdcsym.simulate(cfg)}, rounds)["ours"]  # noqa: B023
+        t0 = time.perf_counter()
+        q_ref, _ = pinocchio_tdc_loop(cfg, urdf, baseline_seconds)
+        t_pin = (time.perf_counter() - t0) * 10 / baseline_seconds
+        agree = np.abs(res.q[:len(q_ref)] - q_ref).max()
+        print(f"   {label:22s} simulate() {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
+              f"(first call {first:.2f} s; {res.verdict}); Python + Pinocchio aba {t_pin:6.1f} s → "
+              f"{t_pin / min(ours):.0f}x; max |Δq| = {agree:.1e} rad")
+    print("   (no plain-C floor for these robots: the arm's floor is its hand-derived closed form; a URDF robot has "
+          "none, and Pinocchio's C++ cannot be built here without Eigen's headers)")
 
 
 if __name__ == "__main__":

@@ -9,7 +9,9 @@ For body k (centre of mass x_k, mass m_k, world inertia I_k = R_k I_k⁰ R_kᵀ)
 angular Jacobian Jw_k (columns j ≤ k: z_j × (x − a_j), z_j for a revolute joint j with world axis z_j through a_j;
 z_j, 0 for a prismatic one):
 
-    D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k  (+ the armature on the diagonal)
+    D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k  (+ the armature on the diagonal), computed as the
+            composite-rigid-body algorithm does (subtree spatial inertias; ``_composite_inertia``)
+    C     = by the recursive Newton–Euler passes at q̈ = 0, g = 0 (O(n): what the simulator's plant uses)
     C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ (I_k J̇w_k + [ω_k]× I_k Jw_k)      (Ḋ − 2 C_mat is skew; C = C_mat q̇)
     G     = −Σ_k m_k Jv_kᵀ g,    V = −Σ_k m_k gᵀ x_k
 
@@ -151,9 +153,14 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
     w = np.array([zero] * 3, dtype=object)  # angular velocity of the current body
     z_axes, anchors, anchor_vel, omegas, bodies = [], [], [], [], []
     v = np.array([zero] * 3, dtype=object)  # velocity of the current frame's origin
+    a = np.array([zero] * 3, dtype=object)  # its acceleration at q̈ = 0 (for C by Newton–Euler)
+    wd = np.array([zero] * 3, dtype=object)  # ω̇ of the current body at q̈ = 0
+    newton_euler = []  # per body: (com, force m a, moment I ω̇ + ω × Iω)
     for k in range(n):
         p_new = p + R @ K.p0[k]
-        v = v + _cross(w, p_new - p)
+        r = p_new - p
+        v = v + _cross(w, r)
+        a = a + _cross(wd, r) + _cross(w, _cross(w, r))
         p = p_new
         R = R @ K.R0[k]
         z = R @ K.axis[k]
@@ -162,13 +169,20 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         anchor_vel.append(v)
         if K.revolute[k]:
             R = R @ _axis_rotation(K.axis[k], c[k], s[k])
+            wd = wd + _cross(w, z) * qd[k]  # ż = ω_parent × z
             w = w + z * qd[k]
         else:  # the new origin, as a point of the parent body, moves with it; and slides along z
-            v = v + _cross(w, z * q[k]) + z * qd[k]
+            zd = _cross(w, z)
+            a = a + (_cross(wd, z) + _cross(w, zd)) * q[k] + 2 * zd * qd[k]
+            v = v + zd * q[k] + z * qd[k]
             p = p + z * q[k]
         omegas.append(w)
         x = p + R @ K.com[k]
-        bodies.append((x, v + _cross(w, x - p), R @ K.inertia[k] @ R.T))
+        I_world = R @ K.inertia[k] @ R.T
+        bodies.append((x, v + _cross(w, x - p), I_world))
+        rx = x - p
+        a_x = a + _cross(wd, rx) + _cross(w, _cross(w, rx))
+        newton_euler.append((x, K.mass[k] * a_x, I_world @ wd + _cross(w, I_world @ w)))
     tip = p + R @ K.tool_p
     tip_vel = v + _cross(w, tip - p)
 
@@ -197,7 +211,19 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
                 Jw[:, j], Jwd[:, j] = zero, zero
         return Jw, Jwd
 
-    D = np.full((n, n), zero, dtype=object)
+    # C by the backward Newton–Euler pass (O(n)): the force and moment each joint transmits, projected on its
+    # axis; an independent route from C_mat q̇ (the exact checks compare them)
+    C = np.full(n, zero, dtype=object)
+    force = np.array([zero] * 3, dtype=object)
+    moment = np.array([zero] * 3, dtype=object)  # about the anchor of the joint below
+    for k in range(n - 1, -1, -1):
+        x, f_k, n_k = newton_euler[k]
+        if k + 1 < n:
+            moment = moment + _cross(anchors[k + 1] - anchors[k], force)
+        force = force + f_k
+        moment = moment + n_k + _cross(x - anchors[k], f_k)
+        C[k] = z_axes[k] @ (moment if K.revolute[k] else force)
+    D = _composite_inertia(K, bodies, z_axes, anchors, zero)
     C_mat = np.full((n, n), zero, dtype=object)
     G = np.full(n, zero, dtype=object)
     V = zero
@@ -206,18 +232,37 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         Jw, Jwd = angular_jacobian(k)
         m = K.mass[k]
         IJw = I @ Jw
-        D = D + m * (Jv.T @ Jv) + Jw.T @ IJw
         C_mat = C_mat + m * (Jv.T @ Jvd) + Jw.T @ (I @ Jwd + _skew(omegas[k]) @ IJw)
         G = G - m * (Jv.T @ K.gravity)
         V = V - m * (K.gravity @ x)
-    for k in range(n):
-        D[k, k] = D[k, k] + K.armature[k]
     Jt, Jtd = point_jacobian(n - 1, tip, tip_vel)
     if task == "pose":
         Jw, Jwd = angular_jacobian(n - 1)
         Jt, Jtd = np.vstack([Jt, Jw]), np.vstack([Jtd, Jwd])
-    return {"D": D, "C_mat": C_mat, "C": C_mat @ np.asarray(qd, dtype=object), "G": G, "potential": V,
+    return {"D": D, "C_mat": C_mat, "C": C, "G": G, "potential": V,
             "fk": tip, "orientation": R @ K.tool_R, "J": Jt, "Jdot": Jtd, "anchors": anchors}
+
+
+def _composite_inertia(K: Constants, bodies: list, z_axes: list, anchors: list, zero) -> np.ndarray:
+    """D by the composite-rigid-body algorithm, in the world frame at its origin: body l's spatial inertia
+    M_l = [[I − m[x]×², m[x]×], [−m[x]×, m 1]] (twists (ω, v_O)), the subtree sums M^c_i = Σ_{l ≥ i} M_l, joint
+    twists ξ_j = (z_j, a_j × z_j) (revolute) or (0, z_j) (prismatic), D_ij = ξ_iᵀ M^c_max(i,j) ξ_j (+ armature)."""
+    n = len(bodies)
+    xi = [np.concatenate([z, _cross(a, z)]) if rev else np.concatenate([np.array([zero] * 3, dtype=object), z])
+          for z, a, rev in zip(z_axes, anchors, K.revolute)]
+    D = np.full((n, n), zero, dtype=object)
+    Mc = None
+    for i in range(n - 1, -1, -1):
+        x, _, I = bodies[i]
+        m = K.mass[i]
+        X = _skew(x)
+        M = np.block([[I - m * (X @ X), m * X], [-m * X, m * np.eye(3, dtype=int).astype(object)]])
+        Mc = M if Mc is None else Mc + M
+        F = Mc @ xi[i]
+        for j in range(i + 1):
+            D[i, j] = D[j, i] = xi[j] @ F
+        D[i, i] = D[i, i] + K.armature[i]
+    return D
 
 
 # --- exact evaluation: rational points of the torus, dual numbers for time derivatives ---------------------

@@ -474,13 +474,35 @@ def _model_terms(model, task: str) -> ca.Function:
     return ca.Function("model", [t.q, t.qd], [t.sx["Lambda"], t.sx["task_bias"]])
 
 
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A⁻¹b for a symmetric positive definite SX matrix by A = L diag(d) Lᵀ (unrolled; no pivoting needed)."""
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    x = [None] * n
+    for i in range(n - 1, -1, -1):
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
 def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position") -> ca.Function:
     """One RK4 step of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by a linear
     solve, not an inverse). With ``h`` None the step length is the function's third input."""
     inp, t = _plant_terms(params, task)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
     n = q.shape[0]
-    f_dyn = ca.Function("plant", [q, qd, tau], [ca.solve(t["D"], tau - t["C"] - t["G"] - t["friction"])])
+    rhs = tau - t["C"] - t["G"] - t["friction"]
+    # the arm keeps the QR solve its published runs were made with; any other robot solves by LDLᵀ (D is
+    # symmetric positive definite: no pivoting, no square roots, n³/3 operations)
+    qdd = ca.solve(t["D"], rhs) if isinstance(params, ArmParameters) else spd_solve(t["D"], rhs)
+    f_dyn = ca.Function("plant", [q, qd, tau], [qdd])
     x = ca.SX.sym("x", 2 * n)
     hs = ca.SX.sym("h") if h is None else h
 

@@ -76,3 +76,73 @@ def pinocchio_state(model, data, frame: int, q, qd, task: str) -> dict:
     return {"D": D, "C+G": nle, "G": G, "fk": data.oMf[frame].translation.copy(),
             "orientation": data.oMf[frame].rotation.copy(), "J": J, "Jdot qd": Jdqd, "Lambda": Lam,
             "task_bias": Lam @ (J @ Dinv @ nle - Jdqd), "J_bar": Dinv @ J.T @ Lam}
+
+
+def _vex(M):
+    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
+
+
+def pinocchio_tdc_loop(cfg, urdf, seconds: float | None = None):
+    """The TDC closed loop (27) written again with numpy and Pinocchio only, for ``cfg.robot`` from ``urdf``:
+    position or pose task (orientation error vex(R_d Rᵀ)/2), Ẍ(t−T) by difference, τ = sat(K_T JᵀF + N τ₀)
+    with the null-space posture torque through J̄ (Λ J D⁻¹, from Pinocchio's D) when redundant, RK4 of ``aba``
+    plus the joints' friction at plant_dt. Returns (q, τ) per sample, for ``seconds`` (default: the whole run)."""
+    from tdcsym.simulator import trajectory
+
+    model, data, frame = pinocchio_chain(urdf, cfg.robot)
+    n, T, h = model.nv, cfg.T, cfg.plant_dt
+    N = cfg.samples if seconds is None else round(seconds / T)
+    t = np.arange(N) * T
+    Xd, Xd_d, Xd_dd = trajectory(cfg, t)
+    q, qd = np.array(cfg.robot.q0), np.zeros(n)
+    q0 = q.copy()
+    pin.framesForwardKinematics(model, data, q)
+    R_d = data.oMf[frame].rotation.copy()
+    pose = cfg.task == "pose"
+    m = 6 if pose else 3
+    Dbar, Kp, Kd = np.diag(cfg.alpha_vector), cfg.Kp, cfg.Kd
+    tmax, kT = cfg.tau_max_vector, cfg.kT_vector
+    coulomb = np.array([j.coulomb for j in cfg.robot.joints])
+    viscous = np.array([j.viscous for j in cfg.robot.joints])
+    F_prev, Xdot_prev = np.zeros(m), np.zeros(m)
+    qs, taus = [], []
+
+    def f(x, tau):
+        v = x[n:]
+        return np.concatenate([v, pin.aba(model, data, x[:n], v, tau - coulomb * np.sign(v) - viscous * v)])
+
+    for k in range(N):
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:m]
+        X, R = data.oMf[frame].translation, data.oMf[frame].rotation
+        Xdot = J @ qd
+        if pose:
+            e = np.concatenate([Xd[k] - X, _vex(R_d @ R.T)])
+            e_d = np.concatenate([Xd_d[k], np.zeros(3)]) - Xdot
+            acc = np.concatenate([Xd_dd[k], np.zeros(3)])
+        else:
+            e, e_d, acc = Xd[k] - X, Xd_d[k] - Xdot, Xd_dd[k]
+        V = acc + Kd * e_d + Kp * e
+        F = Dbar @ V + F_prev - Dbar @ ((Xdot - Xdot_prev) / T)
+        command = kT * (J.T @ F)
+        if n > m:
+            D = pin.crba(model, data, q)
+            D = np.triu(D) + np.triu(D, 1).T
+            DJ = np.linalg.solve(D, J.T)
+            Jbar_T = np.linalg.solve(J @ DJ, DJ.T)
+            tau0 = -cfg.K_null * (qd + cfg.k_q * (q - q0))
+            command = command + tau0 - J.T @ (Jbar_T @ tau0)
+        tau = np.clip(command, -tmax, tmax)
+        qs.append(q.copy())
+        taus.append(tau)
+        x = np.concatenate([q, qd])
+        for _ in range(cfg.substeps):
+            k1 = f(x, tau)
+            k2 = f(x + h / 2 * k1, tau)
+            k3 = f(x + h / 2 * k2, tau)
+            k4 = f(x + h * k3, tau)
+            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        q, qd = x[:n], x[n:]
+        F_prev, Xdot_prev = F, Xdot
+    return np.array(qs), np.array(taus)

@@ -4,9 +4,8 @@ plant, the recursion (37) at every sample, the null space, energy, TDC ≡ nonmo
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 import pytest
-from oracle import pinocchio_chain, robots_dir
+from oracle import pinocchio_tdc_loop, robots_dir
 
 import tdcsym
 from tdcsym import Robot, SimConfig, simulate
@@ -28,59 +27,17 @@ def panda():
     return Robot.from_urdf(PANDA, tip="panda_hand_tcp")
 
 
-def _vex(M):
-    return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
-
-
-def _pinocchio_loop(cfg: SimConfig):
-    """The same closed loop written again with numpy and Pinocchio only: TDC (27) in the pose task, the
-    orientation error vex(R_d Rᵀ)/2, Ẍ(t−T) by difference, τ = sat(K_T JᵀF), RK4 of ``aba`` at plant_dt."""
-    model, data, frame = pinocchio_chain(UR5, cfg.robot)
-    n, T, h = model.nv, cfg.T, cfg.plant_dt
-    t = np.arange(cfg.samples) * T
-    Xd, Xd_d, Xd_dd = trajectory(cfg, t)
-    q, qd = np.array(cfg.robot.q0), np.zeros(n)
-    pin.framesForwardKinematics(model, data, q)
-    R_d = data.oMf[frame].rotation.copy()
-    Dbar, Kp, Kd = np.diag(cfg.alpha_vector), cfg.Kp, cfg.Kd
-    tmax, kT = cfg.tau_max_vector, cfg.kT_vector
-    F_prev, Xdot_prev = np.zeros(6), np.zeros(6)
-    qs, taus = [], []
-
-    def f(x, tau):
-        return np.concatenate([x[n:], pin.aba(model, data, x[:n], x[n:], tau)])
-
-    for k in range(len(t)):
-        pin.computeJointJacobians(model, data, q)
-        pin.framesForwardKinematics(model, data, q)
-        J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)
-        X, R = data.oMf[frame].translation, data.oMf[frame].rotation
-        Xdot = J @ qd
-        e = np.concatenate([Xd[k] - X, _vex(R_d @ R.T)])
-        e_d = np.concatenate([Xd_d[k], np.zeros(3)]) - Xdot
-        V = np.concatenate([Xd_dd[k], np.zeros(3)]) + Kd * e_d + Kp * e
-        F = Dbar @ V + F_prev - Dbar @ ((Xdot - Xdot_prev) / T)
-        tau = np.clip(kT * (J.T @ F), -tmax, tmax)
-        qs.append(q.copy())
-        taus.append(tau)
-        x = np.concatenate([q, qd])
-        for _ in range(cfg.substeps):
-            k1 = f(x, tau)
-            k2 = f(x + h / 2 * k1, tau)
-            k3 = f(x + h / 2 * k2, tau)
-            k4 = f(x + h * k3, tau)
-            x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-        q, qd = x[:n], x[n:]
-        F_prev, Xdot_prev = F, Xdot
-    return np.array(qs), np.array(taus)
-
-
-def test_ur5_against_a_pinocchio_aba_loop(ur5):
-    cfg = SimConfig(robot=ur5, task="pose", controller="tdc", T=0.001, alpha=POSE_ALPHA,
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_against_a_pinocchio_aba_loop(name, ur5, panda):
+    """UR5 in the pose task (square J: the paper's law with J⁻ᵀ), Panda in the position task (redundant: the
+    null-space posture torque through J̄): 2 s of the circle, the same run written again with Pinocchio."""
+    robot, urdf, task, alpha = ((ur5, UR5, "pose", POSE_ALPHA) if name == "ur5" else
+                                (panda, PANDA, "position", 0.5))
+    cfg = SimConfig(robot=robot, task=task, controller="tdc", T=0.001, alpha=alpha,
                     trajectory=Circle(radius=0.1, period=2.0))
     res = simulate(cfg)
     assert res.verdict == "tracks"
-    q_ref, tau_ref = _pinocchio_loop(cfg)
+    q_ref, tau_ref = pinocchio_tdc_loop(cfg, urdf)
     assert np.abs(res.q - q_ref).max() < 1e-9
     assert np.abs(res.tau - tau_ref).max() / np.abs(tau_ref).max() < 1e-9
 
