@@ -115,7 +115,7 @@ class SimConfig:
     robot: Robot | None = None
     task: str = "position"
     trajectory: Circle | Waypoints | None = None
-    K_null: float = 10.0
+    K_null: float = 1.0
     k_q: float = 1.0
 
     def __post_init__(self) -> None:
