@@ -141,7 +141,10 @@ def test_waypoints_drive_a_robot(ur5):
     X0 = num.fk(np.array(ur5.q0))
     wp = Waypoints(t=(0.0, 0.5, 1.0), X=(tuple(X0), tuple(X0 + [0.05, 0.05, 0.0]), tuple(X0 + [0.1, 0.0, 0.05])))
     res = simulate(SimConfig(robot=ur5, task="position", T=0.001, alpha=1.0, trajectory=wp))
-    assert res.verdict == "tracks" and res.max_error < 5e-3
+    # a 0.16 m path in 1 s, tracked within a few mm (the ramp-free start is the worst moment), ends on the last
+    # waypoint
+    assert res.verdict == "tracks" and res.max_error < 1e-2
+    assert np.linalg.norm(res.X[-1] - np.asarray(wp.X[-1])) < 2e-3
 
 
 def test_paths_outside_the_workspace_are_refused(ur5):
