@@ -160,15 +160,19 @@ def main() -> None:
         dnorm = np.abs(out[:, 15] - res.bound["norm2"]).max()
         print(f"floor agrees with simulate(): max |ΔX| = {dX:.1e} m, max |Δτ| = {dtau:.1e} Nm, "
               f"max |Δ‖A‖₂| = {dnorm:.1e}")
+        no_bound = tdcsym.SimConfig(controller="tdc", T=0.001, alpha=1.1, kT=1.0, period=10.0, bound=False)
+        tdcsym.simulate(no_bound)
         t = interleaved({"simulate()": lambda: tdcsym.simulate(cfg), "floor (C loop only)":
-                         lambda: floor(cfg, refs, buf)}, a.rounds)
-    ours, fl = t["simulate()"], t["floor (C loop only)"]
+                         lambda: floor(cfg, refs, buf), "bound=False": lambda: tdcsym.simulate(no_bound)}, a.rounds)
+    ours, fl, nb = t["simulate()"], t["floor (C loop only)"], t["bound=False"]
     print(f"\n1. 10 s at T = 1 ms, {a.rounds} interleaved rounds (min / median):")
     print(f"   simulate() end to end   {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
           f"({min(ours) / steps * 1e9:.0f} ns per RK4 step)")
     print(f"   plain-C floor           {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms")
     print(f"   ours / floor            {min(ours) / min(fl):6.2f}x (min) / "
           f"{statistics.median(ours) / statistics.median(fl):.2f}x (median)")
+    print(f"   simulate(bound=False)   {min(nb) * 1e3:6.1f} / {statistics.median(nb) * 1e3:6.1f} ms "
+          f"({min(nb) / min(ours):.2f}x of the run with the bound; the floor computes the bound)")
 
     print("\n2. first calls (seconds; the run itself is in the times: 10 s of circle ≈ 30 ms):")
     for label, kw in (("new T (0.002 s), same process", dict(T=0.002)),

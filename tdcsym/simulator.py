@@ -43,7 +43,8 @@ Semantics (every choice a named option of ``SimConfig``, default first):
   sample and an estimated ``max_memory_mb`` (outputs, inputs and work per sample): beyond them the
   configuration is refused before anything is built (raise the limits to allow it).
 - **Bound (41)** at every sample: A_k = I − D*⁻¹ J⁻ᵀ K_T Jᵀ D̄* (= I − k_T α D*⁻¹ for scalar k_T),
-  ‖A_k‖₂, ρ(A_k), λ_min(D*), and the admissible interval 0 < α < 2 λ_min(D*)/k_T.
+  ‖A_k‖₂, ρ(A_k), λ_min(D*), and the admissible interval 0 < α < 2 λ_min(D*)/k_T. ``bound=False`` leaves it
+  out of the compiled loop (the run is the same to the bit; the bound's arrays are NaN).
 
 The run is one call into compiled C: two CasADi-generated functions (``ctrl``, one controller sample;
 ``rk4``, one plant step of runtime length) driven by a small C loop over preallocated numpy buffers
@@ -117,6 +118,7 @@ class SimConfig:
     trajectory: Circle | Waypoints | None = None
     K_null: float = 1.0
     k_q: float = 1.0
+    bound: bool = True
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:
@@ -140,6 +142,8 @@ class SimConfig:
             if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 2:
                 raise ValueError(f"SimConfig.{name} must be an integer ≥ 2, got {v!r}")
         self._check_robot()
+        if not isinstance(self.bound, bool):
+            raise ValueError(f"SimConfig.bound must be True or False, got {self.bound!r}")
         alpha = np.atleast_1d(np.asarray(self.alpha, dtype=object))
         if alpha.ndim != 1 or len(alpha) not in (1, self.m) or (len(alpha) > 1 and self.robot is None):
             # the paper's arm keeps D̄* = α*I (its bound and tables are in one α*)
@@ -228,7 +232,7 @@ class SimConfig:
     def estimated_mb(self) -> float:
         """Memory of one run: per sample its outputs, its inputs (reference, parameters) and the
         compiled loop's work (~500 bytes, measured), plus the results' copies as numpy arrays."""
-        lay = _layouts(self.n, self.m)
+        lay = _layouts(self.n, self.m, self.bound)
         per_sample = 8 * (2 * _size(lay["output"]) + lay["ref"] + _size(lay["params"])) + 500
         return self.samples * per_sample / 2**20
 
@@ -400,13 +404,15 @@ def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
 
 # --- the compiled closed loop ----------------------------------------------------------------------
 
-def _layouts(n: int, m: int) -> dict:
+def _layouts(n: int, m: int, with_bound: bool = True) -> dict:
     """The loop's state, outputs, parameters and reference width for n joints and an m-dimensional task. With
     m = 3 the bound (41) is computed in the loop in closed form; otherwise the loop outputs the m×m matrices
-    J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ and the bound is taken from them afterwards (``_bound``)."""
+    J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ and the bound is taken from them afterwards (``_bound``); without the bound
+    (``SimConfig.bound=False``) neither."""
     state = (("q", n), ("qd", n), ("F_prev", m), ("Xdot_prev", m), ("Xdd_exact", m), ("Dhat_prev", m * m),
              ("Hhat_prev", m), ("halted", 1))
     bound = (("norm2", 1), ("rho", 1), ("lam_min", 1)) if m == 3 else (("mobility", m * m), ("gain", m * m))
+    bound = bound if with_bound else ()
     output = (("X", 3), *((("e_o", 3),) if m == 6 else ()), ("q", n), ("qd", n), ("tau", n), ("F", m), *bound,
               ("det_J", 1), ("flag", 1))
     params = (("alpha", m), ("kT", n), ("Kp", 1), ("Kd", 1), ("tau_max", n), ("T", 1),
@@ -444,7 +450,7 @@ def _structure(config: SimConfig) -> tuple:
     trajectory are runtime inputs."""
     plant = config.params if config.robot is None else config.robot
     model = _scaled(plant, 1 + config.mass_error) if config.controller in MODEL_BASED else None
-    return (config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task)
+    return (config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task, config.bound)
 
 
 PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
@@ -523,11 +529,11 @@ def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str =
 def _parts(structure: tuple) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
     sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
-    controller, accel, memory, plant, model_plant, kT_on, task = structure
+    controller, accel, memory, plant, model_plant, kT_on, task, with_bound = structure
     inp, t = _plant_terms(plant, task)
     n = inp["q"].shape[0]
     m = 3 if task == "position" else 6
-    lay = _layouts(n, m)
+    lay = _layouts(n, m, with_bound)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
     model = _model_terms(model_plant, task) if model_plant is not None else None
 
@@ -572,7 +578,9 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
     mobility = J @ ca.solve(D, J.T)
     gain = J @ ca.solve(D, KT @ J.T)
-    if m == 3:
+    if not with_bound:
+        bound = []
+    elif m == 3:
         lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
         A = I3 - gain @ ca.diag(p["alpha"])
         rho = spectral_radius3(A)
@@ -662,10 +670,10 @@ def _runner(structure: tuple):
     cc = compiler()
     if cc is None:
         return _VMRunner(_parts(structure))
-    plant, model, task = structure[3], structure[4], structure[6]
+    plant, model, task, with_bound = structure[3], structure[4], structure[6], structure[7]
     key = "|".join(map(str, (_CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
                              _plant_key(model) if model else "")))
-    lay = _layouts(_joints(plant), 3 if task == "position" else 6)
+    lay = _layouts(_joints(plant), 3 if task == "position" else 6, with_bound)
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
                             n_q=_joints(plant))
     # the CasADi graph is built only when the object is not in the cache yet
@@ -832,7 +840,7 @@ def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult
 
 def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
     N = config.samples
-    y = _split_rows(out, _layouts(config.n, config.m)["output"])
+    y = _split_rows(out, _layouts(config.n, config.m, config.bound)["output"])
     flags = y["flag"][:, 0].astype(int)
     bad = np.nonzero(flags)[0]
     stable = bad.size == 0
@@ -867,6 +875,10 @@ def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
     2 λ_min / max k_T and det J (the manipulability for a robot) — from the loop's closed forms (m = 3), or
     from its J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by numpy's eigenvalue routines (m = 6)."""
     kT = config.kT_torque
+    if not config.bound:  # not asked for: NaN, never a number that was not computed
+        nan = np.full(len(y["det_J"]), np.nan)
+        return {"norm2": nan, "spectral_radius": nan.copy(), "lambda_min_D_star": nan.copy(), "alpha_max": nan.copy(),
+                "det_J": y["det_J"][:, 0]}
     if "lam_min" in y:
         lam, norm2, rho = y["lam_min"][:, 0], y["norm2"][:, 0], y["rho"][:, 0]
     else:

@@ -164,3 +164,13 @@ def test_kT_on_command_at_kT_1_is_the_torque_reading():
         SimConfig(kT=(1.0, 2.0, 3.0), kT_on="command")
     with pytest.raises(ValueError, match="kT_on"):
         SimConfig(controller="dob_model", kT_on="command")
+
+
+def test_bound_off_is_the_same_run_without_the_bound():
+    on = simulate(SimConfig(controller="tdc", T=0.001, alpha=1.1, period=1.0))
+    off = simulate(SimConfig(controller="tdc", T=0.001, alpha=1.1, period=1.0, bound=False))
+    assert np.array_equal(on.X, off.X) and np.array_equal(on.tau, off.tau) and on.rms_paper == off.rms_paper
+    assert np.isnan(off.bound["norm2"]).all() and np.isnan(off.bound_max) and np.isnan(off.alpha_range[1])
+    assert np.isfinite(on.bound["norm2"]).all()
+    with pytest.raises(ValueError, match="bound"):
+        SimConfig(bound=1)
