@@ -276,7 +276,11 @@ class Robot:
 
         from . import cache
 
-        key = cache.digest(hashlib.sha256(path.read_bytes()).hexdigest(), base, tip, None if q0 is None else
+        try:
+            content = path.read_bytes()
+        except OSError as err:
+            raise ValueError(f"cannot read URDF {str(path)!r}: {err.strerror}") from None
+        key = cache.digest(hashlib.sha256(content).hexdigest(), base, tip, None if q0 is None else
                            tuple(float(v) for v in q0), version("yourdfpy"), _CODE_HASH)
         return cache.cached("urdf", key, lambda: chain_from_urdf(cls, path, base, tip, q0), to_json, from_json)
 

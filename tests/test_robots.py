@@ -354,3 +354,69 @@ def test_arm_through_the_generic_core_matches_the_arm_pipeline():
             ours, ref = getattr(generic, name)(*args), getattr(exact_route, name)(*args)
             scale = max(1.0, np.abs(ref).max())
             assert np.abs(ours - ref).max() <= 1e-9 * scale, name  # J⁻¹ by QR vs by adjugate: conditioning
+
+
+def test_malformed_urdfs_never_raise_anything_but_value_error(tmp_path):
+    """Truncations and byte flips of a real URDF: either a Robot or one ValueError, never another exception."""
+    text = (DATA / "rpr_arm.urdf").read_text()
+    rng = np.random.default_rng(7)
+    outcomes = {"robot": 0, "refused": 0}
+    for k in range(40):
+        if k % 2:
+            broken = text[: int(rng.integers(10, len(text)))]
+        else:
+            chars = list(text)
+            for i in rng.integers(0, len(chars), 5):
+                chars[i] = chr(int(rng.integers(32, 127)))
+            broken = "".join(chars)
+        path = tmp_path / f"b{k}.urdf"
+        path.write_text(broken)
+        try:
+            Robot.from_urdf(path)
+            outcomes["robot"] += 1
+        except ValueError as err:
+            assert str(err) and "\n" not in str(err).strip()
+            outcomes["refused"] += 1
+    assert outcomes["refused"] > 0
+
+
+@pytest.mark.parametrize("row,match", [
+    (dict(type="helical"), "type"), (dict(a=float("nan")), "a must be"), (dict(d=0.1, type="prismatic"), "prismatic"),
+    (dict(theta=0.2), "revolute row's theta"), (dict(mass=-1.0), "mass"),
+    (dict(inertia=np.diag([1.0, -1.0, 1.0]), mass=1.0), "positive semidefinite"),
+])
+def test_bad_dh_rows_raise_naming_the_value(row, match):
+    with pytest.raises(ValueError, match=match):
+        Robot.from_dh([tdcsym.DHLink(**{"a": 0.3, "mass": 1.0, **row})])
+
+
+def test_robot_descriptions_refused():
+    good = Robot.from_urdf(DATA / "rpr_arm.urdf")
+    j = good.joints[0]
+    with pytest.raises(ValueError, match="q0 must be 3"):
+        Robot(good.name, good.joints, (0.0, 0.0))
+    with pytest.raises(ValueError, match="repeat"):
+        Robot(good.name, (j, j, good.joints[2]), good.q0)
+    with pytest.raises(ValueError, match="axis must be nonzero"):
+        replace(j, axis=(0.0, 0.0, 0.0))
+    with pytest.raises(ValueError, match="not a rotation"):
+        replace(j, origin_rotation=((1, 0, 0), (0, 1, 0), (0, 0, 2)))
+    with pytest.raises(ValueError, match="lower limit"):
+        replace(j, lower=1.0, upper=-1.0)
+    with pytest.raises(ValueError, match="no moving joint"):
+        Robot("empty", (), ())
+
+
+def test_unreadable_urdf_is_one_value_error(tmp_path):
+    import os
+
+    path = tmp_path / "locked.urdf"
+    path.write_text((DATA / "rpr_arm.urdf").read_text())
+    path.chmod(0)
+    try:
+        if os.access(path, os.R_OK):  # root reads anything: nothing to test
+            pytest.skip("running as a user who can read a mode-000 file")
+        with pytest.raises(ValueError, match="cannot read URDF"):
+            Robot.from_urdf(path)
+    finally:
+        path.chmod(0o600)
