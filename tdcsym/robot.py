@@ -269,8 +269,10 @@ class Robot:
         from ._urdf import chain_from_urdf
 
         path = Path(path)
-        if not path.is_file():
+        if not path.exists():
             raise ValueError(f"URDF file not found: {str(path)!r}")
+        if not path.is_file():
+            raise ValueError(f"URDF {str(path)!r} is not a file")
         # the parsed chain is cached by the file's contents: a warm load skips importing the parser (0.6 s)
         from importlib.metadata import version
 

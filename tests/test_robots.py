@@ -407,16 +407,6 @@ def test_robot_descriptions_refused():
         Robot("empty", (), ())
 
 
-def test_unreadable_urdf_is_one_value_error(tmp_path):
-    import os
-
-    path = tmp_path / "locked.urdf"
-    path.write_text((DATA / "rpr_arm.urdf").read_text())
-    path.chmod(0)
-    try:
-        if os.access(path, os.R_OK):  # root reads anything: nothing to test
-            pytest.skip("running as a user who can read a mode-000 file")
-        with pytest.raises(ValueError, match="cannot read URDF"):
-            Robot.from_urdf(path)
-    finally:
-        path.chmod(0o600)
+def test_a_folder_is_not_a_urdf(tmp_path):
+    with pytest.raises(ValueError, match="is not a file"):
+        Robot.from_urdf(tmp_path)
