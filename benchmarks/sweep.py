@@ -19,7 +19,8 @@ import numpy as np
 
 from tdcsym import simulate
 from tdcsym import sweep as sw
-from tdcsym.simulator import _inputs, simulate_batch
+from tdcsym.simulator import simulate_batch
+from tdcsym.simulator.loop import _inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from simulate import build_floor  # noqa: E402  (the plain-C closed loop)

@@ -16,7 +16,7 @@ A spec (TOML) names the axes and the fixed settings::
 Any robot: ``robot = "ur5.urdf"`` (and ``tip = "LINK"``, ``task = "pose"``) among the fixed settings; its rows
 carry ``robot_name`` and ``robot_digest``, and the chunks are addressed by the description, not the path.
 
-Runs of one structure (``simulator._structure``) are split into chunks, each run as one compiled
+Runs of one structure (``simulator.loop._structure``) are split into chunks, each run as one compiled
 call (``simulate_batch``: the loop mapped over the chunk's runs, 2 threads). A chunk's results are
 written to ``DIR/chunks/<id>.parquet`` as soon as it finishes, ``id`` a hash of its runs and of the
 code, so re-running an interrupted sweep computes only what is missing (resume is the default,
@@ -49,7 +49,9 @@ import numpy as np
 
 from .cache import atomic_write_bytes
 from .params import ArmParameters
-from .simulator import _CODE_HASH, SimConfig, SimResult, _progress, _structure, precompile, simulate_batch, verdict
+from .simulator import SimConfig, SimResult, precompile, simulate_batch, verdict
+from .simulator.loop import _CODE_HASH, _structure
+from .simulator.run import _progress
 
 __all__ = ["SweepSpec", "load_spec", "plan", "run_sweep", "main"]
 

@@ -187,8 +187,8 @@ def test_simulator_metric_is_entry_42(monkeypatch):
     import numpy as np
     import sympy as sp
 
-    from tdcsym import simulator
     from tdcsym.derivations.performance import N
+    from tdcsym.simulator import result as simulator
 
     e = np.array([3.0, 4.0, 12.0])
     assert simulator.p_error(e) == pytest.approx(13.0)

@@ -1,0 +1,220 @@
+"""``SimConfig``: one simulation, validated on construction (every choice a named option; see the package)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control import CONTROLLERS, KT_ON, torque_gain
+from ..kinematics import TASKS
+from ..params import ArmParameters
+from ..robot import Robot
+from ..trajectory import Circle, Waypoints
+from .layout import _layouts, _size
+
+MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
+CHATTER_LIMIT, SATURATION_LIMIT = 0.01, 0.5
+VERDICTS = ("tracks", "chatters", "saturated", "lost")
+REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
+           4: f"|det J| < {MIN_DET:g} (singular)"}
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """One simulation; validated on construction (a bad value raises ValueError naming it)."""
+
+    controller: str = "tdc"
+    T: float = 0.001
+    alpha: float | tuple[float, ...] = 1.0
+    kT: float | tuple[float, float, float] = 1.0
+    Kp: float = 100.0
+    Kd: float = 20.0
+    period: float = 10.0
+    radius: float = 0.2
+    normal: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    center: tuple[float, float, float] | None = None
+    ramp: float = 0.0
+    plant_dt: float = 1e-4
+    accel: str = "difference"
+    memory: str = "commanded"
+    start: str = "zero"
+    mass_error: float = 0.0
+    metric_dt: float | None = None
+    params: ArmParameters = field(default_factory=ArmParameters)
+    kT_on: str = "torque"
+    max_samples: int = 1_000_000
+    max_substeps: int = 10_000
+    max_memory_mb: float = 2048.0
+    robot: Robot | None = None
+    task: str = "position"
+    trajectory: Circle | Waypoints | None = None
+    K_null: float = 1.0
+    k_q: float = 1.0
+    bound: bool = True
+
+    def __post_init__(self) -> None:
+        def number(name: str, v, what: str = "a finite number") -> float:
+            # any real number (numpy scalars too), never a bool; stored as a plain float
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(float(v)):
+                raise ValueError(f"SimConfig.{name} must be {what}, got {v!r}")
+            return float(v)
+
+        def positive(name: str, v) -> float:
+            x = number(name, v, "a positive finite number")
+            if x <= 0:
+                raise ValueError(f"SimConfig.{name} must be a positive finite number, got {v!r}")
+            return x
+
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"SimConfig.controller must be one of {CONTROLLERS}, got {self.controller!r}")
+        for name in ("T", "Kp", "Kd", "period", "radius", "plant_dt", "max_memory_mb"):
+            object.__setattr__(self, name, positive(name, getattr(self, name)))
+        for name in ("max_samples", "max_substeps"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < 2:
+                raise ValueError(f"SimConfig.{name} must be an integer ≥ 2, got {v!r}")
+        self._check_robot()
+        if not isinstance(self.bound, bool):
+            raise ValueError(f"SimConfig.bound must be True or False, got {self.bound!r}")
+        alpha = np.atleast_1d(np.asarray(self.alpha, dtype=object))
+        if alpha.ndim != 1 or len(alpha) not in (1, self.m) or (len(alpha) > 1 and self.robot is None):
+            # the paper's arm keeps D̄* = α*I (its bound and tables are in one α*)
+            raise ValueError(f"SimConfig.alpha must be a number, or {self.m} numbers (a diagonal D̄*) for a robot's "
+                             f"task, got {self.alpha!r}")
+        alpha = tuple(positive("alpha", v) for v in alpha)
+        object.__setattr__(self, "alpha", alpha[0] if len(alpha) == 1 else alpha)
+        kT = np.atleast_1d(np.asarray(self.kT, dtype=object))
+        if kT.ndim != 1 or len(kT) not in (1, self.n):
+            raise ValueError(f"SimConfig.kT must be a number or {self.n} numbers, got {self.kT!r}")
+        kT = tuple(positive("kT", v) for v in kT)
+        object.__setattr__(self, "kT", kT[0] if len(kT) == 1 else kT)
+        ratio = self.T / self.plant_dt
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+            raise ValueError(f"SimConfig.T = {self.T!r} must be a whole multiple of plant_dt = {self.plant_dt!r}")
+        n = np.asarray(self.normal, dtype=float)
+        if n.shape != (3,) or not np.all(np.isfinite(n)) or np.linalg.norm(n) == 0:
+            raise ValueError(f"SimConfig.normal must be a nonzero 3-vector, got {self.normal!r}")
+        if self.center is not None and (len(self.center) != 3 or not np.all(np.isfinite(self.center))):
+            raise ValueError(f"SimConfig.center must be 3 finite numbers, got {self.center!r}")
+        object.__setattr__(self, "ramp", number("ramp", self.ramp, "a number >= 0"))
+        if self.ramp < 0:
+            raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
+        for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied", "torque")),
+                              ("start", ("zero", "gravity")), ("kT_on", KT_ON)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        object.__setattr__(self, "mass_error", number("mass_error", self.mass_error, "a relative error in (-1, 10)"))
+        if not -1 < self.mass_error < 10:
+            raise ValueError(f"SimConfig.mass_error must be a relative error in (-1, 10), got {self.mass_error!r}")
+        if self.metric_dt is not None:
+            object.__setattr__(self, "metric_dt", positive("metric_dt", self.metric_dt))
+            r = self.metric_dt / self.T
+            if abs(r - round(r)) > 1e-9 * r or round(r) < 1:
+                raise ValueError(f"SimConfig.metric_dt = {self.metric_dt!r} must be a whole multiple of T = {self.T!r}")
+        if not isinstance(self.params, ArmParameters):
+            raise ValueError(f"SimConfig.params must be an ArmParameters, got {type(self.params).__name__}")
+        if self.kT_on == "command" and (self.controller not in ("tdc", "pd") or isinstance(self.kT, tuple)):
+            raise ValueError(f"SimConfig.kT_on = 'command' (27k) takes controller 'tdc' or 'pd' and a scalar kT, "
+                             f"got controller {self.controller!r}, kT = {self.kT!r}")
+        self._check_size()
+
+    def _check_robot(self) -> None:
+        if self.robot is not None:
+            if not isinstance(self.robot, Robot):
+                raise ValueError(f"SimConfig.robot must be a tdcsym.Robot, got {type(self.robot).__name__}")
+            if self.robot.params is not None:  # the paper's arm: its exact pipeline, as params=
+                object.__setattr__(self, "params", self.robot.params)
+                object.__setattr__(self, "robot", None)
+        if self.task not in TASKS:
+            raise ValueError(f"SimConfig.task must be one of {TASKS}, got {self.task!r}")
+        if self.n < self.m:
+            name = self.robot.name if self.robot is not None else "the paper's arm"
+            raise ValueError(f"SimConfig.task = {self.task!r} has {self.m} dimensions but {name} has {self.n} joints")
+        if self.robot is not None:
+            for j in self.robot.joints:
+                if not math.isfinite(j.effort):
+                    raise ValueError(f"SimConfig.robot: joint {j.name!r} has no effort (torque) limit; the simulator "
+                                     "saturates at each joint's limit")
+        if self.trajectory is not None and not isinstance(self.trajectory, (Circle, Waypoints)):
+            raise ValueError(f"SimConfig.trajectory must be a Circle, Waypoints or None, got {self.trajectory!r}")
+        for name in ("K_null", "k_q"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(float(v)) or v < 0:
+                raise ValueError(f"SimConfig.{name} must be a finite number >= 0, got {v!r}")
+            object.__setattr__(self, name, float(v))
+
+    def _check_size(self) -> None:
+        """Refuse, before anything is built, a run too short to mean anything or too big for memory."""
+        n = self.samples
+        if n < 2:
+            raise ValueError(f"SimConfig.T = {self.T!r} gives {n} sample(s) over the {self.duration:g} s run "
+                             "(period + ramp/2): at least 2 are needed")
+        if n > self.max_samples:
+            raise ValueError(f"SimConfig: {n} samples (duration {self.duration:g} s / T = {self.T:g} s) exceed "
+                             f"max_samples = {self.max_samples}; raise max_samples to allow it")
+        if self.substeps > self.max_substeps:
+            raise ValueError(f"SimConfig.T = {self.T!r}: {self.substeps} RK4 sub-steps of plant_dt = "
+                             f"{self.plant_dt:g} s per sample exceed max_substeps = {self.max_substeps}")
+        mb = self.estimated_mb
+        if mb > self.max_memory_mb:
+            raise ValueError(f"SimConfig: the run needs about {mb:.0f} MB ({n} samples), more than "
+                             f"max_memory_mb = {self.max_memory_mb:g}; raise max_memory_mb to allow it")
+
+    @property
+    def estimated_mb(self) -> float:
+        """Memory of one run: per sample its outputs, its inputs (reference, parameters) and the
+        compiled loop's work (~500 bytes, measured), plus the results' copies as numpy arrays."""
+        lay = _layouts(self.n, self.m, self.bound)
+        per_sample = 8 * (2 * _size(lay["output"]) + lay["ref"] + _size(lay["params"])) + 500
+        return self.samples * per_sample / 2**20
+
+    @property
+    def n(self) -> int:
+        """Joints: 3 for the paper's arm."""
+        return 3 if self.robot is None else self.robot.n
+
+    @property
+    def m(self) -> int:
+        """Task dimensions: 3 (position) or 6 (pose: position and orientation)."""
+        return 3 if self.task == "position" else 6
+
+    @property
+    def path(self) -> Circle | Waypoints:
+        """The desired path: ``trajectory``, or the circle of the fields radius, normal, period, center, ramp."""
+        if self.trajectory is not None:
+            return self.trajectory
+        return Circle(self.radius, tuple(self.normal), self.period, self.center, self.ramp)
+
+    @property
+    def tau_max_vector(self) -> np.ndarray:
+        """The torque limits per joint: Table 1's τ_max for the arm, each joint's effort for a robot."""
+        return np.full(3, self.params.tau_max) if self.robot is None else self.robot.tau_max
+
+    @property
+    def alpha_vector(self) -> np.ndarray:
+        """The diagonal of D̄* (α*I: α* m times, unless a robot's task gives m values)."""
+        return np.broadcast_to(np.asarray(self.alpha, dtype=float), (self.m,)).copy()
+
+    @property
+    def kT_vector(self) -> np.ndarray:
+        return np.broadcast_to(np.asarray(self.kT, dtype=float), (self.n,)).copy()
+
+    @property
+    def kT_torque(self) -> np.ndarray:
+        """The K_T between F and τ: kT (28k), or ones when k_T is on the commanded acceleration (27k)."""
+        return self.kT_vector if torque_gain(self.controller, self.kT_on) else np.ones(self.n)
+
+    @property
+    def substeps(self) -> int:
+        return round(self.T / self.plant_dt)
+
+    @property
+    def duration(self) -> float:
+        return self.path.duration
+
+    @property
+    def samples(self) -> int:
+        return round(self.duration / self.T)

@@ -1,0 +1,37 @@
+"""The compiled loop's memory: its state, outputs, parameters and reference, by name (n joints, an m-dimensional
+task), and how a flat vector splits into them."""
+
+from __future__ import annotations
+
+
+def _layouts(n: int, m: int, with_bound: bool = True) -> dict:
+    """The loop's state, outputs, parameters and reference width for n joints and an m-dimensional task. With
+    m = 3 the bound (41) is computed in the loop in closed form; otherwise the loop outputs the m×m matrices
+    J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ and the bound is taken from them afterwards (``_bound``); without the bound
+    (``SimConfig.bound=False``) neither."""
+    state = (("q", n), ("qd", n), ("F_prev", m), ("Xdot_prev", m), ("Xdd_exact", m), ("Dhat_prev", m * m),
+             ("Hhat_prev", m), ("halted", 1))
+    bound = (("norm2", 1), ("rho", 1), ("lam_min", 1)) if m == 3 else (("mobility", m * m), ("gain", m * m))
+    bound = bound if with_bound else ()
+    output = (("X", 3), *((("e_o", 3),) if m == 6 else ()), ("q", n), ("qd", n), ("tau", n), ("F", m), *bound,
+              ("det_J", 1), ("flag", 1))
+    params = (("alpha", m), ("kT", n), ("Kp", 1), ("Kd", 1), ("tau_max", n), ("T", 1),
+              *((("K_null", 1), ("k_q", 1), ("q0", n)) if n > m else ()))
+    return {"state": state, "output": output, "params": params, "ref": 9 if m == 3 else 3 + 9 + 2 * m}
+
+
+_ARM = _layouts(3, 3)
+STATE, OUTPUT, PARAMS = _ARM["state"], _ARM["output"], _ARM["params"]
+
+
+def _split(x, layout) -> dict:
+    """Consecutive row blocks of ``x`` (an SX column or a numpy array) named by ``layout``."""
+    out, k = {}, 0
+    for name, n in layout:
+        out[name] = x[k:k + n]
+        k += n
+    return out
+
+
+def _size(layout) -> int:
+    return sum(n for _, n in layout)

@@ -1,0 +1,420 @@
+"""The compiled closed loop: the desired path, the plant (RK4 of any robot), one controller sample, the C driver
+over a whole run, and what it is fed (T, N, gains, the trajectory are runtime inputs)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from functools import lru_cache
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from tdcsym import derivations as _derivations
+from tdcsym.derivations import base as b
+
+from .. import cache
+from ..compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
+from ..control import MODEL_BASED, null_space_torque, pose_errors, sample, torque_gain
+from ..params import ArmParameters
+from ..robot import Robot
+from ..trajectory import Waypoints, check_path
+from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
+from .layout import _layouts, _size, _split
+
+
+def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """X_d, Ẋ_d, Ẍ_d at times ``t`` (arrays (N, 3)), exactly as the module docstring defines them."""
+    X0, anchor = _start(config)
+    return config.path.sample(t, X0, anchor)
+
+
+def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
+    """The tool's position at q0 and the circle's reference point (the shoulder: joint 2's origin)."""
+    if config.robot is None:  # the arm in closed form (the numbers the paper's runs were made with)
+        p = config.params
+        q0 = np.asarray(p.q0)
+        l1, l2, l3 = p.lengths
+        r = l2 * math.cos(q0[1]) + l3 * math.cos(q0[1] + q0[2])
+        return (np.array([r * math.cos(q0[0]), r * math.sin(q0[0]),
+                          l1 + l2 * math.sin(q0[1]) + l3 * math.sin(q0[1] + q0[2])]), np.array([0.0, 0.0, l1]))
+    from ..kinematics import constants, terms
+
+    q0 = np.asarray(config.robot.q0)
+    t = terms(constants(config.robot, False), np.cos(q0), np.sin(q0), q0, np.zeros(config.n))
+    anchors = t["anchors"]
+    return np.asarray(t["fk"], dtype=float), np.asarray(anchors[min(1, len(anchors) - 1)], dtype=float)
+
+
+
+# --- the compiled closed loop ----------------------------------------------------------------------
+
+def _scaled(plant, factor: float):
+    """The controller's nominal model: the plant with every mass (and inertia) scaled by ``factor``."""
+    if isinstance(plant, ArmParameters):
+        return replace(plant, masses=tuple(m * factor for m in plant.masses))
+    return plant.scaled(factor)
+
+
+def _structure(config: SimConfig) -> tuple:
+    """What the compiled code depends on: the laws, the options that change the graph, the plant (the arm's
+    parameters or a Robot) and the task. T, the sub-step count, the run length, gains, α*, k_T and the
+    trajectory are runtime inputs."""
+    plant = config.params if config.robot is None else config.robot
+    model = _scaled(plant, 1 + config.mass_error) if config.controller in MODEL_BASED else None
+    return (config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task, config.bound)
+
+
+PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
+
+
+def _plant_terms(plant, task: str) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
+    """(inputs q, qd, tau; the plant's terms as SX): the arm's exact derivation, or any robot's (with its
+    tool orientation for the pose task)."""
+    if isinstance(plant, ArmParameters):
+        return casadi_terms(plant, PLANT_TERMS)
+    from ..terms import derive_robot
+
+    t = derive_robot(plant, task)
+    names = (*PLANT_TERMS, "orientation")
+    return {"q": t.q, "qd": t.qd, "tau": ca.SX.sym("tau", plant.n)}, {k: t.sx[k] for k in names}
+
+
+def _model_terms(model, task: str) -> ca.Function:
+    """The nominal model's D̂*, Ĥ* at (q, q̇): eq. (3)'s D*, H* for the arm, Λ and μ + p for any robot (the
+    same where J is square: entries 3Λ, 3μ)."""
+    if isinstance(model, ArmParameters):
+        minp, mt = casadi_terms(model, ("D_star", "H_star"))
+        return ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
+    from ..terms import derive_robot
+
+    t = derive_robot(model, task)
+    return ca.Function("model", [t.q, t.qd], [t.sx["Lambda"], t.sx["task_bias"]])
+
+
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A⁻¹b for a symmetric positive definite SX matrix by A = L diag(d) Lᵀ (unrolled; no pivoting needed)."""
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    x = [None] * n
+    for i in range(n - 1, -1, -1):
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
+def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position") -> ca.Function:
+    """One RK4 step of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by a linear
+    solve, not an inverse). With ``h`` None the step length is the function's third input."""
+    inp, t = _plant_terms(params, task)
+    q, qd, tau = inp["q"], inp["qd"], inp["tau"]
+    n = q.shape[0]
+    rhs = tau - t["C"] - t["G"] - t["friction"]
+    # the arm keeps the QR solve its published runs were made with; any other robot solves by LDLᵀ (D is
+    # symmetric positive definite: no pivoting, no square roots, n³/3 operations)
+    qdd = ca.solve(t["D"], rhs) if isinstance(params, ArmParameters) else spd_solve(t["D"], rhs)
+    f_dyn = ca.Function("plant", [q, qd, tau], [qdd])
+    x = ca.SX.sym("x", 2 * n)
+    hs = ca.SX.sym("h") if h is None else h
+
+    def deriv(xx):
+        return ca.vertcat(xx[n:], f_dyn(xx[:n], xx[n:], tau))
+
+    k1 = deriv(x)
+    k2 = deriv(x + hs / 2 * k1)
+    k3 = deriv(x + hs / 2 * k2)
+    k4 = deriv(x + hs * k3)
+    x_next = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    if h is None:
+        return ca.Function("rk4", [x, tau, hs], [x_next], ["x", "tau", "h"], ["x_next"])
+    return ca.Function("rk4", [x, tau], [x_next], ["x", "tau"], ["x_next"])
+
+
+@lru_cache(maxsize=16)
+def _parts(structure: tuple) -> dict[str, ca.Function]:
+    """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
+    sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
+    controller, accel, memory, plant, model_plant, kT_on, task, with_bound = structure
+    inp, t = _plant_terms(plant, task)
+    n = inp["q"].shape[0]
+    m = 3 if task == "position" else 6
+    lay = _layouts(n, m, with_bound)
+    fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
+    model = _model_terms(model_plant, task) if model_plant is not None else None
+
+    xs = ca.SX.sym("state", _size(lay["state"]))
+    ref = ca.SX.sym("ref", lay["ref"])
+    par = ca.SX.sym("par", _size(lay["params"]))
+    s, p = _split(xs, lay["state"]), _split(par, lay["params"])
+    J = fun["J"](s["q"], s["qd"])
+    X = fun["fk"](s["q"], s["qd"])
+    Xdot = J @ s["qd"]
+    Xdd_prev = (Xdot - s["Xdot_prev"]) / p["T"] if accel == "difference" else s["Xdd_exact"]
+    I3 = ca.SX.eye(m)
+    models = None
+    if model is not None:
+        Dhat, Hhat = model(s["q"], s["qd"])
+        models = {b.D_hat: Dhat, b.H_hat: Hhat, b.D_hat_prev: ca.reshape(s["Dhat_prev"], m, m),
+                  b.H_hat_prev: s["Hhat_prev"]}
+    else:
+        Dhat, Hhat = ca.SX.zeros(m, m), ca.SX.zeros(m, 1)
+    D = fun["D"](s["q"], s["qd"])
+    errors, e_o = None, None
+    if m == 6:  # position and orientation: e_o = vex(R_d Rᵀ)/2 (control.pose_errors)
+        errors, e_o = pose_errors(X, fun["orientation"](s["q"], s["qd"]), Xdot, ref)
+    tau_null, Jbar_T = None, None
+    if n > m:  # redundant: a posture torque through the dynamically consistent null space
+        tau_null, Jbar_T = null_space_torque(J, D, s["q"], s["qd"], p["q0"], p["K_null"], p["k_q"])
+    tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
+                         p["Kd"], p["tau_max"], models, kT_on, errors, tau_null)
+    on_torque = torque_gain(controller, kT_on)
+    kT_torque = p["kT"] if on_torque else ca.DM.ones(n)  # the K_T between F and τ (none for 27k)
+    KT = ca.diag(kT_torque)
+
+    def task_force(x):  # the F that the torque x would exert: J⁻ᵀx (square) or J̄ᵀx (redundant; J̄ᵀN = 0)
+        return ca.solve(J.T, x) if Jbar_T is None else Jbar_T @ x
+
+    F_mem = {"commanded": F, "applied": task_force(tau_k / kT_torque), "torque": task_force(tau_k)}[memory]
+    qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
+                       - fun["friction"](s["q"], s["qd"]))
+    Xdd_now = J @ qdd_now + fun["Jdot"](s["q"], s["qd"]) @ s["qd"]
+    # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
+    # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
+    # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
+    mobility = J @ ca.solve(D, J.T)
+    gain = J @ ca.solve(D, KT @ J.T)
+    if not with_bound:
+        bound = []
+    elif m == 3:
+        lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
+        A = I3 - gain @ ca.diag(p["alpha"])
+        rho = spectral_radius3(A)
+        ATA = A.T @ A
+        norm2 = ca.sqrt(ca.fmax(0, sym_eig3((ATA + ATA.T) / 2)[2]))
+        bound = [norm2, rho, lam_min]
+    else:
+        bound = [ca.reshape(mobility, m * m, 1), ca.reshape(gain, m * m, 1)]
+    if n == m and m == 3:
+        det_J = ca.det(J)
+    else:  # the manipulability √det(J Jᵀ) = |Π R_ii| of Jᵀ = QR
+        _, Rq = ca.qr(J.T)
+        det_J = ca.fabs(ca.mtimes([Rq[i, i] for i in range(m)]))
+    # instability, checked on the state at t_k (before the new torque acts)
+    x_abs = ca.sum1(ca.fabs(xs[:2 * n]))
+    finite = ca.logic_and(x_abs < 1e12, x_abs == x_abs)
+    flag = ca.if_else(ca.logic_not(finite), 1,
+                      ca.if_else(ca.norm_2(s["qd"]) > MAX_QD, 2,
+                                 ca.if_else(ca.norm_2(e[0:3]) > MAX_ERROR, 3,
+                                            ca.if_else(ca.fabs(det_J) < MIN_DET, 4, 0))))
+    halted = ca.logic_or(s["halted"] > 0, flag > 0)
+    memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, m * m, 1), Hhat)
+    out = ca.vertcat(X, *([e_o] if e_o is not None else []), s["q"], s["qd"], tau_k, F, *bound, det_J,
+                     ca.if_else(s["halted"] > 0, 9, flag))
+    ctrl = ca.Function("ctrl", [xs, ref, par], [tau_k, memory_next, halted, out])
+    return {"ctrl": ctrl, "rk4": plant_rk4(plant, task=task)}
+
+
+# The driver: the whole run as one C call over preallocated numpy buffers (refs (N, N_REF) and outputs
+# (N, n_out), row-major). Per sample: the controller, then n_sub RK4 steps of length h with τ held
+# (zero-order hold); a halted run keeps its state, so the loop never computes on garbage.
+_DRIVER = r"""
+#include <stdlib.h>
+#include <string.h>
+
+#define N_STATE {n_state}
+#define N_OUT {n_out}
+#define N_REF {n_ref}
+#define N_Q {n_q}
+
+static int tdcsym_work(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
+                       casadi_int* sz) {{
+  return work(sz, sz + 1, sz + 2, sz + 3);
+}}
+
+CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const double* par, long n,
+                                    long n_sub, double h, double* outs) {{
+  casadi_int zc[4], zr[4];
+  tdcsym_work(ctrl_work, zc);
+  tdcsym_work(rk4_work, zr);
+  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + (zc[2] > zr[2] ? zc[2] : zr[2])));
+  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + (zc[3] > zr[3] ? zc[3] : zr[3])));
+  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+  double state[N_STATE], tau[N_Q], mem[N_STATE - 2 * N_Q - 1], halted, x[2 * N_Q], xn[2 * N_Q];
+  memcpy(state, x0, sizeof(state));
+  for (long k = 0; k < n; ++k) {{
+    const double* ca_[3] = {{state, refs + N_REF * k, par}};
+    double* cr[4] = {{tau, mem, &halted, outs + N_OUT * k}};
+    if (ctrl(ca_, cr, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+    if (halted != 0) {{ state[N_STATE - 1] = 1; continue; }}
+    memcpy(x, state, sizeof(x));
+    for (long i = 0; i < n_sub; ++i) {{
+      const double* ra[3] = {{x, tau, &h}};
+      double* rr[1] = {{xn}};
+      if (rk4(ra, rr, iw, w, 0)) {{ free(iw); free(w); return 3; }}
+      memcpy(x, xn, sizeof(x));
+    }}
+    memcpy(state, x, sizeof(x));
+    memcpy(state + 2 * N_Q, mem, sizeof(mem));
+    state[N_STATE - 1] = 0;
+  }}
+  free(iw);
+  free(w);
+  return 0;
+}}
+"""
+
+
+# the generator's own code is part of the key: an edited law or loop never meets a stale object
+_CODE_HASH = cache.source_hash(*Path(__file__).parent.parent.rglob("*.py"),
+                               *Path(_derivations.__file__).parent.glob("*.py"))
+
+
+@lru_cache(maxsize=64)
+def _runner(structure: tuple):
+    """The compiled driver of ``structure`` (loaded once per process), or a Python loop over CasADi's
+    VM without a compiler."""
+    cc = compiler()
+    if cc is None:
+        return _VMRunner(_parts(structure))
+    plant, model, task, with_bound = structure[3], structure[4], structure[6], structure[7]
+    key = "|".join(map(str, (_CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
+                             _plant_key(model) if model else "")))
+    lay = _layouts(_joints(plant), 3 if task == "position" else 6, with_bound)
+    driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
+                            n_q=_joints(plant))
+    # the CasADi graph is built only when the object is not in the cache yet
+    so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
+    return _CRunner(str(so), _size(lay["output"]))
+
+
+def _plant_key(plant) -> str:
+    """The expressions a plant's code comes from: the arm's derivation, or the robot's description."""
+    return expressions_key(plant) if isinstance(plant, ArmParameters) else plant.digest()
+
+
+def _joints(plant) -> int:
+    return 3 if isinstance(plant, ArmParameters) else plant.n
+
+
+class _CRunner:
+    """``tdcsym_run`` through ctypes: one call per run, the GIL released while it runs."""
+
+    def __init__(self, path: str, n_out: int):
+        import ctypes
+
+        self.n_out = n_out
+        lib = ctypes.CDLL(path)
+        self._lib = lib
+        f = lib.tdcsym_run
+        dp = ctypes.POINTER(ctypes.c_double)
+        f.argtypes = [dp, dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp]
+        f.restype = ctypes.c_int
+        self._f, self._dp = f, dp
+
+    def __call__(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
+        n = refs.shape[0]
+        out = np.empty((n, self.n_out))
+        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
+        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
+        if rc != 0:
+            raise RuntimeError(f"the compiled loop failed (code {rc})")
+        return out
+
+
+class _VMRunner:
+    """The same loop in Python over CasADi's virtual machine (no C compiler: slow, but the same numbers)."""
+
+    def __init__(self, parts: dict):
+        self.ctrl, self.rk4 = parts["ctrl"], parts["rk4"]
+        self.n_q = self.rk4.size1_in(1)
+
+    def __call__(self, x0, refs, par, n_sub, h):
+        state = np.array(x0, dtype=float)
+        outs = np.empty((refs.shape[0], self.ctrl.size1_out(3)))
+        for k in range(refs.shape[0]):
+            tau, mem, halted, out = (np.asarray(v).ravel() for v in self.ctrl(state, refs[k], par))
+            outs[k] = out
+            if halted[0] != 0:
+                state[-1] = 1
+                continue
+            x = state[:2 * self.n_q]
+            for _ in range(n_sub):
+                x = np.asarray(self.rk4(x, tau, h)).ravel()
+            state = np.concatenate([x, mem, [0.0]])
+        return outs
+
+
+def _numeric(plant, task: str):
+    from ..compiled import numeric
+
+    return numeric(plant) if isinstance(plant, ArmParameters) else numeric(plant, task)
+
+
+def _initial_state(config: SimConfig) -> np.ndarray:
+    plant = _structure(config)[3]
+    num = _numeric(plant, config.task)
+    n, m = config.n, config.m
+    q0 = np.asarray(plant.q0, dtype=float)
+    F0 = np.zeros(m)
+    if config.start == "gravity":  # the force that holds the arm: J⁻ᵀ K_T⁻¹ G (J̄ᵀ for a redundant robot)
+        G = num.G(q0) / config.kT_torque
+        F0 = np.linalg.solve(num.J(q0).T, G) if n == m else num.J_bar(q0).T @ G
+    Dhat0, Hhat0 = np.zeros(m * m), np.zeros(m)
+    if config.controller in MODEL_BASED:
+        model = _numeric(_structure(config)[4], config.task)
+        if isinstance(plant, ArmParameters):
+            Dhat0, Hhat0 = model.D_star(q0).reshape(-1, order="F"), model.H_star(q0, np.zeros(n))
+        else:
+            Dhat0, Hhat0 = model.Lambda(q0).reshape(-1, order="F"), model.task_bias(q0, np.zeros(n))
+    return np.concatenate([q0, np.zeros(n), F0, np.zeros(m), np.zeros(m), Dhat0, Hhat0, [0.0]])
+
+
+def _orientation_target(config: SimConfig) -> np.ndarray:
+    """R_d of the pose task: the Waypoints' R, or the tool's orientation at q0."""
+    traj = config.trajectory
+    if isinstance(traj, Waypoints) and traj.R is not None:
+        return np.asarray(traj.R, dtype=float)
+    return _numeric(config.robot, config.task).orientation(np.asarray(config.robot.q0))
+
+
+def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t, X_d, refs (N, width), par, x0): what the compiled loop is fed for one run."""
+    N = config.samples
+    t = np.arange(N) * config.T
+    Xd, Xd_d, Xd_dd = trajectory(config, t)
+    if config.m == 3:
+        refs = np.hstack([Xd, Xd_d, Xd_dd])
+    else:  # position, R_d (column-major, as CasADi reshapes), then (v_d, ω_d = 0) and (a_d, ω̇_d = 0)
+        R_d = np.tile(_orientation_target(config).reshape(-1, order="F"), (N, 1))
+        zero = np.zeros((N, 3))
+        refs = np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero])
+    par = [config.alpha_vector, config.kT_vector, [config.Kp, config.Kd], config.tau_max_vector, [config.T]]
+    if config.n > config.m:
+        par += [[config.K_null, config.k_q], np.asarray(config.robot.q0)]
+    return t, Xd, refs, np.concatenate(par), _initial_state(config)
+
+
+@lru_cache(maxsize=64)
+def _checked_path(robot: Robot, task: str, path) -> None:
+    """The path is reachable and away from the singular set (``trajectory.check_path``, 201 points)."""
+    config = SimConfig(robot=robot, task=task, trajectory=path)
+    t = np.linspace(0.0, config.duration, 201)
+    Xd = trajectory(config, t)[0]
+    num = _numeric(robot, task)
+    check_path(num, np.asarray(robot.q0), Xd, _orientation_target(config) if task == "pose" else None, t,
+               np.array([j.lower for j in robot.joints]), np.array([j.upper for j in robot.joints]),
+               f"SimConfig.trajectory ({robot.name}, {task} task)")
+
+
+def _loop_only(config: SimConfig, feed: tuple) -> np.ndarray:
+    """The compiled run alone (thread-safe: its buffers are its own; the GIL is released)."""
+    _, _, refs, par, x0 = feed
+    return _runner(_structure(config))(x0, refs, par, config.substeps, config.plant_dt)

@@ -1,0 +1,170 @@
+"""``SimResult``: one run's arrays and metrics, its verdict, P_error of (42) generated from the entry, and the bound
+(41) per sample."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from functools import lru_cache
+
+import numpy as np
+
+from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
+from .layout import OUTPUT, _layouts, _split
+
+
+@dataclass
+class SimResult:
+    """Arrays per sample k (t, X, X_d, q, qd, tau, F, bound) and the metrics (None if unstable)."""
+
+    config: SimConfig
+    t: np.ndarray
+    X: np.ndarray
+    X_d: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    F: np.ndarray
+    bound: dict
+    stable: bool
+    reason: str
+    t_unstable: float | None
+    rms_paper: float | None
+    rms: float | None
+    max_error: float | None
+    axis_rms: np.ndarray | None
+    chatter: float | None
+    saturation: float | None
+    bound_max: float
+    alpha_range: tuple[float, float]
+    e_o: np.ndarray | None = None  # pose task: the orientation error vex(R_d Rᵀ)/2 per sample
+    orientation_rms: float | None = None
+
+    @property
+    def verdict(self) -> str:
+        """"tracks", "chatters", "saturated" or "lost" (thresholds in the module docstring)."""
+        return verdict(self.stable, self.chatter, self.saturation)
+
+    def summary(self) -> dict:
+        """The run's metrics as plain JSON-able values (NaN and inf become None)."""
+        keys = ("verdict", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "chatter",
+                "saturation", "bound_max", "alpha_range")
+        out = {k: getattr(self, k) for k in keys}
+        c = self.config
+        out["config"] = {k: getattr(c, k) for k in (f.name for f in fields(c)) if k not in ("params", "robot",
+                                                                                              "trajectory")}
+        out["config"]["trajectory"] = None if c.trajectory is None else asdict(c.trajectory)
+        if c.robot is None:
+            out["config"]["mass_model"] = c.params.mass_model
+        else:
+            out["config"]["robot"] = {"name": c.robot.name, "digest": c.robot.digest(), "joints": c.robot.n}
+        return _finite(out)
+
+
+def verdict(stable: bool, chatter: float | None, saturation: float | None) -> str:
+    """The classification of a run (module docstring): shared by the CLI, sweeps and paper_checks."""
+    if not stable:
+        return "lost"
+    if saturation is not None and saturation > SATURATION_LIMIT:
+        return "saturated"
+    if chatter is not None and chatter > CHATTER_LIMIT:
+        return "chatters"
+    return "tracks"
+
+
+def _finite(x):
+    """x with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    return x
+
+
+
+@lru_cache(maxsize=1)
+def _p_error_parts():
+    """Entry 42 as code: the function of the sum and the summand (so the metric *is* the entry)."""
+    import sympy as sp
+
+    from tdcsym.derivations import EQUATIONS
+    from tdcsym.derivations.performance import N, e_k
+
+    rhs = EQUATIONS["42"].rhs
+    (total,) = rhs.atoms(sp.Sum)
+    s = sp.Dummy("s")
+    return (sp.lambdify((s, N), rhs.xreplace({total: s}), "numpy"),
+            sp.lambdify((e_k, N), total.function, "numpy"))
+
+
+def p_error(e_norm: np.ndarray) -> float:
+    """P_error of (42) over the samples' Cartesian error norms ‖X_d − X‖ (generated from the entry)."""
+    outer, summand = _p_error_parts()
+    n = len(e_norm)
+    return float(outer(np.sum(summand(np.asarray(e_norm, dtype=float), n)), n))
+
+
+def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
+    N = config.samples
+    y = _split_rows(out, _layouts(config.n, config.m, config.bound)["output"])
+    flags = y["flag"][:, 0].astype(int)
+    bad = np.nonzero(flags)[0]
+    stable = bad.size == 0
+    k_bad = int(bad[0]) if bad.size else N
+    bound = _bound(config, y)
+    valid = slice(0, k_bad)
+    alpha_range = (0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan"))
+    err = Xd - y["X"]
+    tmax = config.tau_max_vector
+    metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None)
+    if stable:
+        sq = np.sum(err**2, axis=1)
+        dtau = np.abs(np.diff(y["tau"], axis=0))
+        every = 1 if config.metric_dt is None else round(config.metric_dt / config.T)
+        metrics = dict(rms_paper=p_error(np.sqrt(sq[::every])), rms=float(np.sqrt(sq.mean())),
+                       max_error=float(np.sqrt(sq.max())), axis_rms=np.sqrt(np.mean(err**2, axis=0)),
+                       chatter=float(np.mean(dtau.mean(axis=0) / tmax)),
+                       saturation=float(np.mean(np.abs(y["tau"]) >= tmax * (1 - 1e-12))))
+    e_o = y.get("e_o")
+    return SimResult(config=config, t=t, X=y["X"], X_d=Xd, q=y["q"], qd=y["qd"], tau=y["tau"], F=y["F"],
+                     bound=bound, stable=stable,
+                     reason="stable" if stable else REASONS[int(flags[k_bad])],
+                     t_unstable=None if stable else float(t[k_bad]),
+                     bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
+                     alpha_range=alpha_range, e_o=e_o,
+                     orientation_rms=float(np.sqrt(np.mean(np.sum(e_o**2, axis=1)))) if stable and e_o is not None
+                     else None, **metrics)
+
+
+def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
+    """The bound (41) per sample: ‖A‖₂, ρ(A), λ_min(D*) (λ_min(Λ) for any robot), α*'s upper limit
+    2 λ_min / max k_T and det J (the manipulability for a robot) — from the loop's closed forms (m = 3), or
+    from its J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by numpy's eigenvalue routines (m = 6)."""
+    kT = config.kT_torque
+    if not config.bound:  # not asked for: NaN, never a number that was not computed
+        nan = np.full(len(y["det_J"]), np.nan)
+        return {"norm2": nan, "spectral_radius": nan.copy(), "lambda_min_D_star": nan.copy(), "alpha_max": nan.copy(),
+                "det_J": y["det_J"][:, 0]}
+    if "lam_min" in y:
+        lam, norm2, rho = y["lam_min"][:, 0], y["norm2"][:, 0], y["rho"][:, 0]
+    else:
+        m = config.m
+        M = y["mobility"].reshape(-1, m, m).transpose(0, 2, 1)  # CasADi's column-major blocks
+        B = y["gain"].reshape(-1, m, m).transpose(0, 2, 1)
+        ok = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(B).all(axis=(1, 2))
+        lam, norm2, rho = (np.full(len(M), np.nan) for _ in range(3))
+        A = np.eye(m) - B[ok] * config.alpha_vector  # B D̄* with D̄* = diag(α)
+        lam[ok] = 1 / np.linalg.eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)[:, -1]
+        norm2[ok] = np.linalg.norm(A, 2, axis=(1, 2))
+        rho[ok] = np.abs(np.linalg.eigvals(A)).max(axis=1)
+    return {"norm2": norm2, "spectral_radius": rho, "lambda_min_D_star": lam, "alpha_max": 2 * lam / kT.max(),
+            "det_J": y["det_J"][:, 0]}
+
+
+def _split_rows(out: np.ndarray, layout=OUTPUT) -> dict[str, np.ndarray]:
+    """The loop's outputs by name, one row per sample."""
+    return {name: rows.T.copy() for name, rows in _split(out, layout).items()}

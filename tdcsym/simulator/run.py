@@ -1,0 +1,73 @@
+"""Running simulations: one (``simulate``), a batch on threads, many with a progress bar and processes."""
+
+from __future__ import annotations
+
+import os
+import sys
+from concurrent.futures import ProcessPoolExecutor
+
+from .config import SimConfig
+from .loop import _checked_path, _inputs, _loop_only, _runner, _structure
+from .result import SimResult, _result
+
+
+def _run(config: SimConfig) -> SimResult:
+    if config.robot is not None:
+        _checked_path(config.robot, config.task, config.path)
+    feed = _inputs(config)
+    return _result(config, feed[0], feed[1], _loop_only(config, feed).T)
+
+
+def simulate(config: SimConfig) -> SimResult:
+    """Run one closed-loop simulation (compiled once per structure; T and the run length are inputs)."""
+    if not isinstance(config, SimConfig):
+        raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
+    return _run(config)
+
+
+def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult]:
+    """Many runs on ``threads`` threads (the compiled loop releases the GIL); any structures."""
+    configs = list(configs)
+    for c in configs:
+        if not isinstance(c, SimConfig):
+            raise TypeError(f"simulate_batch expects SimConfigs, got {type(c).__name__}")
+    if threads <= 1 or len(configs) <= 1:
+        return [_run(c) for c in configs]
+    precompile(configs)
+    from concurrent.futures import ThreadPoolExecutor
+
+    # inputs and results in this thread (they use the shared numeric() buffers); only the runs in threads
+    feeds = [_inputs(c) for c in configs]
+    with ThreadPoolExecutor(threads) as pool:
+        outs = list(pool.map(_loop_only, configs, feeds))
+    return [_result(c, f[0], f[1], o.T) for c, f, o in zip(configs, feeds, outs)]
+
+
+def _progress(iterable, total: int, desc: str):
+    try:
+        from tqdm import tqdm
+
+        return tqdm(iterable, total=total, desc=desc, file=sys.stderr, disable=None)
+    except ImportError:  # tqdm is optional: plain counter on stderr
+        def gen():
+            for i, item in enumerate(iterable, 1):
+                print(f"\r{desc}: {i}/{total}", end="" if i < total else "\n", file=sys.stderr)
+                yield item
+        return gen()
+
+
+def precompile(configs) -> None:
+    """Compile (or load) each structure's loop once, e.g. before a process pool forks."""
+    for structure in {_structure(c) for c in configs}:
+        _runner(structure)
+
+
+def simulate_many(configs: list[SimConfig], workers: int | None = None, desc: str = "simulate") -> list[SimResult]:
+    """Run many simulations with a progress bar; ``workers`` > 1 uses a process pool."""
+    configs = list(configs)
+    precompile(configs)
+    workers = workers if workers is not None else (1 if len(configs) < 8 else min(2, os.cpu_count() or 1))
+    if workers <= 1:
+        return list(_progress(map(simulate, configs), len(configs), desc))
+    with ProcessPoolExecutor(workers) as pool:
+        return list(_progress(pool.map(simulate, configs, chunksize=4), len(configs), desc))
