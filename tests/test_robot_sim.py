@@ -172,3 +172,14 @@ def test_robot_config_validation(ur5, panda):
         SimConfig(robot=no_limit)
     arm = SimConfig(robot=Robot.from_params())
     assert arm.robot is None and arm.params == tdcsym.ArmParameters()  # the paper's arm: its exact pipeline
+
+
+def test_a_path_through_the_singular_set_is_refused():
+    """The paper's arm: a straight line from X0 = (0.3, 0.3, 0.5) over the base axis (reach r = 0, det J = 0)."""
+    wp = Waypoints(t=(0.0, 1.0, 2.0), X=((0.3, 0.3, 0.5), (0.0, 0.0, 0.5), (-0.3, -0.3, 0.5)))
+    with pytest.raises(ValueError, match="crosses the singular set at t = "):
+        simulate(SimConfig(T=0.01, trajectory=wp))
+    # the same path beside the axis is accepted and tracked
+    ok = Waypoints(t=(0.0, 1.0, 2.0), X=((0.3, 0.3, 0.5), (0.25, 0.3, 0.45), (0.2, 0.3, 0.5)))
+    res = simulate(SimConfig(T=0.001, alpha=1.1, trajectory=ok))
+    assert res.verdict == "tracks"

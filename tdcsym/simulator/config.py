@@ -24,7 +24,12 @@ REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tra
 
 @dataclass(frozen=True)
 class SimConfig:
-    """One simulation; validated on construction (a bad value raises ValueError naming it)."""
+    """One simulation; validated on construction (a bad value raises ValueError naming it). The fields are the
+    package docstring's options; for any robot also ``robot`` (a ``tdcsym.Robot``; ``Robot.from_params`` is
+    normalised to ``params``), ``task`` ("position" | "pose"), ``trajectory`` (a ``Circle`` or ``Waypoints``;
+    default the circle of ``radius``, ``normal``, ``period``, ``center``, ``ramp``), ``alpha`` as m values (a
+    diagonal D̄*, robots only), ``K_null``, ``k_q`` (the null-space posture gains of a redundant robot) and
+    ``bound`` (False: the bound (41) is not computed)."""
 
     controller: str = "tdc"
     T: float = 0.001
