@@ -2,8 +2,9 @@
 against the 2-core scalar floor (the plain-C closed loop of benchmarks/c/closed_loop.c, one run per core).
 
 All in one process run, the same runs; printed as runs/second and ratios. The sweep is
-``tdcsym.sweep.run_sweep`` (chunks, 2 processes, one thread each); ``simulate_batch`` runs on 2
-threads (the compiled loop releases the GIL). Run: ``python benchmarks/sweep.py [--runs 2000]``.
+``tdcsym.sweep.run_sweep`` (chunks, 2 processes, one thread each, LANES runs per SIMD lane group:
+``simulate_lanes``); ``simulate_batch`` runs on 2 threads (the compiled loop releases the GIL);
+``simulate_lanes`` alone on one core. Run: ``python benchmarks/sweep.py [--runs 2000]``.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 
 from tdcsym import simulate
 from tdcsym import sweep as sw
-from tdcsym.simulator import simulate_batch
+from tdcsym.simulator import LANES, simulate_batch, simulate_lanes
 from tdcsym.simulator.loop import _inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -43,8 +44,7 @@ def main() -> None:
         sw.run_sweep(spec, tmp, workers=2, resume=False, progress=False)
     t_batch = time.perf_counter() - t0
     t0 = time.perf_counter()
-    for c in configs:
-        simulate(c)
+    scalar = [simulate(c) for c in configs]
     t_loop = time.perf_counter() - t0
     t0 = time.perf_counter()
     with Pool(2) as pool:
@@ -53,6 +53,12 @@ def main() -> None:
     t0 = time.perf_counter()
     simulate_batch(configs, threads=2)
     t_threads = time.perf_counter() - t0
+    simulate_lanes(configs[:LANES])  # compile the lanes outside the timing
+    t0 = time.perf_counter()
+    lanes = simulate_lanes(configs)
+    t_lanes = time.perf_counter() - t0
+    differ = sum(a.verdict != b.verdict for a, b in zip(lanes, scalar))
+    rel = [abs(a.rms_paper - b.rms_paper) / b.rms_paper for a, b in zip(lanes, scalar) if b.verdict == "tracks"]
     with tempfile.TemporaryDirectory() as tmp:
         floor = build_floor(configs[0].params, Path(tmp))
         sample = configs[:: max(1, len(configs) // 100)]
@@ -65,10 +71,12 @@ def main() -> None:
     n = len(configs)
     print(f"{n} runs, T = 0.01 s, 10 s circle each (10⁵ RK4 steps per run):")
     for label, t in (("sweep (2 processes)", t_batch), ("simulate() loop", t_loop), ("Pool(2) of simulate", t_pool),
-                     ("simulate_batch, 2 threads", t_threads)):
+                     ("simulate_batch, 2 threads", t_threads), ("simulate_lanes, 1 core", t_lanes)):
         print(f"  {label:26s} {n / t:7.1f} runs/s  ({t:.1f} s)  {n / t / floor_rate:.2f} of the 2-core floor")
     print(f"  2-core scalar floor        {floor_rate:7.1f} runs/s  (plain C, {per_run * 1e3:.1f} ms per run, "
           f"{len(feeds)} runs timed)")
+    print(f"  lanes against simulate(): {differ} of {n} verdicts differ; P_error of the {len(rel)} tracking runs "
+          f"agrees to {max(rel, default=0):.1e} relative (max)")
 
 
 if __name__ == "__main__":

@@ -50,6 +50,7 @@ import numpy as np
 from .cache import atomic_write_bytes
 from .params import ArmParameters
 from .simulator import SimConfig, SimResult, precompile, simulate_batch, verdict
+from .simulator.lanes import LANES, simulate_lanes
 from .simulator.loop import _CODE_HASH, _structure
 from .simulator.run import _progress
 
@@ -267,10 +268,22 @@ def _row(settings: dict, res: SimResult | None, error: str | None) -> dict:
     return row
 
 
-def run_chunk(chunk: Chunk, threads: int = 2) -> list[dict]:
-    """Simulate one chunk (one compiled batched call on ``threads`` threads) and return its rows (with the
-    robot's name and description hash when the sweep is on a robot)."""
-    results = simulate_batch([_config(s) for s in chunk.settings], threads)
+def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
+    """Simulate one chunk and return its rows (with the robot's name and description hash when the sweep is on
+    a robot): with ``lanes``, LANES runs at a time in lockstep (``simulator.lanes``; results equal to
+    ``simulate()``'s to rounding), split over ``threads`` threads; otherwise one compiled call per run."""
+    configs = [_config(s) for s in chunk.settings]
+    if not lanes:
+        results = simulate_batch(configs, threads)
+    elif threads <= 1 or len(configs) < 2 * LANES:
+        results = simulate_lanes(configs)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        half = (len(configs) + 1) // 2
+        with ThreadPoolExecutor(2) as pool:
+            parts = list(pool.map(simulate_lanes, (configs[:half], configs[half:])))
+        results = parts[0] + parts[1]
     return [_row(s, r, None) for s, r in zip(chunk.settings, results)]
 
 

@@ -174,3 +174,29 @@ def test_bound_off_is_the_same_run_without_the_bound():
     assert np.isfinite(on.bound["norm2"]).all()
     with pytest.raises(ValueError, match="bound"):
         SimConfig(bound=1)
+
+
+def test_lanes_agree_with_simulate_run_by_run():
+    """simulate_lanes (LANES runs per SIMD register, libmvec's sin/cos): the same verdict as simulate() for every
+    run of an (α*, k_T) grid, and X, τ, P_error to 1e-9 relative on the runs that track (non-chaotic); a
+    partial last group (padded) and a run alone (scalar) included."""
+    from tdcsym.simulator import LANES, simulate_lanes
+
+    configs = [SimConfig(controller="tdc", T=0.01, alpha=float(a), kT=float(k), period=3.0)
+               for a in (0.01, *np.geomspace(0.05, 4.0, 6)) for k in (0.5, 1.0, 5.0)]
+    configs.append(SimConfig(controller="dob_model", T=0.01, period=3.0))  # a structure of its own: one run
+    assert len(configs) % LANES != 0
+    lanes = simulate_lanes(configs)
+    tracked = 0
+    for c, a in zip(configs, lanes):
+        b = simulate(c)
+        assert a.verdict == b.verdict, (c.alpha, c.kT)
+        if b.verdict == "tracks":
+            tracked += 1
+            assert np.abs(a.X - b.X).max() <= 1e-9 * np.abs(b.X).max()
+            assert np.abs(a.tau - b.tau).max() <= 1e-9 * np.abs(b.tau).max()
+            assert a.rms_paper == pytest.approx(b.rms_paper, rel=1e-9)
+            assert np.allclose(a.bound["norm2"], b.bound["norm2"], rtol=1e-9)
+        if not b.stable:
+            assert a.t_unstable == b.t_unstable and a.reason == b.reason
+    assert tracked >= 5 and any(not r.stable for r in lanes)

@@ -75,6 +75,7 @@ def test_failing_chunk_is_retried_then_recorded(tmp_path, monkeypatch):
         raise RuntimeError("boom")
 
     monkeypatch.setattr(sw, "simulate_batch", flaky)
+    monkeypatch.setattr(sw, "simulate_lanes", flaky)  # the sweep's default path
     spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 15"))
     res = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert len(calls) == 2  # tried, retried
@@ -159,13 +160,13 @@ def test_killed_local_worker_is_retried(tmp_path, monkeypatch):
 
 def test_failed_chunks_are_retried_on_resume(tmp_path, monkeypatch):
     spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 15"))
-    real = sw.simulate_batch
-    monkeypatch.setattr(sw, "simulate_batch", lambda c, threads=2: (_ for _ in ()).throw(RuntimeError("boom")))
+    real = sw.simulate_lanes
+    monkeypatch.setattr(sw, "simulate_lanes", lambda c, threads=2: (_ for _ in ()).throw(RuntimeError("boom")))
     first = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert all(r["stable"] is None for r in first["rows"])
     kept = sw.run_sweep(spec, tmp_path, workers=1, progress=False, keep_failed=True)
     assert kept["retried"] == 0 and kept["computed"] == 0
-    monkeypatch.setattr(sw, "simulate_batch", real)
+    monkeypatch.setattr(sw, "simulate_lanes", real)
     again = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert again["retried"] == 1 and again["computed"] == 1
     assert all(r["stable"] is not None for r in again["rows"])

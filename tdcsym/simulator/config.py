@@ -191,7 +191,11 @@ class SimConfig:
         """The desired path: ``trajectory``, or the circle of the fields radius, normal, period, center, ramp."""
         if self.trajectory is not None:
             return self.trajectory
-        return Circle(self.radius, tuple(self.normal), self.period, self.center, self.ramp)
+        circle = self.__dict__.get("_circle")  # built once (validated) per configuration; not a field
+        if circle is None:
+            circle = Circle(self.radius, tuple(self.normal), self.period, self.center, self.ramp)
+            object.__setattr__(self, "_circle", circle)
+        return circle
 
     @property
     def tau_max_vector(self) -> np.ndarray:
