@@ -19,7 +19,7 @@ import numpy as np
 from ..compiled import compile_shared, compiler
 from ..robot import Robot
 from .layout import _layouts, _size
-from .loop import _CODE_HASH, _checked_path, _inputs, _joints, _parts, _plant_key, _structure
+from .loop import _CODE_HASH, _checked_path, _CRunner, _inputs, _joints, _parts, _plant_key, _structure
 from .result import _result
 from .run import simulate
 
@@ -147,28 +147,16 @@ CASADI_SYMBOL_EXPORT int tdcsym_run_lanes(const double* x0, const double* refs, 
 """
 
 
-class _LaneRunner:
+class _LaneRunner(_CRunner):
     """``tdcsym_run_lanes`` through ctypes (the GIL released while it runs)."""
 
     def __init__(self, path: str, n_out: int):
-        import ctypes
-
-        lib = ctypes.CDLL(path)
-        self._lib, self.n_out = lib, n_out
-        f = lib.tdcsym_run_lanes
-        dp = ctypes.POINTER(ctypes.c_double)
-        f.argtypes = [dp, dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp]
-        f.restype = ctypes.c_int
-        self._f, self._dp = f, dp
+        super().__init__(path, n_out, "tdcsym_run_lanes")
 
     def __call__(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
         """x0 (LANES, N_STATE), par (LANES, N_PAR), refs (n, N_REF) → outputs (LANES, n, N_OUT)."""
-        n = refs.shape[0]
-        out = np.empty((n, self.n_out, LANES))
         args = [np.ascontiguousarray(x0.T), np.ascontiguousarray(refs), np.ascontiguousarray(par.T)]
-        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
-        if rc != 0:
-            raise RuntimeError(f"the compiled lanes failed (code {rc})")
+        out = self._call(args, n_sub, h, np.empty((refs.shape[0], self.n_out, LANES)))
         return out.transpose(2, 0, 1)
 
 

@@ -305,28 +305,31 @@ def _joints(plant) -> int:
 
 
 class _CRunner:
-    """``tdcsym_run`` through ctypes: one call per run, the GIL released while it runs."""
+    """``tdcsym_run`` (or another driver of the same signature) through ctypes: one call per run, the GIL
+    released while it runs."""
 
-    def __init__(self, path: str, n_out: int):
+    def __init__(self, path: str, n_out: int, symbol: str = "tdcsym_run"):
         import ctypes
 
         self.n_out = n_out
         lib = ctypes.CDLL(path)
         self._lib = lib
-        f = lib.tdcsym_run
+        f = getattr(lib, symbol)
         dp = ctypes.POINTER(ctypes.c_double)
         f.argtypes = [dp, dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp]
         f.restype = ctypes.c_int
         self._f, self._dp = f, dp
 
-    def __call__(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
-        n = refs.shape[0]
-        out = np.empty((n, self.n_out))
-        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
+    def _call(self, args: list[np.ndarray], n_sub: int, h: float, out: np.ndarray) -> np.ndarray:
+        n = args[1].shape[0]
         rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
         if rc != 0:
             raise RuntimeError(f"the compiled loop failed (code {rc})")
         return out
+
+    def __call__(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
+        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
+        return self._call(args, n_sub, h, np.empty((refs.shape[0], self.n_out)))
 
 
 class _VMRunner:
