@@ -52,6 +52,7 @@ from .params import ArmParameters
 from .simulator import SimConfig, SimResult, precompile, simulate_batch, verdict
 from .simulator.lanes import LANES, simulate_lanes
 from .simulator.loop import _CODE_HASH, _structure
+from .simulator.result import RunMetrics
 from .simulator.run import _progress
 
 __all__ = ["SweepSpec", "load_spec", "plan", "run_sweep", "main"]
@@ -253,7 +254,7 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     return chunks
 
 
-def _row(settings: dict, res: SimResult | None, error: str | None) -> dict:
+def _row(settings: dict, res: SimResult | RunMetrics | None, error: str | None) -> dict:
     row = {k: (str(v) if isinstance(v, tuple) else v) for k, v in settings.items()}
     if "robot" in settings:  # which robot, by name and by the hash of its description
         robot = _robot(str(settings["robot"]), settings.get("tip"))
@@ -276,13 +277,13 @@ def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
     if not lanes:
         results = simulate_batch(configs, threads)
     elif threads <= 1 or len(configs) < 2 * LANES:
-        results = simulate_lanes(configs)
+        results = simulate_lanes(configs, metrics_only=True)
     else:
         from concurrent.futures import ThreadPoolExecutor
 
         half = (len(configs) + 1) // 2
         with ThreadPoolExecutor(2) as pool:
-            parts = list(pool.map(simulate_lanes, (configs[:half], configs[half:])))
+            parts = list(pool.map(lambda cs: simulate_lanes(cs, metrics_only=True), (configs[:half], configs[half:])))
         results = parts[0] + parts[1]
     return [_row(s, r, None) for s, r in zip(chunk.settings, results)]
 

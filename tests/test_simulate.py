@@ -200,3 +200,12 @@ def test_lanes_agree_with_simulate_run_by_run():
         if not b.stable:
             assert a.t_unstable == b.t_unstable and a.reason == b.reason
     assert tracked >= 5 and any(not r.stable for r in lanes)
+    # the metrics-only path (what sweeps keep) gives the same numbers as the full results
+    from tdcsym.simulator.result import RunMetrics
+
+    light = simulate_lanes(configs, metrics_only=True)
+    for a, m in zip(lanes, light):
+        assert isinstance(m, RunMetrics) and m.verdict == a.verdict
+        for name in ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_range",
+                     "t_unstable", "reason"):
+            assert getattr(m, name) == getattr(a, name) or (getattr(a, name) != getattr(a, name)), name

@@ -70,7 +70,7 @@ def test_local_sweep_writes_results_and_map_and_resumes(tmp_path):
 def test_failing_chunk_is_retried_then_recorded(tmp_path, monkeypatch):
     calls = []
 
-    def flaky(configs, threads=2):
+    def flaky(configs, threads=2, **kwargs):
         calls.append(len(configs))
         raise RuntimeError("boom")
 
@@ -161,7 +161,7 @@ def test_killed_local_worker_is_retried(tmp_path, monkeypatch):
 def test_failed_chunks_are_retried_on_resume(tmp_path, monkeypatch):
     spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 15"))
     real = sw.simulate_lanes
-    monkeypatch.setattr(sw, "simulate_lanes", lambda c, threads=2: (_ for _ in ()).throw(RuntimeError("boom")))
+    monkeypatch.setattr(sw, "simulate_lanes", lambda c, threads=2, **kw: (_ for _ in ()).throw(RuntimeError("boom")))
     first = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert all(r["stable"] is None for r in first["rows"])
     kept = sw.run_sweep(spec, tmp_path, workers=1, progress=False, keep_failed=True)

@@ -20,7 +20,7 @@ from ..compiled import compile_shared, compiler
 from ..robot import Robot
 from .layout import _layouts, _size
 from .loop import _CODE_HASH, _checked_path, _CRunner, _inputs, _joints, _parts, _plant_key, _structure
-from .result import _result
+from .result import RunMetrics, _result, _run_metrics
 from .run import simulate
 
 __all__ = ["LANES", "lane_source", "lane_runner", "simulate_lanes"]
@@ -183,9 +183,11 @@ def lane_runner(structure: tuple) -> _LaneRunner | None:
     return _RUNNERS[structure]
 
 
-def simulate_lanes(configs: list) -> list:
+def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
     """``simulate`` for many runs, LANES at a time in lockstep where they share a structure and their inputs'
-    timing (T, the plant step, the sample count and the reference); any other run goes through ``simulate``."""
+    timing (T, the plant step, the sample count and the reference); any other run goes through ``simulate``.
+    With ``metrics_only`` each run is a ``RunMetrics`` (the scalar results, no per-sample arrays: what sweeps
+    keep)."""
     configs = list(configs)
     results: list = [None] * len(configs)
     groups: dict = {}
@@ -195,7 +197,8 @@ def simulate_lanes(configs: list) -> list:
         runner = lane_runner(structure)
         if runner is None or len(members) < 2:
             for i in members:
-                results[i] = simulate(configs[i])
+                res = simulate(configs[i])
+                results[i] = _as_metrics(res) if metrics_only else res
             continue
         for i in members:
             c = configs[i]
@@ -216,6 +219,11 @@ def simulate_lanes(configs: list) -> list:
                 par = np.stack([feeds[i][3] for i in lanes])
                 c0 = configs[part[0]]
                 outs = runner(x0, feeds[part[0]][2], par, c0.substeps, c0.plant_dt)
+                finish = _run_metrics if metrics_only else _result
                 for lane, i in enumerate(part):
-                    results[i] = _result(configs[i], feeds[i][0], feeds[i][1], outs[lane].T)
+                    results[i] = finish(configs[i], feeds[i][0], feeds[i][1], outs[lane].T)
     return results
+
+
+def _as_metrics(res) -> RunMetrics:
+    return RunMetrics(**{f: getattr(res, f) for f in RunMetrics.__dataclass_fields__})

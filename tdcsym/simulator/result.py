@@ -108,36 +108,71 @@ def p_error(e_norm: np.ndarray) -> float:
     return float(outer(np.sum(summand(np.asarray(e_norm, dtype=float), n)), n))
 
 
-def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
+def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple[dict, dict]:
+    """(the run's scalar results, the bound per sample) from the loop's outputs by name."""
     N = config.samples
-    y = _split_rows(out, _layouts(config.n, config.m, config.bound)["output"])
     flags = y["flag"][:, 0].astype(int)
     bad = np.nonzero(flags)[0]
     stable = bad.size == 0
     k_bad = int(bad[0]) if bad.size else N
     bound = _bound(config, y)
     valid = slice(0, k_bad)
-    alpha_range = (0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan"))
     err = Xd - y["X"]
     tmax = config.tau_max_vector
-    metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None)
+    metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None,
+                   orientation_rms=None)
     if stable:
         sq = np.sum(err**2, axis=1)
         dtau = np.abs(np.diff(y["tau"], axis=0))
         every = 1 if config.metric_dt is None else round(config.metric_dt / config.T)
-        metrics = dict(rms_paper=p_error(np.sqrt(sq[::every])), rms=float(np.sqrt(sq.mean())),
+        metrics.update(rms_paper=p_error(np.sqrt(sq[::every])), rms=float(np.sqrt(sq.mean())),
                        max_error=float(np.sqrt(sq.max())), axis_rms=np.sqrt(np.mean(err**2, axis=0)),
                        chatter=float(np.mean(dtau.mean(axis=0) / tmax)),
                        saturation=float(np.mean(np.abs(y["tau"]) >= tmax * (1 - 1e-12))))
-    e_o = y.get("e_o")
+        if "e_o" in y:
+            metrics["orientation_rms"] = float(np.sqrt(np.mean(np.sum(y["e_o"] ** 2, axis=1))))
+    metrics.update(stable=stable, reason="stable" if stable else REASONS[int(flags[k_bad])],
+                   t_unstable=None if stable else float(t[k_bad]),
+                   bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
+                   alpha_range=(0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan")))
+    return metrics, bound
+
+
+def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
+    y = _split_rows(out, _layouts(config.n, config.m, config.bound)["output"])
+    metrics, bound = _metrics(config, t, Xd, y)
     return SimResult(config=config, t=t, X=y["X"], X_d=Xd, q=y["q"], qd=y["qd"], tau=y["tau"], F=y["F"],
-                     bound=bound, stable=stable,
-                     reason="stable" if stable else REASONS[int(flags[k_bad])],
-                     t_unstable=None if stable else float(t[k_bad]),
-                     bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
-                     alpha_range=alpha_range, e_o=e_o,
-                     orientation_rms=float(np.sqrt(np.mean(np.sum(e_o**2, axis=1)))) if stable and e_o is not None
-                     else None, **metrics)
+                     bound=bound, e_o=y.get("e_o"), **metrics)
+
+
+@dataclass(frozen=True)
+class RunMetrics:
+    """What a sweep keeps of a run: the scalar results of ``SimResult`` (the same names), no per-sample arrays."""
+
+    config: SimConfig
+    stable: bool
+    reason: str
+    t_unstable: float | None
+    rms_paper: float | None
+    rms: float | None
+    max_error: float | None
+    axis_rms: np.ndarray | None
+    chatter: float | None
+    saturation: float | None
+    orientation_rms: float | None
+    bound_max: float
+    alpha_range: tuple[float, float]
+
+    @property
+    def verdict(self) -> str:
+        return verdict(self.stable, self.chatter, self.saturation)
+
+
+def _run_metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> RunMetrics:
+    """The metrics-only path: the same numbers as ``_result``, from views of the outputs (nothing copied)."""
+    layout = _layouts(config.n, config.m, config.bound)["output"]
+    y = {name: rows.T for name, rows in _split(out, layout).items()}
+    return RunMetrics(config=config, **_metrics(config, t, Xd, y)[0])
 
 
 def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
