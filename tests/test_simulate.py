@@ -209,3 +209,20 @@ def test_lanes_agree_with_simulate_run_by_run():
         for name in ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_range",
                      "t_unstable", "reason"):
             assert getattr(m, name) == getattr(a, name) or (getattr(a, name) != getattr(a, name)), name
+
+
+def test_lanes_fall_back_to_single_runs_when_they_cannot_build(monkeypatch):
+    """Without libmvec (or with an operation the lane generator does not know) the lanes give way, with one
+    warning, to simulate() run by run: the same results."""
+    from tdcsym.simulator import lanes
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("C compiler failed: cannot find -lmvec")
+
+    configs = [SimConfig(controller="pd", T=0.01, kT=float(k), period=1.0) for k in (1.0, 2.0, 3.0)]
+    monkeypatch.setattr(lanes, "compile_shared", broken)
+    monkeypatch.setattr(lanes, "_RUNNERS", {})
+    with pytest.warns(RuntimeWarning, match="lanes unavailable"):
+        out = lanes.simulate_lanes(configs)
+    for c, r in zip(configs, out):
+        assert np.array_equal(r.X, simulate(c).X)

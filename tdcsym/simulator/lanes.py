@@ -14,6 +14,8 @@ a chattering or saturated run amplifies any rounding, so those are compared by v
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from ..compiled import compile_shared, compiler
@@ -177,9 +179,14 @@ def lane_runner(structure: tuple) -> _LaneRunner | None:
                              _plant_key(model) if model else "")))
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"], n_q=n,
                             n_par=_size(lay["params"]))
-    so = compile_shared(lambda: _parts(structure), f"tdcsym_lanes_{structure[0]}", key, cc, extra_c=driver,
-                        transform=lambda code: code + lane_source(_parts(structure)), libs=("-lmvec", "-lm"))
-    _RUNNERS[structure] = _LaneRunner(str(so), _size(lay["output"]))
+    try:
+        so = compile_shared(lambda: _parts(structure), f"tdcsym_lanes_{structure[0]}", key, cc, extra_c=driver,
+                            transform=lambda code: code + lane_source(_parts(structure)), libs=("-lmvec", "-lm"))
+        _RUNNERS[structure] = _LaneRunner(str(so), _size(lay["output"]))
+    except (RuntimeError, OSError) as err:  # no libmvec, an unknown operation, …: the scalar loop serves
+        warnings.warn(f"tdcsym: SIMD lanes unavailable ({str(err).splitlines()[0][:160]}); runs go one by one",
+                      RuntimeWarning, stacklevel=3)
+        _RUNNERS[structure] = None
     return _RUNNERS[structure]
 
 
