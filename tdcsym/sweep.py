@@ -49,7 +49,7 @@ import numpy as np
 
 from .cache import atomic_write_bytes
 from .params import ArmParameters
-from .simulator import SimConfig, SimResult, precompile, simulate_batch, verdict
+from .simulator import SimConfig, precompile, simulate_batch, verdict
 from .simulator.lanes import LANES, simulate_lanes
 from .simulator.loop import _CODE_HASH, _structure
 from .simulator.result import RunMetrics
@@ -254,7 +254,7 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     return chunks
 
 
-def _row(settings: dict, res: SimResult | RunMetrics | None, error: str | None) -> dict:
+def _row(settings: dict, res: RunMetrics | None, error: str | None) -> dict:
     row = {k: (str(v) if isinstance(v, tuple) else v) for k, v in settings.items()}
     if "robot" in settings:  # which robot, by name and by the hash of its description
         robot = _robot(str(settings["robot"]), settings.get("tip"))

@@ -22,7 +22,7 @@ from ..compiled import compile_shared, compiler
 from ..robot import Robot
 from .layout import _layouts, _size
 from .loop import _CODE_HASH, _checked_path, _CRunner, _inputs, _joints, _parts, _plant_key, _structure
-from .result import RunMetrics, _result, _run_metrics
+from .result import _result, _run_metrics
 from .run import simulate
 
 __all__ = ["LANES", "lane_source", "lane_runner", "simulate_lanes"]
@@ -204,8 +204,7 @@ def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
         runner = lane_runner(structure)
         if runner is None or len(members) < 2:
             for i in members:
-                res = simulate(configs[i])
-                results[i] = _as_metrics(res) if metrics_only else res
+                results[i] = simulate(configs[i])  # a SimResult is a RunMetrics too
             continue
         for i in members:
             c = configs[i]
@@ -230,7 +229,3 @@ def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
                 for lane, i in enumerate(part):
                     results[i] = finish(configs[i], feeds[i][0], feeds[i][1], outs[lane].T)
     return results
-
-
-def _as_metrics(res) -> RunMetrics:
-    return RunMetrics(**{f: getattr(res, f) for f in RunMetrics.__dataclass_fields__})

@@ -14,18 +14,11 @@ from .layout import OUTPUT, _layouts, _split
 
 
 @dataclass
-class SimResult:
-    """Arrays per sample k (t, X, X_d, q, qd, tau, F, bound) and the metrics (None if unstable)."""
+class RunMetrics:
+    """A run's scalar results (None if unstable) and its verdict: what a sweep keeps; ``SimResult`` adds the
+    arrays per sample."""
 
     config: SimConfig
-    t: np.ndarray
-    X: np.ndarray
-    X_d: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    tau: np.ndarray
-    F: np.ndarray
-    bound: dict
     stable: bool
     reason: str
     t_unstable: float | None
@@ -35,15 +28,29 @@ class SimResult:
     axis_rms: np.ndarray | None
     chatter: float | None
     saturation: float | None
+    orientation_rms: float | None
     bound_max: float
     alpha_range: tuple[float, float]
-    e_o: np.ndarray | None = None  # pose task: the orientation error vex(R_d Rᵀ)/2 per sample
-    orientation_rms: float | None = None
 
     @property
     def verdict(self) -> str:
         """"tracks", "chatters", "saturated" or "lost" (thresholds in the module docstring)."""
         return verdict(self.stable, self.chatter, self.saturation)
+
+
+@dataclass
+class SimResult(RunMetrics):
+    """Arrays per sample k (t, X, X_d, q, qd, tau, F, bound) and the metrics (None if unstable)."""
+
+    t: np.ndarray
+    X: np.ndarray
+    X_d: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    tau: np.ndarray
+    F: np.ndarray
+    bound: dict
+    e_o: np.ndarray | None = None  # pose task: the orientation error vex(R_d Rᵀ)/2 per sample
 
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
@@ -143,29 +150,6 @@ def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -
     metrics, bound = _metrics(config, t, Xd, y)
     return SimResult(config=config, t=t, X=y["X"], X_d=Xd, q=y["q"], qd=y["qd"], tau=y["tau"], F=y["F"],
                      bound=bound, e_o=y.get("e_o"), **metrics)
-
-
-@dataclass(frozen=True)
-class RunMetrics:
-    """What a sweep keeps of a run: the scalar results of ``SimResult`` (the same names), no per-sample arrays."""
-
-    config: SimConfig
-    stable: bool
-    reason: str
-    t_unstable: float | None
-    rms_paper: float | None
-    rms: float | None
-    max_error: float | None
-    axis_rms: np.ndarray | None
-    chatter: float | None
-    saturation: float | None
-    orientation_rms: float | None
-    bound_max: float
-    alpha_range: tuple[float, float]
-
-    @property
-    def verdict(self) -> str:
-        return verdict(self.stable, self.chatter, self.saturation)
 
 
 def _run_metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> RunMetrics:
