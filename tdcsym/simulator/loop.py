@@ -39,13 +39,21 @@ def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
         r = l2 * math.cos(q0[1]) + l3 * math.cos(q0[1] + q0[2])
         return (np.array([r * math.cos(q0[0]), r * math.sin(q0[0]),
                           l1 + l2 * math.sin(q0[1]) + l3 * math.sin(q0[1] + q0[2])]), np.array([0.0, 0.0, l1]))
+    return _robot_start(config.robot)
+
+
+@lru_cache(maxsize=64)
+def _robot_start(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """A robot's tool position at q0 and its joint 2's origin there (once per robot: every run starts there)."""
     from ..kinematics import constants, terms
 
-    q0 = np.asarray(config.robot.q0)
-    t = terms(constants(config.robot, False), np.cos(q0), np.sin(q0), q0, np.zeros(config.n))
+    q0 = np.asarray(robot.q0)
+    t = terms(constants(robot, False), np.cos(q0), np.sin(q0), q0, np.zeros(robot.n))
     anchors = t["anchors"]
-    return np.asarray(t["fk"], dtype=float), np.asarray(anchors[min(1, len(anchors) - 1)], dtype=float)
-
+    start = np.asarray(t["fk"], dtype=float), np.asarray(anchors[min(1, len(anchors) - 1)], dtype=float)
+    for a in start:
+        a.flags.writeable = False  # shared by every run of the robot
+    return start
 
 
 # --- the compiled closed loop ----------------------------------------------------------------------
