@@ -33,6 +33,8 @@ import pinocchio as pin
 import tdcsym
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from numeric import interleaved, ratio  # noqa: E402  (the per-call timing and ratio of benchmarks/numeric.py)
 from oracle import pinocchio_chain, robots_dir  # noqa: E402
 
 ROBOTS = {"ur5": ("ur_description/urdf/ur5_robot.urdf", None, "pose"),
@@ -66,22 +68,6 @@ def first_calls(path: Path, tip: str | None, task: str) -> dict:
                                   capture_output=True, text=True, check=True)
             out[label] = json.loads(proc.stdout.strip().splitlines()[-1])
     return out
-
-
-def interleaved(fns: dict, rounds: int = 7, n: int = 20000) -> dict:
-    """µs per call of each function, in rounds that alternate their order: {name: (min, median)}."""
-    times = {k: [] for k in fns}
-    for f in fns.values():
-        f()
-    for r in range(rounds):
-        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
-            times[k].append(timeit.timeit(fns[k], number=n) / n * 1e6)
-    return {k: (min(v), float(np.median(v))) for k, v in times.items()}
-
-
-def ratio(ours: float, base: float) -> str:
-    r = ours / base
-    return f"{r:.2f}x ({'slower' if r > 1 else 'faster'})"
 
 
 class SerialBatch:

@@ -91,6 +91,7 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
                 walk(j.child, moved or j.type in _MOVING)
 
         walk(base, False)
+        # a link fixed beside moving ones (a hand's TCP beside its fingers) is not where the chain ends
         leaves = [name for name in leaves if by_child.get(name) is None or by_child[name].type in _MOVING] or leaves
         if len(leaves) != 1:
             raise ValueError(f"URDF {path.name}: the chain from {base!r} branches (moving leaves: "

@@ -516,16 +516,21 @@ def _numeric(params: ArmParameters, cc: str | None) -> NumericArm:
         warnings.warn("no C compiler found: tdcsym.numeric() runs in the CasADi virtual machine (slower)",
                       RuntimeWarning, stacklevel=2)
         return NumericArm(params, casadi_functions(params), None)
-    name = "tdcsym_arm_" + params.mass_model
     key = expressions_key(params)
-    so = compile_shared(lambda: casadi_functions(params), name, key, cc)
+    build = lambda: casadi_functions(params)  # noqa: E731
+    so, funcs = _load(build, "tdcsym_arm_" + params.mass_model, key, cc, FUNCTION_NAMES)
+    return NumericArm(params, funcs, so, _extension(build, funcs, key, cc))
+
+
+def _load(build, name: str, key: str, cc: str, names) -> tuple[Path, dict[str, ca.Function]]:
+    """The compiled object (``compile_shared``) and its functions ``names`` loaded from it."""
+    so = compile_shared(build, name, key, cc)
     try:
-        funcs = {k: ca.external(k, str(so)) for k in FUNCTION_NAMES}
+        return so, {k: ca.external(k, str(so)) for k in names}
     except RuntimeError:  # unloadable although its checksum matched: rebuild, never trust it
         so.unlink(missing_ok=True)
-        so = compile_shared(lambda: casadi_functions(params), name, key, cc)
-        funcs = {k: ca.external(k, str(so)) for k in FUNCTION_NAMES}
-    return NumericArm(params, funcs, so, _extension(lambda: casadi_functions(params), funcs, key, cc))
+        so = compile_shared(build, name, key, cc)
+        return so, {k: ca.external(k, str(so)) for k in names}
 
 
 # --- any robot ----------------------------------------------------------------------------------------------
@@ -590,14 +595,7 @@ def _numeric_robot(robot: Robot, task: str, cc: str | None) -> NumericRobot:
         return NumericRobot(robot, task, build(), None)
     key = cache.digest(robot.digest(), task, _ROBOT_CODE_HASH)
     name = "tdcsym_robot_" + "".join(ch if ch.isalnum() else "_" for ch in robot.name)[:40]
-    so = compile_shared(build, name, key, cc)
-    names = _robot_names(robot, task)
-    try:
-        funcs = {k: ca.external(k, str(so)) for k in names}
-    except RuntimeError:  # unloadable although its checksum matched: rebuild, never trust it
-        so.unlink(missing_ok=True)
-        so = compile_shared(build, name, key, cc)
-        funcs = {k: ca.external(k, str(so)) for k in names}
+    so, funcs = _load(build, name, key, cc, _robot_names(robot, task))
     return NumericRobot(robot, task, funcs, so, _extension(build, funcs, key, cc))
 
 

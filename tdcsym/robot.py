@@ -194,8 +194,7 @@ class Robot:
         object.__setattr__(self, "gravity", _vec(self.gravity, f"robot {self.name!r}: gravity"))
         object.__setattr__(self, "tool_rotation", _rotation(self.tool_rotation, f"robot {self.name!r}: tool"))
         object.__setattr__(self, "tool_translation", _vec(self.tool_translation, f"robot {self.name!r}: tool"))
-        moving = [j.name for j in self.joints if j.body.mass == 0]
-        if len(moving) == self.n:
+        if all(j.body.mass == 0 for j in self.joints):
             raise ValueError(f"robot {self.name!r}: every link is massless")
 
     @property
