@@ -385,13 +385,14 @@ class _Fast:
         if len(args) != self.n_in:
             raise TypeError(f"{self.name} takes {self.n_in} arguments ({', '.join(self.f.name_in())}), "
                             f"got {len(args)}")
+        # a (k, n) input is a batch for every k ≥ 1: (1, n) would otherwise broadcast into one state
+        if any(c_ == 1 and np.ndim(a) == 2 for a, (_, c_) in zip(args, self.in_shapes)):
+            return self._batch([np.asarray(a, dtype=float) for a in args])
         try:
             for buf, a in zip(self.args, args):
                 buf[:] = a
         except ValueError:
             arrays = [np.asarray(a, dtype=float) for a in args]
-            if any(a.ndim == 2 for a in arrays):
-                return self._batch(arrays)
             bad = next(i for i, (a, (r, c_)) in enumerate(zip(arrays, self.in_shapes)) if a.size != r * c_)
             raise ValueError(f"{self.name}: input {self.f.name_in(bad)} must have {self.in_shapes[bad]} entries, "
                              f"got shape {arrays[bad].shape}") from None
@@ -492,9 +493,11 @@ class _Guarded:
             raise SingularConfigurationError(qa if qa.ndim == 1 else qa[bad[0]], float(det[bad[0]]), rows,
                                              self.measure, self.singular_set)
         out = self.fast(qa, *args)
-        if bad.size:
-            out = np.array(out, dtype=float)
-            out[bad] = np.nan
+        if bad.size:  # every entry of a singular row, of every output
+            outs = tuple(np.array(o, dtype=float) for o in (out if isinstance(out, tuple) else (out,)))
+            for o in outs:
+                o[bad] = np.nan
+            out = outs if isinstance(out, tuple) else outs[0]
         return out
 
 
