@@ -1,20 +1,23 @@
 """What every command line shares: one-line errors (exit 2) and output paths validated before the work.
 
-A user error is one line on stderr naming the value, exit code 2, raised before any work starts;
-never a traceback. ``Parser`` makes argparse's own errors one line too; ``check_file`` and
-``check_dir`` validate output paths; ``guard`` turns the errors a user can cause while the work
-runs (an unsafe cache, a singular configuration, Ctrl-C) into one line.
+A user error is one line on stderr, ``PROG: error: …``, naming the value, exit code 2, raised before any work
+starts; never a traceback. ``Parser`` makes argparse's own errors one line too and shows every option's default in
+``--help``; ``check_file`` and ``check_dir`` validate output paths; ``guard`` turns the errors a user can cause
+while the work runs (an unsafe cache, a singular configuration) into one line, and Ctrl-C (exit 130) and SIGTERM
+(exit 143, raised as ``Terminated`` so that the same cleanup runs) into one line too.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["Parser", "UsageError", "check_dir", "check_file", "guard"]
+__all__ = ["Parser", "Terminated", "UsageError", "check_dir", "check_file", "guard"]
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
 
@@ -23,8 +26,20 @@ class UsageError(ValueError):
     """A bad value given by the user: printed as one line, exit code 2."""
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised in the main thread: the cleanup of Ctrl-C runs (workers stopped, what is saved said)."""
+
+
+class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
+    """Defaults shown, descriptions and epilogs kept as written."""
+
+
 class Parser(argparse.ArgumentParser):
-    """argparse with one-line errors."""
+    """argparse with one-line errors and every default in ``--help``."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -65,15 +80,24 @@ def check_dir(path: str, option: str) -> Path:
 
 
 def guard(prog: str, main: Callable[[], int]) -> int:
-    """Run ``main``; a user's error becomes one line on stderr (exit 2), Ctrl-C exit 130."""
+    """Run ``main``; a user's error becomes one line on stderr (exit 2), Ctrl-C exit 130, SIGTERM exit 143."""
     from .cache import UnsafeCacheError
     from .errors import SingularConfigurationError
 
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         return main()
     except (UsageError, UnsafeCacheError, SingularConfigurationError) as exc:
         print(f"{prog}: error: {exc}", file=sys.stderr)
         return 2
+    except Terminated:
+        print(f"{prog}: terminated", file=sys.stderr)
+        return 143
     except KeyboardInterrupt:
         print(f"{prog}: interrupted", file=sys.stderr)
         return 130
+
+
+def _terminate(signum, frame):
+    raise Terminated()

@@ -300,7 +300,7 @@ class Robot:
         joints = []
         before = (np.eye(3), np.zeros(3))  # link i−1's frame in the child frame of joint i−1
         for i, row in enumerate(links):
-            name = row.name or f"joint{i + 1}"
+            joint = row.name or f"joint{i + 1}"
             # what turns or slides with q commutes with the row's own rotation and translation about z: those
             # go before the joint; Tz(d) (revolute), Tx(a), Rx(α) after it (standard) or partly before (modified)
             revolute = row.type == "revolute"
@@ -313,8 +313,8 @@ class Robot:
                 origin = _compose(_compose(before, (_rx(row.alpha), np.array([row.a, 0.0, 0.0]))), pre)
                 link_in_joint = (np.eye(3), d_fixed)
             before = link_in_joint
-            body = Body(row.mass, row.com, row.inertia, name).moved(*link_in_joint)
-            joints.append(Joint(name, row.type, (0, 0, 1), body, origin[0], origin[1], row.lower, row.upper,
+            body = Body(row.mass, row.com, row.inertia, joint).moved(*link_in_joint)
+            joints.append(Joint(joint, row.type, (0, 0, 1), body, origin[0], origin[1], row.lower, row.upper,
                                 row.effort, math.inf, row.coulomb, row.viscous, row.armature))
         tool = before
         if q0 is None:

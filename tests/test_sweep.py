@@ -9,6 +9,7 @@ import pytest
 from tdcsym import SimConfig, simulate
 from tdcsym import sweep as sw
 from tdcsym.simulator import simulate_batch
+from tdcsym.sweep import execute as ex
 
 SPEC = """
 [sweep]
@@ -74,8 +75,8 @@ def test_failing_chunk_is_retried_then_recorded(tmp_path, monkeypatch):
         calls.append(len(configs))
         raise RuntimeError("boom")
 
-    monkeypatch.setattr(sw, "simulate_batch", flaky)
-    monkeypatch.setattr(sw, "simulate_lanes", flaky)  # the sweep's default path
+    monkeypatch.setattr(ex, "simulate_batch", flaky)
+    monkeypatch.setattr(ex, "simulate_lanes", flaky)  # the sweep's default path
     spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 15"))
     res = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert len(calls) == 2  # tried, retried
@@ -144,14 +145,14 @@ def _killer_chunk(chunk, threads=2):
     if any(s["alpha"] == 2.0 for s in chunk.settings) and not flag.exists():
         flag.write_text("killed")
         os._exit(9)
-    return sw._real_run_chunk(chunk, threads)
+    return ex._real_run_chunk(chunk, threads)
 
 
 def test_killed_local_worker_is_retried(tmp_path, monkeypatch):
     """A dead process breaks a ProcessPoolExecutor: the pool is restarted and the lost chunks rerun."""
     monkeypatch.setenv("TDCSYM_TEST_FLAG", str(tmp_path / "flag"))
-    monkeypatch.setattr(sw, "_real_run_chunk", sw.run_chunk, raising=False)
-    monkeypatch.setattr(sw, "run_chunk", _killer_chunk)
+    monkeypatch.setattr(ex, "_real_run_chunk", ex.run_chunk, raising=False)
+    monkeypatch.setattr(ex, "run_chunk", _killer_chunk)
     spec = sw.load_spec(SPEC)
     res = sw.run_sweep(spec, tmp_path / "out", workers=2, progress=False)
     assert (tmp_path / "flag").exists()  # a worker really died
@@ -160,13 +161,13 @@ def test_killed_local_worker_is_retried(tmp_path, monkeypatch):
 
 def test_failed_chunks_are_retried_on_resume(tmp_path, monkeypatch):
     spec = sw.load_spec(SPEC.replace("chunk = 4", "chunk = 15"))
-    real = sw.simulate_lanes
-    monkeypatch.setattr(sw, "simulate_lanes", lambda c, threads=2, **kw: (_ for _ in ()).throw(RuntimeError("boom")))
+    real = ex.simulate_lanes
+    monkeypatch.setattr(ex, "simulate_lanes", lambda c, threads=2, **kw: (_ for _ in ()).throw(RuntimeError("boom")))
     first = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert all(r["stable"] is None for r in first["rows"])
     kept = sw.run_sweep(spec, tmp_path, workers=1, progress=False, keep_failed=True)
     assert kept["retried"] == 0 and kept["computed"] == 0
-    monkeypatch.setattr(sw, "simulate_lanes", real)
+    monkeypatch.setattr(ex, "simulate_lanes", real)
     again = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
     assert again["retried"] == 1 and again["computed"] == 1
     assert all(r["stable"] is not None for r in again["rows"])
@@ -300,9 +301,9 @@ alpha = [0.5, 1.0, 2.0]
     before = {c.id for c in plan(spec)}
     assert again["computed"] == 0 and again["reused"] == len(before)
     urdf.write_text(urdf.read_text().replace('<mass value="0.8"/>', '<mass value="0.9"/>'))
-    from tdcsym import sweep as sw
+    from tdcsym.sweep import spec as sp
 
-    sw._robot.cache_clear()
+    sp.robot_from.cache_clear()
     assert {c.id for c in plan(load_spec(text))}.isdisjoint(before)
     with pytest.raises(ValueError, match="sweep.robot"):
         load_spec(text.replace(str(urdf), str(tmp_path / "missing.urdf")))

@@ -1,0 +1,212 @@
+"""Running a sweep's chunks: in SIMD lanes within a chunk, over a local process pool or a Dask cluster; results
+saved chunk by chunk; failures retried once, then recorded; an interruption stops every worker at once."""
+
+from __future__ import annotations
+
+import os
+import signal
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+
+from ..simulator import precompile, simulate_batch
+from ..simulator.lanes import LANES, simulate_lanes
+from ..simulator.run import _progress
+from .plan import Chunk, plan
+from .plot import heat_map
+from .spec import SweepSpec, config
+from .store import failed_rows, is_failed, read_chunk, row, write_chunk, write_results
+
+
+def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
+    """Simulate one chunk and return its rows (with the robot's name and description hash when the sweep is on
+    a robot): with ``lanes``, LANES runs at a time in lockstep (``simulator.lanes``; results equal to
+    ``simulate()``'s to rounding), split over ``threads`` threads; otherwise one compiled call per run."""
+    configs = [config(s, chunk.robot) for s in chunk.settings]
+    if not lanes:
+        results = simulate_batch(configs, threads)
+    elif threads <= 1 or len(configs) < 2 * LANES:
+        results = simulate_lanes(configs, metrics_only=True)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+
+        half = (len(configs) + 1) // 2
+        with ThreadPoolExecutor(2) as pool:
+            parts = list(pool.map(lambda cs: simulate_lanes(cs, metrics_only=True), (configs[:half], configs[half:])))
+        results = parts[0] + parts[1]
+    return [row(s, r, None, chunk.robot) for s, r in zip(chunk.settings, results)]
+
+
+def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
+              resume: bool = True, progress: bool = True, client=None, keep_failed: bool = False,
+              worker_timeout: float = 60.0) -> dict:
+    """Run (or resume) a sweep; returns {"rows": [...], "computed": n_chunks_run, "reused": n_chunks_read,
+    "retried": failed chunks recomputed on resume, "rejected": chunk files that did not match the plan,
+    "results": the results file, "map": the heat map or None}."""
+    out = Path(out)
+    folder = out / "chunks"
+    folder.mkdir(parents=True, exist_ok=True)
+    chunks = plan(spec)
+    done: dict[str, list[dict]] = {}
+    retried = rejected = 0
+    if resume:
+        for ch in chunks:
+            path = folder / f"{ch.id}.parquet"
+            if not path.exists():
+                continue
+            rows = read_chunk(path, ch)
+            if rows is None:
+                rejected += 1
+            elif is_failed(rows) and not keep_failed:
+                retried += 1
+            else:
+                done[ch.id] = rows
+    todo = [ch for ch in chunks if ch.id not in done]
+    bar = _progress(range(len(todo)), len(todo), "sweep chunks") if progress and todo else None
+    ticks = iter(bar) if bar is not None else None
+
+    def finished(ch: Chunk, rows: list[dict]) -> None:
+        write_chunk(folder, ch, rows)
+        done[ch.id] = rows
+        if ticks is not None:
+            next(ticks, None)
+
+    if todo:
+        if scheduler is not None or client is not None:
+            _run_dask(todo, scheduler, client, finished, worker_timeout)
+        else:
+            _run_local(todo, workers, finished)
+    rows = [r for ch in chunks for r in done[ch.id]]
+    results = write_results(out, rows)
+    picture = None
+    if spec.map_x and spec.map_y:
+        picture = out / "map.png"
+        heat_map(rows, spec, picture)
+    return {"rows": rows, "computed": len(todo), "reused": len(chunks) - len(todo), "retried": retried,
+            "rejected": rejected, "results": results, "map": picture}
+
+
+def _worker_start(parent: int) -> None:
+    """In each local worker: Ctrl-C is the parent's to handle (a terminal sends it to the whole group), and the
+    worker dies with the parent, however the parent ends (Linux: PR_SET_PDEATHSIG)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # not Linux: the parent's own cleanup has to do
+        pass
+    if os.getppid() != parent:  # the parent died before prctl took effect
+        os._exit(1)
+
+
+def _stop(pool: ProcessPoolExecutor) -> None:
+    """Stop a pool now: queued chunks cancelled, running workers terminated (their chunks are lost, not saved)."""
+    processes = list(getattr(pool, "_processes", {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in processes:
+        p.terminate()
+    for p in processes:
+        p.join(timeout=5)
+
+
+def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
+    workers = workers or min(2, os.cpu_count() or 1)
+    precompile(config(ch.settings[0], ch.robot) for ch in todo)  # each chunk holds one structure
+    if workers <= 1:
+        for ch in todo:
+            try:
+                rows = run_chunk(ch)
+            except Exception:
+                try:
+                    rows = run_chunk(ch)  # one retry
+                except Exception as err:
+                    rows = failed_rows(ch, err)
+            finished(ch, rows)
+        return
+    # one thread per process when the processes already share out the cores
+    tries = {ch.id: 0 for ch in todo}
+    left = list(todo)
+    while left:
+        # a worker that dies (killed, out of memory) breaks the whole pool: start a new one and
+        # retry the chunks it lost, each at most twice in all
+        pool = ProcessPoolExecutor(workers, initializer=_worker_start, initargs=(os.getpid(),))
+        try:
+            pending = {pool.submit(run_chunk, ch, 1): ch for ch in left}
+            left = []
+            while pending:
+                ready, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for fut in ready:
+                    ch = pending.pop(fut)
+                    try:
+                        finished(ch, fut.result())
+                    except Exception as err:
+                        tries[ch.id] += 1
+                        if tries[ch.id] >= 2:
+                            finished(ch, failed_rows(ch, err))
+                        elif isinstance(err, BrokenProcessPool):
+                            left.append(ch)
+                        else:
+                            try:
+                                pending[pool.submit(run_chunk, ch, 1)] = ch
+                            except BrokenProcessPool:
+                                left.append(ch)
+                if left and pending:  # the pool is broken: everything still pending is lost too
+                    for fut, ch in pending.items():
+                        fut.cancel()
+                        tries[ch.id] += 1
+                        (left.append(ch) if tries[ch.id] < 2 else
+                         finished(ch, failed_rows(ch, BrokenProcessPool("worker died"))))
+                    pending = {}
+        except BaseException:  # Ctrl-C, SIGTERM: no worker outlives the sweep
+            _stop(pool)
+            raise
+        pool.shutdown(wait=True)
+
+
+def check_address(scheduler: str) -> None:
+    """A ValueError unless ``scheduler`` looks like a Dask address (tcp://host:8786, host:8786, …)."""
+    import re
+
+    if not re.fullmatch(r"(tcp|tls|ws|wss|inproc|ucx)://[^\s/:]+(:\d+)?|[^\s/:]+:\d+", scheduler):
+        raise ValueError(f"--scheduler {scheduler!r} is not an address like tcp://host:8786")
+
+
+def connect(scheduler: str, worker_timeout: float):
+    """A Dask client, or a one-line ValueError: a malformed address, no scheduler there, no worker."""
+    from dask.distributed import Client
+
+    check_address(scheduler)
+    try:
+        client = Client(scheduler, timeout=min(10.0, worker_timeout))
+    except (OSError, TimeoutError) as err:
+        raise ValueError(f"--scheduler {scheduler!r}: no scheduler answers there ({type(err).__name__})") from None
+    try:
+        client.wait_for_workers(1, timeout=worker_timeout)
+    except (TimeoutError, OSError):
+        client.close()
+        raise ValueError(f"--scheduler {scheduler!r}: no worker joined within {worker_timeout:g} s") from None
+    return client
+
+
+def _run_dask(todo: list[Chunk], scheduler: str | None, client, finished, worker_timeout: float = 60.0) -> None:
+    from dask.distributed import as_completed
+
+    own = client is None
+    client = client or connect(scheduler, worker_timeout)
+    futures = {}
+    try:
+        futures = {client.submit(run_chunk, ch, key=f"tdcsym-chunk-{ch.id}", retries=1, pure=False): ch
+                   for ch in todo}
+        for fut in as_completed(futures):
+            ch = futures[fut]
+            try:
+                finished(ch, fut.result())
+            except Exception as err:  # retried once by Dask already
+                finished(ch, failed_rows(ch, err))
+    except BaseException:  # Ctrl-C, SIGTERM: the cluster stops working on this sweep
+        client.cancel(list(futures), force=True)
+        raise
+    finally:
+        if own:
+            client.close()

@@ -1,0 +1,208 @@
+"""A sweep's spec: the axes and fixed settings of a TOML file, validated value by value before any work."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..params import ArmParameters
+from ..robot import Robot
+from ..simulator import SimConfig
+
+METRICS = ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_max", "t_unstable",
+           "orientation_rms")
+UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": "max error, m",
+         "chatter": "chatter, mean |Δτ| / τ_max", "saturation": "saturation, fraction of samples at ±τ_max",
+         "bound_max": "(41): max_k ‖A_k‖₂", "alpha_max": "admissible α* < 2λ_min(D*)/k_T, kg",
+         "t_unstable": "time of instability, s", "orientation_rms": "orientation RMS error, rad"}
+LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)", "radius": "radius (m)",
+          "Kp": "K_P (1/s²)", "Kd": "K_D (1/s)", "mass_model": "mass model", "plant_dt": "plant step (s)"}
+# a sweep above either is refused without --yes (a typo in num should not start hours of work)
+MAX_RUNS = 100_000
+MAX_HOURS = 1.0
+_SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params", "trajectory"}
+_ARM_FIELDS = {"mass_model"}
+_ROBOT_FIELDS = {"robot", "tip"}  # robot = "path.urdf" (relative to the working directory), tip = "LINK"
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A validated sweep: axes (name → tuple of values), fixed settings, chunk size, metrics, map; ``log_axes``
+    the axes drawn on a log scale (log ranges, and lists of positive values more evenly spaced in log than in
+    linear terms over at least a decade)."""
+
+    axes: dict
+    fixed: dict
+    chunk: int = 50
+    metrics: tuple = ("rms_paper", "chatter", "bound_max")
+    map_x: str | None = None
+    map_y: str | None = None
+    map_metric: str = "rms_paper"
+    log_axes: frozenset = frozenset()
+
+    @property
+    def runs(self) -> int:
+        """The number of runs: the product of the axes' lengths (known without building a configuration)."""
+        return math.prod(len(v) for v in self.axes.values())
+
+    @property
+    def robot(self) -> Robot | None:
+        """The robot of ``robot = "path.urdf"`` (parsed once), or None for the paper's arm."""
+        if "robot" not in self.fixed:
+            return None
+        return robot_from(str(self.fixed["robot"]), self.fixed.get("tip"))
+
+    def configs(self) -> list[SimConfig]:
+        names = list(self.axes)
+        return [config({**self.fixed, **dict(zip(names, combo))}, self.robot)
+                for combo in itertools.product(*(self.axes[n] for n in names))]
+
+
+@lru_cache(maxsize=16)
+def robot_from(path: str, tip: str | None) -> Robot:
+    """``Robot.from_urdf`` of a spec's ``robot`` path, parsed once per process."""
+    return Robot.from_urdf(path, tip=tip)
+
+
+def config(values: dict, robot: Robot | None = None) -> SimConfig:
+    """The SimConfig of one run's settings (``robot``: the parsed robot of ``values["robot"]``, if known)."""
+    settings = dict(values)
+    arm = {k: settings.pop(k) for k in list(settings) if k in _ARM_FIELDS}
+    path, tip = settings.pop("robot", None), settings.pop("tip", None)
+    if path is not None:
+        if arm:
+            raise ValueError("sweep spec: mass_model is the paper's arm's; it does not apply to a robot")
+        settings["robot"] = robot if robot is not None else robot_from(str(path), tip)
+    elif tip is not None:
+        raise ValueError("sweep spec: tip needs robot = \"path.urdf\"")
+    for name in ("kT", "alpha", "normal", "center"):
+        if isinstance(settings.get(name), list):
+            settings[name] = tuple(settings[name])
+    return SimConfig(**settings, params=ArmParameters(**arm))
+
+
+def log_spaced(values) -> bool:
+    """Positive numbers over at least a decade, more evenly spaced in log than in linear terms."""
+    if len(values) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+                                  for v in values):
+        return False
+    v = np.sort(np.asarray(values, dtype=float))
+    if v[-1] / v[0] < 10:
+        return False
+
+    def spread(d):
+        return np.std(d) / np.mean(d)
+
+    return bool(spread(np.diff(np.log(v))) < spread(np.diff(v)))
+
+
+def _axis_values(name: str, raw) -> tuple:
+    if isinstance(raw, list):
+        # vector values (kT per joint, normal) as SimConfig stores them: tuples of floats
+        values = tuple(tuple(float(x) for x in v) if isinstance(v, list) else v for v in raw)
+    elif isinstance(raw, dict):
+        unknown = set(raw) - {"start", "stop", "num", "scale"}
+        if unknown:
+            raise ValueError(f"sweep spec: axes.{name} has unknown keys {sorted(unknown)}")
+        try:
+            start, stop, num = raw["start"], raw["stop"], raw["num"]
+        except KeyError as err:
+            raise ValueError(f"sweep spec: axes.{name} needs start, stop and num (missing {err})") from None
+        if isinstance(num, bool) or not isinstance(num, int):
+            raise ValueError(f"sweep spec: axes.{name}.num must be an integer, got {num!r}")
+        for key, v in (("start", start), ("stop", stop)):
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+                raise ValueError(f"sweep spec: axes.{name}.{key} must be a finite number, got {v!r}")
+        start, stop = float(start), float(stop)
+        scale = raw.get("scale", "linear")
+        if scale not in ("linear", "log"):
+            raise ValueError(f"sweep spec: axes.{name}.scale must be 'linear' or 'log', got {scale!r}")
+        if num < 1:
+            raise ValueError(f"sweep spec: axes.{name} is an empty range (num = {num})")
+        if scale == "log" and (start <= 0 or stop <= 0):
+            raise ValueError(f"sweep spec: axes.{name} log range needs positive start and stop")
+        grid = np.geomspace(start, stop, num) if scale == "log" else np.linspace(start, stop, num)
+        values = tuple(float(v) for v in grid)
+    else:
+        values = (raw,)
+    if not values:
+        raise ValueError(f"sweep spec: axes.{name} is empty")
+    return values
+
+
+def load_spec(source: str | Path | dict) -> SweepSpec:
+    """Parse and validate a spec (a TOML path, TOML text, or the parsed dict); errors name the field."""
+    if isinstance(source, dict):
+        raw = source
+    else:
+        text = Path(source).read_text() if Path(str(source)).exists() else str(source)
+        try:
+            raw = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ValueError(f"sweep spec: not valid TOML ({err})") from None
+    unknown_top = set(raw) - {"sweep", "axes"}
+    if unknown_top:
+        raise ValueError(f"sweep spec: unknown section(s) {sorted(unknown_top)}")
+    sweep = dict(raw.get("sweep", {}))
+    axes_raw = raw.get("axes", {})
+    if not axes_raw:
+        raise ValueError("sweep spec: [axes] is missing or empty")
+    allowed = _SIM_FIELDS | _ARM_FIELDS | _ROBOT_FIELDS
+    for name in axes_raw:
+        if name in _ROBOT_FIELDS:
+            raise ValueError(f"sweep spec: {name!r} must be a fixed setting in [sweep], not an axis")
+        if name not in allowed:
+            raise ValueError(f"sweep spec: unknown axis {name!r}; axes can be {sorted(allowed)}")
+    axes = {name: _axis_values(name, v) for name, v in axes_raw.items()}
+    chunk = sweep.pop("chunk", 50)
+    metrics = tuple(sweep.pop("metrics", ("rms_paper", "chatter", "bound_max")))
+    bad = [m for m in metrics if m not in METRICS]
+    if bad:
+        raise ValueError(f"sweep spec: unknown metric(s) {bad}; known: {list(METRICS)}")
+    mp = sweep.pop("map", {}) or {}
+    if not isinstance(mp, dict) or set(mp) - {"x", "y", "metric"}:
+        raise ValueError(f"sweep spec: sweep.map takes x, y and metric, got {mp!r}")
+    fixed = sweep
+    for name in fixed:
+        if name not in allowed:
+            raise ValueError(f"sweep spec: unknown setting sweep.{name}; settings can be {sorted(allowed)}")
+        if name in axes:
+            raise ValueError(f"sweep spec: {name!r} is both an axis and a fixed setting")
+    if "robot" in fixed:
+        try:
+            robot_from(str(fixed["robot"]), fixed.get("tip"))
+        except (ValueError, OSError) as err:
+            raise ValueError(f"sweep spec: sweep.robot = {fixed['robot']!r}: {err}") from None
+    if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
+        raise ValueError(f"sweep spec: sweep.chunk must be a positive integer, got {chunk!r}")
+    names = list(axes)
+    map_x = mp.get("x", names[0])
+    map_y = mp.get("y", names[1] if len(names) > 1 else None)
+    for key, v in (("x", map_x), ("y", map_y)):
+        if v is not None and v not in axes:
+            raise ValueError(f"sweep spec: map.{key} = {v!r} is not an axis")
+    map_metric = mp.get("metric", metrics[0])
+    if map_metric not in METRICS:
+        raise ValueError(f"sweep spec: map.metric {map_metric!r} unknown; known: {list(METRICS)}")
+    log_axes = frozenset(n for n, v in axes_raw.items()
+                         if (isinstance(v, dict) and v.get("scale") == "log") or log_spaced(axes[n]))
+    spec = SweepSpec(axes, fixed, chunk, metrics, map_x, map_y, map_metric, log_axes)
+    # every value of every axis must make a valid SimConfig (the others at their first value); the
+    # combinations of axes that only fail together (e.g. T and period) are caught when the plan is made
+    robot = spec.robot
+    for name in names:
+        for v in axes[name]:
+            try:
+                config({**fixed, **{n: axes[n][0] for n in names}, name: v}, robot)
+            except (ValueError, TypeError) as err:
+                raise ValueError(f"sweep spec: axes.{name} = {v!r}: {err}") from None
+    tasks = axes.get("task", (fixed.get("task", "position"),))
+    if "orientation_rms" in (*metrics, map_metric) and "pose" not in tasks:
+        raise ValueError("sweep spec: metric 'orientation_rms' needs task = \"pose\" (a robot's pose task)")
+    return spec

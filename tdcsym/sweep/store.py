@@ -1,0 +1,77 @@
+"""A sweep's rows and files: one row per run (settings, robot, verdict, metrics), chunk files written atomically
+and read back only if they match the plan, and the results table."""
+
+from __future__ import annotations
+
+import io
+from pathlib import Path
+
+from ..cache import atomic_write_bytes
+from ..simulator import verdict
+from ..simulator.result import RunMetrics
+from .plan import Chunk
+from .spec import METRICS
+
+
+def cell(v):
+    """A setting as a table cell: vectors (tuples) as lists of numbers, never as strings."""
+    return [cell(x) for x in v] if isinstance(v, (tuple, list)) else v
+
+
+def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None) -> dict:
+    """One run's row; ``res`` None: a failed run, ``error`` its message (``reason`` = "error: …")."""
+    out = {k: cell(v) for k, v in settings.items()}
+    if robot is not None:  # which robot, by name and by the hash of its description
+        out.update(robot_name=robot.name, robot_digest=robot.digest())
+    if res is None:
+        out.update(stable=None, verdict=None, reason=f"error: {error}", **{m: None for m in METRICS})
+        return out
+    out.update(stable=res.stable, verdict=verdict(res.stable, res.chatter, res.saturation), reason=res.reason,
+               rms_paper=res.rms_paper, rms=res.rms, max_error=res.max_error,
+               chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
+               alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms)
+    return out
+
+
+def failed_rows(ch: Chunk, err: BaseException) -> list[dict]:
+    return [row(s, None, f"{type(err).__name__}: {err}", ch.robot) for s in ch.settings]
+
+
+def is_failed(rows: list[dict]) -> bool:
+    return any(r.get("stable") is None for r in rows)
+
+
+def _parquet(rows: list[dict]) -> bytes:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    buf = io.BytesIO()
+    pq.write_table(pa.Table.from_pylist(rows), buf)
+    return buf.getvalue()
+
+
+def write_chunk(folder: Path, chunk: Chunk, rows: list[dict]) -> None:
+    atomic_write_bytes(folder / f"{chunk.id}.parquet", _parquet(rows))
+
+
+def read_chunk(path: Path, chunk: Chunk) -> list[dict] | None:
+    """The chunk's stored rows if the file is readable and matches the plan (one row per run, in
+    order, with the run's settings as key columns); None otherwise (then it is recomputed)."""
+    import pyarrow.parquet as pq
+
+    try:
+        rows = pq.read_table(path).to_pylist()
+    except Exception:  # a damaged chunk file counts as missing: it is recomputed
+        return None
+    if len(rows) != len(chunk.settings):
+        return None
+    for r, settings in zip(rows, chunk.settings):
+        if any(r.get(k) != cell(v) for k, v in settings.items()):
+            return None
+    return rows
+
+
+def write_results(out: Path, rows: list[dict]) -> Path:
+    path = out / "results.parquet"
+    atomic_write_bytes(path, _parquet(rows))
+    return path
