@@ -1,5 +1,5 @@
-"""``python -m paper_checks``: writes REPORT.md, results.csv and figures to ``--out`` (default
-``./paper_checks_output``); ``--update-report`` regenerates the committed ``paper_checks/report/``.
+"""``python -m tdcsym.paper_checks`` (from any folder; ``python -m paper_checks`` in the repository): writes
+REPORT.md, results.csv and figures to ``--out`` (default ``./paper_checks_output``); ``--update-report`` regenerates the committed ``paper_checks/report/``.
 
 Exit status is non-zero only if something could not run; a mismatch with the paper is a result.
 ``--reduced`` runs a few cells on a coarse grid (what the test suite runs).
@@ -173,13 +173,21 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 def run(reduced: bool = False, out: Path = OUT) -> Path:
     t0 = time.perf_counter()
+
+    def stage(k: int, what: str) -> None:  # progress on stderr: the run takes minutes
+        print(f"paper_checks: [{k}/7] {what} ({time.perf_counter() - t0:.0f} s)", file=sys.stderr, flush=True)
+
     out.mkdir(parents=True, exist_ok=True)
+    stage(1, "deciding the assumptions on evidence")
     d = decide(reduced)
     a = d.chosen
     cs = cells(TABLES, reduced)
+    stage(2, f"the {len(cs)} table cells")
     res = run_cells(cs, a, desc="all cells")
+    stage(3, "the sensitivity to each alternative")
     spread = sensitivity(cs, a, reduced)
     rows = cell_rows(cs, res, a, spread)
+    stage(4, "the α* sweeps of Table 7")
     sw = sweep(a, reduced)
     t7 = table7_from_sweep(sw, a)
     intervals = bound_intervals(sw)
@@ -187,8 +195,11 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
     other = with_choice(a, "mass_model", next(m for m in CANDIDATES["mass_model"] if m != a.mass_model))
     sw_other = sweep(other, reduced)
     t7_other, intervals_other = table7_from_sweep(sw_other, other), bound_intervals(sw_other)
+    stage(5, "the readings of k_T")
     readings = compare_readings(a, d, rows, sw, reduced)
+    stage(6, "the figures")
     figs = make_figures(a, d, sw, intervals, rows, out, reduced)
+    stage(7, "the report")
     sweep_rows = [dict(table=f"sweep_{case}", key=f"{al:g}", controller="tdc", T=s["T"], alpha=float(al), kT=s["kT"],
                        paper=None, ours=a.value(r), stable=r.stable, reason=r.reason, chatter=r.chatter,
                        max_error=r.max_error, rms=r.rms, bound_max=r.bound_max)
@@ -450,8 +461,10 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
 def main(argv: list[str] | None = None) -> int:
     from tdcsym.cli import Parser, UsageError, check_dir, guard
 
-    prog = "python -m paper_checks"
-    ap = Parser(prog=prog, description=__doc__.splitlines()[0])
+    prog = "python -m tdcsym.paper_checks"
+    ap = Parser(prog=prog, description="Reproduce the paper's Tables 2-9 and Figs. 5-11 side by side with its printed "
+                                       "values, under one assumption set decided on evidence; writes REPORT.md, "
+                                       "results.csv and the figures (about 2 minutes on 2 cores).")
     ap.add_argument("--reduced", action="store_true", help="a few cells on a coarse grid (fast)")
     ap.add_argument("--out", type=Path, default=None,
                     help=f"output folder (default: ./{DEFAULT_OUT}, never the source tree)")

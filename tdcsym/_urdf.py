@@ -1,13 +1,15 @@
 """URDF → ``Robot``: the chain from a base link to a tip link, parsed with yourdfpy (no meshes are read).
 
-Fixed joints are merged into their parent body; every body off the chain or beyond the tip (fingers, a second
-branch) is attached rigidly at its neutral position (joint values 0), its inertia merged into the chain body
-that carries it — as Pinocchio's ``buildReducedModel`` does with those joints locked at 0.
+Without ``tip`` the chain ends at the one moving leaf, a gripper's or finger's joints skipped (by name), then at
+the one tool link fixed below it. Fixed joints are merged into their parent body; every body off the chain or beyond
+the tip (fingers, a second branch) is attached rigidly at its neutral position (joint values 0), its inertia merged
+into the chain body that carries it — as Pinocchio's ``buildReducedModel`` does with those joints locked at 0.
 """
 
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -49,6 +51,12 @@ def _own_body(link) -> Body:
     return Body(float(inertial.mass), np.zeros(3), I, link.name).moved(R, p)
 
 
+def _gripper(joint) -> bool:
+    """A gripper's or a finger's joint (by its name or its child link's): never taken as an arm joint by default
+    (its bodies are merged at their neutral position, as every body beyond the tip)."""
+    return bool(re.search("gripper|finger", f"{joint.name} {joint.child}", re.IGNORECASE))
+
+
 def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequence[float] | None):
     robot = _load(path)
     links = {link.name: link for link in robot.links}
@@ -77,8 +85,8 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
 
     reject_free(base)
 
-    def subtree_moving(name: str) -> bool:
-        return any(j.type in _MOVING or subtree_moving(j.child) for j in children[name])
+    def subtree_moving(name: str) -> bool:  # a gripper's own joints do not make its arm longer
+        return any((j.type in _MOVING and not _gripper(j)) or subtree_moving(j.child) for j in children[name])
 
     if tip is None:
         leaves = []
@@ -100,9 +108,10 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
         fixed_leaves = []
 
         def below(name: str) -> None:
-            if not children[name]:
+            rigid = [j for j in children[name] if j.type not in _MOVING]
+            if not rigid:
                 fixed_leaves.append(name)
-            for j in children[name]:
+            for j in rigid:
                 below(j.child)
 
         below(tip)

@@ -31,7 +31,14 @@ class Terminated(KeyboardInterrupt):
 
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults shown, descriptions and epilogs kept as written."""
+    """Defaults shown (not for flags, nor where there is none or the help already says it), descriptions and
+    epilogs kept as written."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if action.nargs == 0 or action.default is None or "default" in text:
+            return text
+        return super()._get_help_string(action)
 
 
 class Parser(argparse.ArgumentParser):

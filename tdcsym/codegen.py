@@ -174,9 +174,12 @@ def main(argv: list[str] | None = None) -> int:
     from .cli import Parser, check_dir, guard
 
     prog = "python -m tdcsym.codegen"
-    ap = Parser(prog=prog, description=__doc__.splitlines()[0])
-    ap.add_argument("--out", required=True, type=Path, help="output directory")
-    ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
+    ap = Parser(prog=prog, description="Write a self-contained C export (no dependency but libm) of the dynamics and "
+                                       "of tdc_step, the Cartesian TDC law (27) for one sample, for the paper's arm "
+                                       "or any URDF robot, with a README and a real-time loop snippet.")
+    ap.add_argument("--out", required=True, type=Path, help="output directory (created if missing)")
+    ap.add_argument("--mass-model", default="rod", choices=("rod", "point"),
+                    help="the paper's arm: uniform rods or point masses at the link ends")
     ap.add_argument("--urdf", metavar="FILE", help="export this robot instead of the paper's arm")
     ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link")
     ap.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task (default: pose for 6 "

@@ -217,6 +217,12 @@ class Robot:
     def with_q0(self, q0: Sequence[float]) -> Robot:
         return replace(self, q0=tuple(q0))
 
+    def chain(self) -> str:
+        """One line naming the chain: robot, joint count, first and last joint, base and tip link."""
+        names = [j.name for j in self.joints]
+        shown = ", ".join(names) if len(names) <= 3 else f"{names[0]}, …, {names[-1]}"
+        return f"{self.name}: {self.n} joints ({shown}) from {self.base_name!r} to {self.tip_name!r}"
+
     def scaled(self, factor: float) -> Robot:
         """The same chain with every link's mass and inertia times ``factor`` (a nominal model with a
         relative mass error); its name says so."""

@@ -36,7 +36,7 @@ def test_bad_input_is_one_line_before_the_work(args, needle):
 
 def test_saturated_run_is_not_called_tracking():
     proc = _cli("--T", "0.01", "--alpha", "4", "--kT", "10", "--period", "2")
-    assert proc.returncode == 0 and proc.stdout.startswith("saturated:")
+    assert proc.returncode == 4 and proc.stdout.startswith("saturated:")  # exit code 4: saturated
     data = json.loads(_cli("--T", "0.01", "--alpha", "4", "--kT", "10", "--period", "2", "--json").stdout)
     assert data["verdict"] == "saturated" and data["stable"] is True
 
@@ -73,3 +73,81 @@ def test_bad_config_names_the_field(bad):
 def test_limits_can_be_raised():
     c = SimConfig(T=0.001, period=2000.0, max_samples=3_000_000, max_memory_mb=10_000)
     assert c.samples == 2_000_000 and c.estimated_mb > 100
+
+
+# --- the CLI a user expects (hardening 2) ----------------------------------------------------------------------
+
+def test_exit_code_says_the_verdict():
+    from tdcsym.simulator.cli import EXIT_CODES
+
+    assert EXIT_CODES == {"tracks": 0, "chatters": 3, "saturated": 4, "lost": 5}
+    assert _cli("--T", "0.01", "--alpha", "0.01", "--period", "2").returncode == 5  # lost
+    assert _cli("--T", "0.01", "--alpha", "1.0", "--period", "2").returncode == 0
+
+
+def test_q0_plant_dt_and_duration_options():
+    base = ["--T", "0.001", "--period", "1", "--json"]
+    one = json.loads(_cli(*base).stdout)
+    longer = json.loads(_cli(*base, "--duration", "1.5").stdout)
+    assert longer["config"]["t_end"] == 1.5 and one["config"]["t_end"] is None
+    assert one["rms_paper"] < longer["rms_paper"]  # (42) sums over 1.5 × the samples
+    fine = json.loads(_cli("--T", "0.00001", "--plant-dt", "0.00001", "--period", "0.05", "--json").stdout)
+    assert fine["config"]["plant_dt"] == 1e-5 and fine["stable"]
+    q0 = json.loads(_cli(*base, "--q0", "0.7", "0.8", "-1.4").stdout)
+    assert q0["rms_paper"] != one["rms_paper"]
+    bad = _cli(*base, "--q0", "0.7", "0.8")
+    assert bad.returncode == 2 and "--q0" in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+    fails = _cli("--T", "0.00001")
+    assert fails.returncode == 2 and "plant_dt" in fails.stderr
+
+
+def test_q0_option_moves_a_robot_off_its_singular_default(tmp_path):
+    """The Kinova's default q0 sits on a singular set (the circle is refused there); --q0 moves it."""
+    from oracle import robots_dir
+
+    urdf = robots_dir() / "kinova_description" / "robots" / "kinova.urdf"
+    refused = _cli("--urdf", str(urdf), "--radius", "0.05", "--period", "1", "--T", "0.001")
+    assert refused.returncode == 2 and "singular" in refused.stderr
+    assert refused.stderr.splitlines()[0].startswith("robot kinova: 6 joints")  # the chain is named
+    moved = _cli("--urdf", str(urdf), "--radius", "0.05", "--period", "1", "--T", "0.001", "--alpha", "0.05",
+                 "--q0", "0", "2.9", "1.3", "-2.07", "1.4", "0", "--json")
+    assert moved.returncode != 2, moved.stderr
+    assert json.loads(moved.stdout)["config"]["robot"]["name"] == "kinova"
+
+
+def test_help_documents_every_option_with_its_default():
+    import re
+
+    for module in ("tdcsym.simulate", "tdcsym.sweep", "tdcsym.codegen", "tdcsym.prove", "tdcsym.paper_checks"):
+        text = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True,
+                              timeout=120).stdout
+        description = text.split("\n\n")[1]
+        assert description.rstrip().endswith("."), (module, description)  # not cut mid-sentence
+        options = re.findall(r"^  (--[\w-]+)", text, re.MULTILINE)
+        assert options, module
+        for name in options:
+            if name == "--help":
+                continue
+            block = text[text.index(f"  {name}"):].split("\n  -")[0]
+            assert len(" ".join(block.split()[1:])) > 10, (module, name, block)  # every option has its help
+    sim = subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--help"], capture_output=True, text=True).stdout
+    for option, default in (("--T", "0.001"), ("--period", "10.0"), ("--accel", "difference"),
+                            ("--memory", "commanded"), ("--plant-dt", "0.0001")):
+        block = sim[sim.index(f"  {option} "):].split("\n  -")[0]
+        assert f"(default: {default})" in " ".join(block.split()), (option, block)
+
+
+def test_bound_line_digits_pd_and_redundant():
+    from tdcsym.simulator.cli import bound_line
+
+    near = bound_line(simulate(SimConfig(T=0.01, alpha=0.05, kT=0.5)))
+    assert "= 0.99999" in near and "(< 1)" in near and "1.0000 (" not in near
+    assert bound_line(simulate(SimConfig(controller="pd", kT=20, period=2.0))) is None
+    assert "bound (41)" not in _cli("--controller", "pd", "--kT", "20", "--period", "2").stdout
+    from oracle import robots_dir
+
+    from tdcsym import Robot
+
+    panda = Robot.from_urdf(robots_dir() / "panda_description" / "urdf" / "panda.urdf")
+    line = bound_line(simulate(SimConfig(robot=panda, T=0.001, alpha=0.5, period=1.0, radius=0.05)))
+    assert "J D⁻¹K_T Jᵀ" in line and "J⁻ᵀ" not in line  # a redundant robot has no J⁻ᵀ

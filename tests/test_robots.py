@@ -329,7 +329,12 @@ def test_prove_urdf_cli(capsys):
     out = capsys.readouterr().out
     assert "rpr_arm: 3 joints" in out and "FAILED" not in out and "Ddot - 2 C_mat skew" in out
     path, _, _ = _urdf_cases()["panda"]
-    assert main(["--urdf", str(path)]) == 2
+    # the hand's fingers are skipped: the default tip is the hand's TCP, and the chain is printed
+    assert main(["--urdf", str(path), "--points", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "panda: 7 joints" in out and "panda_hand_tcp" in out
+    two_arms = DATA / "two_arms.urdf"
+    assert main(["--urdf", str(two_arms)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "branches" in err and "--tip" in err
     assert main(["--urdf", str(path), "--tip", "panda_hand", "--points", "1"]) == 0
@@ -410,3 +415,24 @@ def test_robot_descriptions_refused():
 def test_a_folder_is_not_a_urdf(tmp_path):
     with pytest.raises(ValueError, match="is not a file"):
         Robot.from_urdf(tmp_path)
+
+
+@pytest.mark.parametrize("urdf, joints, tip", [
+    ("talos_data/robots/talos_left_arm.urdf", 6, "arm_left_7_link"),
+    ("z1_description/urdf/z1.urdf", 6, "gripperStator"),
+    ("panda_description/urdf/panda.urdf", 7, "panda_hand_tcp"),
+    ("kinova_description/robots/kinova.urdf", 6, "j2s6s200_link_6"),
+])
+def test_default_tip_skips_grippers_and_fingers(urdf, joints, tip):
+    """A gripper's joint is never taken as an arm joint by default (talos_left_arm and z1 had 7, the 7th the
+    gripper's); the chain is named in one line."""
+    robot = Robot.from_urdf(robots_dir() / urdf)
+    assert robot.n == joints and robot.tip_name == tip
+    assert not any("gripper" in j.name.lower() or "finger" in j.name.lower() for j in robot.joints)
+    assert robot.chain().startswith(f"{robot.name}: {joints} joints (")
+
+
+def test_from_dh_keeps_its_name():
+    rows = [tdcsym.DHLink(a=0.3, mass=1.0), tdcsym.DHLink(a=0.2, mass=1.0)]
+    assert Robot.from_dh(rows, name="x").name == "x"  # was: the last joint's name
+    assert Robot.from_dh(rows).name == "dh_robot"

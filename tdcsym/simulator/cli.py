@@ -39,38 +39,92 @@ def plot(result: SimResult, path: str) -> None:
     ax3.plot(result.t, result.X_d - result.X, lw=0.8)
     ax3.set(xlabel="t (s)", ylabel="error (m)", title="axis errors")
     ax3.legend(["x", "y", "z"], fontsize=8)
-    status = (f"rms_paper = {result.rms_paper:.4f}" if result.stable
+    status = (f"{result.verdict}, rms_paper = {result.rms_paper:.4f}" if result.stable
               else f"UNSTABLE at t = {result.t_unstable:.2f} s ({result.reason})")
+    if result.orientation_rms is not None:
+        status += f", orientation rms = {result.orientation_rms:.4f} rad"
     fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha}, k_T = {c.kT}; {status}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+EXIT_CODES = {"tracks": 0, "chatters": 3, "saturated": 4, "lost": 5}  # 1: an internal failure, 2: a user error
+
+
+def bound_line(res: SimResult) -> str | None:
+    """The bound (41) of a run as one line (None for PD, which has no D̄*): enough digits to tell a value just
+    below 1 from 1, the paper's J⁻ᵀ form for a square Jacobian, J D⁻¹ K_T Jᵀ for a redundant robot."""
+    cfg = res.config
+    if cfg.controller == "pd":
+        return None
+    b = res.bound_max
+    gap = abs(b - 1) if np.isfinite(b) else 1.0  # 0.99999756 must not print as 1.0000
+    digits = 4 if gap >= 1e-3 else min(12, 2 - int(np.floor(np.log10(gap or 1e-16))))
+    square = cfg.n == cfg.m
+    form = "‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂" if square else "‖I − J D⁻¹K_T Jᵀ D̄*‖₂ (Λ⁻¹ = J D⁻¹ Jᵀ)"
+    verdict41 = "< 1" if b < 1 else "≥ 1" if b >= 1 else "not computed"
+    head = f"bound (41): max {form} = {b:.{digits}f} ({verdict41}); "
+    if not isinstance(cfg.alpha, tuple):
+        return head + f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}"
+    lam = res.bound["lambda_min_D_star"]
+    low = f"{np.nanmin(lam):.4f}" if np.isfinite(lam).any() else "not computed"
+    return head + f"min λ_min(D*) over the run {low} (D̄* diagonal)"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """``python -m tdcsym.simulate``: parse, validate, run once, print; the exit code says the verdict."""
     import json
 
     from ..cli import PLOT_SUFFIXES, Parser, UsageError, check_file, guard
 
     prog = "python -m tdcsym.simulate"
-    ap = Parser(prog=prog, description="Run one closed-loop simulation.")
-    ap.add_argument("--controller", default="tdc", choices=CONTROLLERS)
-    ap.add_argument("--T", type=float, default=0.001, help="sampling time (s)")
-    ap.add_argument("--alpha", type=float, nargs="+", default=[1.0],
-                    help="constant inertia α* (or m values: the diagonal of D̄* for a robot's task)")
-    ap.add_argument("--kT", type=float, nargs="+", default=[1.0], help="torque constant (1 or 3 values)")
-    ap.add_argument("--period", type=float, default=10.0)
-    ap.add_argument("--accel", default="difference", choices=("difference", "exact"))
-    ap.add_argument("--memory", default="commanded", choices=("commanded", "applied", "torque"))
-    ap.add_argument("--kT-on", default="torque", choices=KT_ON, help="k_T on the torque (28k) or the command (27k)")
-    ap.add_argument("--mass-model", default="rod", choices=("rod", "point"))
-    ap.add_argument("--max-samples", type=int, default=SimConfig.max_samples, help="refuse longer runs")
+    d = SimConfig()
+    ap = Parser(prog=prog, description="Run one closed-loop simulation (PD, TDC or a DOB in Cartesian space) of the "
+                                       "paper's arm or any URDF robot, and print its verdict and the bound (41).",
+                epilog="Exit codes, by verdict: " + ", ".join(f"{c} {v}" for v, c in EXIT_CODES.items())
+                       + "; 2 a bad option or value (one line on stderr, before the run); 130 interrupted.")
+    ap.add_argument("--controller", default=d.controller, choices=CONTROLLERS,
+                    help="the law: pd, tdc (27), dob_nonmodel (18)-(20), dob_model (14), tdc_model (26)")
+    ap.add_argument("--T", type=float, default=d.T, help="sampling time T (s); a whole multiple of --plant-dt")
+    ap.add_argument("--alpha", type=float, nargs="+", default=[d.alpha],
+                    help="constant inertia α* (kg), or m values: the diagonal of D̄* for a robot's task")
+    ap.add_argument("--kT", type=float, nargs="+", default=[d.kT], help="torque constant k_T (1 or n values)")
+    ap.add_argument("--Kp", type=float, default=d.Kp, help="proportional gain K_P (1/s²), eq. (6)")
+    ap.add_argument("--Kd", type=float, default=d.Kd, help="derivative gain K_D (1/s), eq. (6)")
+    ap.add_argument("--period", type=float, default=d.period, help="the circle's period (s): one turn")
+    ap.add_argument("--radius", type=float, default=d.radius, help="the circle's radius (m)")
+    ap.add_argument("--normal", type=float, nargs=3, default=list(d.normal), metavar=("NX", "NY", "NZ"),
+                    help="the circle plane's normal")
+    ap.add_argument("--ramp", type=float, default=d.ramp, help="seconds of constant angular acceleration at start")
+    ap.add_argument("--duration", type=float, default=None,
+                    help="the run's length (s); default one turn (period + ramp/2)")
+    ap.add_argument("--plant-dt", type=float, default=d.plant_dt, help="the plant's RK4 step (s)")
+    ap.add_argument("--accel", default=d.accel, choices=("difference", "exact"),
+                    help="Ẍ(t−T): the difference (Ẋ_k − Ẋ_k−1)/T, or the plant's exact acceleration")
+    ap.add_argument("--memory", default=d.memory, choices=("commanded", "applied", "torque"),
+                    help="the F(t−T) the law remembers: its own command, the applied (saturated) force, or "
+                         "J⁻ᵀτ_applied (k_T compounds)")
+    ap.add_argument("--start", default=d.start, choices=("zero", "gravity"),
+                    help="F(−T): zero, or the force holding gravity at q0")
+    ap.add_argument("--kT-on", default=d.kT_on, choices=KT_ON, help="k_T on the torque (28k) or the command (27k)")
+    ap.add_argument("--mass-model", default=d.params.mass_model, choices=("rod", "point"),
+                    help="the paper's arm: uniform rods or point masses at the link ends")
+    ap.add_argument("--mass-error", type=float, default=d.mass_error,
+                    help="relative mass error of the model-based laws' nominal model")
+    ap.add_argument("--q0", type=float, nargs="+", default=None,
+                    help="start configuration (rad or m, one per joint); default Table 1's, or the robot's")
+    ap.add_argument("--max-samples", type=int, default=d.max_samples, help="refuse longer runs")
+    ap.add_argument("--no-bound", dest="bound", action="store_false",
+                    help="leave the bound (41) out of the loop (the same run; ~12%% faster)")
     ap.add_argument("--urdf", metavar="FILE", help="simulate this robot instead of the paper's arm")
-    ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link")
-    ap.add_argument("--task", default="position", choices=TASKS, help="position (m = 3) or pose (m = 6)")
-    ap.add_argument("--radius", type=float, default=0.2, help="circle radius (m)")
-    ap.add_argument("--plot", metavar="FILE.png", help=f"figure ({', '.join(PLOT_SUFFIXES)})")
-    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link (default: the one moving "
+                                                  "leaf, grippers skipped)")
+    ap.add_argument("--task", default=d.task, choices=TASKS, help="position (m = 3) or pose (m = 6)")
+    ap.add_argument("--K-null", type=float, default=d.K_null, help="redundant robots: null-space posture gain")
+    ap.add_argument("--k-q", type=float, default=d.k_q, help="redundant robots: null-space damping gain")
+    ap.add_argument("--plot", metavar="FILE.png", help=f"write a figure ({', '.join(PLOT_SUFFIXES)})")
+    ap.add_argument("--json", action="store_true", help="print the run's summary as JSON")
     a = ap.parse_args(argv)
 
     def work() -> int:
@@ -80,11 +134,26 @@ def main(argv: list[str] | None = None) -> int:
             robot = Robot.from_urdf(a.urdf, tip=a.tip) if a.urdf else None
         except ValueError as err:
             raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
+        params = ArmParameters(mass_model=a.mass_model)
+        try:
+            if a.q0 is not None:
+                if robot is not None:
+                    robot = robot.with_q0(a.q0)
+                elif len(a.q0) != 3:
+                    raise ValueError(f"--q0 needs 3 values for the paper's arm, got {len(a.q0)}")
+                else:
+                    params = ArmParameters(mass_model=a.mass_model, q0=tuple(a.q0))
+        except ValueError as err:
+            raise UsageError(f"--q0 {' '.join(map(str, a.q0))}: {err}") from None
+        if robot is not None:
+            print(f"robot {robot.chain()}", file=sys.stderr)
         try:
             cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
-                            kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), period=a.period, accel=a.accel,
-                            memory=a.memory, kT_on=a.kT_on, params=ArmParameters(mass_model=a.mass_model),
-                            max_samples=a.max_samples, robot=robot, task=a.task, radius=a.radius)
+                            kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
+                            radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration,
+                            plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start, kT_on=a.kT_on,
+                            mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
+                            robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q)
         except ValueError as err:
             raise UsageError(str(err)) from None
         plot_path = check_file(a.plot, "--plot", PLOT_SUFFIXES) if a.plot else None
@@ -98,19 +167,19 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(summary, indent=1, allow_nan=False))
         else:
             if res.stable:
+                orientation = (f", orientation rms = {res.orientation_rms:.5f} rad"
+                               if res.orientation_rms is not None else "")
                 print(f"{res.verdict}: rms_paper (42) = {res.rms_paper:.5f}, rms = {res.rms:.6f} m, "
-                      f"max error = {res.max_error:.5f} m, chatter = {res.chatter:.5f}, "
+                      f"max error = {res.max_error:.5f} m{orientation}, chatter = {res.chatter:.5f}, "
                       f"saturation = {res.saturation:.3f}")
             else:
                 print(f"lost (unstable): {res.reason} at t = {res.t_unstable:.3f} s")
-            scalar = not isinstance(cfg.alpha, tuple)
-            print(f"bound (41): max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ = {res.bound_max:.4f} "
-                  f"({'< 1' if res.bound_max < 1 else '≥ 1'}); "
-                  + (f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}" if scalar else
-                     f"min λ_min(D*) over the run {np.nanmin(res.bound['lambda_min_D_star']):.4f} (D̄* diagonal)"))
+            line = bound_line(res)
+            if line is not None:
+                print(line)
         if plot_path:
             plot(res, str(plot_path))
             print(f"wrote {plot_path}", file=sys.stderr if a.json else sys.stdout)
-        return 0
+        return EXIT_CODES[res.verdict]
 
     return guard(prog, work)

@@ -29,7 +29,8 @@ class SimConfig:
     normalised to ``params``), ``task`` ("position" | "pose"), ``trajectory`` (a ``Circle`` or ``Waypoints``;
     default the circle of ``radius``, ``normal``, ``period``, ``center``, ``ramp``), ``alpha`` as m values (a
     diagonal D̄*, robots only), ``K_null``, ``k_q`` (the null-space posture gains of a redundant robot) and
-    ``bound`` (False: the bound (41) is not computed)."""
+    ``bound`` (False: the bound (41) is not computed) and ``t_end`` (the run's length in s; default the path's
+    duration, one turn of the circle: the circle goes on turning, waypoints hold their last point)."""
 
     controller: str = "tdc"
     T: float = 0.001
@@ -59,6 +60,7 @@ class SimConfig:
     K_null: float = 1.0
     k_q: float = 1.0
     bound: bool = True
+    t_end: float | None = None
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:
@@ -114,6 +116,8 @@ class SimConfig:
         object.__setattr__(self, "mass_error", number("mass_error", self.mass_error, "a relative error in (-1, 10)"))
         if not -1 < self.mass_error < 10:
             raise ValueError(f"SimConfig.mass_error must be a relative error in (-1, 10), got {self.mass_error!r}")
+        if self.t_end is not None:
+            object.__setattr__(self, "t_end", positive("t_end", self.t_end))
         if self.metric_dt is not None:
             object.__setattr__(self, "metric_dt", positive("metric_dt", self.metric_dt))
             r = self.metric_dt / self.T
@@ -222,7 +226,8 @@ class SimConfig:
 
     @property
     def duration(self) -> float:
-        return self.path.duration
+        """The run's length: ``t_end``, or the path's duration."""
+        return self.t_end if self.t_end is not None else self.path.duration
 
     @property
     def samples(self) -> int:

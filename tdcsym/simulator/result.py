@@ -54,8 +54,8 @@ class SimResult(RunMetrics):
 
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
-        keys = ("verdict", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "chatter",
-                "saturation", "bound_max", "alpha_range")
+        keys = ("verdict", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "orientation_rms",
+                "chatter", "saturation", "bound_max", "alpha_range")
         out = {k: getattr(self, k) for k in keys}
         c = self.config
         out["config"] = {k: getattr(c, k) for k in (f.name for f in fields(c)) if k not in ("params", "robot",
