@@ -1,5 +1,6 @@
 """``python -m tdcsym.paper_checks`` (from any folder; ``python -m paper_checks`` in the repository): writes
-REPORT.md, results.csv and figures to ``--out`` (default ``./paper_checks_output``); ``--update-report`` regenerates the committed ``paper_checks/report/``.
+REPORT.md, results.csv and figures to ``--out`` (default ``./paper_checks_output``); ``--update-report``
+regenerates the committed ``paper_checks/report/``.
 
 Exit status is non-zero only if something could not run; a mismatch with the paper is a result.
 ``--reduced`` runs a few cells on a coarse grid (what the test suite runs).
