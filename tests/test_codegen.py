@@ -41,7 +41,7 @@ def test_export_compiles_clean_with_all_warnings(tmp_path):
     assert proc.returncode == 0, proc.stderr[:2000]
     readme = (tmp_path / "README.md").read_text()
     header = (tmp_path / "tdcsym_arm.c").read_text()
-    body = header[header.index("int tdc_step_work("):]
+    body = header[header.index("int arm_tdc_step_work("):]
     sz_w = int(body.split("*sz_w = ")[1].split(";")[0])
     assert f"sz_w={sz_w}" in readme and f"sz_w = {sz_w}" in readme  # the README states what the code returns
 
@@ -82,8 +82,8 @@ def test_robot_export_replays_the_simulation_and_compiles_clean(tmp_path, name, 
                            "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr[:2000]
     exe = tmp_path / "harness"
-    subprocess.run(["cc", "-O2", "-std=c99", f'-DHEADER="{header}.h"', f"-DN={n}", f"-DM={m}",
-                    f"-DPOSE={int(m == 6)}", f"-DREDUNDANT={int(n > m)}", "-I", str(tmp_path),
+    subprocess.run(["cc", "-O2", "-std=c99", f'-DHEADER="{header}.h"', f"-DPREFIX={robot.name}_", f"-DN={n}",
+                    f"-DM={m}", f"-DPOSE={int(m == 6)}", f"-DREDUNDANT={int(n > m)}", "-I", str(tmp_path),
                     str(HERE / "c" / "robot_step_harness.c"), str(tmp_path / f"{header}.c"), "-o", str(exe), "-lm"],
                    check=True)
     alpha = (1.0, 1.0, 1.0, 0.01, 0.01, 0.01) if m == 6 else 0.5
@@ -117,3 +117,40 @@ def test_cli_urdf_errors_are_one_line(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen", "--out", str(tmp_path), "--tip", "x"],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and "--urdf" in proc.stderr
+
+
+def test_two_exports_link_into_one_program(tmp_path):
+    """Each export's names carry its prefix (default from the robot's name), so that the arm's and a robot's C
+    exports link into one program; --prefix '' gives bare names; a prefix that is no C identifier is refused."""
+    from tdcsym import Robot
+
+    arm, rpr = tmp_path / "arm", tmp_path / "rpr"
+    export(arm)
+    assert main(["--out", str(rpr), "--urdf", str(HERE / "data" / "rpr_arm.urdf")]) == 0
+    program = tmp_path / "both.c"
+    program.write_text(
+        '#include <stdio.h>\n#include "tdcsym_arm.h"\n#include "tdcsym_rpr_arm.h"\n'
+        "int main(void) {\n"
+        "  double q[3] = {0.7, 0.7, -1.5}, x1[3], x2[3]; double w[64]; casadi_int iw[64];\n"
+        "  const double* arg[1] = {q}; double* r1[1] = {x1}; double* r2[1] = {x2};\n"
+        "  if (arm_fk(arg, r1, iw, w, 0) || rpr_arm_fk(arg, r2, iw, w, 0)) return 1;\n"
+        '  printf("%.17g %.17g %.17g %.17g %.17g %.17g\\n", x1[0], x1[1], x1[2], x2[0], x2[1], x2[2]);\n'
+        "  return 0;\n}\n")
+    exe = tmp_path / "both"
+    proc = subprocess.run(["cc", "-std=c99", "-Wall", "-Werror", "-I", str(arm), "-I", str(rpr), str(program),
+                           str(arm / "tdcsym_arm.c"), str(rpr / "tdcsym_rpr_arm.c"), "-o", str(exe), "-lm"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[:2000]  # was: multiple definition of 'fk'
+    values = np.array(subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.split(), float)
+    import tdcsym
+
+    q = np.array([0.7, 0.7, -1.5])
+    np.testing.assert_allclose(values[:3], tdcsym.numeric().fk(q), rtol=1e-12)
+    np.testing.assert_allclose(values[3:], tdcsym.numeric(Robot.from_urdf(HERE / "data" / "rpr_arm.urdf")).fk(q),
+                               rtol=1e-12)
+    bare = tmp_path / "bare"
+    assert main(["--out", str(bare), "--prefix", ""]) == 0
+    assert "int fk(" in (bare / "tdcsym_arm.c").read_text()
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen", "--out", str(tmp_path / "x"), "--prefix", "9x"],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2 and "--prefix '9x'" in proc.stderr and proc.stderr.count("\n") == 1

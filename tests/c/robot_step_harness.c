@@ -4,6 +4,9 @@
    q[N] qd[N] X_d[3] (R_d[9] column-major if POSE) Xd_d[M] Xdd_d[M]. The robot starts at rest: Xdot_prev = 0. */
 #include <stdio.h>
 #include <stdlib.h>
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define F(name) CAT(PREFIX, name) /* the export's name prefix (-DPREFIX=…) */
 #include HEADER
 
 #define N_PAR (M + N + 3 + N + (REDUNDANT ? 2 + N : 0))
@@ -19,7 +22,7 @@ int main(void) {
     double par[N_PAR], in[N_IN], F_prev[M] = {0}, Xdot_prev[M] = {0}, tau[N], F[M], Xdot[M];
     if (!read(par, N_PAR)) return 2;
     casadi_int sz_arg, sz_res, sz_iw, sz_w;
-    tdc_step_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
+    F(tdc_step_work)(&sz_arg, &sz_res, &sz_iw, &sz_w);
     const double** arg = malloc(sizeof(double*) * (size_t)(sz_arg + 20));
     double** res = malloc(sizeof(double*) * (size_t)(sz_res + 3));
     casadi_int* iw = malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1));
@@ -38,7 +41,7 @@ int main(void) {
         arg[a++] = Kd; arg[a++] = T; arg[a++] = tau_max;
         if (REDUNDANT) { arg[a++] = tau_max + N; arg[a++] = tau_max + N + 1; arg[a++] = tau_max + N + 2; }
         res[0] = tau; res[1] = F; res[2] = Xdot;
-        if (tdc_step(arg, res, iw, w, 0)) return 3;
+        if (F(tdc_step)(arg, res, iw, w, 0)) return 3;
         for (int i = 0; i < N; ++i) printf("%.17g%c", tau[i], i + 1 < N ? ' ' : '\n');
         for (int i = 0; i < M; ++i) { F_prev[i] = F[i]; Xdot_prev[i] = Xdot[i]; }
     }
