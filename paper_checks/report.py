@@ -461,8 +461,9 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     from tdcsym.cli import Parser, UsageError, check_dir, guard
+    from tdcsym.cli import prog as cli_prog
 
-    prog = "python -m tdcsym.paper_checks"
+    prog = cli_prog("tdcsym.paper_checks")
     ap = Parser(prog=prog, description="Reproduce the paper's Tables 2-9 and Figs. 5-11 side by side with its printed "
                                        "values, under one assumption set decided on evidence; writes REPORT.md, "
                                        "results.csv and the figures (about 2 minutes on 2 cores).")
@@ -480,7 +481,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             path = run(args.reduced, out)
         except Exception as err:  # something could not run: that, not a mismatch, is a failure
-            print(f"{prog}: failed: {type(err).__name__}: {err}", file=sys.stderr)
+            print(f"{prog}: error: could not run: {type(err).__name__}: {err}", file=sys.stderr)
             return 1
         print(f"wrote {path}")
         return 0

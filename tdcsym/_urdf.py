@@ -8,6 +8,7 @@ into the chain body that carries it — as Pinocchio's ``buildReducedModel`` doe
 
 from __future__ import annotations
 
+import logging
 import math
 import re
 from collections.abc import Sequence
@@ -21,14 +22,35 @@ _MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prism
 _KNOWN = set(_MOVING) | {"fixed", "floating", "planar"}
 
 
+class _Collect(logging.Handler):
+    """The parser's error messages, kept (not printed): the first says what is wrong with a malformed file."""
+
+    def __init__(self) -> None:
+        super().__init__(logging.ERROR)
+        self.messages: list[str] = []
+
+    def emit(self, record: logging.LogRecord) -> None:
+        self.messages.append(record.getMessage())
+
+
 def _load(path: Path):
     import yourdfpy
 
+    log = logging.getLogger("yourdfpy")
+    collect, level, propagate = _Collect(), log.level, log.propagate
+    log.addHandler(collect)
+    log.setLevel(logging.ERROR)
+    log.propagate = False  # its "Using different parsing approach." lines are noise before our one-line error
     try:
         urdf = yourdfpy.URDF.load(str(path), build_scene_graph=False, build_collision_scene_graph=False,
                                   load_meshes=False, load_collision_meshes=False)
     except Exception as err:  # yourdfpy raises lxml, KeyError, ValueError… on malformed files: one message
-        raise ValueError(f"cannot read URDF {str(path)!r}: {type(err).__name__}: {err}") from None
+        why = collect.messages[0] if collect.messages else f"{type(err).__name__}: {err}"
+        raise ValueError(f"cannot read URDF {str(path)!r}: {why}") from None
+    finally:
+        log.removeHandler(collect)
+        log.setLevel(level)
+        log.propagate = propagate
     return urdf.robot
 
 

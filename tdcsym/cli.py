@@ -17,9 +17,15 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["Parser", "Terminated", "UsageError", "check_dir", "check_file", "guard"]
+__all__ = ["Parser", "Terminated", "UsageError", "check_dir", "check_file", "guard", "prog"]
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
+
+
+def prog(module: str) -> str:
+    """The command's name as the user typed it: ``tdcsym-simulate`` (a console script) or ``python -m MODULE``."""
+    name = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return name if name.startswith("tdcsym-") else f"python -m {module}"
 
 
 class UsageError(ValueError):

@@ -198,8 +198,9 @@ F_prev = 0, Xdot_prev = J q̇). Work sizes of this export: {sizes}.
 
 def main(argv: list[str] | None = None) -> int:
     from .cli import Parser, check_dir, guard
+    from .cli import prog as cli_prog
 
-    prog = "python -m tdcsym.codegen"
+    prog = cli_prog("tdcsym.codegen")
     ap = Parser(prog=prog, description="Write a self-contained C export (no dependency but libm) of the dynamics and "
                                        "of tdc_step, the Cartesian TDC law (27) for one sample, for the paper's arm "
                                        "or any URDF robot, with a README and a real-time loop snippet.")

@@ -15,7 +15,6 @@ rational identity of degree d passes at a random point of a set of size S with p
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import random
@@ -519,12 +518,16 @@ def markdown(report: Report) -> str:
 
 
 def _fail(msg: str) -> int:
-    print(f"python -m tdcsym.prove: {msg}", file=sys.stderr)
+    from tdcsym.cli import prog
+
+    print(f"{prog('tdcsym.prove')}: error: {msg}", file=sys.stderr)
     return 2
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m tdcsym.prove", description=__doc__.splitlines()[0])
+    from tdcsym.cli import Parser, prog
+
+    parser = Parser(prog=prog("tdcsym.prove"), description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--markdown", metavar="FILE", help="also write a Markdown report with LaTeX")
     parser.add_argument("--only", metavar="A-B", help="only equations numbered A to B (29-41, 5-, -7, 13)")
@@ -536,7 +539,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--base", metavar="LINK", help="with --urdf: the chain's first link (default: the root)")
     parser.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task of J (default: pose "
                         "for 6 joints, else position)")
-    parser.add_argument("--points", type=int, default=3, metavar="N", help="with --urdf: rational states (3)")
+    parser.add_argument("--points", type=int, default=3, metavar="N", help="with --urdf: rational states")
     args = parser.parse_args(argv)
     if args.urdf:
         return _main_urdf(args)

@@ -151,3 +151,66 @@ def test_bound_line_digits_pd_and_redundant():
     panda = Robot.from_urdf(robots_dir() / "panda_description" / "urdf" / "panda.urdf")
     line = bound_line(simulate(SimConfig(robot=panda, T=0.001, alpha=0.5, period=1.0, radius=0.05)))
     assert "J D⁻¹K_T Jᵀ" in line and "J⁻ᵀ" not in line  # a redundant robot has no J⁻ᵀ
+
+
+def test_truncated_urdf_is_one_line(tmp_path):
+    from pathlib import Path
+
+    text = (Path(__file__).parent / "data" / "rpr_arm.urdf").read_text()
+    bad = tmp_path / "cut.urdf"
+    bad.write_text(text[:1500])
+    proc = _cli("--urdf", str(bad))
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr
+    assert proc.stderr.strip().splitlines() == [proc.stderr.strip()]  # was: two lines of parser noise first
+    assert "cannot read URDF" in proc.stderr and "line 41" in proc.stderr  # the parser's own diagnosis
+
+
+def test_cold_compile_says_so_once(tmp_path):
+    env = {**__import__("os").environ, "TDCSYM_CACHE_DIR": str(tmp_path / "cache")}
+    code = "import numpy as np, tdcsym; print(tdcsym.numeric().D(np.zeros(3))[0, 0])"
+    cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert cold.returncode == 0, cold.stderr
+    lines = [line for line in cold.stderr.splitlines() if line.startswith("tdcsym: compiling")]
+    assert len(lines) == 1 and "tdcsym_arm_rod" in lines[0] and "cached" in lines[0]
+    warm = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+    assert warm.returncode == 0 and "compiling" not in warm.stderr and warm.stdout == cold.stdout
+
+
+@pytest.mark.parametrize("script, args, needle", [
+    ("tdcsym-simulate", ["--T", "-1"], "SimConfig.T"),
+    ("tdcsym-sweep", ["missing.toml", "--out", "o"], "spec file not found"),
+    ("tdcsym-codegen", ["--out", "o", "--tip", "x"], "--urdf"),
+    ("tdcsym-prove", ["--only", "x-y"], "x-y"),
+    ("tdcsym-paper-checks", ["--out", "/nonexistent/x"], "does not exist"),
+])
+def test_console_scripts_share_one_error_style(tmp_path, script, args, needle):
+    """Each command as a console script beside python -m, every user error as ``COMMAND: error: …`` on one line."""
+    from pathlib import Path
+
+    exe = Path(sys.executable).with_name(script)
+    assert exe.exists(), f"{script} is not installed"
+    proc = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == 2 and needle in proc.stderr, proc.stderr
+    assert proc.stderr.startswith(f"{script}: error: ") and len(proc.stderr.strip().splitlines()) == 1
+    help_text = subprocess.run([str(exe), "--help"], capture_output=True, text=True, timeout=120).stdout
+    assert help_text.startswith(f"usage: {script}")
+
+
+def test_paper_checks_runs_from_any_folder(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.paper_checks", "--help"], capture_output=True, text=True,
+                          cwd=tmp_path, timeout=120)
+    assert proc.returncode == 0 and "python -m tdcsym.paper_checks" in proc.stdout
+
+
+def test_license_and_citation():
+    from pathlib import Path
+
+    import yaml
+
+    top = Path(__file__).parent.parent
+    assert (top / "LICENSE").read_text().startswith("BSD 3-Clause License")
+    cff = yaml.safe_load((top / "CITATION.cff").read_text())
+    assert {"cff-version", "message", "title", "authors"} <= set(cff) and cff["license"] == "BSD-3-Clause"
+    import tomllib
+
+    assert tomllib.loads((top / "pyproject.toml").read_text())["project"]["version"] == cff["version"]

@@ -77,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     import json
 
     from ..cli import PLOT_SUFFIXES, Parser, UsageError, check_file, guard
+    from ..cli import prog as cli_prog
 
-    prog = "python -m tdcsym.simulate"
+    prog = cli_prog("tdcsym.simulate")
     d = SimConfig()
     ap = Parser(prog=prog, description="Run one closed-loop simulation (PD, TDC or a DOB in Cartesian space) of the "
                                        "paper's arm or any URDF robot, and print its verdict and the bound (41).",

@@ -6,20 +6,19 @@ import json
 import sys
 from pathlib import Path
 
-from ..cli import Parser, Terminated, UsageError, check_dir, guard
+from ..cli import Parser, Terminated, UsageError, check_dir, guard, prog
 from ..simulator import VERDICTS
 from .execute import check_address, connect, run_sweep
 from .plan import estimate, plan
 from .spec import MAX_HOURS, MAX_RUNS, load_spec
-
-PROG = "python -m tdcsym.sweep"
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code (0 done, 1 some runs failed, 2 a user error, 130/143 stopped)."""
     from . import __doc__ as doc
 
-    ap = Parser(prog=PROG, description=doc.splitlines()[0],
+    name = prog("tdcsym.sweep")
+    ap = Parser(prog=name, description=doc.splitlines()[0],
                 epilog="Exit codes: 0 every run done; 1 some runs failed (count and first error on stderr); 2 a bad "
                        "spec or option; 130 Ctrl-C; 143 SIGTERM. Example spec: benchmarks/sweep_spec.toml.")
     ap.add_argument("spec", type=Path, help="the sweep's TOML spec ([sweep] settings, [axes])")
@@ -69,25 +68,25 @@ def main(argv: list[str] | None = None) -> int:
                 client = connect(a.scheduler, a.worker_timeout)
             except ValueError as err:
                 raise UsageError(str(err)) from None
-        print(f"{PROG}: plan: {size.line()}", file=sys.stderr)  # every user error is refused before this line
+        print(f"{name}: plan: {size.line()}", file=sys.stderr)  # every user error is refused before this line
         try:
             res = run_sweep(spec, a.out, None, a.workers, a.resume, progress=a.progress, client=client,
                             keep_failed=a.keep_failed)
         except KeyboardInterrupt as stop:
             saved = len(list((a.out / "chunks").glob("*.parquet")))
             why = "terminated" if isinstance(stop, Terminated) else "interrupted"
-            print(f"{PROG}: {why}; {saved} of {len(chunks)} chunks are saved in {a.out / 'chunks'}; "
+            print(f"{name}: {why}; {saved} of {len(chunks)} chunks are saved in {a.out / 'chunks'}; "
                   "run the same command again to resume", file=sys.stderr)
             return 143 if isinstance(stop, Terminated) else 130
         finally:
             if client is not None:
                 client.close()
-        return _report(res, size, a.json)
+        return _report(res, size, a.json, name)
 
-    return guard(PROG, work)
+    return guard(name, work)
 
 
-def _report(res: dict, size, as_json: bool) -> int:
+def _report(res: dict, size, as_json: bool, name: str) -> int:
     rows = res["rows"]
     bad = [r for r in rows if r["stable"] is None]
     counts = {v: sum(1 for r in rows if r.get("verdict") == v) for v in VERDICTS}
@@ -103,6 +102,6 @@ def _report(res: dict, size, as_json: bool) -> int:
               + ", ".join(f"{n} {v}" for v, n in counts.items()) + f"; {len(bad)} failed; wrote {res['results']}"
               + (f" and {res['map']}" if res["map"] is not None else ""))
     if bad:
-        print(f"{PROG}: {len(bad)} of {len(rows)} runs failed; first error: {first_error}", file=sys.stderr)
+        print(f"{name}: {len(bad)} of {len(rows)} runs failed; first error: {first_error}", file=sys.stderr)
         return 1
     return 0
