@@ -68,6 +68,8 @@ def main(argv: list[str] | None = None) -> int:
                 client = connect(a.scheduler, a.worker_timeout)
             except ValueError as err:
                 raise UsageError(str(err)) from None
+        if spec.robot is not None:
+            print(f"{name}: robot {spec.robot.chain()}", file=sys.stderr)
         print(f"{name}: plan: {size.line()}", file=sys.stderr)  # every user error is refused before this line
         try:
             res = run_sweep(spec, a.out, None, a.workers, a.resume, progress=a.progress, client=client,
