@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Circle", "Waypoints", "check_path", "MIN_MANIPULABILITY"]
+__all__ = ["Circle", "Waypoints", "check_path", "follow_path", "MIN_MANIPULABILITY"]
 
 MIN_MANIPULABILITY = 1e-4
 
@@ -148,13 +148,16 @@ class Waypoints:
         return Xd, Xd_d, Xd_dd
 
 
-def check_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t: np.ndarray,
-               lower: np.ndarray, upper: np.ndarray, label: str) -> None:
-    """Follow X_d (and R_d, for the pose task) by damped Newton steps from q0 (``num``: a compiled
-    ``NumericRobot``); raise ``ValueError`` at the first time the path cannot be reached within the joint limits,
-    or is reached only at a manipulability below MIN_MANIPULABILITY (the singular set)."""
+def follow_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t: np.ndarray,
+                lower: np.ndarray, upper: np.ndarray, label: str) -> np.ndarray:
+    """The joint path (K, n) that follows X_d (and R_d, for the pose task) by damped Newton steps from q0 (``num``:
+    compiled numerics with ``fk``, ``J`` and, for the pose task, ``orientation``); raise ``ValueError`` at the
+    first time the path cannot be reached within the joint limits, or is reached only at a manipulability below
+    MIN_MANIPULABILITY (the singular set; ``num.manipulability``, or |det J| for the paper's arm)."""
     q = np.array(q0, dtype=float)
     pose = R_d is not None
+    measure = num.manipulability if hasattr(num, "manipulability") else (lambda x: abs(num.det_J(x)))
+    path = np.empty((len(t), len(q)))
     for k in range(len(t)):
         for _ in range(50):
             e = X_d[k] - num.fk(q)
@@ -170,7 +173,15 @@ def check_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t: 
             raise ValueError(f"{label}: the path leaves the reachable set at t = {t[k]:.3f} s (X_d = "
                              f"{np.array2string(X_d[k], precision=4)}; residual {np.linalg.norm(e):.2e} after "
                              "50 Newton steps within the joint limits)")
-        w = num.manipulability(q)
+        w = measure(q)
         if w < MIN_MANIPULABILITY:
             raise ValueError(f"{label}: the path crosses the singular set at t = {t[k]:.3f} s (manipulability "
                              f"{w:.2e} < {MIN_MANIPULABILITY:g} at q = {np.array2string(q, precision=4)})")
+        path[k] = q
+    return path
+
+
+def check_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t: np.ndarray,
+               lower: np.ndarray, upper: np.ndarray, label: str) -> None:
+    """``follow_path``'s checks alone: raise ``ValueError`` where the path is unreachable or singular."""
+    follow_path(num, q0, X_d, R_d, t, lower, upper, label)

@@ -72,19 +72,13 @@ def bound_line(res: SimResult) -> str | None:
     return head + f"min λ_min(D*) over the run {low} (D̄* diagonal)"
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``python -m tdcsym.simulate``: parse, validate, run once, print; the exit code says the verdict."""
-    import json
+def parser(prog: str, description: str, epilog: str, plot: bool = True):
+    """The options of one configuration (every ``SimConfig`` knob, with its default in ``--help``), shared by
+    ``simulate`` and ``stability``."""
+    from ..cli import PLOT_SUFFIXES, Parser
 
-    from ..cli import PLOT_SUFFIXES, Parser, UsageError, check_file, guard
-    from ..cli import prog as cli_prog
-
-    prog = cli_prog("tdcsym.simulate")
     d = SimConfig()
-    ap = Parser(prog=prog, description="Run one closed-loop simulation (PD, TDC or a DOB in Cartesian space) of the "
-                                       "paper's arm or any URDF robot, and print its verdict and the bound (41).",
-                epilog="Exit codes, by verdict: " + ", ".join(f"{c} {v}" for v, c in EXIT_CODES.items())
-                       + "; 2 a bad option or value (one line on stderr, before the run); 130 interrupted.")
+    ap = Parser(prog=prog, description=description, epilog=epilog)
     ap.add_argument("--controller", default=d.controller, choices=CONTROLLERS,
                     help="the law: pd, tdc (27), dob_nonmodel (18)-(20), dob_model (14), tdc_model (26)")
     ap.add_argument("--T", type=float, default=d.T, help="sampling time T (s); a whole multiple of --plant-dt")
@@ -124,39 +118,63 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--task", default=d.task, choices=TASKS, help="position (m = 3) or pose (m = 6)")
     ap.add_argument("--K-null", type=float, default=d.K_null, help="redundant robots: null-space posture gain")
     ap.add_argument("--k-q", type=float, default=d.k_q, help="redundant robots: null-space damping gain")
-    ap.add_argument("--plot", metavar="FILE.png", help=f"write a figure ({', '.join(PLOT_SUFFIXES)})")
-    ap.add_argument("--json", action="store_true", help="print the run's summary as JSON")
+    if plot:
+        ap.add_argument("--plot", metavar="FILE.png", help=f"write a figure ({', '.join(PLOT_SUFFIXES)})")
+    ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    return ap
+
+
+def config_from_args(a) -> SimConfig:
+    """The ``SimConfig`` of parsed ``parser`` options; a bad value raises ``UsageError`` (one line), before any
+    work. A robot's chain is named on stderr."""
+    from ..cli import UsageError
+
+    if a.tip and not a.urdf:
+        raise UsageError("--tip needs --urdf FILE")
+    try:
+        robot = Robot.from_urdf(a.urdf, tip=a.tip) if a.urdf else None
+    except ValueError as err:
+        raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
+    params = ArmParameters(mass_model=a.mass_model)
+    try:
+        if a.q0 is not None:
+            if robot is not None:
+                robot = robot.with_q0(a.q0)
+            elif len(a.q0) != 3:
+                raise ValueError(f"--q0 needs 3 values for the paper's arm, got {len(a.q0)}")
+            else:
+                params = ArmParameters(mass_model=a.mass_model, q0=tuple(a.q0))
+    except ValueError as err:
+        raise UsageError(f"--q0 {' '.join(map(str, a.q0))}: {err}") from None
+    if robot is not None:
+        print(f"robot {robot.chain()}", file=sys.stderr)
+    try:
+        return SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
+                         kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
+                         radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration,
+                         plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start, kT_on=a.kT_on,
+                         mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
+                         robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q)
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m tdcsym.simulate``: parse, validate, run once, print; the exit code says the verdict."""
+    import json
+
+    from ..cli import PLOT_SUFFIXES, UsageError, check_file, guard
+    from ..cli import prog as cli_prog
+
+    prog = cli_prog("tdcsym.simulate")
+    ap = parser(prog, "Run one closed-loop simulation (PD, TDC or a DOB in Cartesian space) of the paper's arm or "
+                      "any URDF robot, and print its verdict and the bound (41).",
+                "Exit codes, by verdict: " + ", ".join(f"{c} {v}" for v, c in EXIT_CODES.items())
+                + "; 2 a bad option or value (one line on stderr, before the run); 130 interrupted.")
     a = ap.parse_args(argv)
 
     def work() -> int:
-        if a.tip and not a.urdf:
-            raise UsageError("--tip needs --urdf FILE")
-        try:
-            robot = Robot.from_urdf(a.urdf, tip=a.tip) if a.urdf else None
-        except ValueError as err:
-            raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
-        params = ArmParameters(mass_model=a.mass_model)
-        try:
-            if a.q0 is not None:
-                if robot is not None:
-                    robot = robot.with_q0(a.q0)
-                elif len(a.q0) != 3:
-                    raise ValueError(f"--q0 needs 3 values for the paper's arm, got {len(a.q0)}")
-                else:
-                    params = ArmParameters(mass_model=a.mass_model, q0=tuple(a.q0))
-        except ValueError as err:
-            raise UsageError(f"--q0 {' '.join(map(str, a.q0))}: {err}") from None
-        if robot is not None:
-            print(f"robot {robot.chain()}", file=sys.stderr)
-        try:
-            cfg = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
-                            kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
-                            radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration,
-                            plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start, kT_on=a.kT_on,
-                            mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
-                            robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q)
-        except ValueError as err:
-            raise UsageError(str(err)) from None
+        cfg = config_from_args(a)
         plot_path = check_file(a.plot, "--plot", PLOT_SUFFIXES) if a.plot else None
         cache.cache_dir()  # an unsafe cache is refused before the work
         try:

@@ -21,7 +21,7 @@ import numpy as np
 from ..compiled import compile_shared, compiler
 from ..robot import Robot
 from .layout import _layouts, _size
-from .loop import _CODE_HASH, _checked_path, _CRunner, _inputs, _joints, _parts, _plant_key, _structure
+from .loop import _checked_path, _CRunner, _inputs, _joints, _parts, _structure, structure_key
 from .result import _result, _run_metrics
 from .run import simulate
 
@@ -172,11 +172,10 @@ def lane_runner(structure: tuple) -> _LaneRunner | None:
     cc = compiler()
     if cc is None:
         return None
-    plant, model, task, with_bound = structure[3], structure[4], structure[6], structure[7]
+    plant, task, with_bound = structure[3], structure[6], structure[7]
     n = _joints(plant)
     lay = _layouts(n, 3 if task == "position" else 6, with_bound)
-    key = "|".join(map(str, ("lanes", LANES, _CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
-                             _plant_key(model) if model else "")))
+    key = structure_key(structure, "lanes", LANES)
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"], n_q=n,
                             n_par=_size(lay["params"]))
     try:

@@ -292,15 +292,21 @@ def _runner(structure: tuple):
     cc = compiler()
     if cc is None:
         return _VMRunner(_parts(structure))
-    plant, model, task, with_bound = structure[3], structure[4], structure[6], structure[7]
-    key = "|".join(map(str, (_CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
-                             _plant_key(model) if model else "")))
+    plant, task, with_bound = structure[3], structure[6], structure[7]
+    key = structure_key(structure)
     lay = _layouts(_joints(plant), 3 if task == "position" else 6, with_bound)
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
                             n_q=_joints(plant))
     # the CasADi graph is built only when the object is not in the cache yet
     so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
     return _CRunner(str(so), _size(lay["output"]))
+
+
+def structure_key(structure: tuple, *tags) -> str:
+    """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
+    plant, model = structure[3], structure[4]
+    return "|".join(map(str, (*tags, _CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
+                              _plant_key(model) if model else "")))
 
 
 def _plant_key(plant) -> str:
