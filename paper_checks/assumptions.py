@@ -13,7 +13,6 @@ import numpy as np
 from tdcsym import ArmParameters, SimConfig, SimResult
 from tdcsym.simulator import CHATTER_LIMIT, p_error
 
-FOLLOW_MAX_ERROR = 0.05  # m: "the robot follows the circle" = stable and never more than ¼ radius off
 CHATTER_THRESHOLD = CHATTER_LIMIT  # the simulator's verdict threshold (mean |Δτ| / τ_max per sample)
 
 
@@ -61,8 +60,10 @@ class Assumptions:
 
 
 def follows(res: SimResult) -> bool:
-    """The paper's 'the robot can follow the circular trajectory' (Table 7's lower limit), made explicit."""
-    return res.stable and res.max_error is not None and res.max_error < FOLLOW_MAX_ERROR
+    """The paper's 'the robot can follow the circular trajectory' (Table 7's lower limit): the simulator's own
+    ``SimResult.follows`` (stable, every error within ``SimConfig.tolerance``, a quarter of the radius), the same
+    rule its "tracks" / "drifts" verdicts use."""
+    return res.follows
 
 
 def chatters(res: SimResult) -> bool:

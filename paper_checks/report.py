@@ -19,12 +19,12 @@ from pathlib import Path
 import numpy as np
 
 from tdcsym import SimResult
+from tdcsym.simulator.config import TRACK_FRACTION
 
 from . import figures
 from .assumptions import (
     CANDIDATES,
     CHATTER_THRESHOLD,
-    FOLLOW_MAX_ERROR,
     KT_TABLES,
     WHY,
     Assumptions,
@@ -399,7 +399,8 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
     L += ["## 1. The unspecified parts, decided once on evidence", "",
           "Score = mean over the evidence cells of |ln(ours/paper)| (a verdict mismatch counts as ln 10). The "
           f"items that shape Tables 3 and 5 were searched jointly; the others one at a time. A run 'follows the "
-          f"circle' if it is stable with max error < {FOLLOW_MAX_ERROR} m; it 'chatters' if mean |Δτ|/τ_max > "
+          f"circle' if it is stable with max error ≤ the simulator's tolerance (a quarter of the radius, "
+          f"{TRACK_FRACTION * 0.2:g} m: its 'tracks' and 'drifts' verdicts); it 'chatters' if mean |Δτ|/τ_max > "
           f"{CHATTER_THRESHOLD}.", "", "| item | why open | candidates (score) | chosen | evidence |",
           "|---|---|---|---|---|"]
     for item in CANDIDATES:

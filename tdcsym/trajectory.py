@@ -58,6 +58,11 @@ class Circle:
     def duration(self) -> float:
         return self.period + self.ramp / 2
 
+    @property
+    def size(self) -> float:
+        """The path's radius (m): what "follows the path" is measured against."""
+        return float(self.radius)
+
     def sample(self, t: np.ndarray, X0: np.ndarray, anchor: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """X_d, Ẋ_d, Ẍ_d at times ``t`` for a start point X0 and the reference point ``anchor``."""
         n = np.asarray(self.normal, dtype=float) / np.linalg.norm(self.normal)
@@ -116,6 +121,12 @@ class Waypoints:
     @property
     def duration(self) -> float:
         return self.t[-1]
+
+    @property
+    def size(self) -> float:
+        """The path's radius (m): the largest distance of a waypoint from their centroid."""
+        X = np.asarray(self.X)
+        return float(np.linalg.norm(X - X.mean(axis=0), axis=1).max())
 
     def _moments(self) -> np.ndarray:
         """Second derivatives at the knots of the clamped cubic spline (zero end slopes), per axis."""

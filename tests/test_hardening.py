@@ -36,7 +36,7 @@ def test_bad_input_is_one_line_before_the_work(args, needle):
 
 def test_saturated_run_is_not_called_tracking():
     proc = _cli("--T", "0.01", "--alpha", "4", "--kT", "10", "--period", "2")
-    assert proc.returncode == 4 and proc.stdout.startswith("saturated:")  # exit code 4: saturated
+    assert proc.returncode == 5 and proc.stdout.startswith("saturated:")  # exit code 5: saturated
     data = json.loads(_cli("--T", "0.01", "--alpha", "4", "--kT", "10", "--period", "2", "--json").stdout)
     assert data["verdict"] == "saturated" and data["stable"] is True
 
@@ -80,8 +80,8 @@ def test_limits_can_be_raised():
 def test_exit_code_says_the_verdict():
     from tdcsym.simulator.cli import EXIT_CODES
 
-    assert EXIT_CODES == {"tracks": 0, "chatters": 3, "saturated": 4, "lost": 5}
-    assert _cli("--T", "0.01", "--alpha", "0.01", "--period", "2").returncode == 5  # lost
+    assert EXIT_CODES == {"tracks": 0, "drifts": 3, "chatters": 4, "saturated": 5, "lost": 6}
+    assert _cli("--T", "0.01", "--alpha", "0.01", "--period", "2").returncode == 6  # lost
     assert _cli("--T", "0.01", "--alpha", "1.0", "--period", "2").returncode == 0
 
 
@@ -214,3 +214,19 @@ def test_license_and_citation():
     import tomllib
 
     assert tomllib.loads((top / "pyproject.toml").read_text())["project"]["version"] == cff["version"]
+
+
+def test_drifts_is_not_tracks():
+    """A smooth, bounded run far off the path (the issue's rms 0.18 m on the 0.2 m circle) does not 'track'."""
+    proc = _cli("--T", "0.01", "--alpha", "0.05", "--kT", "0.5")
+    assert proc.stdout.startswith("drifts:") and proc.returncode == 3  # was: 'tracks … max error = 0.4447 m'
+    res = simulate(SimConfig(T=0.01, alpha=0.05, kT=0.5))
+    assert res.stable and not res.follows and res.max_error > res.config.tolerance == pytest.approx(0.05)
+    assert res.summary()["verdict"] == "drifts" and res.summary()["track_tol"] == pytest.approx(0.05)
+    good = simulate(SimConfig(T=0.001, alpha=1.1))
+    assert good.verdict == "tracks" and good.follows and good.max_error <= 0.05
+    loose = simulate(SimConfig(T=0.01, alpha=0.05, kT=0.5, track_tol=0.5))
+    assert loose.verdict == "tracks"  # the tolerance is the user's to set
+    assert verdict(True, 0.0, 0.0, 0.06, 0.05) == "drifts" and verdict(True, 0.0, 0.0, 0.04, 0.05) == "tracks"
+    with pytest.raises(ValueError, match="track_tol"):
+        SimConfig(track_tol=-1.0)

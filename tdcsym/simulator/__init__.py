@@ -37,8 +37,11 @@ Semantics (every choice a named option of ``SimConfig``, default first):
   The state is frozen from then on, so the compiled loop never runs on garbage.
 - **Verdict** (``SimResult.verdict``): ``"lost"`` if unstable (above); else ``"saturated"`` if more than
   half (``SATURATION_LIMIT``) of the joint samples sit at ±τ_max; else ``"chatters"`` if ``chatter``
-  > ``CHATTER_LIMIT`` = 0.01 (smooth runs measure ~1e-4, chattering ones ≥ 0.1); else ``"tracks"``.
-  ``stable`` stays "not lost": a saturated, chattering run is stable but does not track.
+  > ``CHATTER_LIMIT`` = 0.01 (smooth runs measure ~1e-4, chattering ones ≥ 0.1); else ``"drifts"`` if the
+  largest Cartesian error exceeds ``SimConfig.tolerance`` (``track_tol``; default a quarter of the path's radius,
+  0.05 m on the paper's circle: the run stays bounded and smooth but does not follow the path); else ``"tracks"``.
+  ``stable`` stays "not lost": a drifting, saturated or chattering run is stable but does not track;
+  ``SimResult.follows`` is stable and within the tolerance.
 - **Limits**: at least 2 samples; at most ``max_samples`` samples, ``max_substeps`` RK4 sub-steps per
   sample and an estimated ``max_memory_mb`` (outputs, inputs and work per sample): beyond them the
   configuration is refused before anything is built (raise the limits to allow it).

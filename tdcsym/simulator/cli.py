@@ -49,7 +49,8 @@ def plot(result: SimResult, path: str) -> None:
     plt.close(fig)
 
 
-EXIT_CODES = {"tracks": 0, "chatters": 3, "saturated": 4, "lost": 5}  # 1: an internal failure, 2: a user error
+# 1: an internal failure, 2: a user error
+EXIT_CODES = {"tracks": 0, "drifts": 3, "chatters": 4, "saturated": 5, "lost": 6}
 
 
 def bound_line(res: SimResult) -> str | None:
@@ -95,6 +96,8 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--duration", type=float, default=None,
                     help="the run's length (s); default one turn (period + ramp/2)")
     ap.add_argument("--plant-dt", type=float, default=d.plant_dt, help="the plant's RK4 step (s)")
+    ap.add_argument("--track-tol", type=float, default=None,
+                    help="the largest error (m) of a run that tracks; default a quarter of the path's radius")
     ap.add_argument("--accel", default=d.accel, choices=("difference", "exact"),
                     help="Ẍ(t−T): the difference (Ẋ_k − Ẋ_k−1)/T, or the plant's exact acceleration")
     ap.add_argument("--memory", default=d.memory, choices=("commanded", "applied", "torque"),
@@ -151,7 +154,7 @@ def config_from_args(a) -> SimConfig:
     try:
         return SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
                          kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
-                         radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration,
+                         radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration, track_tol=a.track_tol,
                          plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start, kT_on=a.kT_on,
                          mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
                          robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q)

@@ -17,7 +17,9 @@ from .layout import _layouts, _size
 
 MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
 CHATTER_LIMIT, SATURATION_LIMIT = 0.01, 0.5
-VERDICTS = ("tracks", "chatters", "saturated", "lost")
+VERDICTS = ("tracks", "drifts", "chatters", "saturated", "lost")
+TRACK_FRACTION = 0.25  # the default track_tol: a quarter of the path's radius (0.05 m on the paper's circle)
+MIN_TRACK_TOL = 1e-3  # m: a path of (almost) no size still gets a tolerance
 REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
            4: f"|det J| < {MIN_DET:g} (singular)"}
 
@@ -30,7 +32,8 @@ class SimConfig:
     default the circle of ``radius``, ``normal``, ``period``, ``center``, ``ramp``), ``alpha`` as m values (a
     diagonal D̄*, robots only), ``K_null``, ``k_q`` (the null-space posture gains of a redundant robot) and
     ``bound`` (False: the bound (41) is not computed) and ``t_end`` (the run's length in s; default the path's
-    duration, one turn of the circle: the circle goes on turning, waypoints hold their last point)."""
+    duration, one turn of the circle: the circle goes on turning, waypoints hold their last point) and ``track_tol``
+    (m: a run "tracks" only if its largest Cartesian error stays within it; default ``tolerance``)."""
 
     controller: str = "tdc"
     T: float = 0.001
@@ -61,6 +64,7 @@ class SimConfig:
     k_q: float = 1.0
     bound: bool = True
     t_end: float | None = None
+    track_tol: float | None = None
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:
@@ -116,6 +120,8 @@ class SimConfig:
         object.__setattr__(self, "mass_error", number("mass_error", self.mass_error, "a relative error in (-1, 10)"))
         if not -1 < self.mass_error < 10:
             raise ValueError(f"SimConfig.mass_error must be a relative error in (-1, 10), got {self.mass_error!r}")
+        if self.track_tol is not None:
+            object.__setattr__(self, "track_tol", positive("track_tol", self.track_tol))
         if self.t_end is not None:
             object.__setattr__(self, "t_end", positive("t_end", self.t_end))
         if self.metric_dt is not None:
@@ -200,6 +206,15 @@ class SimConfig:
             circle = Circle(self.radius, tuple(self.normal), self.period, self.center, self.ramp)
             object.__setattr__(self, "_circle", circle)
         return circle
+
+    @property
+    def tolerance(self) -> float:
+        """The largest Cartesian error (m) of a run that "tracks": ``track_tol``, or a quarter of the path's radius
+        (``TRACK_FRACTION``; 0.05 m on the paper's 0.2 m circle, the error at which a circle is visibly another
+        curve), at least ``MIN_TRACK_TOL``."""
+        if self.track_tol is not None:
+            return self.track_tol
+        return max(MIN_TRACK_TOL, TRACK_FRACTION * self.path.size)
 
     @property
     def tau_max_vector(self) -> np.ndarray:

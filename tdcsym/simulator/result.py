@@ -33,9 +33,14 @@ class RunMetrics:
     alpha_range: tuple[float, float]
 
     @property
+    def follows(self) -> bool:
+        """Stable, and never farther from the path than ``config.tolerance`` (``SimConfig.track_tol``)."""
+        return bool(self.stable and self.max_error is not None and self.max_error <= self.config.tolerance)
+
+    @property
     def verdict(self) -> str:
-        """"tracks", "chatters", "saturated" or "lost" (thresholds in the module docstring)."""
-        return verdict(self.stable, self.chatter, self.saturation)
+        """"tracks", "drifts", "chatters", "saturated" or "lost" (thresholds in the package docstring)."""
+        return verdict(self.stable, self.chatter, self.saturation, self.max_error, self.config.tolerance)
 
 
 @dataclass
@@ -54,10 +59,11 @@ class SimResult(RunMetrics):
 
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
-        keys = ("verdict", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error", "orientation_rms",
-                "chatter", "saturation", "bound_max", "alpha_range")
+        keys = ("verdict", "follows", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error",
+                "orientation_rms", "chatter", "saturation", "bound_max", "alpha_range")
         out = {k: getattr(self, k) for k in keys}
         c = self.config
+        out["track_tol"] = c.tolerance
         out["config"] = {k: getattr(c, k) for k in (f.name for f in fields(c)) if k not in ("params", "robot",
                                                                                               "trajectory")}
         out["config"]["trajectory"] = None if c.trajectory is None else asdict(c.trajectory)
@@ -68,14 +74,19 @@ class SimResult(RunMetrics):
         return _finite(out)
 
 
-def verdict(stable: bool, chatter: float | None, saturation: float | None) -> str:
-    """The classification of a run (module docstring): shared by the CLI, sweeps and paper_checks."""
+def verdict(stable: bool, chatter: float | None, saturation: float | None, max_error: float | None = None,
+            track_tol: float | None = None) -> str:
+    """The classification of a run (package docstring), shared by the CLI, sweeps and paper_checks: "lost",
+    "saturated", "chatters", then "drifts" (smooth but farther than ``track_tol`` from the path at some sample),
+    else "tracks"."""
     if not stable:
         return "lost"
     if saturation is not None and saturation > SATURATION_LIMIT:
         return "saturated"
     if chatter is not None and chatter > CHATTER_LIMIT:
         return "chatters"
+    if max_error is not None and track_tol is not None and max_error > track_tol:
+        return "drifts"
     return "tracks"
 
 

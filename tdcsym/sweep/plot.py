@@ -24,7 +24,8 @@ def _axis(spec: SweepSpec, name: str) -> tuple[list, np.ndarray, bool]:
 
 
 # verdict → (marker, colour); "tracks" cells carry no mark, only their colour
-MARKS = {"chatters": ("o", "white"), "saturated": ("x", "red"), "lost": ("s", "0.45"), "failed": ("X", "magenta")}
+MARKS = {"drifts": ("^", "orange"), "chatters": ("o", "white"), "saturated": ("x", "red"), "lost": ("s", "0.45"),
+         "failed": ("X", "magenta")}
 
 
 def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
@@ -67,7 +68,7 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
         ii, jj = np.nonzero(verdicts == v)
         if v == "failed" and not len(ii):
             continue
-        hollow = marker in "os"
+        hollow = marker in "os^"
         handles.append(ax.scatter(xc[jj], yc[ii], marker=marker, s=size, linewidths=width,
                                   facecolors="none" if hollow else color, edgecolors=color if hollow else None,
                                   label=f"{v} ({len(ii)})"))

@@ -7,7 +7,6 @@ import io
 from pathlib import Path
 
 from ..cache import atomic_write_bytes
-from ..simulator import verdict
 from ..simulator.result import RunMetrics
 from .plan import Chunk
 from .spec import METRICS
@@ -26,7 +25,7 @@ def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None) -
     if res is None:
         out.update(stable=None, verdict=None, reason=f"error: {error}", **{m: None for m in METRICS})
         return out
-    out.update(stable=res.stable, verdict=verdict(res.stable, res.chatter, res.saturation), reason=res.reason,
+    out.update(stable=res.stable, verdict=res.verdict, reason=res.reason,
                rms_paper=res.rms_paper, rms=res.rms, max_error=res.max_error,
                chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
                alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms)
