@@ -36,19 +36,22 @@ from .control import MODEL_BASED
 from .params import ArmParameters
 from .robot import Robot
 from .simulator.config import SimConfig
-from .simulator.layout import _layouts, _size
 from .simulator.loop import (
+    _CODE_HASH,
     _inputs,
     _numeric,
     _orientation_target,
     _parts,
+    _plant_key,
     _structure,
+    plant_rk4,
     structure_key,
     trajectory,
 )
 from .trajectory import follow_path
 
-__all__ = ["SampledStability", "sampled_stability", "one_sample_map", "nominal_states", "lower_limit", "main"]
+__all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flow", "nominal_states", "lower_limit",
+           "main"]
 
 
 @dataclass(frozen=True)
@@ -92,160 +95,251 @@ class SampledStability:
 # --- the map and its Jacobian ----------------------------------------------------------------------------------
 
 @lru_cache(maxsize=16)
-def _jacobians(structure: tuple) -> dict[str, ca.Function]:
-    """``ctrl_jac`` (x, ref, par) → (τ, memory, ∂(τ, memory)/∂x) and ``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ),
-    differentiated from the loop's own ``ctrl`` and ``rk4`` (dense, column-major, as the C driver reads them)."""
-    parts = _parts(structure)
-    ctrl, rk4 = parts["ctrl"], parts["rk4"]
+def _ctrl_jacobian(structure: tuple) -> ca.Function:
+    """``ctrl_jac`` (x, ref, par) → (τ, memory, ∂(τ, memory)/∂x), differentiated from the loop's own ``ctrl``."""
+    ctrl = _parts(structure)["ctrl"]
     xs, ref, par = ctrl.sx_in()
     tau, mem, _, _ = ctrl(xs, ref, par)
     jac = ca.densify(ca.jacobian(ca.vertcat(tau, mem), xs))
-    ctrl_jac = ca.Function("ctrl_jac", [xs, ref, par], [tau, mem, jac], ["x", "ref", "par"], ["tau", "mem", "jac"])
+    return ca.Function("ctrl_jac", [xs, ref, par], [tau, mem, jac], ["x", "ref", "par"], ["tau", "mem", "jac"])
+
+
+@lru_cache(maxsize=16)
+def _rk4_jacobian(plant, task: str) -> ca.Function:
+    """``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ) of the loop's own RK4 step (dense, column-major)."""
+    rk4 = plant_rk4(plant, task=task)
     x, u, h = rk4.sx_in()
     x_next = rk4(x, u, h)
-    rk4_jac = ca.Function("rk4_jac", [x, u, h], [x_next, ca.densify(ca.jacobian(x_next, x)),
-                                                 ca.densify(ca.jacobian(x_next, u))],
-                          ["x", "tau", "h"], ["x_next", "jac_x", "jac_tau"])
-    return {"ctrl_jac": ctrl_jac, "rk4_jac": rk4_jac}
+    return ca.Function("rk4_jac", [x, u, h], [x_next, ca.densify(ca.jacobian(x_next, x)),
+                                              ca.densify(ca.jacobian(x_next, u))],
+                       ["x", "tau", "h"], ["x_next", "jac_x", "jac_tau"])
 
 
-# Φ and A = ∂Φ/∂x at P states: the controller's Jacobian, then the chain rule through the n_sub RK4 steps with τ
-# held, S ← (∂x⁺/∂x) S + (∂x⁺/∂τ)(∂τ/∂x); A = [S; ∂memory/∂x] over the state without its halt flag.
-_DRIVER = r"""
+# The plant's flow over one sample with τ held (zero-order hold), and its sensitivities, at P points: n_sub RK4
+# steps, Φx ← (∂x⁺/∂x) Φx, Φu ← (∂x⁺/∂x) Φu + ∂x⁺/∂τ. Column-major blocks per point.
+_FLOW = r"""
 #include <stdlib.h>
 #include <string.h>
-#define NS {n_state}
 #define NQ {n_q}
 #define NX (2 * NQ)
-#define NM (NS - NX - 1)
-#define ND (NS - 1)
-#define NR {n_ref}
-#define NP {n_par}
 
-CASADI_SYMBOL_EXPORT int tdcsym_phi(const double* states, const double* refs, const double* par, long P,
-                                    long n_sub, double h, double* next, double* A) {{
-  casadi_int sz[4], zr[4];
-  ctrl_jac_work(sz, sz + 1, sz + 2, sz + 3);
-  rk4_jac_work(zr, zr + 1, zr + 2, zr + 3);
-  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + (sz[2] > zr[2] ? sz[2] : zr[2])));
-  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + (sz[3] > zr[3] ? sz[3] : zr[3])));
-  double* jc = (double*)malloc(sizeof(double) * (size_t)((NQ + NM) * NS));
-  double* S = (double*)malloc(sizeof(double) * (size_t)(NX * ND));
-  double* S2 = (double*)malloc(sizeof(double) * (size_t)(NX * ND));
-  if (!iw || !w || !jc || !S || !S2) {{ free(iw); free(w); free(jc); free(S); free(S2); return 1; }}
-  double tau[NQ], mem[NM > 0 ? NM : 1], x[NX], xn[NX], jx[NX * NX], ju[NX * NQ];
+CASADI_SYMBOL_EXPORT int tdcsym_flow(const double* x0, const double* taus, long P, long n_sub, double h,
+                                     double* xT, double* Px, double* Pu) {{
+  casadi_int sz[4];
+  rk4_jac_work(sz, sz + 1, sz + 2, sz + 3);
+  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
+  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
+  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+  double x[NX], xn[NX], jx[NX * NX], ju[NX * NQ], A[NX * NX], B[NX * NQ], A2[NX * NX], B2[NX * NQ];
   for (long p = 0; p < P; ++p) {{
-    const double* st = states + NS * p;
-    const double* ca_[3] = {{st, refs + NR * p, par}};
-    double* cr[3] = {{tau, mem, jc}};
-    if (ctrl_jac(ca_, cr, iw, w, 0)) {{ free(iw); free(w); free(jc); free(S); free(S2); return 2; }}
-    memcpy(x, st, sizeof(x));
-    for (int j = 0; j < ND; ++j) for (int i = 0; i < NX; ++i) S[i + NX * j] = (i == j);
+    const double* tau = taus + NQ * p;
+    memcpy(x, x0 + NX * p, sizeof(x));
+    for (int i = 0; i < NX * NX; ++i) A[i] = (i % (NX + 1)) == 0;
+    memset(B, 0, sizeof(B));
     for (long k = 0; k < n_sub; ++k) {{
       const double* ra[3] = {{x, tau, &h}};
       double* rr[3] = {{xn, jx, ju}};
-      if (rk4_jac(ra, rr, iw, w, 0)) {{ free(iw); free(w); free(jc); free(S); free(S2); return 3; }}
-      for (int j = 0; j < ND; ++j)
+      if (rk4_jac(ra, rr, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+      for (int j = 0; j < NX; ++j)
         for (int i = 0; i < NX; ++i) {{
           double acc = 0;
-          for (int l = 0; l < NX; ++l) acc += jx[i + NX * l] * S[l + NX * j];
-          for (int l = 0; l < NQ; ++l) acc += ju[i + NX * l] * jc[l + (NQ + NM) * j];
-          S2[i + NX * j] = acc;
+          for (int l = 0; l < NX; ++l) acc += jx[i + NX * l] * A[l + NX * j];
+          A2[i + NX * j] = acc;
         }}
-      memcpy(S, S2, sizeof(double) * (size_t)(NX * ND));
+      for (int j = 0; j < NQ; ++j)
+        for (int i = 0; i < NX; ++i) {{
+          double acc = ju[i + NX * j];
+          for (int l = 0; l < NX; ++l) acc += jx[i + NX * l] * B[l + NX * j];
+          B2[i + NX * j] = acc;
+        }}
+      memcpy(A, A2, sizeof(A));
+      memcpy(B, B2, sizeof(B));
       memcpy(x, xn, sizeof(x));
     }}
-    double* out = next + NS * p;
-    memcpy(out, x, sizeof(x));
-    memcpy(out + NX, mem, sizeof(double) * NM);
-    out[NS - 1] = 0;
-    double* a = A + (size_t)ND * ND * p;  /* row-major (ND, ND) */
-    for (int i = 0; i < ND; ++i)
-      for (int j = 0; j < ND; ++j)
-        a[ND * i + j] = i < NX ? S[i + NX * j] : jc[(NQ + i - NX) + (NQ + NM) * j];
+    memcpy(xT + NX * p, x, sizeof(x));
+    memcpy(Px + NX * NX * p, A, sizeof(A));
+    memcpy(Pu + NX * NQ * p, B, sizeof(B));
   }}
-  free(iw); free(w); free(jc); free(S); free(S2);
+  free(iw); free(w);
   return 0;
 }}
 """
 
 
-class _PhiRunner:
-    """``tdcsym_phi`` through ctypes (the GIL released while it runs)."""
+class _FlowRunner:
+    """``tdcsym_flow`` through ctypes (the GIL released while it runs)."""
 
-    def __init__(self, path: str, n_state: int):
+    def __init__(self, path: str, n: int):
         import ctypes
 
-        self.n_state = n_state
+        self.n = n
         self._lib = ctypes.CDLL(path)
-        f = self._lib.tdcsym_phi
+        f = self._lib.tdcsym_flow
         dp = ctypes.POINTER(ctypes.c_double)
-        f.argtypes = [dp, dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp, dp]
+        f.argtypes = [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp, dp, dp]
         f.restype = ctypes.c_int
         self._f, self._dp = f, dp
 
-    def __call__(self, states, refs, par, n_sub: int, h: float):
-        P, d = states.shape[0], self.n_state - 1
-        args = [np.ascontiguousarray(a, dtype=float) for a in (states, refs, par)]
-        nxt, A = np.empty((P, self.n_state)), np.empty((P, d, d))
-        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), P, n_sub, h, nxt.ctypes.data_as(self._dp),
-                     A.ctypes.data_as(self._dp))
+    def __call__(self, x0: np.ndarray, taus: np.ndarray, n_sub: int, h: float):
+        P, n = x0.shape[0], self.n
+        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, taus)]
+        xT, Px, Pu = np.empty((P, 2 * n)), np.empty((P, 2 * n, 2 * n)), np.empty((P, n, 2 * n))
+        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), P, n_sub, h,
+                     *(b.ctypes.data_as(self._dp) for b in (xT, Px, Pu)))
         if rc != 0:
-            raise RuntimeError(f"the compiled one-sample map failed (code {rc})")
-        return nxt, A
+            raise RuntimeError(f"the compiled plant flow failed (code {rc})")
+        return xT, Px.transpose(0, 2, 1), Pu.transpose(0, 2, 1)  # column-major blocks → (P, rows, cols)
+
+
+# -O1: the RK4 Jacobian is large (184k instructions for a UR5's pose task) and gcc's -O2/-O3 time grows with the
+# square of a function's size (measured there: -O1 19 s, -O2 211 s)
+_FLAGS = ("-O1",)
 
 
 @lru_cache(maxsize=16)
-def _phi(structure: tuple):
-    """The compiled map (``_PhiRunner``), or None without a C compiler (then CasADi's VM serves)."""
+def _flow_runner(plant, task: str):
+    """The compiled flow of ``plant`` (one object per plant and task), or None without a C compiler."""
     cc = compiler()
     if cc is None:
         return None
-    plant, task, with_bound = structure[3], structure[6], structure[7]
     n = 3 if isinstance(plant, ArmParameters) else plant.n
-    lay = _layouts(n, 3 if task == "position" else 6, with_bound)
-    driver = _DRIVER.format(n_state=_size(lay["state"]), n_q=n, n_ref=lay["ref"], n_par=_size(lay["params"]))
-    # -O1: the RK4 Jacobian is large (184k instructions for a UR5's pose task) and gcc's -O2/-O3 time grows with
-    # the square of a function's size (measured there: -O1 19 s, -O2 211 s)
-    so = compile_shared(lambda: _jacobians(structure), f"tdcsym_phi_{structure[0]}",
-                        structure_key(structure, "phi"), cc, extra_c=driver, flags=("-O1",))
-    return _PhiRunner(str(so), _size(lay["state"]))
+    key = "|".join(("flow", _CODE_HASH, _plant_key(plant), task))
+    so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant, task)}, "tdcsym_flow", key, cc,
+                        extra_c=_FLOW.format(n_q=n), flags=_FLAGS)
+    return _FlowRunner(str(so), n)
 
 
-def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray,
-                   par: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+# The controller's Jacobian at P states: one call, the GIL released.
+_CTRL = r"""
+#include <stdlib.h>
+#define NS {n_state}
+#define NO {n_out}
+#define NR {n_ref}
+#define NQ {n_q}
+
+CASADI_SYMBOL_EXPORT int tdcsym_ctrl(const double* states, const double* refs, const double* par, long P,
+                                     double* taus, double* mems, double* jacs) {{
+  casadi_int sz[4];
+  ctrl_jac_work(sz, sz + 1, sz + 2, sz + 3);
+  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
+  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
+  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+  for (long p = 0; p < P; ++p) {{
+    const double* a[3] = {{states + NS * p, refs + NR * p, par}};
+    double* r[3] = {{taus + NQ * p, mems + (NO - NQ) * p, jacs + (size_t)NO * NS * p}};
+    if (ctrl_jac(a, r, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+  }}
+  free(iw); free(w);
+  return 0;
+}}
+"""
+
+
+class _CtrlRunner:
+    """``tdcsym_ctrl`` through ctypes."""
+
+    def __init__(self, path: str, n_state: int, n_out: int, n: int):
+        import ctypes
+
+        self.n_state, self.n_out, self.n = n_state, n_out, n
+        self._lib = ctypes.CDLL(path)
+        f = self._lib.tdcsym_ctrl
+        dp = ctypes.POINTER(ctypes.c_double)
+        f.argtypes = [dp, dp, dp, ctypes.c_long, dp, dp, dp]
+        f.restype = ctypes.c_int
+        self._f, self._dp = f, dp
+
+    def __call__(self, states, refs, par):
+        P = states.shape[0]
+        args = [np.ascontiguousarray(a, dtype=float) for a in (states, refs, par)]
+        tau, mem = np.empty((P, self.n)), np.empty((P, self.n_out - self.n))
+        jac = np.empty((P, self.n_state, self.n_out))
+        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), P,
+                     *(b.ctypes.data_as(self._dp) for b in (tau, mem, jac)))
+        if rc != 0:
+            raise RuntimeError(f"the compiled controller Jacobian failed (code {rc})")
+        return tau, mem, jac.transpose(0, 2, 1)  # column-major blocks → (P, n_out, n_state)
+
+
+@lru_cache(maxsize=16)
+def _ctrl_runner(structure: tuple):
+    """The compiled controller Jacobian (one object per structure), or None without a C compiler."""
+    cc = compiler()
+    if cc is None:
+        return None
+    f = _ctrl_jacobian(structure)
+    n_state, n, n_mem = f.size1_in(0), f.size1_out(0), f.size1_out(1)
+    so = compile_shared(lambda: {"ctrl_jac": _ctrl_jacobian(structure)}, f"tdcsym_ctrljac_{structure[0]}",
+                        structure_key(structure, "ctrl_jac"), cc, flags=_FLAGS,
+                        extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=f.size1_in(1), n_q=n))
+    return _CtrlRunner(str(so), n_state, n + n_mem, n)
+
+
+_FLOWS: dict = {}  # (plant, task, n_sub, h, the states' and torques' bytes) → the flow: an α*, k_T sweep reuses it
+
+
+def plant_flow(plant, task: str, x0: np.ndarray, taus: np.ndarray, n_sub: int, h: float):
+    """(x(T), ∂x(T)/∂x(0), ∂x(T)/∂τ) of the plant from P states ``x0`` (P, 2n) under held torques ``taus`` (P, n):
+    the loop's RK4 sub-steps and their exact derivatives."""
+    key = (plant, task, n_sub, h, x0.tobytes(), taus.tobytes())
+    if key in _FLOWS:
+        return _FLOWS[key]
+    runner = _flow_runner(plant, task)
+    if runner is not None:
+        out = runner(x0, taus, n_sub, h)
+    else:  # CasADi's VM: slow, the same numbers
+        f = _rk4_jacobian(plant, task)
+        n = taus.shape[1]
+        parts = []
+        for x, u in zip(x0, taus):
+            A, B = np.eye(2 * n), np.zeros((2 * n, n))
+            for _ in range(n_sub):
+                xn, jx, ju = (np.asarray(v) for v in f(x, u, h))
+                A, B, x = jx @ A, jx @ B + ju, xn.ravel()
+            parts.append((x, A, B))
+        out = tuple(np.array(v) for v in zip(*parts))
+    if len(_FLOWS) > 64:
+        _FLOWS.pop(next(iter(_FLOWS)))
+    _FLOWS[key] = out
+    return out
+
+
+def _ctrl(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray):
+    """(τ (P, n), memory (P, n_mem), ∂(τ, memory)/∂x (P, n + n_mem, n_state)) at P states."""
+    structure = _structure(config)
+    runner = _ctrl_runner(structure)
+    if runner is not None:
+        return runner(states, refs, par)
+    f = _ctrl_jacobian(structure)  # CasADi's VM: slow, the same numbers
+    out = [tuple(np.asarray(v) for v in f(x, r, par)) for x, r in zip(states, refs)]
+    return (np.array([o[0].ravel() for o in out]), np.array([o[1].ravel() for o in out]),
+            np.array([o[2] for o in out]))
+
+
+def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray | None = None,
+                   taus: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Φ_k of the compiled loop at P states at once: ``states`` (P, n_state) loop states (the layout of
     ``simulator.layout``), ``refs`` (P, width) the references of those samples; returns the next states (P, n_state)
-    and A = ∂Φ/∂x (P, d, d) over the state without its halt flag (d = n_state − 1)."""
-    structure = _structure(config)
+    and A = ∂Φ/∂x (P, d, d) over the state without its halt flag (d = n_state − 1): the controller's Jacobian,
+    then the plant's flow with τ held, A = [Φx [I 0] + Φu ∂τ/∂x; ∂memory/∂x]. ``taus``: the torques the law
+    commands there, when known exactly (the nominal path's: then the flow is shared by every α*, k_T); they must
+    equal the law's to 1e-9 (relative), else ValueError."""
     states = np.atleast_2d(np.asarray(states, dtype=float))
     refs = np.atleast_2d(np.asarray(refs, dtype=float))
     par = _inputs(config)[3] if par is None else np.asarray(par, dtype=float)
-    runner = _phi(structure)
-    if runner is not None:
-        return runner(states, refs, par, config.substeps, config.plant_dt)
-    return _vm_map(config, structure, states, refs, par)
-
-
-def _vm_map(config: SimConfig, structure: tuple, states, refs, par) -> tuple[np.ndarray, np.ndarray]:
-    """The same map in CasADi's virtual machine (no C compiler): slow, the same numbers."""
-    f = _jacobians(structure)
     n, d = config.n, states.shape[1] - 1
-    nxt, out = [], []
-    for x0, ref in zip(states, refs):
-        tau, mem, jc = (np.asarray(v) for v in f["ctrl_jac"](x0, ref, par))
-        jc = jc[:, :d]
-        x, S = x0[:2 * n], np.eye(2 * n, d)
-        for _ in range(config.substeps):
-            xn, jx, ju = (np.asarray(v) for v in f["rk4_jac"](x, tau, config.plant_dt))
-            S = jx @ S + ju @ jc[:n]
-            x = xn.ravel()
-        nxt.append(np.concatenate([x, mem.ravel(), [0.0]]))
-        out.append(np.vstack([S, jc[n:]]))
-    return np.array(nxt), np.array(out)
+    tau, mem, jc = _ctrl(config, states, refs, par)
+    if taus is not None:
+        if np.abs(taus - tau).max() > 1e-9 * max(1.0, np.abs(tau).max()):
+            raise ValueError("one_sample_map: the given torques are not the law's at these states")
+        tau = np.ascontiguousarray(taus, dtype=float)
+    xT, Px, Pu = plant_flow(_plant(config), config.task, np.ascontiguousarray(states[:, :2 * n]), tau,
+                            config.substeps, config.plant_dt)
+    S = Pu @ jc[:, :n, :d]
+    S[:, :, :2 * n] += Px
+    A = np.concatenate([S, jc[:, n:, :d]], axis=1)
+    return np.hstack([xT, mem, np.zeros((len(states), 1))]), A
 
-
-# --- the nominal point on the desired path ---------------------------------------------------------------------
 
 def _plant(config: SimConfig) -> ArmParameters | Robot:
     return config.params if config.robot is None else config.robot
@@ -253,50 +347,61 @@ def _plant(config: SimConfig) -> ArmParameters | Robot:
 
 def nominal_states(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray]:
+    """The nominal loop states and references at ``samples``: ``_nominal``'s, without the torques."""
+    return _nominal(config, samples, refs)[:2]
+
+
+def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None, par: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
     """(loop states, references) at the sample indices ``samples`` (each ≥ 1) of the desired path: q by inverse
-    kinematics along X_d from q0 (``trajectory.follow_path``), q̇ = J⁺Ẋ_d, q̈ = J⁺(Ẍ_d − J̇q̇); the memory of
-    sample k − 1 as the law keeps it: F(t−T) from the inverse dynamics τ = Dq̈ + C + G + friction through
-    (K_T J)⁻ᵀ ("commanded", "applied"; J⁻ᵀ for "torque"; J̄ᵀ in place of J⁻ᵀ for a redundant robot),
-    Ẋ(t−T) = Ẋ_d(t−T), the exact Ẍ(t−T) = Ẍ_d(t−T), D̂*(t−T), Ĥ*(t−T) of the nominal model. ``refs``: the run's
-    references (``simulator.loop._inputs``), if already made."""
+    kinematics along X_d from q0 (``trajectory.follow_path``), q̇ = J⁺Ẋ_d; Ẋ(t−T) = Ẋ_d(t−T), the exact
+    Ẍ(t−T) = Ẍ_d(t−T), the nominal model's D̂*(t−T), Ĥ*(t−T); and the remembered force F(t−T) that makes the law
+    command the inverse-dynamics torque τ = D q̈ + C + G + friction of the path at t (saturated at ±τ_max; solved
+    by Newton on the law itself, least squares for a redundant robot): the state on the path that the loop holds
+    there. ``refs``, ``par``: the run's references and parameters (``simulator.loop._inputs``), if already made.
+    Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
+    e.g. PD — and the largest λ_max(D*) (Λ for a robot) at the samples)."""
     samples = np.asarray(samples, dtype=int)
     if samples.min() < 1:
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
     plant = _plant(config)
-    num = _numeric(plant, config.task)
     n, m = config.n, config.m
     joint = _joint_path(plant, config.task, config.path, config.T, config.duration,
                         tuple(int(k) for k in np.unique(np.concatenate([samples, samples - 1]))),
                         None if config.task == "position" else tuple(_orientation_target(config).ravel()))
-
     model = _numeric(_structure(config)[4], config.task) if config.controller in MODEL_BASED else None
-    kT = config.kT_torque
-    refs_all = _inputs(config)[2] if refs is None else refs
-    states = []
+    if refs is None or par is None:
+        _, _, refs, par, _ = _inputs(config)
+    refs_all = refs
+    states, targets = [], []
+    tau_max = config.tau_max_vector
     for k in samples:
         q, qd = joint[int(k)][:2]
-        qp, qdp, qddp, Jp_, vp, ap = joint[int(k) - 1]
-        D, C, G = num.dynamics(qp, qdp)
-        tau = D @ qddp + C + G + num.friction(qdp)
-        applied = tau if config.memory == "torque" else tau / kT
-        if n == m:
-            F_prev = np.linalg.solve(Jp_.T, applied)
-        else:  # J̄ᵀ = Λ J D⁻¹: the task force of a torque (JᵀF + a null-space part)
-            F_prev = num.J_bar(qp).T @ applied
+        qp, qdp, _, _, vp, ap = joint[int(k) - 1][:6]
+        targets.append(np.clip(joint[int(k)][6], -tau_max, tau_max))
         Dhat, Hhat = np.zeros(m * m), np.zeros(m)
         if model is not None:
             if isinstance(plant, ArmParameters):
                 Dhat, Hhat = model.D_star(qp).reshape(-1, order="F"), model.H_star(qp, qdp)
             else:
                 Dhat, Hhat = model.Lambda(qp).reshape(-1, order="F"), model.task_bias(qp, qdp)
-        states.append(np.concatenate([q, qd, F_prev, vp, ap, Dhat, Hhat, [0.0]]))
-    return np.array(states), refs_all[samples]
+        states.append(np.concatenate([q, qd, np.zeros(m), vp, ap, Dhat, Hhat, [0.0]]))
+    states, targets, refs = np.array(states), np.array(targets), refs_all[samples]
+    block = slice(2 * n, 2 * n + m)  # F(t−T) in the state
+    for _ in range(2):  # the law is affine in F(t−T) away from saturation: one Newton step solves it
+        tau, _, jc = _ctrl(config, states, refs, par)
+        states[:, block] += (np.linalg.pinv(jc[:, :n, block]) @ (targets - tau)[:, :, None])[:, :, 0]
+    tau = _ctrl(config, states, refs, par)[0]
+    reached = np.abs(tau - targets).max(axis=1) <= 1e-9 * max(1.0, np.abs(targets).max())
+    lam_max = max(joint[int(k)][7] for k in samples)
+    return states, refs, np.where(reached[:, None], targets, tau), lam_max  # PD remembers nothing: its own τ
 
 
 @lru_cache(maxsize=32)
 def _joint_path(plant, task: str, path, T: float, duration: float, samples: tuple, R_d: tuple | None) -> dict:
-    """Sample k → (q, q̇, q̈, J, Ẋ_d, Ẍ_d) on the desired path (inverse kinematics by continuation from q0 over
-    the samples and a coarse grid), once per plant, path and timing: an α* or k_T sweep reuses it."""
+    """Sample k → (q, q̇, q̈, J, Ẋ_d, Ẍ_d, τ, λ_max) on the desired path (inverse kinematics by continuation from q0
+    over the samples and a coarse grid; τ = D q̈ + C + G + friction the inverse dynamics; λ_max the largest
+    eigenvalue of D*, Λ for a robot), once per plant, path and timing: an α* or k_T sweep reuses it."""
     num = _numeric(plant, task)
     config = SimConfig(robot=plant if isinstance(plant, Robot) else None, task=task, trajectory=path, T=T,
                        params=plant if isinstance(plant, ArmParameters) else ArmParameters())
@@ -320,7 +425,11 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
             v, a = np.concatenate([v, np.zeros(3)]), np.concatenate([a, np.zeros(3)])
         Jp = np.linalg.pinv(J)
         qd = Jp @ v
-        out[k] = (q, qd, Jp @ (a - num.Jdot(q, qd) @ qd), J, v, a)
+        qdd = Jp @ (a - num.Jdot(q, qd) @ qd)
+        D, C, G = num.dynamics(q, qd)
+        M = num.D_star(q) if isinstance(plant, ArmParameters) else num.Lambda(q)
+        out[k] = (q, qd, qdd, J, v, a, D @ qdd + C + G + num.friction(qd),
+                  float(np.linalg.eigvalsh((M + M.T) / 2)[-1]))
     return out
 
 
@@ -331,18 +440,6 @@ def lower_limit(config: SimConfig, lam_max: float) -> float | None:
     if config.controller not in ("tdc", "dob_nonmodel"):
         return None
     return config.Kp / config.Kd * config.T * lam_max / float(config.kT_torque.max())
-
-
-def _lam_max(config: SimConfig, states: np.ndarray) -> float:
-    """The largest λ_max(D*) (λ_max(Λ) for a robot) over the nominal states."""
-    num = _numeric(_plant(config), config.task)
-    n = config.n
-    worst = 0.0
-    for x in states:
-        q = x[:n]
-        M = num.D_star(q) if isinstance(_plant(config), ArmParameters) else num.Lambda(q)
-        worst = max(worst, float(np.linalg.eigvalsh((M + M.T) / 2)[-1]))
-    return worst
 
 
 def _growth(log_rho: np.ndarray, per_point: float) -> tuple[float, int, int]:
@@ -370,14 +467,16 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
     _, _, refs_all, par, _ = _inputs(config)
-    states, refs = nominal_states(config, samples, refs_all)
-    _, A = one_sample_map(config, states, refs, par)
-    rho = np.abs(np.linalg.eigvals(A)).max(axis=1)
+    states, refs, taus, lam = _nominal(config, samples, refs_all, par)
+    _, A = one_sample_map(config, states, refs, par, taus)
+    # coordinates that nothing reads (zero columns at every point: the memory a law does not use) add eigenvalues
+    # 0 only (A is block triangular in them): the spectrum of the rest is the spectrum
+    live = np.abs(A).max(axis=(0, 1)) > 0
+    rho = np.abs(np.linalg.eigvals(A[:, live][:, :, live])).max(axis=1)
     worst = int(np.argmax(rho))
     t = samples * config.T
     log_rho = np.log(np.maximum(rho, 1e-300))
     growth, i0, i1 = _growth(log_rho, (N - 1) / len(samples))
-    lam = _lam_max(config, states)
     rho_max = float(rho[worst])
     return SampledStability(config, t, rho, rho_max, float(t[worst]), float(np.mean(rho > 1)), float(growth),
                             (float(t[i0]), float(t[i1])), rho_max < 1, 1 - rho_max, lower_limit(config, lam),
