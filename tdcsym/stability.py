@@ -51,7 +51,7 @@ from .simulator.loop import (
 from .trajectory import follow_path
 
 __all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flow", "nominal_states", "lower_limit",
-           "main"]
+           "precompile", "main"]
 
 
 @dataclass(frozen=True)
@@ -62,7 +62,8 @@ class SampledStability:
     points with ρ > 1; ``growth`` the largest Σ log ρ over a stretch of the path, counted per sample (each point
     stands for the samples around it), over ``window`` = (t_start, t_end); ``stable`` ρ_max < 1; ``margin``
     1 − ρ_max; ``alpha_lower`` the lag model's lower α* limit (entry 41L) at the path's largest λ_max(D*) (Λ for a
-    robot), None for PD; ``seconds`` what the test cost."""
+    robot), None for PD; ``bound41_max`` the paper's max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ at the same points (the
+    simulator's ``bound_max`` is along the simulated run); ``seconds`` what the test cost."""
 
     config: SimConfig
     t: np.ndarray
@@ -75,13 +76,15 @@ class SampledStability:
     stable: bool
     margin: float
     alpha_lower: float | None
+    bound41_max: float
     seconds: float
 
     def summary(self) -> dict:
         """The scalar results as plain JSON-able values."""
         return {"stable": self.stable, "rho_max": self.rho_max, "t_worst": self.t_worst,
                 "fraction_unstable": self.fraction_unstable, "growth": self.growth, "window": list(self.window),
-                "margin": self.margin, "alpha_lower": self.alpha_lower, "points": int(len(self.t)),
+                "margin": self.margin, "alpha_lower": self.alpha_lower, "bound41_max": self.bound41_max,
+                "points": int(len(self.t)),
                 "seconds": self.seconds}
 
     def line(self) -> str:
@@ -352,7 +355,7 @@ def nominal_states(config: SimConfig, samples: np.ndarray, refs: np.ndarray | No
 
 
 def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None, par: np.ndarray | None = None
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
     """(loop states, references) at the sample indices ``samples`` (each ≥ 1) of the desired path: q by inverse
     kinematics along X_d from q0 (``trajectory.follow_path``), q̇ = J⁺Ẋ_d; Ẋ(t−T) = Ẋ_d(t−T), the exact
     Ẍ(t−T) = Ẍ_d(t−T), the nominal model's D̂*(t−T), Ĥ*(t−T); and the remembered force F(t−T) that makes the law
@@ -360,7 +363,7 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     by Newton on the law itself, least squares for a redundant robot): the state on the path that the loop holds
     there. ``refs``, ``par``: the run's references and parameters (``simulator.loop._inputs``), if already made.
     Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
-    e.g. PD — and the largest λ_max(D*) (Λ for a robot) at the samples)."""
+    e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, and the paper's (41) there)."""
     samples = np.asarray(samples, dtype=int)
     if samples.min() < 1:
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
@@ -394,13 +397,16 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     tau = _ctrl(config, states, refs, par)[0]
     reached = np.abs(tau - targets).max(axis=1) <= 1e-9 * max(1.0, np.abs(targets).max())
     lam_max = max(joint[int(k)][7] for k in samples)
-    return states, refs, np.where(reached[:, None], targets, tau), lam_max  # PD remembers nothing: its own τ
+    # (41) on the path: A = I − J D⁻¹ K_T Jᵀ D̄* (= I − D*⁻¹J⁻ᵀK_TJᵀD̄* for a square J; Λ⁻¹ in place of D*⁻¹)
+    gain = np.array([joint[int(k)][8] @ np.diag(config.kT_torque) @ joint[int(k)][3].T for k in samples])
+    bound41 = float(np.linalg.norm(np.eye(m) - gain * config.alpha_vector, 2, axis=(1, 2)).max())
+    return states, refs, np.where(reached[:, None], targets, tau), lam_max, bound41  # PD: its own τ
 
 
 @lru_cache(maxsize=32)
 def _joint_path(plant, task: str, path, T: float, duration: float, samples: tuple, R_d: tuple | None) -> dict:
-    """Sample k → (q, q̇, q̈, J, Ẋ_d, Ẍ_d, τ, λ_max) on the desired path (inverse kinematics by continuation from q0
-    over the samples and a coarse grid; τ = D q̈ + C + G + friction the inverse dynamics; λ_max the largest
+    """Sample k → (q, q̇, q̈, J, Ẋ_d, Ẍ_d, τ, λ_max, J D⁻¹) on the desired path (inverse kinematics by continuation
+    from q0 over the samples and a coarse grid; τ = D q̈ + C + G + friction the inverse dynamics; λ_max the largest
     eigenvalue of D*, Λ for a robot), once per plant, path and timing: an α* or k_T sweep reuses it."""
     num = _numeric(plant, task)
     config = SimConfig(robot=plant if isinstance(plant, Robot) else None, task=task, trajectory=path, T=T,
@@ -429,8 +435,15 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
         D, C, G = num.dynamics(q, qd)
         M = num.D_star(q) if isinstance(plant, ArmParameters) else num.Lambda(q)
         out[k] = (q, qd, qdd, J, v, a, D @ qdd + C + G + num.friction(qd),
-                  float(np.linalg.eigvalsh((M + M.T) / 2)[-1]))
+                  float(np.linalg.eigvalsh((M + M.T) / 2)[-1]), np.linalg.solve(D, J.T).T)
     return out
+
+
+def precompile(configs) -> None:
+    """Compile (or load) the test's code for each structure and plant, e.g. before a process pool forks."""
+    for c in configs:
+        _ctrl_runner(_structure(c))
+        _flow_runner(_plant(c), c.task)
 
 
 def lower_limit(config: SimConfig, lam_max: float) -> float | None:
@@ -467,7 +480,7 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
     _, _, refs_all, par, _ = _inputs(config)
-    states, refs, taus, lam = _nominal(config, samples, refs_all, par)
+    states, refs, taus, lam, bound41 = _nominal(config, samples, refs_all, par)
     _, A = one_sample_map(config, states, refs, par, taus)
     # coordinates that nothing reads (zero columns at every point: the memory a law does not use) add eigenvalues
     # 0 only (A is block triangular in them): the spectrum of the rest is the spectrum
@@ -480,7 +493,7 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     rho_max = float(rho[worst])
     return SampledStability(config, t, rho, rho_max, float(t[worst]), float(np.mean(rho > 1)), float(growth),
                             (float(t[i0]), float(t[i1])), rho_max < 1, 1 - rho_max, lower_limit(config, lam),
-                            time.perf_counter() - t0)
+                            bound41, time.perf_counter() - t0)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -224,3 +224,40 @@ def test_main_is_importable_for_workers():
     assert sw.run_chunk.__module__ == "tdcsym.sweep.execute"
     assert pickle.loads(pickle.dumps(sw.run_chunk)) is sw.run_chunk
     assert os.path.basename(sw.__file__) == "__init__.py"
+
+
+def test_predict_sweep_runs_only_the_sampled_data_test(tmp_path):
+    from tdcsym import SimConfig
+    from tdcsym.stability import sampled_stability
+
+    spec_file = tmp_path / "p.toml"
+    spec_file.write_text(SPEC.replace("chunk = 4", "chunk = 4\npredict = true").replace('metric = "rms"',
+                                                                                      'metric = "rho_max"'))
+    proc = _sweep(spec_file, "--out", tmp_path / "o", "--json")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert summary["failed"] == 0 and sum(summary["verdicts"].values()) == 0  # nothing simulated
+    assert summary["predicted"]["stable"] + summary["predicted"]["unstable"] == 15
+    rows = _rows(tmp_path / "o")
+    assert all(r["reason"] == "predicted" and r["verdict"] is None and r["rms"] is None for r in rows)
+    for r in rows[::5]:
+        test = sampled_stability(SimConfig(T=0.01, period=1.0, alpha=r["alpha"], kT=float(r["kT"])))
+        assert r["rho_max"] == pytest.approx(test.rho_max, rel=1e-12) and r["predicted_stable"] is test.stable
+        assert r["bound_max"] == pytest.approx(test.bound41_max, rel=1e-12)
+    with pytest.raises(ValueError, match="predict = true simulates nothing"):
+        sw.load_spec(SPEC.replace("chunk = 4", 'chunk = 4\npredict = true\nmetrics = ["rms"]'))
+    assert sw.load_spec(SPEC.replace("chunk = 4", "chunk = 4\npredict = true").replace(
+        'map = { x = "alpha", y = "kT", metric = "rms" }', "")).map_metric == "rho_max"
+
+
+def test_simulated_sweep_with_the_test_and_both_contours(tmp_path):
+    spec = sw.load_spec(SPEC.replace("chunk = 4", 'chunk = 4\nmetrics = ["rms", "rho_max", "growth"]')
+                        .replace("num = 5", "num = 8").replace("kT = [1, 2, 4]", "kT = [0.5, 1, 2, 4, 8]")
+                        .replace("start = 0.2", "start = 0.05"))
+    res = sw.run_sweep(spec, tmp_path, workers=1, progress=False)
+    rows = res["rows"]
+    assert all(r["verdict"] is not None and r["rho_max"] is not None for r in rows)
+    labels = sw.heat_map(rows, spec, tmp_path / "m.png")
+    assert "sampled-data test: ρ_max = 1" in labels and "(41): max‖A‖₂ = 1" in labels
+    # a run the test calls unstable that (41) calls stable exists on this grid: the lower α* limit
+    assert any(r["bound_max"] < 1 and not r["predicted_stable"] for r in rows)

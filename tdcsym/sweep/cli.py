@@ -11,6 +11,7 @@ from ..simulator import VERDICTS
 from .execute import check_address, connect, run_sweep
 from .plan import estimate, plan
 from .spec import MAX_HOURS, MAX_RUNS, load_spec
+from .store import failed
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -90,18 +91,25 @@ def main(argv: list[str] | None = None) -> int:
 
 def _report(res: dict, size, as_json: bool, name: str) -> int:
     rows = res["rows"]
-    bad = [r for r in rows if r["stable"] is None]
+    bad = [r for r in rows if failed(r)]
     counts = {v: sum(1 for r in rows if r.get("verdict") == v) for v in VERDICTS}
     first_error = bad[0]["reason"].removeprefix("error: ") if bad else None
+    predicted = {"stable": sum(r.get("predicted_stable") is True for r in rows),
+                 "unstable": sum(r.get("predicted_stable") is False for r in rows)}
+    tested = f"; sampled-data test: {predicted['stable']} stable, {predicted['unstable']} unstable" if any(
+        r.get("predicted_stable") is not None for r in rows) else ""
     if as_json:
-        print(json.dumps({"runs": len(rows), "verdicts": counts, "failed": len(bad), "first_error": first_error,
+        print(json.dumps({"runs": len(rows), "verdicts": counts, "predicted": predicted, "failed": len(bad),
+                          "first_error": first_error,
                           "chunks": {k: res[k] for k in ("computed", "reused", "retried", "rejected")},
                           "results": str(res["results"]), "map": None if res["map"] is None else str(res["map"]),
                           "plan": size.as_dict()}, indent=1))
     else:
         print(f"{len(rows)} runs ({res['computed']} chunks computed, {res['reused']} reused, {res['retried']} failed "
               f"chunks retried, {res['rejected']} chunk files not matching the plan recomputed); "
-              + ", ".join(f"{n} {v}" for v, n in counts.items()) + f"; {len(bad)} failed; wrote {res['results']}"
+              + (", ".join(f"{n} {v}" for v, n in counts.items()) if any(r.get("verdict") for r in rows)
+                 else "nothing simulated (predict)")
+              + f"{tested}; {len(bad)} failed; wrote {res['results']}"
               + (f" and {res['map']}" if res["map"] is not None else ""))
     if bad:
         print(f"{name}: {len(bad)} of {len(rows)} runs failed; first error: {first_error}", file=sys.stderr)

@@ -9,9 +9,12 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
+from .. import stability
 from ..simulator import precompile, simulate_batch
-from ..simulator.lanes import LANES, simulate_lanes
+from ..simulator.lanes import LANES, lane_runner, simulate_lanes
+from ..simulator.loop import _structure
 from ..simulator.run import _progress
+from ..stability import sampled_stability
 from .plan import Chunk, plan
 from .plot import heat_map
 from .spec import SweepSpec, config
@@ -20,9 +23,13 @@ from .store import failed_rows, is_failed, read_chunk, row, write_chunk, write_r
 
 def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
     """Simulate one chunk and return its rows (with the robot's name and description hash when the sweep is on
-    a robot): with ``lanes``, LANES runs at a time in lockstep (``simulator.lanes``; results equal to
-    ``simulate()``'s to rounding), split over ``threads`` threads; otherwise one compiled call per run."""
+    a robot; with the sampled-data test when the chunk asks for it, or the test alone for ``predict``): with
+    ``lanes``, LANES runs at a time in lockstep (``simulator.lanes``; results equal to ``simulate()``'s to
+    rounding), split over ``threads`` threads; otherwise one compiled call per run."""
     configs = [config(s, chunk.robot) for s in chunk.settings]
+    tests = [sampled_stability(c, chunk.points) for c in configs] if chunk.points else [None] * len(configs)
+    if chunk.predict:
+        return [row(s, None, None, chunk.robot, t) for s, t in zip(chunk.settings, tests)]
     if not lanes:
         results = simulate_batch(configs, threads)
     elif threads <= 1 or len(configs) < 2 * LANES:
@@ -34,7 +41,7 @@ def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
         with ThreadPoolExecutor(2) as pool:
             parts = list(pool.map(lambda cs: simulate_lanes(cs, metrics_only=True), (configs[:half], configs[half:])))
         results = parts[0] + parts[1]
-    return [row(s, r, None, chunk.robot) for s, r in zip(chunk.settings, results)]
+    return [row(s, r, None, chunk.robot, t) for s, r, t in zip(chunk.settings, results, tests)]
 
 
 def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
@@ -112,7 +119,13 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 
 def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
     workers = workers or min(2, os.cpu_count() or 1)
-    precompile(config(ch.settings[0], ch.robot) for ch in todo)  # each chunk holds one structure
+    firsts = [config(ch.settings[0], ch.robot) for ch in todo]  # each chunk holds one structure
+    if not all(ch.predict for ch in todo):
+        precompile(firsts)
+        for structure in {_structure(c) for c in firsts}:  # once here, not once per worker process
+            lane_runner(structure)
+    if any(ch.points for ch in todo):
+        stability.precompile(firsts)
     if workers <= 1:
         for ch in todo:
             try:

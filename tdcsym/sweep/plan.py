@@ -15,17 +15,21 @@ from .spec import MAX_HOURS, MAX_RUNS, SweepSpec, config
 # about 1e-7 core-seconds per RK4 plant step of the paper's arm, growing ~n² for n joints; a run's rows take
 # about 150 bytes of Parquet (results and chunk files together). An estimate, printed as one.
 SECONDS_PER_STEP = 1.0e-7
+PREDICT_SECONDS = 3e-3  # the sampled-data test of one run of the paper's arm (50 points, the path's flow shared)
 BYTES_PER_RUN = 150
 
 
 @dataclass(frozen=True)
 class Chunk:
     """One task: ``settings`` (one dict of SimConfig settings per run, as the spec gives them), ``id`` (a hash of
-    them, of the code and of the robot's description) and the parsed ``robot`` they run on, if any."""
+    them, of the code, of the robot's description and of what is computed) and the parsed ``robot`` they run on,
+    if any; ``predict`` and ``points`` as the spec's."""
 
     id: str
     settings: tuple
     robot: Robot | None = None
+    predict: bool = False  # the sampled-data test only, no simulation
+    points: int = 0  # points of the sampled-data test (0: no test)
 
 
 def _settings(c, names, fixed: dict) -> dict:
@@ -56,8 +60,9 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     for runs in groups.values():
         for i in range(0, len(runs), spec.chunk):
             part = tuple(runs[i:i + spec.chunk])
-            digest = hashlib.sha256(repr((part, _CODE_HASH, digest_robot)).encode()).hexdigest()[:24]
-            chunks.append(Chunk(digest, part, robot))
+            what = (spec.predict, spec.points) if spec.stability else ()
+            digest = hashlib.sha256(repr((part, _CODE_HASH, digest_robot, *what)).encode()).hexdigest()[:24]
+            chunks.append(Chunk(digest, part, robot, spec.predict, spec.points if spec.stability else 0))
     return chunks
 
 
@@ -112,5 +117,7 @@ def estimate(spec: SweepSpec, workers: int = 2) -> Estimate:
             per_run *= sum(steps({**first, n: v}) for v in values) / len(values) / base
     runs = spec.runs
     joints = 3 if robot is None else robot.n
-    seconds = per_run * runs * (joints / 3) ** 2 * SECONDS_PER_STEP / workers
+    if spec.predict:  # the test: ~3 ms per run of the paper's arm (benchmarks/stability.py), no simulation
+        per_run = 0.0
+    seconds = (per_run * SECONDS_PER_STEP + PREDICT_SECONDS * spec.stability) * runs * (joints / 3) ** 2 / workers
     return Estimate(runs, math.ceil(runs / spec.chunk), per_run * runs, seconds, runs * BYTES_PER_RUN, workers)

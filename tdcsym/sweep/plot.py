@@ -47,15 +47,18 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
     xi, yi = {_key(v): j for j, v in enumerate(xs)}, {_key(v): i for i, v in enumerate(ys)}
     Z = np.full((len(ys), len(xs)), np.nan)
     B = np.full_like(Z, np.nan)
+    R = np.full_like(Z, np.nan)
     verdicts = np.full(Z.shape, None, dtype=object)
     for r in sel:
         i, j = yi[_key(r[y])], xi[_key(r[x])]
         Z[i, j] = np.nan if r[m] is None else r[m]
         B[i, j] = np.nan if r["bound_max"] is None else r["bound_max"]
-        verdicts[i, j] = r.get("verdict") or "failed"
-    fig, ax = plt.subplots(figsize=(7.5, 5.2))
+        R[i, j] = np.nan if r.get("rho_max") is None else r["rho_max"]
+        verdicts[i, j] = "failed" if str(r.get("reason") or "").startswith("error:") else r.get("verdict")
+    fig, ax = plt.subplots(figsize=(9.6, 5.2))
     X, Y = np.meshgrid(xc, yc)
-    logz = m in ("rms_paper", "rms", "max_error", "chatter", "orientation_rms") and np.nanmin(Z, initial=np.inf) > 0
+    logz = m in ("rms_paper", "rms", "max_error", "chatter", "orientation_rms", "rho_max") and np.nanmin(
+        Z, initial=np.inf) > 0
     data = np.log10(Z) if logz else Z
     pc = ax.pcolormesh(X, Y, data, shading="nearest", cmap="viridis")
     fig.colorbar(pc, label=f"log10 {UNITS[m]}" if logz else UNITS[m])
@@ -63,19 +66,26 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
     # a marker about half a cell wide: ~14 pt² on a 10×10 grid, a dot on 200×200
     cell_pt = 72 * 4.6 / max(len(xs), len(ys))
     size, width = min(14.0, (0.5 * cell_pt) ** 2), min(0.8, 0.12 * cell_pt)
-    handles = [Patch(facecolor=plt.get_cmap("viridis")(0.6), label=f"tracks ({int(np.sum(verdicts == 'tracks'))})")]
+    simulated = any(r.get("verdict") for r in sel)
+    handles = ([Patch(facecolor=plt.get_cmap("viridis")(0.6), label=f"tracks ({int(np.sum(verdicts == 'tracks'))})")]
+               if simulated else [])
     for v, (marker, color) in MARKS.items():
         ii, jj = np.nonzero(verdicts == v)
-        if v == "failed" and not len(ii):
+        if (v == "failed" or not simulated) and not len(ii):
             continue
         hollow = marker in "os^"
         handles.append(ax.scatter(xc[jj], yc[ii], marker=marker, s=size, linewidths=width,
                                   facecolors="none" if hollow else color, edgecolors=color if hollow else None,
                                   label=f"{v} ({len(ii)})"))
-    if np.isfinite(B).sum() > 3 and np.nanmin(B) < 1 < np.nanmax(B):
-        cs = ax.contour(X, Y, B, levels=[1.0], colors="r", linewidths=1.5)
-        for label in ax.clabel(cs, fmt={1.0: "(41): max‖A‖₂ = 1"}, fontsize=7, colors="k"):
-            label.set_bbox({"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 1.0})
+    from matplotlib.lines import Line2D
+
+    for field, color, style, text in ((B, "r", "solid", "(41): max‖A‖₂ = 1"),
+                                      (R, "deepskyblue", "dashed", "sampled-data test: ρ_max = 1")):
+        if np.isfinite(field).sum() > 3 and np.nanmin(field) < 1 < np.nanmax(field):
+            cs = ax.contour(X, Y, field, levels=[1.0], colors=color, linewidths=1.5, linestyles=style)
+            for label in ax.clabel(cs, fmt={1.0: text}, fontsize=7, colors="k"):
+                label.set_bbox({"facecolor": "white", "alpha": 0.85, "edgecolor": "none", "pad": 1.0})
+            handles.append(Line2D([], [], color=color, linestyle=style, label=text))
     for name, vals, numeric, set_scale, set_ticks in ((x, xs, x_num, ax.set_xscale, ax.set_xticks),
                                                       (y, ys, y_num, ax.set_yscale, ax.set_yticks)):
         if numeric and name in spec.log_axes:
@@ -84,7 +94,8 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
             set_ticks(np.arange(len(vals)), [str(v) for v in vals], fontsize=7)
     title = f"{UNITS[m]}" + (f"; {others}" if others else "")
     ax.set(xlabel=LABELS.get(x, x), ylabel=LABELS.get(y, y), title=title)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8, title="verdict",
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32, 1.0), fontsize=8,
+              title="verdict" if simulated else "predicted (no simulation)",
               facecolor="0.6", framealpha=1.0)  # a grey frame, so that the white markers show
     fig.tight_layout()
     fig.savefig(path, dpi=110)

@@ -16,11 +16,15 @@ from ..robot import Robot
 from ..simulator import SimConfig
 
 METRICS = ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_max", "t_unstable",
-           "orientation_rms")
+           "orientation_rms", "rho_max", "fraction_unstable", "growth")
+STABILITY_METRICS = ("rho_max", "fraction_unstable", "growth")  # the sampled-data test (tdcsym.stability)
+PREDICT_METRICS = (*STABILITY_METRICS, "bound_max")  # what predict = true computes (bound_max on the desired path)
 UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": "max error, m",
          "chatter": "chatter, mean |Δτ| / τ_max", "saturation": "saturation, fraction of samples at ±τ_max",
          "bound_max": "(41): max_k ‖A_k‖₂", "alpha_max": "admissible α* < 2λ_min(D*)/k_T, kg",
-         "t_unstable": "time of instability, s", "orientation_rms": "orientation RMS error, rad"}
+         "t_unstable": "time of instability, s", "orientation_rms": "orientation RMS error, rad",
+         "rho_max": "sampled-data test: max_k ρ(∂Φ_k/∂x)", "fraction_unstable": "share of the path with ρ > 1",
+         "growth": "largest Σ log ρ over a stretch of the path"}
 LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)", "radius": "radius (m)",
           "Kp": "K_P (1/s²)", "Kd": "K_D (1/s)", "mass_model": "mass model", "plant_dt": "plant step (s)"}
 # a sweep above either is refused without --yes (a typo in num should not start hours of work)
@@ -35,7 +39,8 @@ _ROBOT_FIELDS = {"robot", "tip"}  # robot = "path.urdf" (relative to the working
 class SweepSpec:
     """A validated sweep: axes (name → tuple of values), fixed settings, chunk size, metrics, map; ``log_axes``
     the axes drawn on a log scale (log ranges, and lists of positive values more evenly spaced in log than in
-    linear terms over at least a decade)."""
+    linear terms over at least a decade); ``predict`` only the sampled-data test at ``points`` points of the
+    desired path, no simulation (``tdcsym.stability``)."""
 
     axes: dict
     fixed: dict
@@ -45,6 +50,13 @@ class SweepSpec:
     map_y: str | None = None
     map_metric: str = "rms_paper"
     log_axes: frozenset = frozenset()
+    predict: bool = False
+    points: int = 50
+
+    @property
+    def stability(self) -> bool:
+        """Whether the runs get the sampled-data test (``predict``, or a stability metric asked for)."""
+        return self.predict or any(m in STABILITY_METRICS for m in (*self.metrics, self.map_metric))
 
     @property
     def runs(self) -> int:
@@ -161,6 +173,12 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
             raise ValueError(f"sweep spec: unknown axis {name!r}; axes can be {sorted(allowed)}")
     axes = {name: _axis_values(name, v) for name, v in axes_raw.items()}
     chunk = sweep.pop("chunk", 50)
+    predict = sweep.pop("predict", False)
+    points = sweep.pop("points", 50)
+    if not isinstance(predict, bool):
+        raise ValueError(f"sweep spec: sweep.predict must be true or false, got {predict!r}")
+    if isinstance(points, bool) or not isinstance(points, int) or points < 2:
+        raise ValueError(f"sweep spec: sweep.points must be an integer ≥ 2, got {points!r}")
     metrics = tuple(sweep.pop("metrics", ("rms_paper", "chatter", "bound_max")))
     bad = [m for m in metrics if m not in METRICS]
     if bad:
@@ -187,12 +205,19 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     for key, v in (("x", map_x), ("y", map_y)):
         if v is not None and v not in axes:
             raise ValueError(f"sweep spec: map.{key} = {v!r} is not an axis")
-    map_metric = mp.get("metric", metrics[0])
+    map_metric = mp.get("metric", metrics[0] if not predict or metrics[0] in PREDICT_METRICS else "rho_max")
     if map_metric not in METRICS:
         raise ValueError(f"sweep spec: map.metric {map_metric!r} unknown; known: {list(METRICS)}")
+    if predict:  # metrics asked for (not the defaults) must be ones the test gives
+        asked = (*(metrics if "metrics" in raw.get("sweep", {}) else ()), map_metric)
+        needs = sorted({m for m in asked if m not in PREDICT_METRICS})
+        if needs:
+            raise ValueError(f"sweep spec: predict = true simulates nothing; {needs} need a simulation "
+                             f"(predict gives {list(PREDICT_METRICS)})")
+        metrics = tuple(m for m in metrics if m in PREDICT_METRICS) or STABILITY_METRICS
     log_axes = frozenset(n for n, v in axes_raw.items()
                          if (isinstance(v, dict) and v.get("scale") == "log") or log_spaced(axes[n]))
-    spec = SweepSpec(axes, fixed, chunk, metrics, map_x, map_y, map_metric, log_axes)
+    spec = SweepSpec(axes, fixed, chunk, metrics, map_x, map_y, map_metric, log_axes, predict, points)
     # every value of every axis must make a valid SimConfig (the others at their first value); the
     # combinations of axes that only fail together (e.g. T and period) are caught when the plan is made
     robot = spec.robot

@@ -17,18 +17,24 @@ def cell(v):
     return [cell(x) for x in v] if isinstance(v, (tuple, list)) else v
 
 
-def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None) -> dict:
-    """One run's row; ``res`` None: a failed run, ``error`` its message (``reason`` = "error: …")."""
+def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None, test=None) -> dict:
+    """One run's row: its settings, the robot, the verdict and every metric (None where not computed). ``res``
+    None: a failed run, ``error`` its message (``reason`` = "error: …"), or with ``test`` (a ``SampledStability``)
+    a predicted one (nothing simulated: ``reason`` = "predicted", ``bound_max`` (41) on the desired path)."""
     out = {k: cell(v) for k, v in settings.items()}
     if robot is not None:  # which robot, by name and by the hash of its description
         out.update(robot_name=robot.name, robot_digest=robot.digest())
-    if res is None:
-        out.update(stable=None, verdict=None, reason=f"error: {error}", **{m: None for m in METRICS})
-        return out
-    out.update(stable=res.stable, verdict=res.verdict, reason=res.reason,
-               rms_paper=res.rms_paper, rms=res.rms, max_error=res.max_error,
-               chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
-               alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms)
+    out.update(stable=None, verdict=None, reason="predicted" if error is None else f"error: {error}",
+               predicted_stable=None, **{m: None for m in METRICS})
+    if res is not None:
+        out.update(stable=res.stable, verdict=res.verdict, reason=res.reason, rms_paper=res.rms_paper, rms=res.rms,
+                   max_error=res.max_error, chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
+                   alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms)
+    elif test is not None:
+        out.update(bound_max=test.bound41_max)
+    if test is not None:
+        out.update(rho_max=test.rho_max, fraction_unstable=test.fraction_unstable, growth=test.growth,
+                   predicted_stable=test.stable)
     return out
 
 
@@ -36,8 +42,13 @@ def failed_rows(ch: Chunk, err: BaseException) -> list[dict]:
     return [row(s, None, f"{type(err).__name__}: {err}", ch.robot) for s in ch.settings]
 
 
+def failed(r: dict) -> bool:
+    """A run that could not be computed (its reason is the error)."""
+    return str(r.get("reason") or "").startswith("error:")
+
+
 def is_failed(rows: list[dict]) -> bool:
-    return any(r.get("stable") is None for r in rows)
+    return any(failed(r) for r in rows)
 
 
 def _parquet(rows: list[dict]) -> bytes:
