@@ -202,6 +202,49 @@ def null_space(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str
     return v.holds is True, "free-algebra proof (certificate), m×n J", f"J̄ = {Jbar}: {v.reason}"
 
 
+def lag_lower_limit(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """The lower α* limit from the lag of entry 41L: α* > (K_P/K_D)·T·λ (the PD loop around the lag is Hurwitz).
+
+    The lag's pole is read from 41L (its coefficient of Ẍ(t−T), with D* = λ, D̄* = α scalars); its continuous
+    equivalent τ_e = T/(1 − pole); the closed loop's characteristic polynomial is derived, not typed: u(τ_e s + 1)
+    = V, V = s²X_d + (K_D s + K_P)(X_d − X), u = s²X. Routh–Hurwitz for the cubic gives the condition exactly
+    (SymPy); numpy's roots at 300 random parameter sets agree with it. The mutant swaps K_P and K_D."""
+    eqs = EQUATIONS if eqs is None else eqs
+    from .base import V, X_dd, X_dd_prev
+
+    lam, a, T, KP, KD, s = sp.symbols("lambda alpha T K_P K_D s", positive=True)
+    rhs = sp.expand(eqs["41L"].rhs)
+    pole = sp.Add(*[t.subs(X_dd_prev, 1) for t in sp.Add.make_args(rhs) if t.has(X_dd_prev)])
+    gain = sp.Add(*[t.subs(V, 1) for t in sp.Add.make_args(rhs) if t.has(V)])
+    scalar = {D_star: lam, D_bar: a}
+    pole = sp.simplify(pole.xreplace(scalar).subs(sp.Symbol("I"), 1).doit())
+    gain = sp.simplify(gain.xreplace(scalar).doit())
+    if eqs["41L"].lhs != X_dd or sp.simplify(pole + gain - 1) != 0:  # a lag has unit DC gain
+        return False, "exact (SymPy)", f"41L is not a unit-gain lag: pole {pole}, gain {gain}"
+    tau_e = T / (1 - pole)
+    X, Xd = sp.symbols("X X_d")
+    u = s**2 * X
+    Vs = s**2 * Xd + (KD * s + KP) * (Xd - X)
+    sol = sp.solve(sp.Eq(u * (tau_e * s + 1), Vs), X)[0]
+    p = sp.Poly(sp.denom(sp.together(sol / Xd)), s)
+    a3, a2, a1, a0 = p.all_coeffs()
+    hurwitz = sp.simplify((a2 * a1 - a3 * a0) / a2)  # > 0 with all coefficients > 0: Routh for a cubic
+    limit = sp.solve(sp.Eq(hurwitz, 0), a)[0]
+    claim = KD / KP * T * lam if mutant else KP / KD * T * lam
+    exact = sp.simplify(limit - claim) == 0
+    rng = np.random.default_rng(41)
+    agree = 0
+    for _ in range(300):
+        vals = {lam: rng.uniform(0.2, 5), a: 10 ** rng.uniform(-3, 0.5), T: 10 ** rng.uniform(-3.5, -1.5),
+                KP: rng.uniform(10, 400), KD: rng.uniform(5, 60)}
+        roots = np.roots([float(c.subs(vals)) for c in (a3, a2, a1, a0)])
+        agree += bool((roots.real < 0).all()) == bool(vals[a] > float(claim.subs(vals)))
+    holds = bool(exact and agree == 300)
+    return holds, "exact (SymPy Routh–Hurwitz) + numpy roots at 300 random points", (
+        f"pole {pole}, τ_e = {sp.simplify(tau_e)}, p(s) = {p.as_expr()}; stable iff α* > {limit}; "
+        f"numpy agrees at {agree}/300")
+
+
 LEMMAS = {
     "3J̄: wide J: J D⁻¹(I − JᵀJ̄ᵀ) = 0 (null space leaves the task alone)": null_space,
     "41: (41) bounds the matrix of the recursion (40)": recursion_matrix,
@@ -211,4 +254,5 @@ LEMMAS = {
     "41: non-symmetric D̄*: pointwise ρ < 1 not sufficient": spectral_radius_counterexample,
     "41: (41) sufficient, not necessary": not_necessary_example,
     "42: P_error grows as √N": rms_without_mean,
+    "41L: the lag inside the PD loop: α* > (K_P/K_D)·T·λ (Routh)": lag_lower_limit,
 }

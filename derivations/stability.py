@@ -111,6 +111,21 @@ add("37K", zeta, (I - inv(D_star) * M_KT * D_bar) * zeta_prev + R_M, "identity",
     paper="(diagonal joint-space K_T, M = J⁻ᵀK_TJᵀ)",
     note="Exact: D̄* becomes M(t)D̄* and r gains D*⁻¹(M(t)M(t−T)⁻¹ − I)(D*(t−T)Ẍ(t−T) + H̄*(t−T)), "
          "which vanishes only if M is constant (e.g. K_T = k_T I).")
+# Where TDC really loses the path at small α* (not in the paper): with D* and H̄* slow but V(t) ≠ V(t−T), the
+# recursion (37) is a first-order lag of the acceleration behind its command, whose time constant grows as α*
+# shrinks; inside the PD loop it gives the lower α* limit (the Routh lemma of derivations.lemmas, 41L).
+LAG = (
+    Assumption("D*(t) ≈ D*(t−T)", D_star_prev, D_star, "slowly varying inertia (not V: the lag is V's change)"),
+    Assumption("H̄*(t) ≈ H̄*(t−T)", H_bar_prev, H_bar, "slowly varying nonlinear force"),
+)
+add("41L", X_dd, inv(D_star) * D_bar * V + A * X_dd_prev, "approximation",
+    uses=(Use("29", solve_for=X_dd), Use("37"), Use("38"), Use("29", delayed=True)), assumptions=LAG,
+    paper="(not in the paper) Ẍ(t) = D*⁻¹D̄* V(t) + [I − D*⁻¹D̄*] Ẍ(t−T): a first-order lag",
+    note="With D̄* = α*I and D* ≈ λI the acceleration lags its command with pole 1 − α*/λ: in continuous time "
+         "τ_e Ẍ' = V − Ẍ, τ_e ≈ Tλ/α*. Inside the PD loop (6) the error obeys τ_e s³ + s² + K_D s + K_P = 0, Hurwitz "
+         "iff α* > (K_P/K_D)·T·λ (Routh; lemma 41L); with k_T on the torque α*k_T, and λ_max(D*) the worst "
+         "direction. An approximation: it neglects the change of D*, H̄* over a sample, saturation and friction's "
+         "discontinuity, and replaces the discrete lag by its continuous equivalent.", instance=False)
 add("41", A, I, "condition", paper="‖I − D*⁻¹(k)D̄*‖ < 1",
     note="Checked by the lemmas in derivations.lemmas: sufficient (with r bounded), not necessary.",
     instance=False)

@@ -38,13 +38,14 @@ from .robot import Robot
 from .simulator.config import SimConfig
 from .simulator.loop import (
     _CODE_HASH,
-    _inputs,
     _numeric,
     _orientation_target,
     _parts,
     _plant_key,
     _structure,
+    parameters,
     plant_rk4,
+    references,
     structure_key,
     trajectory,
 )
@@ -320,18 +321,19 @@ def _ctrl(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarr
 
 
 def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray | None = None,
-                   taus: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   taus: np.ndarray | None = None, evaluated: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Φ_k of the compiled loop at P states at once: ``states`` (P, n_state) loop states (the layout of
     ``simulator.layout``), ``refs`` (P, width) the references of those samples; returns the next states (P, n_state)
     and A = ∂Φ/∂x (P, d, d) over the state without its halt flag (d = n_state − 1): the controller's Jacobian,
     then the plant's flow with τ held, A = [Φx [I 0] + Φu ∂τ/∂x; ∂memory/∂x]. ``taus``: the torques the law
     commands there, when known exactly (the nominal path's: then the flow is shared by every α*, k_T); they must
-    equal the law's to 1e-9 (relative), else ValueError."""
+    equal the law's to 1e-9 (relative), else ValueError. ``evaluated``: the law's (τ, memory, Jacobian) at these
+    states, if already computed."""
     states = np.atleast_2d(np.asarray(states, dtype=float))
     refs = np.atleast_2d(np.asarray(refs, dtype=float))
-    par = _inputs(config)[3] if par is None else np.asarray(par, dtype=float)
+    par = parameters(config) if par is None else np.asarray(par, dtype=float)
     n, d = config.n, states.shape[1] - 1
-    tau, mem, jc = _ctrl(config, states, refs, par)
+    tau, mem, jc = _ctrl(config, states, refs, par) if evaluated is None else evaluated
     if taus is not None:
         if np.abs(taus - tau).max() > 1e-9 * max(1.0, np.abs(tau).max()):
             raise ValueError("one_sample_map: the given torques are not the law's at these states")
@@ -355,7 +357,7 @@ def nominal_states(config: SimConfig, samples: np.ndarray, refs: np.ndarray | No
 
 
 def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None, par: np.ndarray | None = None
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float, tuple]:
     """(loop states, references) at the sample indices ``samples`` (each ≥ 1) of the desired path: q by inverse
     kinematics along X_d from q0 (``trajectory.follow_path``), q̇ = J⁺Ẋ_d; Ẋ(t−T) = Ẋ_d(t−T), the exact
     Ẍ(t−T) = Ẍ_d(t−T), the nominal model's D̂*(t−T), Ĥ*(t−T); and the remembered force F(t−T) that makes the law
@@ -363,51 +365,55 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     by Newton on the law itself, least squares for a redundant robot): the state on the path that the loop holds
     there. ``refs``, ``par``: the run's references and parameters (``simulator.loop._inputs``), if already made.
     Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
-    e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, and the paper's (41) there)."""
+    e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, the paper's (41) there, and the law's
+    (τ, memory, Jacobian) at the states)."""
     samples = np.asarray(samples, dtype=int)
     if samples.min() < 1:
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
     plant = _plant(config)
     n, m = config.n, config.m
-    joint = _joint_path(plant, config.task, config.path, config.T, config.duration,
-                        tuple(int(k) for k in np.unique(np.concatenate([samples, samples - 1]))),
-                        None if config.task == "position" else tuple(_orientation_target(config).ravel()))
-    model = _numeric(_structure(config)[4], config.task) if config.controller in MODEL_BASED else None
-    if refs is None or par is None:
-        _, _, refs, par, _ = _inputs(config)
-    refs_all = refs
-    states, targets = [], []
+    path = _joint_path(plant, config.task, config.path, config.T, config.duration,
+                       tuple(int(k) for k in np.unique(np.concatenate([samples, samples - 1]))),
+                       None if config.task == "position" else tuple(_orientation_target(config).ravel()))
+    now = np.array([path["index"][int(k)] for k in samples])
+    before = np.array([path["index"][int(k) - 1] for k in samples])
+    refs = references(config, samples * config.T)[1] if refs is None else refs[samples]
+    par = parameters(config) if par is None else par
+    P = len(samples)
+    Dhat, Hhat = np.zeros((P, m * m)), np.zeros((P, m))
+    if config.controller in MODEL_BASED:
+        model = _numeric(_structure(config)[4], config.task)
+        qp, qdp = path["q"][before], path["qd"][before]
+        if isinstance(plant, ArmParameters):
+            Dhat, Hhat = model.D_star(qp).transpose(0, 2, 1).reshape(P, -1), model.H_star(qp, qdp)
+        else:
+            Dhat, Hhat = model.Lambda(qp).transpose(0, 2, 1).reshape(P, -1), model.task_bias(qp, qdp)
+    states = np.hstack([path["q"][now], path["qd"][now], np.zeros((P, m)), path["v"][before], path["a"][before],
+                        Dhat, Hhat, np.zeros((P, 1))])
     tau_max = config.tau_max_vector
-    for k in samples:
-        q, qd = joint[int(k)][:2]
-        qp, qdp, _, _, vp, ap = joint[int(k) - 1][:6]
-        targets.append(np.clip(joint[int(k)][6], -tau_max, tau_max))
-        Dhat, Hhat = np.zeros(m * m), np.zeros(m)
-        if model is not None:
-            if isinstance(plant, ArmParameters):
-                Dhat, Hhat = model.D_star(qp).reshape(-1, order="F"), model.H_star(qp, qdp)
-            else:
-                Dhat, Hhat = model.Lambda(qp).reshape(-1, order="F"), model.task_bias(qp, qdp)
-        states.append(np.concatenate([q, qd, np.zeros(m), vp, ap, Dhat, Hhat, [0.0]]))
-    states, targets, refs = np.array(states), np.array(targets), refs_all[samples]
+    targets = np.clip(path["tau"][now], -tau_max, tau_max)
     block = slice(2 * n, 2 * n + m)  # F(t−T) in the state
-    for _ in range(2):  # the law is affine in F(t−T) away from saturation: one Newton step solves it
-        tau, _, jc = _ctrl(config, states, refs, par)
-        states[:, block] += (np.linalg.pinv(jc[:, :n, block]) @ (targets - tau)[:, :, None])[:, :, 0]
-    tau = _ctrl(config, states, refs, par)[0]
+    tau, mem, jc = _ctrl(config, states, refs, par)
+    # the law is affine in F(t−T) away from saturation: one Newton step solves it (PD remembers nothing: B = 0)
+    states[:, block] += (np.linalg.pinv(jc[:, :n, block]) @ (targets - tau)[:, :, None])[:, :, 0]
+    evaluated = _ctrl(config, states, refs, par)
+    tau = evaluated[0]
     reached = np.abs(tau - targets).max(axis=1) <= 1e-9 * max(1.0, np.abs(targets).max())
-    lam_max = max(joint[int(k)][7] for k in samples)
+    taus = np.where(reached[:, None], targets, tau)
     # (41) on the path: A = I − J D⁻¹ K_T Jᵀ D̄* (= I − D*⁻¹J⁻ᵀK_TJᵀD̄* for a square J; Λ⁻¹ in place of D*⁻¹)
-    gain = np.array([joint[int(k)][8] @ np.diag(config.kT_torque) @ joint[int(k)][3].T for k in samples])
+    J = path["J"][now]
+    gain = path["JDinv"][now] @ (config.kT_torque[:, None] * np.transpose(J, (0, 2, 1)))
     bound41 = float(np.linalg.norm(np.eye(m) - gain * config.alpha_vector, 2, axis=(1, 2)).max())
-    return states, refs, np.where(reached[:, None], targets, tau), lam_max, bound41  # PD: its own τ
+    return states, refs, taus, float(path["lam_max"][now].max()), bound41, evaluated
 
 
 @lru_cache(maxsize=32)
 def _joint_path(plant, task: str, path, T: float, duration: float, samples: tuple, R_d: tuple | None) -> dict:
-    """Sample k → (q, q̇, q̈, J, Ẋ_d, Ẍ_d, τ, λ_max, J D⁻¹) on the desired path (inverse kinematics by continuation
-    from q0 over the samples and a coarse grid; τ = D q̈ + C + G + friction the inverse dynamics; λ_max the largest
-    eigenvalue of D*, Λ for a robot), once per plant, path and timing: an α* or k_T sweep reuses it."""
+    """The desired path at the sample indices ``samples`` (sorted): arrays, one row per sample, of q, q̇, q̈ (inverse
+    kinematics by continuation from q0 over the samples and a coarse grid, q̇ = J⁺Ẋ_d, q̈ = J⁺(Ẍ_d − J̇q̇)), J,
+    Ẋ_d, Ẍ_d (with ω_d = ω̇_d = 0 for the pose task), τ = D q̈ + C + G + friction (the inverse dynamics), λ_max of
+    D* (Λ for a robot) and J D⁻¹; ``index`` maps a sample to its row. Once per plant, path and timing: an α* or
+    k_T sweep reuses it."""
     num = _numeric(plant, task)
     config = SimConfig(robot=plant if isinstance(plant, Robot) else None, task=task, trajectory=path, T=T,
                        params=plant if isinstance(plant, ArmParameters) else ArmParameters())
@@ -420,23 +426,20 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
         lower, upper = np.full(3, -np.inf), np.full(3, np.inf)
     R = None if R_d is None else np.asarray(R_d).reshape(3, 3)
     q_path = follow_path(num, np.asarray(plant.q0), Xd, R, grid, lower, upper, "stability: the desired path")
-    at = {round(float(t) / T): i for i, t in enumerate(grid)}
-    out = {}
-    for k in samples:
-        i = at[k]
-        q = q_path[i]
-        J = num.J(q)
-        v, a = Xd_d[i], Xd_dd[i]
-        if task == "pose":  # ω_d = 0, ω̇_d = 0: the orientation is held
-            v, a = np.concatenate([v, np.zeros(3)]), np.concatenate([a, np.zeros(3)])
-        Jp = np.linalg.pinv(J)
-        qd = Jp @ v
-        qdd = Jp @ (a - num.Jdot(q, qd) @ qd)
-        D, C, G = num.dynamics(q, qd)
-        M = num.D_star(q) if isinstance(plant, ArmParameters) else num.Lambda(q)
-        out[k] = (q, qd, qdd, J, v, a, D @ qdd + C + G + num.friction(qd),
-                  float(np.linalg.eigvalsh((M + M.T) / 2)[-1]), np.linalg.solve(D, J.T).T)
-    return out
+    rows = np.searchsorted(grid, ks * T)
+    q, v, a = q_path[rows], Xd_d[rows], Xd_dd[rows]
+    if task == "pose":  # the orientation is held
+        v, a = np.hstack([v, np.zeros_like(v)]), np.hstack([a, np.zeros_like(a)])
+    J = num.J(q)
+    Jp = np.linalg.pinv(J)
+    qd = (Jp @ v[:, :, None])[:, :, 0]
+    qdd = (Jp @ (a - (num.Jdot(q, qd) @ qd[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
+    D, C, G = num.dynamics(q, qd)
+    M = num.D_star(q) if isinstance(plant, ArmParameters) else num.Lambda(q)
+    return {"index": {int(k): i for i, k in enumerate(ks)}, "q": q, "qd": qd, "J": J, "v": v, "a": a,
+            "tau": (D @ qdd[:, :, None])[:, :, 0] + C + G + num.friction(qd),
+            "lam_max": np.linalg.eigvalsh((M + np.transpose(M, (0, 2, 1))) / 2)[:, -1],
+            "JDinv": np.transpose(np.linalg.solve(D, np.transpose(J, (0, 2, 1))), (0, 2, 1))}
 
 
 def precompile(configs) -> None:
@@ -479,9 +482,9 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     t0 = time.perf_counter()
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
-    _, _, refs_all, par, _ = _inputs(config)
-    states, refs, taus, lam, bound41 = _nominal(config, samples, refs_all, par)
-    _, A = one_sample_map(config, states, refs, par, taus)
+    par = parameters(config)
+    states, refs, taus, lam, bound41, evaluated = _nominal(config, samples, None, par)
+    _, A = one_sample_map(config, states, refs, par, taus, evaluated)
     # coordinates that nothing reads (zero columns at every point: the memory a law does not use) add eigenvalues
     # 0 only (A is block triangular in them): the spectrum of the rest is the spectrum
     live = np.abs(A).max(axis=(0, 1)) > 0

@@ -53,9 +53,10 @@ def plot(result: SimResult, path: str) -> None:
 EXIT_CODES = {"tracks": 0, "drifts": 3, "chatters": 4, "saturated": 5, "lost": 6}
 
 
-def bound_line(res: SimResult) -> str | None:
+def bound_line(res: SimResult, alpha_lower: float | None = None) -> str | None:
     """The bound (41) of a run as one line (None for PD, which has no D̄*): enough digits to tell a value just
-    below 1 from 1, the paper's J⁻ᵀ form for a square Jacobian, J D⁻¹ K_T Jᵀ for a redundant robot."""
+    below 1 from 1, the paper's J⁻ᵀ form for a square Jacobian, J D⁻¹ K_T Jᵀ for a redundant robot; with
+    ``alpha_lower`` the lag model's lower α* limit (entry 41L) beside it."""
     cfg = res.config
     if cfg.controller == "pd":
         return None
@@ -67,7 +68,8 @@ def bound_line(res: SimResult) -> str | None:
     verdict41 = "< 1" if b < 1 else "≥ 1" if b >= 1 else "not computed"
     head = f"bound (41): max {form} = {b:.{digits}f} ({verdict41}); "
     if not isinstance(cfg.alpha, tuple):
-        return head + f"α* admissible for the whole run: 0 < α* < {res.alpha_range[1]:.4f}"
+        low = f"{alpha_lower:.4f} (lag model, 41L)" if alpha_lower is not None else "0"
+        return head + f"α* admissible for the whole run: {low} < α* < {res.alpha_range[1]:.4f}"
     lam = res.bound["lambda_min_D_star"]
     low = f"{np.nanmin(lam):.4f}" if np.isfinite(lam).any() else "not computed"
     return head + f"min λ_min(D*) over the run {low} (D̄* diagonal)"
@@ -124,6 +126,9 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     if plot:
         ap.add_argument("--plot", metavar="FILE.png", help=f"write a figure ({', '.join(PLOT_SUFFIXES)})")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON")
+    if plot:  # simulate: the sampled-data test beside the run
+        ap.add_argument("--no-stability", dest="stability", action="store_false",
+                        help="skip the sampled-data stability test printed beside the run")
     return ap
 
 
@@ -185,6 +190,16 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:  # the path leaves the workspace (checked before the run)
             raise UsageError(str(err)) from None
         summary = res.summary()
+        test = None
+        if a.stability:
+            from ..stability import sampled_stability
+
+            try:
+                test = sampled_stability(cfg)
+            except ValueError as err:  # the desired path cannot be followed by inverse kinematics
+                print(f"{prog}: sampled-data test skipped: {err}", file=sys.stderr)
+        if test is not None:
+            summary["sampled_stability"] = test.summary()
         if a.json:
             print(json.dumps(summary, indent=1, allow_nan=False))
         else:
@@ -196,9 +211,11 @@ def main(argv: list[str] | None = None) -> int:
                       f"saturation = {res.saturation:.3f}")
             else:
                 print(f"lost (unstable): {res.reason} at t = {res.t_unstable:.3f} s")
-            line = bound_line(res)
+            line = bound_line(res, None if test is None else test.alpha_lower)
             if line is not None:
                 print(line)
+            if test is not None:
+                print(test.line())
         if plot_path:
             plot(res, str(plot_path))
             print(f"wrote {plot_path}", file=sys.stderr if a.json else sys.stdout)

@@ -402,21 +402,31 @@ def _orientation_target(config: SimConfig) -> np.ndarray:
     return _numeric(config.robot, config.task).orientation(np.asarray(config.robot.q0))
 
 
-def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t, X_d, refs (N, width), par, x0): what the compiled loop is fed for one run."""
-    N = config.samples
-    t = np.arange(N) * config.T
+def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(X_d (N, 3), the loop's references (N, width)) at times ``t``."""
+    N = len(t)
     Xd, Xd_d, Xd_dd = trajectory(config, t)
     if config.m == 3:
-        refs = np.hstack([Xd, Xd_d, Xd_dd])
-    else:  # position, R_d (column-major, as CasADi reshapes), then (v_d, ω_d = 0) and (a_d, ω̇_d = 0)
-        R_d = np.tile(_orientation_target(config).reshape(-1, order="F"), (N, 1))
-        zero = np.zeros((N, 3))
-        refs = np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero])
+        return Xd, np.hstack([Xd, Xd_d, Xd_dd])
+    # position, R_d (column-major, as CasADi reshapes), then (v_d, ω_d = 0) and (a_d, ω̇_d = 0)
+    R_d = np.tile(_orientation_target(config).reshape(-1, order="F"), (N, 1))
+    zero = np.zeros((N, 3))
+    return Xd, np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero])
+
+
+def parameters(config: SimConfig) -> np.ndarray:
+    """The loop's runtime parameters (the layout's ``params``): α*, k_T, gains, τ_max, T, the null-space terms."""
     par = [config.alpha_vector, config.kT_vector, [config.Kp, config.Kd], config.tau_max_vector, [config.T]]
     if config.n > config.m:
         par += [[config.K_null, config.k_q], np.asarray(config.robot.q0)]
-    return t, Xd, refs, np.concatenate(par), _initial_state(config)
+    return np.concatenate(par)
+
+
+def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(t, X_d, refs (N, width), par, x0): what the compiled loop is fed for one run."""
+    t = np.arange(config.samples) * config.T
+    Xd, refs = references(config, t)
+    return t, Xd, refs, parameters(config), _initial_state(config)
 
 
 @lru_cache(maxsize=64)
