@@ -242,6 +242,39 @@ def bound_intervals(sw: dict) -> dict:
     return out
 
 
+def _interval(mask, alphas) -> tuple[float, float] | None:
+    idx = np.nonzero(mask)[0]
+    return (float(alphas[idx[0]]), float(alphas[idx[-1]])) if idx.size else None
+
+
+def test_intervals(sw: dict) -> dict:
+    """Per case, three predictions of where the run is good (follows the circle, no chatter) against the
+    simulations on the same α* grid: (41) along the run, the sampled-data test (``tdcsym.stability``, 50 points
+    of the desired path, no simulation) and the lag formula 41L with (41)'s upper end; each as the α* interval it
+    calls stable, its agreement with the simulation, and its confusion counts (predicted × simulated)."""
+    from tdcsym.stability import sampled_stability
+
+    out = {}
+    for case, s in sw.items():
+        alphas, results = s["alpha"], s["results"]
+        good = np.array([follows(r) and not chatters(r) for r in results])
+        tests = [sampled_stability(r.config) for r in results]
+        bound = np.array([r.bound_max for r in results]) < 1
+        rho = np.array([t.stable for t in tests])
+        low = tests[0].alpha_lower
+        formula = bound & (alphas > low)
+        preds = {"(41)": bound, "sampled-data test": rho, "41L formula and (41)": formula}
+        out[case] = dict(simulated=_interval(good, alphas), lower_formula=low, kT=s["kT"], T=s["T"],
+                         seconds=float(np.median([t.seconds for t in tests])),
+                         **{name: dict(interval=_interval(p, alphas), agree=float(np.mean(p == good)),
+                                       confusion={"stable & good": int(np.sum(p & good)),
+                                                  "stable & not good": int(np.sum(p & ~good)),
+                                                  "unstable & good": int(np.sum(~p & good)),
+                                                  "unstable & not good": int(np.sum(~p & ~good))})
+                            for name, p in preds.items()})
+    return out
+
+
 def sensitivity(cs: list[Cell], a: Assumptions, reduced: bool = False) -> dict:
     """Each cell's value under every single-item alternative to the chosen set: an error bar."""
     spread = {(c.table, c.key): [] for c in cs}

@@ -43,6 +43,7 @@ from .checks import (
     sensitivity,
     sweep,
     table7_from_sweep,
+    test_intervals,
 )
 
 OUT = Path(__file__).parent / "report"  # the committed report: written only with --update-report
@@ -104,7 +105,7 @@ def consistency(t7_ours: dict) -> list[tuple[str, str, str]]:
     return out
 
 
-def claims(rows: list[dict], t7: dict, intervals: dict) -> list[tuple[str, str, str]]:
+def claims(rows: list[dict], t7: dict, intervals: dict, tested: dict | None = None) -> list[tuple[str, str, str]]:
     by = {(r["table"], r["key"]): r for r in rows}
 
     def best(table):
@@ -152,7 +153,9 @@ def claims(rows: list[dict], t7: dict, intervals: dict) -> list[tuple[str, str, 
     agree = {c: i["agree"] for c, i in intervals.items()}
     out.append(("'Consistency of the stability bounds [(41)] has been observed in numerical studies'",
                 "ours: fraction of α* grid where (41) and the simulation agree: " +
-                ", ".join(f"{c} {x:.2f}" for c, x in agree.items()),
+                ", ".join(f"{c} {x:.2f}" for c, x in agree.items()) +
+                ("; the sampled-data test (4b) instead: " + ", ".join(
+                    f"{c} {t['sampled-data test']['agree']:.2f}" for c, t in tested.items()) if tested else ""),
                 "supported" if min(agree.values()) > 0.9 else "not supported"))
     r01 = by.get(("table3", "0.01"))
     out.append(("α* = 0.01 is unstable at T = 0.001 s, k_T = 1",
@@ -192,6 +195,7 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
     sw = sweep(a, reduced)
     t7 = table7_from_sweep(sw, a)
     intervals = bound_intervals(sw)
+    tested = test_intervals(sw)
     # the mass model decides λ_min(D*), hence the (41) upper limit: Table 7 under the other one too
     other = with_choice(a, "mass_model", next(m for m in CANDIDATES["mass_model"] if m != a.mass_model))
     sw_other = sweep(other, reduced)
@@ -207,7 +211,7 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
                   for case, s in sw.items() for al, r in zip(s["alpha"], s["results"])]
     write_csv(out / "results.csv", rows + sweep_rows)
     (out / "chosen.json").write_text(json.dumps(asdict(a), indent=1) + "\n")
-    extra = dict(other=other, t7_other=t7_other, intervals_other=intervals_other, readings=readings)
+    extra = dict(other=other, t7_other=t7_other, intervals_other=intervals_other, readings=readings, tested=tested)
     (out / "REPORT.md").write_text(markdown(a, d, rows, t7, intervals, figs, reduced, extra))
     print(f"paper_checks: {time.perf_counter() - t0:.0f} s", file=sys.stderr)  # not in the report: it is deterministic
     return out / "REPORT.md"
@@ -360,6 +364,27 @@ def _table7_lines(t7: dict) -> list[str]:
     return lines
 
 
+def _test_lines(tested: dict) -> list[str]:
+    """Section 4b: the three predictions against the simulations, per case, with their confusion counts."""
+    def show(i):
+        return f"[{i[0]:g}, {i[1]:g}]" if i else "none"
+
+    lines = ["| case | simulated good | predictor | stable for α* in | agreement | stable & good | stable & not "
+             "good | unstable & good | unstable & not good |", "|---|---|---|---|---|---|---|---|---|"]
+    for case, c in tested.items():
+        for name in ("(41)", "sampled-data test", "41L formula and (41)"):
+            p = c[name]
+            k = p["confusion"]
+            lines.append(f"| {case} | {show(c['simulated'])} | {name} | {show(p['interval'])} | {p['agree']:.2f} | "
+                         f"{k['stable & good']} | {k['stable & not good']} | {k['unstable & good']} | "
+                         f"{k['unstable & not good']} |")
+    lines += ["", "The lag formula's lower limit (41L, α* > (K_P/K_D)·T·λ_max(D*)/k_T on the desired path): "
+              + ", ".join(f"{case} {c['lower_formula']:.4g}" for case, c in tested.items())
+              + "; the sampled-data test's median cost per α*: "
+              + ", ".join(f"{case} {1e3 * c['seconds']:.1f} ms" for case, c in tested.items()) + "."]
+    return lines
+
+
 def _bound_lines(intervals: dict) -> list[str]:
     lines = ["| case | (41) holds along the run for α* in | simulated good (follows, no chatter) | agreement on "
              "the grid | min λ_min(D*) on the runs | 2 λ_min/k_T |", "|---|---|---|---|---|---|"]
@@ -447,10 +472,15 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
           "circle at small α*) has no counterpart in (41): there ‖A‖₂ → 1⁻ and the forcing r(t) of (38), which (41) "
           "drops, dominates. k_T enters only through k_T·α* (37k): the k_T = 10 cases are the k_T = 1 cases with α* "
           "scaled by 10.", ""]
+    L += ["## 4b. Where TDC really goes unstable: the sampled-data test against the simulations", "",
+          "The loop's own one-sample map (controller, saturation, zero-order hold, RK4 sub-steps), linearised by "
+          "AD at 50 points of the desired path without simulating (`tdcsym.stability`): stable where "
+          "max_k ρ(∂Φ_k/∂x) < 1. 'Good' is the paper's rule as above (follows the circle, no chatter).", ""]
+    L += _test_lines(extra["tested"]) + [""]
     L += ["## 5. The paper's internal consistency", "", "| check | the paper prints | verdict |", "|---|---|---|"]
     L += [f"| {c} | {p} | {v} |" for c, p, v in consistency(t7)]
     L += ["", "## 6. The claims of Sections V–VII", "", "| claim | evidence | verdict |", "|---|---|---|"]
-    L += [f"| {c} | {e} | {v} |" for c, e, v in claims(rows, t7, intervals)]
+    L += [f"| {c} | {e} | {v} |" for c, e, v in claims(rows, t7, intervals, extra["tested"])]
     L += ["", "## 7. Figures", ""]
     for n in ("fig5", "fig6", "fig7", "fig8", "fig9", "fig10", "fig11"):
         if n in figs:
