@@ -3,8 +3,8 @@
 Architecture, in the order data flows: ``params`` and ``robot`` (any serial chain: URDF, DH, Table 1) →
 ``ring`` and ``model`` (the arm's exact dynamics, eqs. 1–4), ``kinematics`` and ``terms`` (any robot) →
 ``algebra`` and ``derivations/`` (proofs, eqs. 1–42) → ``prove`` (the report) → ``casadi_backend``
-and ``compiled`` (code generation, ``numeric``) → ``control`` and ``simulator`` (``simulate``) →
-``paper_checks/`` (the paper's tables).
+and ``compiled`` (code generation, ``numeric``) → ``control`` and ``simulator`` (``simulate``) → ``stability``
+(the sampled-data test) → ``sweep`` (maps) → ``paper_checks/`` (the paper's tables).
 """
 
 from importlib.metadata import PackageNotFoundError, version
