@@ -119,6 +119,25 @@ def _rk4_jacobian(plant, task: str) -> ca.Function:
                        ["x", "tau", "h"], ["x_next", "jac_x", "jac_tau"])
 
 
+# a generated function's work arrays, sized by its own _work (the drivers below start with it)
+_WORK = """  casadi_int sz[4];
+  {f}_work(sz, sz + 1, sz + 2, sz + 3);
+  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
+  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
+  if (!iw || !w) {{ free(iw); free(w); return 1; }}"""
+
+
+def _c_function(path: str, symbol: str, argtypes: list):
+    """(the library, its function ``symbol`` returning int) through ctypes."""
+    import ctypes
+
+    lib = ctypes.CDLL(path)
+    f = getattr(lib, symbol)
+    f.argtypes = argtypes
+    f.restype = ctypes.c_int
+    return lib, f
+
+
 # The plant's flow over one sample with τ held (zero-order hold), and its sensitivities, at P points: n_sub RK4
 # steps, Φx ← (∂x⁺/∂x) Φx, Φu ← (∂x⁺/∂x) Φu + ∂x⁺/∂τ. Column-major blocks per point.
 _FLOW = r"""
@@ -129,11 +148,7 @@ _FLOW = r"""
 
 CASADI_SYMBOL_EXPORT int tdcsym_flow(const double* x0, const double* taus, long P, long n_sub, double h,
                                      double* xT, double* Px, double* Pu) {{
-  casadi_int sz[4];
-  rk4_jac_work(sz, sz + 1, sz + 2, sz + 3);
-  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
-  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
-  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+{work}
   double x[NX], xn[NX], jx[NX * NX], ju[NX * NQ], A[NX * NX], B[NX * NQ], A2[NX * NX], B2[NX * NQ];
   for (long p = 0; p < P; ++p) {{
     const double* tau = taus + NQ * p;
@@ -177,12 +192,10 @@ class _FlowRunner:
         import ctypes
 
         self.n = n
-        self._lib = ctypes.CDLL(path)
-        f = self._lib.tdcsym_flow
         dp = ctypes.POINTER(ctypes.c_double)
-        f.argtypes = [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, dp, dp, dp]
-        f.restype = ctypes.c_int
-        self._f, self._dp = f, dp
+        self._lib, self._f = _c_function(path, "tdcsym_flow", [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double,
+                                                                dp, dp, dp])
+        self._dp = dp
 
     def __call__(self, x0: np.ndarray, taus: np.ndarray, n_sub: int, h: float):
         P, n = x0.shape[0], self.n
@@ -209,7 +222,7 @@ def _flow_runner(plant, task: str):
     n = 3 if isinstance(plant, ArmParameters) else plant.n
     key = "|".join(("flow", _CODE_HASH, _plant_key(plant), task))
     so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant, task)}, "tdcsym_flow", key, cc,
-                        extra_c=_FLOW.format(n_q=n), flags=_FLAGS)
+                        extra_c=_FLOW.format(n_q=n, work=_WORK.format(f="rk4_jac")), flags=_FLAGS)
     return _FlowRunner(str(so), n)
 
 
@@ -223,11 +236,7 @@ _CTRL = r"""
 
 CASADI_SYMBOL_EXPORT int tdcsym_ctrl(const double* states, const double* refs, const double* par, long P,
                                      double* taus, double* mems, double* jacs) {{
-  casadi_int sz[4];
-  ctrl_jac_work(sz, sz + 1, sz + 2, sz + 3);
-  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
-  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
-  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+{work}
   for (long p = 0; p < P; ++p) {{
     const double* a[3] = {{states + NS * p, refs + NR * p, par}};
     double* r[3] = {{taus + NQ * p, mems + (NO - NQ) * p, jacs + (size_t)NO * NS * p}};
@@ -246,12 +255,9 @@ class _CtrlRunner:
         import ctypes
 
         self.n_state, self.n_out, self.n = n_state, n_out, n
-        self._lib = ctypes.CDLL(path)
-        f = self._lib.tdcsym_ctrl
         dp = ctypes.POINTER(ctypes.c_double)
-        f.argtypes = [dp, dp, dp, ctypes.c_long, dp, dp, dp]
-        f.restype = ctypes.c_int
-        self._f, self._dp = f, dp
+        self._lib, self._f = _c_function(path, "tdcsym_ctrl", [dp, dp, dp, ctypes.c_long, dp, dp, dp])
+        self._dp = dp
 
     def __call__(self, states, refs, par):
         P = states.shape[0]
@@ -275,7 +281,8 @@ def _ctrl_runner(structure: tuple):
     n_state, n, n_mem = f.size1_in(0), f.size1_out(0), f.size1_out(1)
     so = compile_shared(lambda: {"ctrl_jac": _ctrl_jacobian(structure)}, f"tdcsym_ctrljac_{structure[0]}",
                         structure_key(structure, "ctrl_jac"), cc, flags=_FLAGS,
-                        extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=f.size1_in(1), n_q=n))
+                        extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=f.size1_in(1), n_q=n,
+                                             work=_WORK.format(f="ctrl_jac")))
     return _CtrlRunner(str(so), n_state, n + n_mem, n)
 
 

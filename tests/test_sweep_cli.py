@@ -16,23 +16,13 @@ from pathlib import Path
 
 import pyarrow.parquet as pq
 import pytest
+from test_sweep import SPEC  # the same small spec as the in-process tests
 
 from tdcsym import sweep as sw
 from tdcsym.sweep.spec import log_spaced
 
 DATA = Path(__file__).parent / "data"
-SPEC = """
-[sweep]
-controller = "tdc"
-T = 0.01
-period = 1.0
-chunk = 4
-map = { x = "alpha", y = "kT", metric = "rms" }
 
-[axes]
-alpha = { start = 0.2, stop = 2.0, num = 5, scale = "log" }
-kT = [1, 2, 4]
-"""
 
 
 def _sweep(*args, cwd=None, timeout=300):
