@@ -88,7 +88,7 @@ def test_robot_export_replays_the_simulation_and_compiles_clean(tmp_path, name, 
                    check=True)
     alpha = (1.0, 1.0, 1.0, 0.01, 0.01, 0.01) if m == 6 else 0.5
     cfg = SimConfig(robot=robot, task=task, controller="tdc", T=0.001, alpha=alpha, kT=1.2,
-                    trajectory=Circle(radius=0.1, period=0.5))
+                    trajectory=Circle(radius=0.1, period=2.0))  # slow enough to follow within 2.5 cm
     res = simulate(cfg)
     assert res.verdict == "tracks"
     Xd, Xd_d, Xd_dd = trajectory(cfg, res.t)

@@ -107,6 +107,35 @@ def _worker_start(parent: int) -> None:
         os._exit(1)
 
 
+class _Deferred:
+    """SIGINT and SIGTERM, while the block runs, only noted (in the main thread; elsewhere nothing changes); then
+    ``raise_if_any`` raises them as KeyboardInterrupt / ``Terminated`` at a point the caller chose. An exception
+    raised by a signal inside the process pool's own machinery (its locks, its queues) can leave its threads
+    waiting for ever at exit."""
+
+    def __enter__(self):
+        import threading
+
+        self.seen: list[int] = []
+        self.saved = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.saved[sig] = signal.signal(sig, lambda signum, frame: self.seen.append(signum))
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
+
+    def raise_if_any(self) -> None:
+        from ..cli import Terminated
+
+        if signal.SIGTERM in self.seen:
+            raise Terminated()
+        if self.seen:
+            raise KeyboardInterrupt()
+
+
 def _stop(pool: ProcessPoolExecutor) -> None:
     """Stop a pool now: queued chunks cancelled, running workers terminated (their chunks are lost, not saved)."""
     processes = list(getattr(pool, "_processes", {}).values())
@@ -148,7 +177,9 @@ def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
             pending = {pool.submit(run_chunk, ch, 1): ch for ch in left}
             left = []
             while pending:
-                ready, _ = wait(pending, return_when=FIRST_COMPLETED)
+                with _Deferred() as signals:  # Ctrl-C / SIGTERM wait here, not inside the pool's own locks
+                    ready, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                signals.raise_if_any()
                 for fut in ready:
                     ch = pending.pop(fut)
                     try:
