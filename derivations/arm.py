@@ -188,3 +188,6 @@ CHECKS = {
     "3Λ: Λ = D*, μ + p = H*, J̄ = J⁻¹ (Euler–Lagrange D*, H* vs the any-robot core)":
         ("3Λ", operational_space, "exact (rational points of the torus)"),
 }
+# what each check is evidence of (tdcsym.prove's status words): the rest are symbolic or exact identities, "proved"
+ARM_EVIDENCE = {"1: D positive definite": "checked numerically",
+                "3Λ: Λ = D*, μ + p = H*, J̄ = J⁻¹ (Euler–Lagrange D*, H* vs the any-robot core)": "checked exactly"}

@@ -256,3 +256,7 @@ LEMMAS = {
     "42: P_error grows as √N": rms_without_mean,
     "41L: the lag inside the PD loop: α* > (K_P/K_D)·T·λ (Routh)": lag_lower_limit,
 }
+# what each lemma is evidence of (tdcsym.prove's status words): these two sample their general claim (exactly for
+# small k or n = 1, then at random states); the rest are symbolic proofs or exact (counter)examples, "proved"
+LEMMA_EVIDENCE = {"41: norm bound ⇒ bounded ζ": "checked numerically",
+                  "41: ‖I − αD*⁻¹‖₂ < 1 ⇔ 0 < α < 2λ_min(D*)": "checked numerically"}

@@ -27,7 +27,14 @@ import sympy as sp
 
 from .algebra import Rule, Verdict, evaluate, normal, prove, random_value, rewrite, shape_of
 
-STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked")
+STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked", "checked exactly",
+             "checked exactly under assumptions", "checked numerically")
+# What each status word claims. "proved": a symbolic proof (a certificate re-checked by an independent checker, or
+# an exact symbolic identity). "checked exactly": exact rational arithmetic at random points — by Schwartz–Zippel a
+# nonzero polynomial of degree d vanishes at a uniformly random point of Sⁿ with probability ≤ d/|S|, so a false
+# identity passes N independent points with probability ≤ (d/|S|)ᴺ; evidence, not a proof. "checked numerically":
+# floating-point samples. "… under assumptions": the same, given the entry's named hypotheses.
+EVIDENCE = ("proved", "checked exactly", "checked numerically")
 
 
 @dataclass
@@ -59,14 +66,31 @@ class Report:
             for f in self.findings if not f["confirmed"]]
 
     def tally(self) -> dict[str, str]:
-        """Each equation's status, the worst of its rows: failed > under assumptions > proved
-        (a definition counts as proved when something cites it, so that a check can see it)."""
-        rank = {"proved": 0, "under assumptions": 1, "failed": 2}
-        out: dict[str, str] = {}
+        """Each equation's status: "failed" if any row failed; "definition" for a pure definition (one that
+        something cites, so that a check can see it); "under assumptions" if a row holds only under the entry's
+        hypotheses; otherwise the evidence: the strongest for the entry's own statement (its generic and instance
+        rows: "proved" or "checked exactly"), lowered to the weakest of its further claims (the arm's checks and
+        the lemmas: e.g. D ≻ 0 of eq. 1 is "checked numerically"). Never more than the evidence says."""
+        rank = {word: k for k, word in enumerate(EVIDENCE)}
+        rows: dict[str, list[StepResult]] = {}
         for r in self.results + self.failed:
-            status = "failed" if not r.ok else \
-                "under assumptions" if r.status in ("proved under assumptions", "assumed") else "proved"
-            out[r.number] = max(out.get(r.number, status), status, key=rank.get)
+            rows.setdefault(r.number, []).append(r)
+        out: dict[str, str] = {}
+        for number, rs in rows.items():
+            if any(not r.ok for r in rs):
+                out[number] = "failed"
+            elif all(r.status == "definition" for r in rs):
+                out[number] = "definition"
+            elif any(r.status in ("proved under assumptions", "assumed", "checked exactly under assumptions")
+                     for r in rs):
+                out[number] = "under assumptions"
+            else:
+                words = [r.status for r in rs if r.status in EVIDENCE]
+                own = [rank[r.status] for r in rs if r.status in EVIDENCE and r.level.startswith(("generic",
+                                                                                                   "instance"))]
+                claims = [rank[r.status] for r in rs if r.status in EVIDENCE and not r.level.startswith(
+                    ("generic", "instance"))]
+                out[number] = EVIDENCE[max([min(own, default=0), *claims])] if words else "proved"
         return out
 
     def summary(self) -> str:
@@ -75,8 +99,10 @@ class Report:
         for r in self.results:
             levels[r.level.split(" (")[0]] = levels.get(r.level.split(" (")[0], 0) + 1
         rows = ", ".join(f"{k} {v}" for k, v in levels.items())
-        return (f"{len(tally)} equations (rows: {rows}): {tally.count('proved')} proved, "
-                f"{tally.count('under assumptions')} under assumptions, {tally.count('failed')} failed")
+        return (f"{len(tally)} equations (rows: {rows}): {tally.count('definition')} definitions; "
+                f"{tally.count('proved')} proved, {tally.count('checked exactly')} checked exactly, "
+                f"{tally.count('checked numerically')} checked numerically, {tally.count('under assumptions')} under "
+                f"assumptions, {tally.count('failed')} failed")
 
 
 # --- rules from citations -------------------------------------------------------------------------
@@ -275,9 +301,11 @@ def check_instance(eq, equations: dict, points: list[ArmPoint]) -> StepResult | 
     rules = rules_for(eq, equations)
     # lhs − rhs as written: evaluated with no symbolic cancellation first
     worst = max(_max_abs(_value_under(rules, p.values, eq.lhs - eq.rhs)) for p in points)
-    status = ("proved under assumptions" if eq.kind == "approximation" else "proved") if worst == 0 else "failed"
+    status = ("checked exactly under assumptions" if eq.kind == "approximation" else "checked exactly") \
+        if worst == 0 else "failed"
     return StepResult(eq.number, eq.section, eq.kind, status, "instance (3-link arm)",
-                      f"exact rationals, {len(points)} states (Schwartz–Zippel)", time.perf_counter() - t0,
+                      f"checked exactly at {len(points)} random rational states (Schwartz–Zippel)",
+                      time.perf_counter() - t0,
                       "" if worst == 0 else f"max |lhs − rhs| = {worst}")
 
 
@@ -425,9 +453,9 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
     ``equations`` replaces the paper's entries (e.g. a mutated copy); ``select`` restricts the run to
     those entries and the findings and lemmas that cite them (the arm's model checks are skipped)."""
     from tdcsym.derivations import EQUATIONS
-    from tdcsym.derivations.arm import CHECKS
+    from tdcsym.derivations.arm import ARM_EVIDENCE, CHECKS
     from tdcsym.derivations.findings import FINDINGS
-    from tdcsym.derivations.lemmas import LEMMAS
+    from tdcsym.derivations.lemmas import LEMMA_EVIDENCE, LEMMAS
 
     equations = EQUATIONS if equations is None else equations
     keep_only = _parse_only(only)
@@ -443,8 +471,8 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
         t0 = time.perf_counter()
         ok = fn()
         report.results.append(StepResult(name.split(":", 1)[0], "robot dynamics (1)-(4)", "identity",
-                                         "proved" if ok else "failed", "arm (Table 1, rods)", method,
-                                         time.perf_counter() - t0, name.split(":", 1)[1].strip()))
+                                         ARM_EVIDENCE.get(name, "proved") if ok else "failed", "arm (Table 1, rods)",
+                                         method, time.perf_counter() - t0, name.split(":", 1)[1].strip()))
     cited = citations(equations)
     for eq in equations.values():
         if not keep(eq.number):
@@ -471,8 +499,8 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
             ok, method, detail = fn(equations)
         except (ValueError, ZeroDivisionError, TypeError, KeyError, NotImplementedError) as exc:
             ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"  # cannot evaluate: not proved
-        report.results.append(StepResult(number, "lemmas", "condition" if number == "41" else "definition",
-                                         "proved" if ok else "failed", "lemma", method, time.perf_counter() - t0,
+        report.results.append(StepResult(number, "lemmas", "lemma", LEMMA_EVIDENCE.get(name, "proved") if ok
+                                         else "failed", "lemma", method, time.perf_counter() - t0,
                                          name.split(":", 1)[1].strip() + ": " + detail))
     for f in FINDINGS:
         if keep_only(f.equation.split("-")[0]) and (select is None or set(f.cites) & select):
@@ -591,8 +619,8 @@ def _main_urdf(args) -> int:
 
     if not 1 <= args.points <= 100:
         return _fail(f"--points must be between 1 and 100, got {args.points}")
-    if args.json or args.markdown or args.only or args.list or args.no_instance:
-        return _fail("--urdf takes only --tip, --base, --task and --points")
+    if args.markdown or args.only or args.list or args.no_instance:
+        return _fail("--urdf takes only --tip, --base, --task, --points and --json")
     try:
         robot = Robot.from_urdf(args.urdf, base=args.base, tip=args.tip)
     except (ValueError, OSError) as exc:
@@ -600,14 +628,26 @@ def _main_urdf(args) -> int:
     task = args.task or ("pose" if robot.n == 6 else "position")
     t0 = time.perf_counter()
     rows = exact_checks(robot, task, points=args.points)
+    failed = sum(not ok for _, ok, _ in rows)
+    # every check evaluates an identity exactly at random rational states: evidence (Schwartz–Zippel), not a proof
+    word = f"checked exactly at {args.points} random rational states"
+    summary = (f"{len(rows)} checks: {len(rows) - failed} {word} (Schwartz–Zippel), {failed} failed "
+               f"({time.perf_counter() - t0:.1f} s; exact rational arithmetic, the robot's numbers read as the "
+               "rationals they print as)")
+    if args.json:
+        import json
+
+        print(json.dumps({"robot": robot.name, "joints": [j.name for j in robot.joints], "base": robot.base_name,
+                          "tip": robot.tip_name, "task": task, "points": args.points,
+                          "checks": [{"name": name, "status": "checked exactly" if ok else "failed", "detail": detail}
+                                     for name, ok, detail in rows], "summary": summary}, indent=1))
+        return 0 if not failed else 1
     print(f"{robot.name}: {robot.n} joints ({', '.join(j.name for j in robot.joints)}), {robot.base_name} → "
           f"{robot.tip_name}, {task} task")
     width = max(len(name) for name, _, _ in rows)
     for name, ok, detail in rows:
-        print(f"  {name.ljust(width)}  {'proved' if ok else 'FAILED'}  {detail}")
-    failed = sum(not ok for _, ok, _ in rows)
-    print(f"{len(rows)} checks: {len(rows) - failed} proved, {failed} failed ({time.perf_counter() - t0:.1f} s; "
-          "exact rational arithmetic, the robot's numbers read as the rationals they print as)")
+        print(f"  {name.ljust(width)}  {'checked exactly' if ok else 'FAILED'}  {detail}")
+    print(summary)
     return 0 if not failed else 1
 
 

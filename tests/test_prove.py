@@ -35,7 +35,7 @@ def points():
 @pytest.mark.parametrize("number", [n for n in STEPS if EQUATIONS[n].instance])
 def test_step_holds_for_the_arm(number, points):
     res = check_instance(EQUATIONS[number], EQUATIONS, points)
-    assert res.status in ("proved", "proved under assumptions"), res.detail
+    assert res.status in ("checked exactly", "checked exactly under assumptions"), res.detail  # never "proved"
 
 
 @pytest.mark.parametrize("number", STEPS)
@@ -64,7 +64,7 @@ def test_instance_check_can_fail(points):
     # with D̄* = α*I the swapped order commutes, so the instance cannot see it; a sign flip it must see
     wrong_sign = replace(eq, rhs=eq.rhs - 2 * (1 - inv(D_star) * D_bar) * zeta_prev)
     assert check_instance(wrong_sign, EQUATIONS, points).status == "failed"
-    assert res.status == "proved"  # documented blind spot of the instance level: αI commutes
+    assert res.status == "checked exactly"  # documented blind spot of the instance level: αI commutes
 
 
 @pytest.mark.parametrize("name", list(LEMMAS))
@@ -234,3 +234,33 @@ def test_cli_markdown_into_directory(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "tdcsym.prove", "--markdown", str(tmp_path)],
                           capture_output=True, text=True)
     assert proc.returncode == 2 and str(tmp_path) in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_status_words_never_overclaim(capsys):
+    """"proved" only for a symbolic proof: instance rows are "checked exactly" (random rational states), sampled
+    lemmas and arm checks "checked numerically"; definitions counted apart; the headline says all of it."""
+    from tdcsym.prove import run
+
+    report = run()
+    for r in report.results:
+        if r.level.startswith("instance"):
+            assert r.status.startswith("checked exactly"), r
+        if "random" in r.method and "exact (SymPy" not in r.method:
+            assert r.status != "proved", r
+    tally = report.tally()
+    assert tally["1"] == "checked numerically"  # D ≻ 0 is sampled
+    assert tally["3Λ"] == "checked exactly" and tally["41"] == "checked numerically"
+    assert tally["29"] == "definition" and tally["37"] == "proved" and tally["39"] == "under assumptions"
+    assert "definitions; " in report.summary() and "checked exactly" in report.summary()
+
+
+def test_prove_urdf_json(capsys):
+    import json
+    from pathlib import Path
+
+    from tdcsym.prove import main
+
+    assert main(["--urdf", str(Path(__file__).parent / "data" / "rpr_arm.urdf"), "--points", "2", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["robot"] == "rpr_arm" and data["points"] == 2 and data["checks"]
+    assert all(c["status"] == "checked exactly" for c in data["checks"]) and "proved" not in json.dumps(data)
