@@ -226,3 +226,16 @@ def test_lanes_fall_back_to_single_runs_when_they_cannot_build(monkeypatch):
         out = lanes.simulate_lanes(configs)
     for c, r in zip(configs, out):
         assert np.array_equal(r.X, simulate(c).X)
+
+
+def test_tdcsym_simulate_stays_the_function_after_importing_the_cli_module():
+    import subprocess
+    import sys
+
+    code = ("import tdcsym.simulate, tdcsym, tdcsym.simulator as s; from tdcsym import simulate; "
+            "print(tdcsym.simulate is s.simulate, simulate is s.simulate, callable(tdcsym.simulate))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.split() == ["True", "True", "True"], out.stderr  # was: the module
+    cli = subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--help"], capture_output=True, text=True,
+                         timeout=120)
+    assert cli.returncode == 0 and cli.stdout.startswith("usage: python -m tdcsym.simulate")
