@@ -222,6 +222,11 @@ def table7_from_sweep(sw: dict, a: Assumptions) -> dict:
     return rows
 
 
+def _interval(mask, alphas) -> tuple[float, float] | None:
+    idx = np.nonzero(mask)[0]
+    return (float(alphas[idx[0]]), float(alphas[idx[-1]])) if idx.size else None
+
+
 def bound_intervals(sw: dict) -> dict:
     """Per case: the α* set where (41) holds along the run (max‖A_k‖₂ < 1) vs where the run is good."""
     out = {}
@@ -232,19 +237,10 @@ def bound_intervals(sw: dict) -> dict:
         good = np.array([follows(r) and not chatters(r) for r in s["results"]])
         lam = [float(np.min(r.bound["lambda_min_D_star"])) for r in s["results"] if r.stable]
 
-        def interval(mask, alphas=alphas):
-            idx = np.nonzero(mask)[0]
-            return (float(alphas[idx[0]]), float(alphas[idx[-1]])) if idx.size else None
-
-        out[case] = dict(predicted=interval(pred), simulated=interval(good), bound=bound,
+        out[case] = dict(predicted=_interval(pred, alphas), simulated=_interval(good, alphas), bound=bound,
                          lam_min=min(lam) if lam else float("nan"), kT=s["kT"],
                          agree=float(np.mean(pred == good)))
     return out
-
-
-def _interval(mask, alphas) -> tuple[float, float] | None:
-    idx = np.nonzero(mask)[0]
-    return (float(alphas[idx[0]]), float(alphas[idx[-1]])) if idx.size else None
 
 
 def test_intervals(sw: dict) -> dict:
