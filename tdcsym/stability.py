@@ -370,7 +370,8 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     Ẍ(t−T) = Ẍ_d(t−T), the nominal model's D̂*(t−T), Ĥ*(t−T); and the remembered force F(t−T) that makes the law
     command the inverse-dynamics torque τ = D q̈ + C + G + friction of the path at t (saturated at ±τ_max; solved
     by Newton on the law itself, least squares for a redundant robot): the state on the path that the loop holds
-    there. ``refs``, ``par``: the run's references and parameters (``simulator.loop._inputs``), if already made.
+    there. ``refs``, ``par``: the run's references (all N samples) and parameters (``simulator.loop.references``,
+    ``parameters``), if already made.
     Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
     e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, the paper's (41) there, and the law's
     (τ, memory, Jacobian) at the states)."""
