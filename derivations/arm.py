@@ -8,6 +8,8 @@ Each check also has a mutant (a sign flipped, a transpose dropped) that must be 
 
 from __future__ import annotations
 
+import random
+
 import numpy as np
 import sympy as sp
 
@@ -191,3 +193,40 @@ CHECKS = {
 # what each check is evidence of (tdcsym.prove's status words): the rest are symbolic or exact identities, "proved"
 ARM_EVIDENCE = {"1: D positive definite": "checked numerically",
                 "3Λ: Λ = D*, μ + p = H*, J̄ = J⁻¹ (Euler–Lagrange D*, H* vs the any-robot core)": "checked exactly"}
+
+
+def _rational_angle(rng: random.Random) -> tuple[sp.Rational, sp.Rational]:
+    u = sp.Rational(rng.randint(-9, 9), rng.randint(10, 19))
+    return (1 - u**2) / (1 + u**2), 2 * u / (1 + u**2)  # (cos, sin) exactly on the unit circle
+
+
+def instance_values(rng: random.Random, free: dict) -> dict:
+    """The instance model of the paper's derivation: exact-rational D*, H*, J, … of the Table 1 arm (rods) at
+    two random states (t and t − T) where J is invertible, D̂* = D*, D̄* = α*I, K_P = 100I, K_D = 20I."""
+    from tdcsym.ring import c, qd, s
+
+    from . import base as b
+
+    arm = derive(ArmParameters())
+    vals: dict = {}
+    # physical signs: α* > 0, k_T > 0 (the identities hold for any sign; the instance is the arm's)
+    vals[b.alpha], vals[b.k_T] = abs(free[b.alpha]), abs(free[b.k_T])
+    for key_D, key_H, key_M, key_Dh, key_Hh in ((b.D_star, b.H_star, b.M_KT, b.D_hat, b.H_hat),
+                                                (b.D_star_prev, b.H_star_prev, b.M_KT_prev, b.D_hat_prev,
+                                                 b.H_hat_prev)):
+        sub = {}
+        while True:
+            for i in range(3):
+                sub[c[i]], sub[s[i]] = _rational_angle(rng)
+                sub[qd[i]] = sp.Rational(rng.randint(-20, 20), 10)
+            if arm.cs["det_J"][0].xreplace(sub) != 0:
+                break
+        Dst, Hst, J = (arm.cs[k].xreplace(sub) for k in ("D_star", "H_star", "J"))
+        vals[key_D], vals[key_H], vals[key_Dh], vals[key_Hh] = Dst, Hst, Dst, Hst
+        vals[key_M] = J.T.inv() * free[b.K_T] * J.T
+        if key_D is b.D_star:
+            vals[b.J], vals[b.J_T], vals[b.J_dot] = J, J.T, arm.cs["Jdot"].xreplace(sub)
+            vals[b.D] = arm.cs["D"].xreplace(sub)
+    vals[b.D_bar] = vals[b.alpha] * sp.eye(3)
+    vals[b.K_P], vals[b.K_D] = 100 * sp.eye(3), 20 * sp.eye(3)
+    return vals

@@ -1,37 +1,33 @@
-"""The shape of one equation of the paper, and the symbols every section shares.
+"""The symbols every section of the paper shares, declared with ``tdcsym.derivation.Symbols``.
 
-Signals at t and t−T are distinct symbols (``X_dd`` and ``X_dd_prev``); ``delayed(expr)`` maps the
-first to the second. Matrices are generic n×n (``tdcsym.algebra``), so each proof holds for every n.
+Signals at t and t−T are distinct symbols (``X_dd`` and ``X_dd_prev``), declared as pairs; ``delayed(expr)``
+maps the first to the second. Matrices are generic n×n (``tdcsym.algebra``), so each proof holds for every n.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import sympy as sp
 
-from tdcsym.algebra import I, Rule, inv, matrices, scalars, vectors
-
-KINDS = ("definition", "identity", "approximation", "condition")
+from tdcsym.algebra import I, inv  # noqa: F401 (re-exported for the sections)
+from tdcsym.derivation import KINDS, Assumption, Equation, Section, Symbols, Use  # noqa: F401
 
 # --- symbols (paper names; *_prev is the value at t − T) ----------------------------------------
-(D, J, J_T, J_dot, D_star, D_star_prev, D_hat, D_hat_prev, D_bar, K_P, K_D, K_T,
- M_KT, M_KT_prev) = matrices(
-    "D J J_T J_dot D_star D_star_prev D_hat D_hat_prev D_bar K_P K_D K_T M_KT M_KT_prev")
-(q_d, q_dd, tau, tau_u, tau_dis, C, G, X_d, X_dd, X_dd_prev, F, F_prev, F_u, F_dis, C_star, G_star,
- H_star, H_star_prev, F_ud, F_ud_prev, V, V_prev, X_dd_d, e, e_d, e_dd, F_bar, F_hat_ud,
- F_hat_ud_prev, F_tilde, F_est, F_est_prev, H_hat, H_hat_prev, H_bar, H_bar_prev, H_bar_hat,
- zeta, zeta_prev, r, F_eff, F_eff_prev) = vectors(
-    "q_d q_dd tau tau_u tau_dis C G X_d X_dd X_dd_prev F F_prev F_u F_dis C_star G_star H_star "
-    "H_star_prev F_ud F_ud_prev V V_prev X_dd_d e e_d e_dd F_bar F_hat_ud F_hat_ud_prev F_tilde "
-    "F_est F_est_prev H_hat H_hat_prev H_bar H_bar_prev H_bar_hat zeta zeta_prev r F_eff F_eff_prev")
-alpha, k_T = scalars("alpha k_T")
+SYMBOLS = Symbols()
+(D, J, J_T, J_dot, D_bar, K_P, K_D, K_T) = SYMBOLS.matrices("D J J_T J_dot D_bar K_P K_D K_T")
+D_star, D_star_prev, D_hat, D_hat_prev, M_KT, M_KT_prev = SYMBOLS.signals("D_star D_hat M_KT", kind="matrix")
+(q_d, q_dd, tau, tau_u, tau_dis, C, G, X_d, F_u, F_dis, C_star, G_star, X_dd_d, e, e_d, e_dd, F_bar,
+ F_tilde, H_bar_hat, r) = SYMBOLS.vectors(
+    "q_d q_dd tau tau_u tau_dis C G X_d F_u F_dis C_star G_star X_dd_d e e_d e_dd F_bar F_tilde H_bar_hat r")
+(X_dd, X_dd_prev, F, F_prev, H_star, H_star_prev, F_ud, F_ud_prev, V, V_prev, F_hat_ud, F_hat_ud_prev, F_est,
+ F_est_prev, H_hat, H_hat_prev, H_bar, H_bar_prev, zeta, zeta_prev, F_eff, F_eff_prev) = SYMBOLS.signals(
+    "X_dd F H_star F_ud V F_hat_ud F_est H_hat H_bar zeta F_eff")
+alpha, k_T = SYMBOLS.scalars("alpha k_T")
+# K_T is a joint-space diagonal of positive torque constants (Sec. V), in every numeric cross-check
+SYMBOLS.samplers[K_T] = lambda rng: sp.diag(*[sp.Rational(rng.randint(5, 30), 10) for _ in range(3)])
 
 # t ↦ t − T for every signal that has a delayed twin
-SHIFT = {X_dd: X_dd_prev, F: F_prev, D_star: D_star_prev, D_hat: D_hat_prev, H_star: H_star_prev,
-         F_ud: F_ud_prev, V: V_prev, F_hat_ud: F_hat_ud_prev, F_est: F_est_prev, H_hat: H_hat_prev,
-         H_bar: H_bar_prev, zeta: zeta_prev, M_KT: M_KT_prev, F_eff: F_eff_prev}
-SWAP_T = {**SHIFT, **{v: k for k, v in SHIFT.items()}}
+SHIFT = SYMBOLS.shift
+SWAP_T = SYMBOLS.swap_t
 DELAYED = frozenset(SHIFT.values())
 
 LATEX = {
@@ -51,95 +47,8 @@ LATEX = {
 }
 
 
-def delayed(expr: sp.Expr) -> sp.Expr:
-    """The delayed version of ``expr``: every signal at t replaced by its value at t − T.
-
-    Only one delay is modelled (there are no t − 2T symbols): delaying an expression that already
-    holds a delayed signal is an error, not a silent identity on that signal."""
-    expr = sp.sympify(expr)
-    already = sorted(str(x) for x in expr.free_symbols if x in DELAYED)
-    if already:
-        raise ValueError(f"delayed({expr}): {', '.join(already)} are already at t − T (t − 2T is not modelled)")
-    return expr.xreplace(SHIFT)
-
-
-@dataclass(frozen=True)
-class Use:
-    """A citation: equation ``number`` (its statement or, if ``delayed``, its value at t − T),
-    used as the rewrite rule that eliminates ``solve_for`` (default: its left-hand side)."""
-
-    number: str
-    solve_for: sp.Symbol | None = None
-    delayed: bool = False
-
-
-@dataclass(frozen=True)
-class Assumption:
-    """A named hypothesis: ``atom = expr`` (used as the rule atom → expr), e.g. D̂*(t−T) = D̂*(t)."""
-
-    name: str
-    atom: sp.Symbol
-    expr: sp.Expr
-    why: str = ""
-
-    def rule(self) -> Rule:
-        return Rule(self.atom, sp.sympify(self.expr), self.name)
-
-    def latex(self) -> str:
-        return f"{latex(self.atom)} = {latex(self.expr)}"
-
-
-@dataclass(frozen=True)
-class Equation:
-    """One numbered equation (or one line of it, e.g. ``"32a"``) of the paper, as data.
-
-    ``kind`` is one of KINDS. For identities and approximations, ``uses`` are the cited
-    equations and ``assumptions`` the named hypotheses under which the statement follows;
-    ``design`` are substitutions the paper makes by choice (e.g. D̂* := D̄*), not approximations.
-    """
-
-    number: str
-    section: str
-    lhs: sp.Expr
-    rhs: sp.Expr
-    kind: str
-    uses: tuple[Use, ...] = ()
-    assumptions: tuple[Assumption, ...] = ()
-    design: tuple[Assumption, ...] = ()
-    paper: str = ""
-    note: str = ""
-    instance: bool = True  # also check with the arm's D*(q), H*(q, q̇)
-
-    def __post_init__(self) -> None:
-        if self.kind not in KINDS:
-            raise ValueError(f"equation {self.number}: kind {self.kind!r} not in {KINDS}")
-
-    @property
-    def statement(self) -> sp.Eq:
-        return sp.Eq(self.lhs, self.rhs, evaluate=False)
-
-    def latex(self) -> str:
-        return f"{latex(self.lhs)} = {latex(self.rhs)}"
-
-
-def latex(expr: sp.Expr) -> str:
-    """LaTeX with the paper's notation for the symbols (``LATEX``)."""
-    expr = sp.sympify(expr)
-    names = {x: LATEX[x.name] for x in expr.free_symbols if x.name in LATEX}
-    return sp.latex(expr, symbol_names=names)
-
-
-@dataclass
-class Section:
-    """An ordered list of equations; ``by_number`` resolves citations inside the paper."""
-
-    name: str
-    equations: list[Equation] = field(default_factory=list)
-
-    def add(self, *args, **kwargs) -> Equation:
-        eq = Equation(args[0], self.name, *args[1:], **kwargs)
-        self.equations.append(eq)
-        return eq
-
+SYMBOLS.latex_names.update(LATEX)
+delayed = SYMBOLS.delayed
+latex = SYMBOLS.latex
 
 __all__ = [name for name in dir() if not name.startswith("_")] + ["I", "inv"]

@@ -3,6 +3,7 @@
 from .base import (
     K_D,
     K_P,
+    SYMBOLS,
     Assumption,
     D_hat,
     D_hat_prev,
@@ -32,7 +33,7 @@ from .base import (
     e_dd,
 )
 
-section = Section("model-based DOB (5)-(17)")
+section = Section("model-based DOB (5)-(17)", SYMBOLS)
 add = section.add
 
 add("5", D_star * X_dd + H_star + F_ud, F, "identity",

@@ -3,6 +3,7 @@
 from .base import (
     K_D,
     K_P,
+    SYMBOLS,
     Assumption,
     D_bar,
     D_hat,
@@ -22,7 +23,7 @@ from .base import (
     e_d,
 )
 
-section = Section("nonmodel-based DOB (18)-(21)")
+section = Section("nonmodel-based DOB (18)-(21)", SYMBOLS)
 add = section.add
 
 NONMODEL = (

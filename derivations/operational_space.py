@@ -10,13 +10,13 @@ n×n J (generic); on each robot the same identities are checked exactly at ratio
 
 from tdcsym.algebra import matrices, vectors
 
-from .base import J_T, Assumption, C, D, G, H_star, J, J_dot, Section, Use, inv, q_d
+from .base import J_T, SYMBOLS, Assumption, C, D, G, H_star, J, J_dot, Section, Use, inv, q_d
 from .robot_dynamics import CARTESIAN_DEFS
 
 Lambda, J_bar = matrices("Lambda J_bar")
 (mu_p,) = vectors("mu_p")
 
-section = Section("operational space (any robot)")
+section = Section("operational space (any robot)", SYMBOLS)
 add = section.add
 
 LAMBDA_DEF = Assumption("Lambda := (J D^-1 J^T)^-1 (operational-space inertia)", Lambda, inv(J * inv(D) * J_T))

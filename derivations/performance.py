@@ -2,9 +2,9 @@
 
 import sympy as sp
 
-from .base import Section
+from .base import SYMBOLS, Section
 
-section = Section("performance measure (42)")
+section = Section("performance measure (42)", SYMBOLS)
 
 P_error, e_k = sp.symbols("P_error e_k", real=True)
 k, N = sp.symbols("k N", integer=True, positive=True)

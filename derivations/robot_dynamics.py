@@ -2,6 +2,7 @@
 
 from .base import (
     J_T,
+    SYMBOLS,
     Assumption,
     C,
     C_star,
@@ -27,7 +28,7 @@ from .base import (
     tau_u,
 )
 
-section = Section("robot dynamics (1)-(4)")
+section = Section("robot dynamics (1)-(4)", SYMBOLS)
 add = section.add
 
 # The paper never says how F_u, F_dis relate to τ_u, τ_dis; (3) needs F_u = J⁻ᵀτ_u etc. (as (28)

@@ -3,6 +3,7 @@
 from .base import (
     J_T,
     M_KT,
+    SYMBOLS,
     Assumption,
     D_bar,
     D_star,
@@ -30,7 +31,7 @@ from .base import (
     zeta_prev,
 )
 
-section = Section("stability (29)-(41)")
+section = Section("stability (29)-(41)", SYMBOLS)
 add = section.add
 
 A = I - inv(D_star) * D_bar

@@ -4,6 +4,7 @@ from .base import (
     J_T,
     K_D,
     K_P,
+    SYMBOLS,
     Assumption,
     D_bar,
     D_hat,
@@ -35,7 +36,7 @@ from .base import (
 from .model_dob import section as _model_dob
 from .nonmodel_dob import section as _nonmodel_dob
 
-section = Section("TDC (22)-(28)")
+section = Section("TDC (22)-(28)", SYMBOLS)
 add = section.add
 
 add("22", D_star * X_dd + H_bar, F, "identity", uses=(Use("4", solve_for=F),),

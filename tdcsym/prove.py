@@ -21,11 +21,12 @@ import random
 import re
 import sys
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import sympy as sp
 
-from .algebra import Rule, Verdict, evaluate, normal, prove, random_value, rewrite, shape_of
+from .algebra import Rule, Verdict, evaluate, normal, prove, random_value, rewrite, shape, shape_of
+from .derivation import Derivation, load
 
 STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked", "checked exactly",
              "checked exactly under assumptions", "checked numerically")
@@ -58,6 +59,7 @@ class StepResult:
 class Report:
     results: list[StepResult] = field(default_factory=list)
     findings: list[dict] = field(default_factory=list)
+    derivation: str = "jung-lee"
 
     @property
     def failed(self) -> list[StepResult]:
@@ -105,18 +107,26 @@ class Report:
                 f"assumptions, {tally.count('failed')} failed")
 
 
+def _paper():
+    from tdcsym.derivations import PAPER
+
+    return PAPER
+
+
 # --- rules from citations -------------------------------------------------------------------------
 
-def rules_for(eq, equations: dict) -> list[Rule]:
+def rules_for(eq, equations: dict, derivation: Derivation | None = None) -> list[Rule]:
     """The hypotheses a step may use: its citations, design choices and assumptions.
 
     A citation with ``solve_for`` becomes the rule atom = L⁻¹(…) (L the atom's left coefficient,
     invertible wherever the step is meant: D*, Jᵀ or 1 in the paper); the engine uses every rule as a
-    two-sided relation atom − expr, with the atom as its elimination hint."""
-    from tdcsym.derivations.base import delayed
-
+    two-sided relation atom − expr, with the atom as its elimination hint. ``derivation`` (default: the
+    paper) says which signals have delayed twins."""
+    delayed = (derivation or _paper()).delayed
     rules = []
     for use in eq.uses:
+        if use.number not in equations:
+            raise ValueError(f"entry ({eq.number}) cites ({use.number}), which is not an entry of the derivation")
         cited = equations[use.number]
         lhs, rhs = cited.lhs, cited.rhs
         if use.delayed:
@@ -150,17 +160,18 @@ def _inherited(eq, equations: dict) -> list[str]:
 
 # --- generic level --------------------------------------------------------------------------------
 
-def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
-    from tdcsym.derivations.base import latex
-
+def check_generic(eq, equations: dict, derivation: Derivation | None = None) -> tuple[StepResult, Verdict | None]:
+    """The step in the free algebra (any n): its statement from its citations, design and assumptions."""
+    d = derivation or _paper()
     t0 = time.perf_counter()
-    base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)",
-                latex=eq.latex() if eq.kind != "condition" else rf"\left\|{latex(eq.lhs)}\right\| < 1")
+    base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)", latex=eq.latex())
     if eq.kind == "definition":
         return StepResult(status="definition", method="by definition", seconds=0.0, detail=eq.note, **base), None
-    if eq.kind == "condition":
-        return StepResult(status="condition checked", method="lemmas (41)", seconds=0.0, detail=eq.note,
+    if eq.kind == "condition" and any(name.split(":")[0] == eq.number for name in d.extra("lemmas")):
+        return StepResult(status="condition checked", method=f"lemmas ({eq.number})", seconds=0.0, detail=eq.note,
                           **base), None
+    if eq.kind == "condition":
+        return check_condition(eq, equations, d, base, t0)
     if eq.kind == "approximation" and not eq.uses:
         # the statement must be what its assumptions say (so a mutated statement fails)
         verdict = prove(eq.lhs, eq.rhs, [a.rule() for a in eq.assumptions])
@@ -169,7 +180,7 @@ def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
         status = "assumed" if verdict.holds is True and not trivial else "failed"
         return StepResult(status=status, method="hypothesis (statement implied by its assumptions)",
                           seconds=time.perf_counter() - t0, detail=names, **base), verdict
-    rules = rules_for(eq, equations)
+    rules = rules_for(eq, equations, d)
     verdict = prove(eq.lhs, eq.rhs, rules)
     detail = []
     if eq.kind == "approximation":
@@ -190,88 +201,90 @@ def check_generic(eq, equations: dict) -> tuple[StepResult, Verdict | None]:
         detail.append(f"certificate: {len(verdict.certificate.terms)} cofactor terms")
     elif verdict.holds is False:
         status = "failed"
-        detail.append(f"counterexample margin {verdict.margin}; residual {verdict.residual}")
+        detail.append(f"counterexample margin {verdict.margin}; residual lhs − rhs = {verdict.residual}"
+                      + _cited(eq))
     else:
         status = "undecided"
-        detail.append(f"{verdict.reason}; residual {verdict.residual}")
+        detail.append(f"{verdict.reason}; residual lhs − rhs = {verdict.residual}" + _cited(eq))
     return StepResult(status=status, method=verdict.method, seconds=time.perf_counter() - t0,
                       detail=" | ".join(detail), **base), verdict
+
+
+def _cited(eq) -> str:
+    """What a failing step rested on, for the user to look at."""
+    parts = [f"({u.number}){' delayed' if u.delayed else ''}" for u in eq.uses]
+    parts += [a.name for a in eq.design + eq.assumptions]
+    return f"; from {', '.join(parts)}" if parts else "; the entry cites nothing"
+
+
+def check_condition(eq, equations: dict, derivation: Derivation, base: dict, t0: float) -> tuple[StepResult,
+                                                                                                  Verdict | None]:
+    """A condition ‖A‖ < 1 (a derivation without its own lemmas): A must be the transition matrix of the
+    recursion it cites, x(t) = A x(t−T) + r(t) with r free of x(t−T) — proved in the free algebra. That
+    ‖A‖ ≤ γ < 1 and a bounded r bound x (‖x(k)‖ ≤ γᵏ‖x(0)‖ + sup‖r‖/(1 − γ)) is the geometric series."""
+    def failed(why: str, verdict: Verdict | None = None) -> tuple[StepResult, Verdict | None]:
+        return StepResult(status="failed", method="condition", seconds=time.perf_counter() - t0, detail=why,
+                          **base), verdict
+
+    if eq.rhs != 1:
+        return failed(f"the bound of a contraction condition ‖A‖ < 1 is 1, not {eq.rhs}")
+    if not eq.uses:
+        return failed("a condition must cite the recursion x(t) = A x(t−T) + r(t) whose matrix A it bounds")
+    for use in eq.uses:
+        rec = equations[use.number]
+        x_prev = derivation.symbols.shift.get(rec.lhs)
+        if x_prev is None:
+            return failed(f"({use.number})'s left side {rec.lhs} is not a declared signal x(t) (Symbols.signal)")
+        forcing = normal(rec.rhs).xreplace({x_prev: 0})
+        verdict = prove(rec.rhs - forcing, eq.lhs * x_prev)
+        if verdict.holds is not True:
+            return failed(f"‖{eq.lhs}‖ is not the matrix of {x_prev} in ({use.number}): residual "
+                          f"{verdict.residual}", verdict)
+    return StepResult(status="proved", method="transition matrix identified (free-algebra proof)",
+                      seconds=time.perf_counter() - t0,
+                      detail=f"A multiplies the delayed state in ({', '.join(u.number for u in eq.uses)}); ‖A‖ ≤ γ < 1 "
+                             "with r bounded ⇒ bounded (geometric series)" + (f" | {eq.note}" if eq.note else ""),
+                      **base), verdict
 
 
 # --- instance level -------------------------------------------------------------------------------
 
 @dataclass
 class ArmPoint:
-    """Exact values of the arm's terms at two rational states (t and t − T)."""
+    """Exact values of a derivation's symbols at one point of its instance model (for the paper: the 3-link
+    arm's terms at two rational states, t and t − T)."""
 
     values: dict
 
 
-def _rational_angle(rng: random.Random) -> tuple[sp.Rational, sp.Rational]:
-    u = sp.Rational(rng.randint(-9, 9), rng.randint(10, 19))
-    return (1 - u**2) / (1 + u**2), 2 * u / (1 + u**2)  # (cos, sin) exactly on the unit circle
+InstancePoint = ArmPoint
 
 
-def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
-    """Exact-rational values of D*, H*, J, … of the Table 1 arm (rods) at random states."""
-    from tdcsym.derivations import base as b
-
-    from . import ArmParameters, derive
-    from .ring import c, qd, s
-
-    arm = derive(ArmParameters())
+def instance_points(derivation: Derivation, n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
+    """``n_points`` exact points of the derivation's instance model (random values for what it leaves free)."""
+    model = derivation.instance
+    if model is None:
+        return []
     rng = random.Random(seed)
     points = []
     for _ in range(n_points):
-        vals: dict = {}
-        for x in _all_symbols():
-            vals[x] = _random_value(x, rng)
-        # physical signs: α* > 0, k_T > 0 (the identities hold for any sign; the instance is the arm's)
-        vals[b.alpha], vals[b.k_T] = abs(vals[b.alpha]), abs(vals[b.k_T])
-        alpha = vals[b.alpha]
-        for suffix, key_D, key_H, key_M in (("", b.D_star, b.H_star, b.M_KT),
-                                            ("_prev", b.D_star_prev, b.H_star_prev, b.M_KT_prev)):
-            sub = {}
-            while True:
-                for i in range(3):
-                    sub[c[i]], sub[s[i]] = _rational_angle(rng)
-                    sub[qd[i]] = sp.Rational(rng.randint(-20, 20), 10)
-                if arm.cs["det_J"][0].xreplace(sub) != 0:
-                    break
-            Dst = arm.cs["D_star"].xreplace(sub)
-            Hst = arm.cs["H_star"].xreplace(sub)
-            J = arm.cs["J"].xreplace(sub)
-            K_T = vals[b.K_T]
-            vals[key_D], vals[key_H] = Dst, Hst
-            vals[key_M] = J.T.inv() * K_T * J.T
-            if suffix == "":
-                vals[b.D_hat], vals[b.H_hat] = Dst, Hst
-                vals[b.J], vals[b.J_T], vals[b.J_dot] = J, J.T, arm.cs["Jdot"].xreplace(sub)
-                vals[b.D] = arm.cs["D"].xreplace(sub)
-            else:
-                vals[b.D_hat_prev], vals[b.H_hat_prev] = Dst, Hst
-        vals[b.D_bar] = alpha * sp.eye(3)
-        vals[b.K_P], vals[b.K_D] = 100 * sp.eye(3), 20 * sp.eye(3)
-        points.append(ArmPoint(vals))
+        free = {x: _random_value(x, rng, derivation) for x in derivation.symbols.declared}
+        points.append(ArmPoint({**free, **model.values(rng, free)}))
     return points
 
 
-def _all_symbols() -> list[sp.Symbol]:
-    from tdcsym.derivations import base as b
-
-    return [v for v in vars(b).values() if isinstance(v, sp.Symbol)]
-
-
-def _random_value(x: sp.Symbol, rng: random.Random):
-    """As ``algebra.random_value``, but K_T is a joint-space diagonal (positive) matrix."""
-    from tdcsym.derivations import base as b
-
-    if x == b.K_T:
-        return sp.diag(*[sp.Rational(rng.randint(5, 30), 10) for _ in range(3)])
-    return random_value(x, 3, rng)
+def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
+    """Exact-rational values of D*, H*, J, … of the Table 1 arm (rods) at random states (the paper's model)."""
+    return instance_points(_paper(), n_points, seed)
 
 
-def _value_under(rules: list[Rule], values: dict, expr: sp.Expr) -> sp.Matrix:
+def _random_value(x: sp.Symbol, rng: random.Random, derivation: Derivation):
+    """As ``algebra.random_value`` at the derivation's size, unless the derivation samples ``x`` itself."""
+    sampler = derivation.symbols.samplers.get(x)
+    return sampler(rng) if sampler is not None else random_value(x, derivation.n, rng)
+
+
+def _value_under(rules: list[Rule], values: dict, expr: sp.Expr, n: int = 3) -> sp.Matrix:
     """Exact value of ``expr`` where every rule holds: eliminated atoms are computed from their rules
     (in dependency order) instead of taking their free values."""
     vals = dict(values)
@@ -281,64 +294,71 @@ def _value_under(rules: list[Rule], values: dict, expr: sp.Expr) -> sp.Matrix:
     for _ in range(len(pending) + 1):  # rules are acyclic: each round settles at least one
         for atom, rhs in list(pending.items()):
             if normal(rhs).free_symbols <= set(vals):
-                zero = sp.zeros(3, 1 if shape_of(atom) == "vector" else 3)
-                vals[atom] = zero if rhs == 0 else evaluate(normal(rhs), vals, 3)
+                zero = sp.zeros(n, 1 if shape_of(atom) == "vector" else n)
+                vals[atom] = zero if rhs == 0 else evaluate(normal(rhs), vals, n)
                 del pending[atom]
     if pending:
         raise ValueError(f"the rules do not resolve {sorted(map(str, pending))}")
-    return evaluate(expr, vals, 3)
+    return evaluate(expr, vals, n)
 
 
 def _max_abs(M: sp.Matrix) -> sp.Rational:
     return max((abs(v) for v in M), default=sp.S.Zero)
 
 
-def check_instance(eq, equations: dict, points: list[ArmPoint]) -> StepResult | None:
-    """Both sides evaluated exactly with the arm's values where the step's hypotheses hold."""
-    if not eq.instance or eq.kind in ("definition", "condition") or not eq.uses:
+def check_instance(eq, equations: dict, points: list[ArmPoint], derivation: Derivation | None = None
+                   ) -> StepResult | None:
+    """Both sides evaluated exactly with the instance model's values where the step's hypotheses hold."""
+    d = derivation or _paper()
+    if d.instance is None or not points or not eq.instance or eq.kind in ("definition", "condition") or not eq.uses:
         return None
     t0 = time.perf_counter()
-    rules = rules_for(eq, equations)
+    rules = rules_for(eq, equations, d)
     # lhs − rhs as written: evaluated with no symbolic cancellation first
-    worst = max(_max_abs(_value_under(rules, p.values, eq.lhs - eq.rhs)) for p in points)
+    worst = max(_max_abs(_value_under(rules, p.values, eq.lhs - eq.rhs, d.instance.n)) for p in points)
     status = ("checked exactly under assumptions" if eq.kind == "approximation" else "checked exactly") \
         if worst == 0 else "failed"
-    return StepResult(eq.number, eq.section, eq.kind, status, "instance (3-link arm)",
+    return StepResult(eq.number, eq.section, eq.kind, status, f"instance ({d.instance.name})",
                       f"checked exactly at {len(points)} random rational states (Schwartz–Zippel)",
                       time.perf_counter() - t0,
-                      "" if worst == 0 else f"max |lhs − rhs| = {worst}")
+                      "" if worst == 0 else f"max |lhs − rhs| = {worst}" + _cited(eq))
 
 
-def same_equation_numerically(a: sp.Eq, b: sp.Eq, n_points: int = 3) -> bool:
+def same_equation_numerically(a: sp.Eq, b: sp.Eq, n_points: int = 3, derivation: Derivation | None = None) -> bool:
     """Independent of the engine: a.lhs − a.rhs = ±(b.lhs − b.rhs) at random exact values (the same
     equation, e.g. with its sides swapped)."""
+    d = derivation or _paper()
     rng = random.Random(13)
     da, db = a.lhs - a.rhs, b.lhs - b.rhs
     signs = {1, -1}
     for _ in range(n_points):
-        values = {x: _random_value(x, rng) for x in _all_symbols()}
-        va, vb = (evaluate(d, values, 3) if d != 0 else sp.zeros(1) for d in (da, db))
+        values = {x: _random_value(x, rng, d) for x in d.symbols.declared}
+        va, vb = (evaluate(e, values, d.n) if e != 0 else sp.zeros(1) for e in (da, db))
         signs = {s for s in signs if va.shape == vb.shape and _max_abs(va - s * vb) == 0}
     return bool(signs)
 
 
-def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_points: int = 3) -> bool:
-    """Independent of the rewriting: lhs − rhs is 0 at random exact 3×3 values where the rules hold."""
+def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_points: int = 3,
+                           derivation: Derivation | None = None) -> bool:
+    """Independent of the rewriting: lhs − rhs is 0 at random exact values where the rules hold."""
+    d = derivation or _paper()
     rng = random.Random(11)
     for _ in range(n_points):
-        values = {x: _random_value(x, rng) for x in _all_symbols()}
-        if _max_abs(_value_under(rules, values, lhs - rhs)) != 0:
+        values = {x: _random_value(x, rng, d) for x in d.symbols.declared}
+        if _max_abs(_value_under(rules, values, lhs - rhs, d.n)) != 0:
             return False
     return True
 
 
 # --- mutants ---------------------------------------------------------------------------------------
 
-def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
+def mutants(eq, derivation: Derivation | None = None) -> list[tuple[str, sp.Expr, sp.Expr]]:
     """Mutated statements (label, lhs, rhs): a sign flipped, a scalar changed (a term doubled), a term
-    dropped, a factor order swapped, t and t−T swapped. Mutants identical to the original are skipped."""
-    from tdcsym.derivations.base import SWAP_T
-
+    dropped, a factor order swapped, t and t−T swapped (the derivation's signals), a foreign term added (the
+    first declared symbol of the side's shape it does not hold: so that an entry ``x = 0`` has a mutant that
+    is not the same statement). Mutants identical to the original are skipped."""
+    d = derivation or _paper()
+    swap_t = d.symbols.swap_t
     # a condition ‖lhs‖ < rhs is mutated in its matrix (and, below, in its bound)
     side_is_rhs = eq.rhs != 0 and eq.kind != "condition"
     target = normal(eq.rhs if side_is_rhs else eq.lhs)
@@ -365,10 +385,27 @@ def mutants(eq) -> list[tuple[str, sp.Expr, sp.Expr]]:
         else:
             continue
         break
-    emit("t and t−T swapped", target.xreplace(SWAP_T))
+    emit("t and t−T swapped", target.xreplace(swap_t))
+    foreign = _foreign(target, eq.lhs - eq.rhs, d)
+    if foreign is not None:
+        emit("foreign term added", target + foreign)
     if eq.kind == "condition":
         out.append(("bound changed", eq.lhs, 2 * eq.rhs))
     return out
+
+
+def _foreign(target: sp.Expr, statement: sp.Expr, derivation: Derivation) -> sp.Symbol | None:
+    """The first declared symbol of ``target``'s shape that the statement does not contain, signals first (a
+    constant added at t and at t − T alike is what a time-delay estimate cancels: the test is a varying term)."""
+    want = shape(target)
+    present = statement.free_symbols
+    signals = derivation.symbols.shift
+    for x in sorted(derivation.symbols.declared, key=lambda x: x not in signals):
+        if x in present:
+            continue
+        if (want is None and x.is_commutative) or (want is not None and not x.is_commutative and x.shape == want):
+            return x
+    return None
 
 
 def _is_matrix(f: sp.Expr) -> bool:
@@ -376,19 +413,19 @@ def _is_matrix(f: sp.Expr) -> bool:
     return isinstance(base, sp.Symbol) and not base.is_commutative and shape_of(base) == "matrix"
 
 
-def refute_mutants(eq, equations: dict) -> list[tuple[str, Verdict]]:
+def refute_mutants(eq, equations: dict, derivation: Derivation | None = None) -> list[tuple[str, Verdict]]:
     """Each mutant's verdict. A mutant that is the same statement under the step's hypotheses (e.g.
     (17) with D̂*(t−T) for D̂*(t) in front of a bracket the hypotheses make 0) is not a mutant: it is
     dropped only if random exact evaluation, independent of the rewriting, confirms the equivalence."""
-    rules = rules_for(eq, equations)
-    cases = [(label, lhs, rhs, rules) for label, lhs, rhs in mutants(eq)]
+    rules = rules_for(eq, equations, derivation)
+    cases = [(label, lhs, rhs, rules) for label, lhs, rhs in mutants(eq, derivation)]
     # an approximation must need each of its assumptions: without one, the step must be refuted
     for a in eq.assumptions if eq.uses else ():
         cases.append((f"assumption dropped: {a.name}", eq.lhs, eq.rhs, [r for r in rules if r.label != a.name]))
     out = []
     for label, lhs, rhs, rules in cases:
         verdict = prove(lhs, rhs, rules)
-        if verdict.holds is True and equivalent_numerically(lhs, rhs, rules):
+        if verdict.holds is True and equivalent_numerically(lhs, rhs, rules, derivation=derivation):
             continue
         out.append((label, verdict))
     return out
@@ -417,19 +454,17 @@ def _parse_only(only: str | None):
     return lambda number: (n := _first_number(number)) is not None and lo_i <= n <= hi_i
 
 
-def citations(equations: dict) -> dict[str, set[str]]:
+def citations(equations: dict, derivation: Derivation | None = None) -> dict[str, set[str]]:
     """Who reads each entry: other entries (``uses``), findings (``cites``) and lemmas (their number)."""
-    from tdcsym.derivations.findings import FINDINGS
-    from tdcsym.derivations.lemmas import LEMMAS
-
+    d = derivation or _paper()
     cited: dict[str, set[str]] = {n: set() for n in equations}
     for eq in equations.values():
         for use in eq.uses:
             cited.setdefault(use.number, set()).add(eq.number)
-    for f in FINDINGS:
+    for f in d.extra("findings"):
         for n in f.cites:
             cited.setdefault(n, set()).add(f"finding {f.id}")
-    for name in LEMMAS:
+    for name in d.extra("lemmas"):
         cited.setdefault(name.split(":")[0], set()).add(f"lemma {name}")
     return cited
 
@@ -447,50 +482,63 @@ def dependents(number: str, equations: dict) -> set[str]:
 
 
 def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
-        select: set[str] | None = None, points: list[ArmPoint] | None = None) -> Report:
-    """Check every equation (and the arm's properties and the lemmas) and collect the findings.
+        select: set[str] | None = None, points: list[ArmPoint] | None = None,
+        derivation: Derivation | None = None, first_failure: bool = False) -> Report:
+    """Check every entry of ``derivation`` (default: the paper, with the arm's properties, the lemmas and the
+    findings it carries) and collect the results.
 
-    ``equations`` replaces the paper's entries (e.g. a mutated copy); ``select`` restricts the run to
-    those entries and the findings and lemmas that cite them (the arm's model checks are skipped)."""
-    from tdcsym.derivations import EQUATIONS
-    from tdcsym.derivations.arm import ARM_EVIDENCE, CHECKS
-    from tdcsym.derivations.findings import FINDINGS
-    from tdcsym.derivations.lemmas import LEMMA_EVIDENCE, LEMMAS
-
-    equations = EQUATIONS if equations is None else equations
+    ``equations`` replaces the derivation's entries (e.g. a mutated copy); ``select`` restricts the run to
+    those entries and the findings and lemmas that cite them (the model checks are skipped). ``instance``:
+    also check with the derivation's instance model, if it has one. ``first_failure``: stop at the first
+    failing row (all a mutation test needs to know)."""
+    d = derivation or _paper()
+    equations = d.equations if equations is None else equations
     keep_only = _parse_only(only)
+    checks, lemmas = d.extra("checks"), d.extra("lemmas")
+    check_evidence, lemma_evidence = d.extra("check_evidence"), d.extra("lemma_evidence")
 
     def keep(number: str) -> bool:
         return keep_only(number) and (select is None or number in select)
 
-    report = Report()
-    points = (points or arm_points()) if instance else []
-    for name, (number, fn, method) in CHECKS.items() if select is None else ():
+    report = Report(derivation=d.name)
+    points = (points or instance_points(d)) if instance else []
+    for name, (number, fn, method) in checks.items() if select is None else ():
         if not keep(number):
             continue
         t0 = time.perf_counter()
         ok = fn()
         report.results.append(StepResult(name.split(":", 1)[0], "robot dynamics (1)-(4)", "identity",
-                                         ARM_EVIDENCE.get(name, "proved") if ok else "failed", "arm (Table 1, rods)",
+                                         check_evidence.get(name, "proved") if ok else "failed", "arm (Table 1, rods)",
                                          method, time.perf_counter() - t0, name.split(":", 1)[1].strip()))
-    cited = citations(equations)
+    cited = citations(equations, d)
     for eq in equations.values():
         if not keep(eq.number):
             continue
+        def failure(exc: Exception, eq=eq) -> StepResult:  # a citation that no longer resolves
+            return StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
+                              f"{type(exc).__name__}: {exc}")
+
         try:
-            res, _ = check_generic(eq, equations)
-            inst = check_instance(eq, equations, points) if instance else None
-        except (ValueError, ZeroDivisionError, KeyError) as exc:  # a citation that no longer resolves
-            res, inst = StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
-                                   f"{type(exc).__name__}: {exc}"), None
+            res, _ = check_generic(eq, equations, d)
+        except (ValueError, ZeroDivisionError, KeyError) as exc:
+            res = failure(exc)
         if eq.kind == "definition" and not cited.get(eq.number):
             res.status, res.detail = "failed", "a definition that nothing cites: no check can see it"
         report.results.append(res)
-        if inst is not None:
-            report.results.append(inst)
+        if first_failure and not res.ok:
+            return report
+        if instance and res.method != "citation":
+            try:
+                inst = check_instance(eq, equations, points, d)
+            except (ValueError, ZeroDivisionError, KeyError) as exc:
+                inst = failure(exc)
+            if inst is not None:
+                report.results.append(inst)
+                if first_failure and not inst.ok:
+                    return report
         if progress:
             progress(eq.number)
-    for name, fn in LEMMAS.items():
+    for name, fn in lemmas.items():
         number = name.split(":")[0]
         if not keep(number):
             continue
@@ -499,10 +547,12 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
             ok, method, detail = fn(equations)
         except (ValueError, ZeroDivisionError, TypeError, KeyError, NotImplementedError) as exc:
             ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"  # cannot evaluate: not proved
-        report.results.append(StepResult(number, "lemmas", "lemma", LEMMA_EVIDENCE.get(name, "proved") if ok
+        report.results.append(StepResult(number, "lemmas", "lemma", lemma_evidence.get(name, "proved") if ok
                                          else "failed", "lemma", method, time.perf_counter() - t0,
                                          name.split(":", 1)[1].strip() + ": " + detail))
-    for f in FINDINGS:
+        if first_failure and not ok:
+            return report
+    for f in d.extra("findings"):
         if keep_only(f.equation.split("-")[0]) and (select is None or set(f.cites) & select):
             try:
                 report.findings.append(f.evaluate(equations))
@@ -510,6 +560,95 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
                 report.findings.append({"id": f.id, "equation": f.equation, "text": f"{f.text} ({exc})",
                                         "confirmed": False, "method": f.method})
     return report
+
+
+# --- every entry can fail: the derivation itself mutated ------------------------------------------
+
+@dataclass(frozen=True)
+class Mutant:
+    """One mutant of one entry put back into the derivation. ``outcome``: ``caught`` (some check of the
+    re-run failed: ``by`` names the first failing row), ``equivalent`` (the same statement, by an exact
+    evaluation independent of the engine: not a mutant) or ``survives`` (nothing noticed it)."""
+
+    number: str
+    label: str
+    outcome: str
+    by: str = ""
+
+
+_MUTATING: dict = {}  # the derivation and points a forked worker reads (set before the pool starts)
+
+
+def _mutate_entry(number: str) -> list[Mutant]:
+    d, equations, points, instance = (_MUTATING[k] for k in ("derivation", "equations", "points", "instance"))
+    eq = equations[number]
+    out = []
+    for label, lhs, rhs in mutants(eq, d):
+        mutated = dict(equations)
+        mutated[number] = replace(eq, lhs=lhs, rhs=rhs)
+        try:
+            report = run(equations=mutated, select=dependents(number, mutated), points=points, derivation=d,
+                         instance=instance, first_failure=True)
+            failed = report.failed
+        except (ValueError, ZeroDivisionError, TypeError, KeyError) as exc:  # the mutant breaks a check: caught
+            failed = [StepResult(number, eq.section, eq.kind, "failed", "", "", 0.0, f"{type(exc).__name__}")]
+        if failed:
+            out.append(Mutant(number, label, "caught", f"({failed[0].number}) {failed[0].level or 'check'}"))
+            continue
+        # an equivalent mutant is not a mutant, if an evaluation independent of the engine says so: the same
+        # equation (sides swapped), or the same statement under the step's hypotheses
+        same = same_equation_numerically(sp.Eq(lhs, rhs, evaluate=False), eq.statement, derivation=d)
+        if not same and eq.kind in ("identity", "approximation") and eq.uses:
+            same = equivalent_numerically(lhs, rhs, rules_for(eq, equations, d), derivation=d)
+        out.append(Mutant(number, label, "equivalent" if same else "survives"))
+    return out
+
+
+def mutation_report(derivation: Derivation | None = None, instance: bool = True, points: list[ArmPoint] | None = None,
+                    progress=None, jobs: int = 1) -> list[Mutant]:
+    """Every entry of the derivation mutated (sign, scalar, dropped term, factor order, t ↔ t−T; a condition's
+    bound), each mutant put back and the entries that read it re-checked. ``jobs`` > 1 forks that many
+    processes (one entry per task)."""
+    import multiprocessing
+
+    d = derivation or _paper()
+    equations = d.equations
+    _MUTATING.update(derivation=d, equations=equations, instance=instance,
+                     points=(points or instance_points(d)) if instance else [])
+    out: list[Mutant] = []
+    try:
+        if jobs > 1 and "fork" in multiprocessing.get_all_start_methods():
+            with multiprocessing.get_context("fork").Pool(jobs) as pool:
+                for number, found in zip(equations, pool.imap(_mutate_entry, list(equations))):
+                    out += found
+                    if progress:
+                        progress(number)
+        else:
+            for number in equations:
+                out += _mutate_entry(number)
+                if progress:
+                    progress(number)
+    finally:
+        _MUTATING.clear()
+    return out
+
+
+def cannot_fail(report: list[Mutant], derivation: Derivation | None = None) -> list[str]:
+    """The entries no check can see: none of their (non-equivalent) mutants is caught, or none was made."""
+    d = derivation or _paper()
+    caught = {m.number for m in report if m.outcome == "caught"}
+    return [n for n in d.equations if n not in caught]
+
+
+def format_mutants(report: list[Mutant], derivation: Derivation | None = None) -> str:
+    weak = cannot_fail(report, derivation)
+    counts = {k: sum(m.outcome == k for m in report) for k in ("caught", "equivalent", "survives")}
+    lines = ["", f"Mutants: {len(report)} ({counts['caught']} caught, {counts['equivalent']} equivalent, "
+             f"{counts['survives']} survive)"]
+    lines += [f"  survives: ({m.number}) {m.label}" for m in report if m.outcome == "survives"]
+    lines.append("Entries that cannot fail (no mutant of theirs is caught): " + (", ".join(f"({n})" for n in weak)
+                                                                             if weak else "none"))
+    return "\n".join(lines)
 
 
 def format_table(report: Report) -> str:
@@ -556,6 +695,14 @@ def main(argv: list[str] | None = None) -> int:
     from tdcsym.cli import Parser, prog
 
     parser = Parser(prog=prog("tdcsym.prove"), description=__doc__.splitlines()[0])
+    parser.add_argument("--derivation", metavar="PATH_OR_MODULE", help="the derivation to check: a .py file or a "
+                        "module holding DERIVATION (tdcsym.derivation.Derivation); default: the paper "
+                        "(tdcsym.derivations)")
+    parser.add_argument("--mutants", action="store_true", help="also mutate every entry (sign, scalar, dropped term, "
+                        "factor order, t ↔ t−T, a condition's bound), re-check what reads it, and list the entries "
+                        "that cannot fail")
+    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, metavar="N",
+                        help="with --mutants: processes (default: the number of cores)")
     parser.add_argument("--json", action="store_true", help="print the results as JSON")
     parser.add_argument("--markdown", metavar="FILE", help="also write a Markdown report with LaTeX")
     parser.add_argument("--only", metavar="A-B", help="only equations numbered A to B (29-41, 5-, -7, 13)")
@@ -573,12 +720,19 @@ def main(argv: list[str] | None = None) -> int:
         return _main_urdf(args)
     if args.tip or args.base or args.task:
         return _fail("--tip, --base and --task need --urdf FILE")
-    from tdcsym.derivations import EQUATIONS
-
+    if args.jobs < 1:
+        return _fail(f"--jobs must be at least 1, got {args.jobs}")
+    try:
+        derivation = _paper() if args.derivation is None else load(args.derivation)
+    except ValueError as exc:
+        return _fail(f"--derivation {exc}")
+    EQUATIONS = derivation.equations
     try:
         keep = _parse_only(args.only)
     except ValueError as exc:
         return _fail(str(exc))
+    if args.only and args.mutants:
+        return _fail("--mutants mutates the whole derivation: drop --only")
     if args.only and not any(keep(n) for n in EQUATIONS):
         return _fail(f"--only {args.only!r} selects no equation")
     if args.markdown:
@@ -588,16 +742,28 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.list:
             for eq in EQUATIONS.values():
-                print(f"({eq.number})  {eq.kind:13s}  {eq.section:32s}  {eq.paper}")
+                print(f"({eq.number})  {eq.kind:13s}  {eq.section:32s}  {eq.paper or eq.note}")
             return 0
         t0 = time.perf_counter()
-        report = run(args.only, instance=not args.no_instance)
+        report = run(args.only, instance=not args.no_instance, derivation=derivation)
+        found = mutation_report(derivation, instance=not args.no_instance, jobs=args.jobs) if args.mutants else None
+        weak = cannot_fail(found, derivation) if found is not None else []
         if args.json:
-            print(json.dumps({"results": [asdict(r) for r in report.results], "findings": report.findings,
-                              "summary": report.summary(), "equations": report.tally()}, indent=1, default=str))
+            data = {"derivation": derivation.name, "source": derivation.source,
+                    "results": [asdict(r) for r in report.results], "findings": report.findings,
+                    "summary": report.summary(), "equations": report.tally()}
+            if found is not None:
+                data["mutants"] = [asdict(m) for m in found]
+                data["cannot_fail"] = weak
+            print(json.dumps(data, indent=1, default=str))
         else:
+            if derivation is not _paper():
+                print(f"{derivation.name}" + (f" — {derivation.source}" if derivation.source else ""))
             print(format_table(report))
-            print(format_findings(report))
+            if report.findings:
+                print(format_findings(report))
+            if found is not None:
+                print(format_mutants(found, derivation))
             print(f"\nGeneric steps hold for every n×n matrix, every n, wherever the inverses exist. "
                   f"({time.perf_counter() - t0:.1f} s)")
             print(report.summary())
@@ -609,7 +775,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
             fh.write(markdown(report))
-    return 0 if not report.failed else 1
+    survivors = found is not None and any(m.outcome == "survives" for m in found)
+    return 0 if not report.failed and not weak and not survivors else 1
 
 
 def _main_urdf(args) -> int:
@@ -619,7 +786,7 @@ def _main_urdf(args) -> int:
 
     if not 1 <= args.points <= 100:
         return _fail(f"--points must be between 1 and 100, got {args.points}")
-    if args.markdown or args.only or args.list or args.no_instance:
+    if args.markdown or args.only or args.list or args.no_instance or args.derivation or args.mutants:
         return _fail("--urdf takes only --tip, --base, --task, --points and --json")
     try:
         robot = Robot.from_urdf(args.urdf, base=args.base, tip=args.tip)

@@ -6,6 +6,7 @@ import sys
 
 import pytest
 
+from tdcsym.algebra import random_value
 from tdcsym.derivations import EQUATIONS
 from tdcsym.derivations.findings import FINDINGS
 from tdcsym.derivations.lemmas import LEMMAS
@@ -120,36 +121,46 @@ def test_every_entry_has_mutants():
     assert {n for n, *_ in ENTRY_MUTANTS} == set(EQUATIONS)
 
 
-@pytest.mark.slow
+@pytest.fixture(scope="module")
+def mutation(points):
+    from tdcsym.prove import mutation_report
+
+    return mutation_report(points=points, jobs=2)
+
+
 @pytest.mark.parametrize("number", list(EQUATIONS))
-def test_entry_mutants_make_prove_fail(number, points):
-    """Each mutant of each entry (sign, scalar, term, order, t↔t−T), put back into the paper, makes at
-    least one check of `python -m tdcsym.prove` fail (only the entries that read it are re-run)."""
-    from dataclasses import replace
+def test_entry_mutants_make_prove_fail(number, mutation):
+    """Each mutant of each entry (sign, scalar, term, order, t↔t−T, a foreign term), put back into the paper,
+    makes at least one check of `python -m tdcsym.prove` fail (only the entries that read it are re-run); a
+    mutant counts as equivalent only if an exact evaluation independent of the engine says it is the same
+    statement."""
+    mine = [m for m in mutation if m.number == number]
+    survivors = [m.label for m in mine if m.outcome == "survives"]
+    assert not survivors, f"({number}) survives: {survivors}"
+    assert any(m.outcome == "caught" for m in mine), f"({number}) cannot fail"
+
+
+def test_equivalent_mutants_are_the_same_statement(mutation):
+    """Every mutant the report calls equivalent is re-checked here at fresh random exact values."""
+    import random
 
     import sympy as sp
 
-    from tdcsym.prove import dependents, equivalent_numerically, run, same_equation_numerically
+    from tdcsym.derivations import PAPER
+    from tdcsym.prove import _value_under, mutants
 
-    survivors = []
-    for n, label, lhs, rhs in ENTRY_MUTANTS:
-        if n != number:
-            continue
-        mutated = dict(EQUATIONS)
-        mutated[number] = replace(EQUATIONS[number], lhs=lhs, rhs=rhs)
-        report = run(equations=mutated, select=dependents(number, mutated), points=points)
-        if report.failed:
-            continue
-        eq = EQUATIONS[number]
-        # an equivalent mutant is not a mutant, if an evaluation independent of the engine says so:
-        # the same equation (sides swapped), or the same statement under the step's hypotheses
-        if same_equation_numerically(sp.Eq(lhs, rhs, evaluate=False), eq.statement):
-            continue
-        if eq.kind in ("identity", "approximation") and eq.uses and \
-                equivalent_numerically(lhs, rhs, rules_for(eq, EQUATIONS)):
-            continue
-        survivors.append(label)
-    assert not survivors, f"({number}) survives: {survivors}"
+    equivalent = [m for m in mutation if m.outcome == "equivalent"]
+    assert 0 < len(equivalent) < 10
+    rng = random.Random(99)
+    for m in equivalent:
+        eq = EQUATIONS[m.number]
+        (lhs, rhs), = [(lhs, rhs) for label, lhs, rhs in mutants(eq) if label == m.label]
+        rules = rules_for(eq, EQUATIONS)
+        values = {x: random_value(x, 3, rng) for x in PAPER.symbols.declared}
+        mutant = _value_under(rules, values, lhs - rhs)
+        original = _value_under(rules, values, eq.lhs - eq.rhs)
+        # the same solution set: both sides vanish together at points where the hypotheses hold
+        assert (mutant == sp.zeros(*mutant.shape)) == (original == sp.zeros(*original.shape)), m
 
 
 def test_certificates_recheck_for_every_proved_step():
