@@ -37,7 +37,8 @@ from pathlib import Path
 
 import sympy as sp
 
-from .algebra import I, Rule, inv, matrices, scalars, transpose, vectors
+from .algebra import I, Rule, ShapeError, inv, matrices, scalars, shape, transpose, vectors
+from .algebra.symbols import check_equal_shapes, is_square
 
 __all__ = ["KINDS", "Assumption", "Derivation", "Equation", "I", "InstanceModel", "Section", "Symbols", "Use", "inv",
            "load", "transpose"]
@@ -175,6 +176,11 @@ class Equation:
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"entry {self.number}: kind {self.kind!r} not in {KINDS}")
+        if self.kind != "condition":  # an ill-typed entry is refused where it is written, naming it
+            check_equal_shapes(self.lhs, self.rhs, f"entry ({self.number})")
+        elif not (is_square(shape(self.lhs) or (1, 1)) and self.rhs.is_commutative):
+            raise ShapeError(f"entry ({self.number}): a condition bounds a square matrix by a scalar, ‖{self.lhs}‖ < "
+                             f"{self.rhs}")
 
     @property
     def statement(self) -> sp.Eq:
@@ -229,7 +235,7 @@ class Derivation:
     symbols: Symbols
     source: str = ""
     instance: InstanceModel | None = None
-    n: int = 3  # the size of the random exact matrices of the numeric cross-checks
+    n: int | dict = 3  # the size of the random exact matrices of the cross-checks, or {dimension label: size}
     extras: Callable[[], dict] | None = None
 
     def __post_init__(self) -> None:

@@ -25,7 +25,8 @@ from dataclasses import asdict, dataclass, field, replace
 
 import sympy as sp
 
-from .algebra import Rule, Verdict, evaluate, normal, prove, random_value, rewrite, shape, shape_of
+from .algebra import Letter, Rule, ShapeError, Verdict, evaluate, normal, prove, random_value, rewrite, shape, shape_of
+from .algebra.symbols import check_equal_shapes
 from .derivation import Derivation, load
 
 STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked", "checked exactly",
@@ -284,22 +285,29 @@ def _random_value(x: sp.Symbol, rng: random.Random, derivation: Derivation):
     return sampler(rng) if sampler is not None else random_value(x, derivation.n, rng)
 
 
-def _value_under(rules: list[Rule], values: dict, expr: sp.Expr, n: int = 3) -> sp.Matrix:
+def _value_under(rules: list[Rule], values: dict, expr: sp.Expr, n: int | dict = 3) -> sp.Matrix:
     """Exact value of ``expr`` where every rule holds: eliminated atoms are computed from their rules
-    (in dependency order) instead of taking their free values."""
+    (in dependency order) instead of taking their free values. ``n``: the size, or {dimension label: size}."""
+    dims = n if isinstance(n, dict) else {}
+    size = n if isinstance(n, int) else max(n.values())  # of a lone scalar: any square size will do
+
+    def known(x) -> bool:  # a transposed letter is known with its letter
+        return x in vals or (isinstance(x, Letter) and x.transpose_of in vals)
+
     vals = dict(values)
     pending = {r.atom: r.expr for r in rules}
     for atom in pending:
         vals.pop(atom, None)
     for _ in range(len(pending) + 1):  # rules are acyclic: each round settles at least one
         for atom, rhs in list(pending.items()):
-            if normal(rhs).free_symbols <= set(vals):
-                zero = sp.zeros(n, 1 if shape_of(atom) == "vector" else n)
-                vals[atom] = zero if rhs == 0 else evaluate(normal(rhs), vals, n)
+            if all(known(x) for x in normal(rhs).free_symbols):
+                rows, cols = ((dims.get(a, size) if not isinstance(a, int) else a) for a in atom.shape) \
+                    if isinstance(atom, Letter) else (size, size)
+                vals[atom] = sp.zeros(rows, cols) if rhs == 0 else evaluate(normal(rhs), vals, size)
                 del pending[atom]
     if pending:
         raise ValueError(f"the rules do not resolve {sorted(map(str, pending))}")
-    return evaluate(expr, vals, n)
+    return evaluate(expr, vals, size)
 
 
 def _max_abs(M: sp.Matrix) -> sp.Rational:
@@ -333,7 +341,7 @@ def same_equation_numerically(a: sp.Eq, b: sp.Eq, n_points: int = 3, derivation:
     signs = {1, -1}
     for _ in range(n_points):
         values = {x: _random_value(x, rng, d) for x in d.symbols.declared}
-        va, vb = (evaluate(e, values, d.n) if e != 0 else sp.zeros(1) for e in (da, db))
+        va, vb = (_value_under([], values, e, d.n) if e != 0 else sp.zeros(1) for e in (da, db))
         signs = {s for s in signs if va.shape == vb.shape and _max_abs(va - s * vb) == 0}
     return bool(signs)
 
@@ -366,8 +374,13 @@ def mutants(eq, derivation: Derivation | None = None) -> list[tuple[str, sp.Expr
     out = []
 
     def emit(label: str, new: sp.Expr) -> None:
+        lhs, rhs = (eq.lhs, new) if side_is_rhs else (new, eq.rhs)
+        try:
+            shape(new) if eq.kind == "condition" else check_equal_shapes(lhs, rhs, label)
+        except ShapeError:  # e.g. factors of non-square shapes swapped: not a statement at all
+            return
         if normal(new - target) != 0:
-            out.append((label, eq.lhs if side_is_rhs else new, new if side_is_rhs else eq.rhs))
+            out.append((label, lhs, rhs))
 
     for i, t in enumerate(terms[:3]):
         emit(f"sign of term {i + 1} flipped", target - 2 * t)
@@ -772,6 +785,10 @@ def main(argv: list[str] | None = None) -> int:
         # the reader went away (e.g. | head): no traceback; the verdict is still the exit code
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
+    except Exception as exc:  # the user's code (an instance model, a sampler) failed: one line, not a traceback
+        if derivation is _paper():
+            raise
+        return _fail(f"--derivation {args.derivation!r}: {type(exc).__name__}: {exc}")
     if args.markdown:
         with open(args.markdown, "w", encoding="utf-8") as fh:
             fh.write(markdown(report))

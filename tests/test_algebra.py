@@ -317,13 +317,13 @@ def test_certificate_for_hypotheses():
     lambda: Rule(x, A),
     lambda: inv(x + y),
     lambda: inv(x),
-    lambda: prove(x, y, [sp.Eq(a, A)]),
+    lambda: prove(x, y, [sp.Eq(a, U)]),
     lambda: prove(A, x),
     lambda: prove(U * U, 0),
     lambda: inv(U),
     lambda: prove(1 + U, U),
 ], ids=["vector*vector", "vector+matrix", "Rule(vector, matrix)", "inv of vector sum", "inv of vector",
-        "scalar = matrix", "matrix = vector", "n×m times n×m", "inverse of n×m", "scalar + n×m"])
+        "scalar = n×m matrix", "matrix = vector", "n×m times n×m", "inverse of n×m", "scalar + n×m"])
 def test_ill_typed_input_is_a_shape_error(make):
     with pytest.raises(ShapeError):
         make()
@@ -389,3 +389,31 @@ def test_singular_scalar_coefficient_is_a_condition():
     # solving (a − 1)·x = y divides by a − 1: the verdict says where it is valid
     v = prove(x, y / (a - 1), [sp.Eq((a - 1) * x, y)])
     assert v.holds is True and any("a - 1" in n for n in v.notes)
+
+
+# --- the red team's three (issue: your own derivation, item 5) ---------------------------------------
+
+def test_a_matrix_equal_to_a_multiple_of_the_identity():
+    """Eq(Db, a*I) — the paper's D̄* = α*I — is accepted (a scalar next to a square matrix is a·I) and used."""
+    v = prove(Db * x, a * x, [sp.Eq(Db, a * I)])
+    assert v.holds is True
+    assert prove(Db * x, 2 * a * x, [sp.Eq(Db, a * I)]).holds is False
+    with pytest.raises(ShapeError, match="scalar"):
+        prove(x, y, [sp.Eq(a, U)])  # a non-square matrix is never a scalar
+
+
+def test_sympy_transpose_of_the_engines_letters():
+    assert prove(sp.transpose(A * B), transpose(B) * transpose(A)).holds is True
+    assert prove(sp.transpose(A) * C, transpose(A) * C).holds is True
+    assert prove(sp.transpose(A * B), transpose(A) * transpose(B)).holds is False
+
+
+def test_counterexample_satisfies_hypotheses_with_transposes():
+    """Given Aᵀ = B, the false (AC)ᵀ = BCᵀ is refuted, and the model is re-checked with plain SymPy matrices."""
+    v = prove(transpose(A * C), B * transpose(C), [sp.Eq(transpose(A), B)])
+    assert v.holds is False
+    vals = v.counterexample
+    MA, MB, MC = (sp.Matrix(vals[s]) for s in (A, B, C))
+    assert MA.T == MB  # the hypothesis holds exactly
+    assert (MA * MC).T != MB * MC.T  # and the claim fails there
+    assert prove(transpose(A * C), transpose(C) * B, [sp.Eq(sp.transpose(A), B)]).holds is True

@@ -73,8 +73,8 @@ def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
                     raise ValueError(f"shape mismatch in {x}")
                 out = v if out is None else out @ v
             scalar = sp.Mul(*c)
-            if out is None:
-                return ev(scalar)
+            if out is None:  # a scalar product (c·I)
+                return backend.eye(n) * _scalar(scalar)
             return out if scalar == 1 else _scale(scalar, out)
         if isinstance(x, sp.Pow) and x.exp.is_Integer:
             b = ev(x.base)
@@ -261,7 +261,11 @@ def _settle(hypotheses, chosen, values, dims, rng):
                 continue
             try:
                 tx = transpose(x)
-                v = None if tx != x and h.has(tx) else _solve_for(h, x, values, dims)
+                if tx != x and h.has(tx):  # h holds xᵀ: solve for xᵀ and transpose (not if it holds x too)
+                    vt = None if h.has(x) else _solve_for(h, tx, values, dims)
+                    v = None if vt is None else vt.T
+                else:
+                    v = _solve_for(h, x, values, dims)
             except (ZeroDivisionError, ValueError):
                 v = None
             if v is None:

@@ -89,6 +89,8 @@ def as_expr(x) -> sp.Expr:
     if isinstance(x, float):
         raise TypeError(f"inexact number {x!r}: use an integer or sympy.Rational")
     if isinstance(x, sp.Basic):
+        if x.has(sp.transpose):  # SymPy's own transpose(A) of our letters: the same as ours
+            x = x.replace(lambda e: isinstance(e, sp.transpose), lambda e: transpose(e.args[0]))
         return x
     raise TypeError(f"not an expression: {x!r}")
 
@@ -152,9 +154,9 @@ def check_equal_shapes(lhs: sp.Expr, rhs: sp.Expr, what: str) -> tuple | None:
     sl, sr = shape(lhs), shape(rhs)
     if sl is SCALAR or sr is SCALAR:
         other, scalar_side = (sr, lhs) if sl is SCALAR else (sl, rhs)
-        # a number next to a square matrix is that multiple of I; a scalar *variable* equated to a
-        # matrix is almost always a slip (write a*I to mean it)
-        if other is SCALAR or scalar_side == 0 or (is_square(other) and scalar_side.is_number):
+        # a scalar next to a square matrix is that multiple of I: Eq(Db, a*I) is D̄* = α*I (I is 1, so a*I
+        # and a are the same expression); only a non-square side cannot equal a scalar
+        if other is SCALAR or scalar_side == 0 or is_square(other):
             return other
         raise ShapeError(f"{what}: a scalar {scalar_side} equated to a {other[0]}×{other[1]} term")
     if sl != sr:
