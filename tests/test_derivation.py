@@ -141,3 +141,13 @@ def test_module_name_and_duplicate_numbers():
     b.add("1", x, x, "definition")
     with pytest.raises(ValueError, match="numbered twice"):
         Derivation("dup", [a, b], S)
+
+
+def test_the_readme_derivation_runs_on_the_cli(tmp_path):
+    readme = (ROOT / "README.md").read_text()
+    snippet = next(s for s in readme.split("```python\n")[1:] if s.startswith("# mine.py"))
+    path = tmp_path / "mine.py"
+    path.write_text(snippet.split("```")[0])
+    proc = _prove("--derivation", str(path), "--mutants", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr
+    assert proc.stdout.strip().splitlines()[-1].endswith(", 0 failed") and "cannot fail" in proc.stdout
