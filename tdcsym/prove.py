@@ -50,6 +50,8 @@ class StepResult:
     seconds: float
     detail: str = ""
     latex: str = ""
+    counterexample: dict | None = None  # a refuted step: exact values (as text) where every citation holds
+
 
     @property
     def ok(self) -> bool:
@@ -208,7 +210,15 @@ def check_generic(eq, equations: dict, derivation: Derivation | None = None) -> 
         status = "undecided"
         detail.append(f"{verdict.reason}; residual lhs − rhs = {verdict.residual}" + _cited(eq))
     return StepResult(status=status, method=verdict.method, seconds=time.perf_counter() - t0,
-                      detail=" | ".join(detail), **base), verdict
+                      detail=" | ".join(detail), counterexample=_as_text(verdict.counterexample), **base), verdict
+
+
+def _as_text(values: dict | None) -> dict | None:
+    """A counterexample for people and JSON: each symbol's exact value as rows of rationals."""
+    if not values:
+        return None
+    return {str(k): [[str(x) for x in row] for row in sp.Matrix(v).tolist()] if isinstance(v, sp.MatrixBase)
+            else str(v) for k, v in sorted(values.items(), key=lambda kv: str(kv[0]))}
 
 
 def _cited(eq) -> str:
@@ -683,8 +693,9 @@ def format_findings(report: Report) -> str:
 
 
 def markdown(report: Report) -> str:
-    lines = ["# tdcsym proof report", "", "Generic steps hold for every n×n matrix, every n, wherever the "
-             "inverses exist.", "", "| eq. | kind | status | level | method | s | statement / detail |",
+    lines = [f"# tdcsym proof report: {report.derivation}", "",
+             "Generic steps hold for every n×n matrix, every n, wherever the inverses exist.", "",
+             "| eq. | kind | status | level | method | s | statement / detail |",
              "|---|---|---|---|---|---|---|"]
     for r in report.results:
         stmt = f"${r.latex}$ " if r.latex else ""

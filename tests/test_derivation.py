@@ -100,6 +100,23 @@ def test_a_wrong_step_fails_on_the_cli_with_entry_citation_and_residual(tmp_path
     assert proc.returncode == 1
     row = next(line for line in proc.stdout.splitlines() if line.startswith("5 "))
     assert "failed" in row and "from (4), (3), (2)" in row and "residual" in row
+    # --json carries the counterexample; re-check it: every citation holds there exactly, the two sides differ
+    import sympy as sp
+
+    from tdcsym.algebra import evaluate, relation
+    from tdcsym.prove import rules_for
+
+    data = json.loads(_prove("--derivation", str(path), "--no-instance", "--json").stdout)
+    (bad,) = [r for r in data["results"] if r["number"] == "5"]
+    d = load(str(path))
+    eq = d.equations["5"]
+    names = {str(x): x for x in d.symbols.declared}
+    values = {names[k]: sp.Matrix([[sp.Rational(x) for x in row] for row in v])
+              for k, v in bad["counterexample"].items()}
+    n = next(iter(values.values())).shape[0]
+    for rel in (relation(r)[0] for r in rules_for(eq, d.equations, d)):
+        assert all(x == 0 for x in evaluate(rel, values, n))
+    assert any(x != 0 for x in evaluate(eq.lhs - eq.rhs, values, n))
 
 
 def test_mutants_report_an_entry_that_cannot_fail(tmp_path):
