@@ -9,15 +9,18 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control import CONTROLLERS, KT_ON, torque_gain
+from ..disturbance import Disturbance
 from ..kinematics import TASKS
 from ..params import ArmParameters
 from ..robot import Robot
 from ..trajectory import Circle, Waypoints
-from .layout import _layouts, _size
+from .layout import LoopExtras, _layouts, _size
 
 MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
 CHATTER_LIMIT, SATURATION_LIMIT = 0.01, 0.5
 VERDICTS = ("tracks", "drifts", "chatters", "saturated", "lost")
+ACCEL = ("difference", "exact", "filtered")
+MAX_DELAY = 100  # samples of computation delay (the torque queue is part of the loop's state)
 TRACK_FRACTION = 0.25  # the default track_tol: a quarter of the path's radius (0.05 m on the paper's circle)
 MIN_TRACK_TOL = 1e-3  # m: a path of (almost) no size still gets a tolerance
 REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tracking error > {MAX_ERROR:g} m",
@@ -33,7 +36,18 @@ class SimConfig:
     diagonal D̄*, robots only), ``K_null``, ``k_q`` (the null-space posture gains of a redundant robot) and
     ``bound`` (False: the bound (41) is not computed) and ``t_end`` (the run's length in s; default the path's
     duration, one turn of the circle: the circle goes on turning, waypoints hold their last point) and ``track_tol``
-    (m: a run "tracks" only if its largest Cartesian error stays within it; default ``tolerance``)."""
+    (m: a run "tracks" only if its largest Cartesian error stays within it; default ``tolerance``).
+
+    What a DOB is for, all compiled into the loop (none of them costs anything when left at its default):
+    ``disturbance`` — a ``tdcsym.disturbance`` Step, Sine, Chirp or Samples (or a tuple of them, summed):
+    joint torques τ_dis, or task forces F_dis with ``space="task"``, acting on the plant as D q̈ + C + G =
+    τ + τ_dis + JᵀF_dis (eqs. (1), (3)), sampled on the control grid and held; ``payload`` = (mass_kg, time):
+    a point mass at the tool from ``time`` on (the plant's inertia and gravity change; the controllers keep
+    their model); ``noise_q``, ``noise_qd`` — Gaussian noise (std, rad and rad/s; one number or one per joint)
+    on the q and q̇ the controller measures, seeded by ``seed``; ``quantization`` — an encoder of that many
+    counts per revolution on the measured q; ``delay`` — the torque reaches the plant ``delay`` samples after
+    it is computed (the computation delay); ``accel="filtered"`` — Ẍ(t−T) by difference through a first-order
+    low-pass of cutoff ``accel_cutoff`` Hz (``LoopExtras``), beside "difference" and "exact"."""
 
     controller: str = "tdc"
     T: float = 0.001
@@ -65,6 +79,14 @@ class SimConfig:
     bound: bool = True
     t_end: float | None = None
     track_tol: float | None = None
+    disturbance: Disturbance | tuple[Disturbance, ...] | None = None
+    payload: tuple[float, float] | None = None
+    noise_q: float | tuple[float, ...] = 0.0
+    noise_qd: float | tuple[float, ...] = 0.0
+    quantization: int | None = None
+    delay: int = 0
+    seed: int = 0
+    accel_cutoff: float | None = None
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:
@@ -113,7 +135,7 @@ class SimConfig:
         object.__setattr__(self, "ramp", number("ramp", self.ramp, "a number >= 0"))
         if self.ramp < 0:
             raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
-        for name, allowed in (("accel", ("difference", "exact")), ("memory", ("commanded", "applied", "torque")),
+        for name, allowed in (("accel", ACCEL), ("memory", ("commanded", "applied", "torque")),
                               ("start", ("zero", "gravity")), ("kT_on", KT_ON)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -134,7 +156,61 @@ class SimConfig:
         if self.kT_on == "command" and (self.controller not in ("tdc", "pd") or isinstance(self.kT, tuple)):
             raise ValueError(f"SimConfig.kT_on = 'command' (27k) takes controller 'tdc' or 'pd' and a scalar kT, "
                              f"got controller {self.controller!r}, kT = {self.kT!r}")
+        self._check_extras()
         self._check_size()
+
+    def _check_extras(self) -> None:
+        """The disturbance, payload, noise, quantization, delay and filter options (each named when wrong)."""
+        dis = self.disturbance
+        dis = () if dis is None else (dis,) if isinstance(dis, Disturbance) else dis
+        if not isinstance(dis, tuple) or not all(isinstance(d, Disturbance) for d in dis):
+            raise ValueError(f"SimConfig.disturbance must be a tdcsym.disturbance Step, Sine, Chirp or Samples (or a "
+                             f"tuple of them), got {self.disturbance!r}")
+        for d in dis:  # the widths must fit this robot and task before the run starts
+            d.sample(np.zeros(1), self.n if d.space == "joint" else self.m)
+        object.__setattr__(self, "disturbance", dis or None)
+        if self.payload is not None:
+            try:
+                mass, time = (float(v) for v in self.payload)
+            except (TypeError, ValueError):
+                raise ValueError(f"SimConfig.payload must be (mass_kg, time_s), got {self.payload!r}") from None
+            if not (math.isfinite(mass) and mass > 0 and math.isfinite(time) and time >= 0):
+                raise ValueError(f"SimConfig.payload must be (mass_kg > 0, time_s >= 0), got {self.payload!r}")
+            object.__setattr__(self, "payload", (mass, time))
+        for name in ("noise_q", "noise_qd"):
+            v = np.atleast_1d(np.asarray(getattr(self, name), dtype=object))
+            if v.ndim != 1 or len(v) not in (1, self.n) or any(isinstance(x, bool) or not isinstance(x, numbers.Real)
+                                                               or not math.isfinite(x) or x < 0 for x in v):
+                raise ValueError(f"SimConfig.{name} must be a std >= 0 or {self.n} of them, got "
+                                 f"{getattr(self, name)!r}")
+            object.__setattr__(self, name, float(v[0]) if len(v) == 1 else tuple(float(x) for x in v))
+        for name, lo in (("quantization", 2), ("delay", 0), ("seed", 0)):
+            v = getattr(self, name)
+            if name == "quantization" and v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, numbers.Integral) or v < lo:
+                raise ValueError(f"SimConfig.{name} must be an integer >= {lo}, got {v!r}")
+            object.__setattr__(self, name, int(v))
+        if self.delay > MAX_DELAY:
+            raise ValueError(f"SimConfig.delay must be at most {MAX_DELAY} samples, got {self.delay}")
+        if self.accel == "filtered":
+            if self.accel_cutoff is None:
+                raise ValueError("SimConfig.accel = 'filtered' needs accel_cutoff (Hz)")
+            cutoff = self.accel_cutoff
+            if isinstance(cutoff, bool) or not isinstance(cutoff, numbers.Real) or not 0 < cutoff < math.inf:
+                raise ValueError(f"SimConfig.accel_cutoff must be a positive frequency in Hz, got {cutoff!r}")
+            object.__setattr__(self, "accel_cutoff", float(cutoff))
+        elif self.accel_cutoff is not None:
+            raise ValueError(f"SimConfig.accel_cutoff = {self.accel_cutoff!r} needs accel = 'filtered'")
+
+    @property
+    def extras(self) -> LoopExtras:
+        """What the options above add to the compiled loop's graph (a part of its structure)."""
+        dis = self.disturbance or ()
+        return LoopExtras(delay=self.delay, filtered=self.accel == "filtered",
+                          joint_dis=any(d.space == "joint" for d in dis), task_dis=any(d.space == "task" for d in dis),
+                          noise=bool(np.any(np.asarray(self.noise_q) > 0) or np.any(np.asarray(self.noise_qd) > 0)),
+                          quantized=self.quantization is not None, payload=self.payload is not None)
 
     def _check_robot(self) -> None:
         if self.robot is not None:
@@ -182,7 +258,7 @@ class SimConfig:
     def estimated_mb(self) -> float:
         """Memory of one run: per sample its outputs, its inputs (reference, parameters) and the
         compiled loop's work (~500 bytes, measured), plus the results' copies as numpy arrays."""
-        lay = _layouts(self.n, self.m, self.bound)
+        lay = _layouts(self.n, self.m, self.bound, self.extras)
         per_sample = 8 * (2 * _size(lay["output"]) + lay["ref"] + _size(lay["params"])) + 500
         return self.samples * per_sample / 2**20
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from ..compiled import compile_shared, compiler
 from ..robot import Robot
-from .layout import _layouts, _size
-from .loop import _checked_path, _CRunner, _inputs, _joints, _parts, _structure, structure_key
+from .layout import _size
+from .loop import _checked_path, _CRunner, _inputs, _joints, _parts, _structure, layouts, structure_key
 from .result import _result, _run_metrics
 from .run import simulate
 
@@ -114,13 +114,14 @@ _DRIVER = r"""
 #define N_OUT {n_out}
 #define N_REF {n_ref}
 #define N_Q {n_q}
+#define N_U {n_u}
 #define N_PAR {n_par}
 #define N_MEM (N_STATE - 2 * N_Q - 1)
 
 /* x0 (N_STATE, LANES), refs (n, N_REF) shared, par (N_PAR, LANES), outs (n, N_OUT, LANES): lane-minor */
 CASADI_SYMBOL_EXPORT int tdcsym_run_lanes(const double* x0, const double* refs, const double* par, long n,
                                           long n_sub, double h, double* outs) {{
-  double state[N_STATE * LANES], ref[N_REF * LANES], tau[N_Q * LANES], mem[N_MEM * LANES + 1], halted[LANES];
+  double state[N_STATE * LANES], ref[N_REF * LANES], tau[N_U * LANES], mem[N_MEM * LANES + 1], halted[LANES];
   double x[2 * N_Q * LANES], xn[2 * N_Q * LANES], hv[LANES];
   memcpy(state, x0, sizeof(state));
   for (int l = 0; l < LANES; ++l) hv[l] = h;
@@ -172,12 +173,10 @@ def lane_runner(structure: tuple) -> _LaneRunner | None:
     cc = compiler()
     if cc is None:
         return None
-    plant, task, with_bound = structure[3], structure[6], structure[7]
-    n = _joints(plant)
-    lay = _layouts(n, 3 if task == "position" else 6, with_bound)
+    lay = layouts(structure)
     key = structure_key(structure, "lanes", LANES)
-    driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"], n_q=n,
-                            n_par=_size(lay["params"]))
+    driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
+                            n_q=_joints(structure.plant), n_u=lay["u"], n_par=_size(lay["params"]))
     try:
         so = compile_shared(lambda: _parts(structure), f"tdcsym_lanes_{structure[0]}", key, cc, extra_c=driver,
                             transform=lambda code: code + lane_source(_parts(structure)), libs=("-lmvec", "-lm"))

@@ -7,6 +7,7 @@ import math
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -21,7 +22,7 @@ from ..params import ArmParameters
 from ..robot import Robot
 from ..trajectory import Waypoints, check_path
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
-from .layout import _layouts, _size, _split
+from .layout import NO_EXTRAS, LoopExtras, _layouts, _size, _split
 
 
 def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -65,13 +66,29 @@ def _scaled(plant, factor: float):
     return plant.scaled(factor)
 
 
-def _structure(config: SimConfig) -> tuple:
-    """What the compiled code depends on: the laws, the options that change the graph, the plant (the arm's
-    parameters or a Robot) and the task. T, the sub-step count, the run length, gains, α*, k_T and the
-    trajectory are runtime inputs."""
+class Structure(NamedTuple):
+    """What the compiled code depends on (a named tuple: the cache key, and the seams between the loop, the
+    lanes and the stability test). T, the sub-step count, the run length, gains, α*, k_T, the trajectory, the
+    disturbances' and the noise's samples are runtime inputs."""
+
+    controller: str
+    accel: str
+    memory: str
+    plant: ArmParameters | Robot
+    model: ArmParameters | Robot | None
+    kT_on: str
+    task: str
+    bound: bool
+    extras: LoopExtras = NO_EXTRAS
+
+
+def _structure(config: SimConfig) -> Structure:
+    """The ``Structure`` of ``config``: the laws, the options that change the graph, the plant (the arm's
+    parameters or a Robot), the controller's model, the task and the loop's extras."""
     plant = config.params if config.robot is None else config.robot
     model = _scaled(plant, 1 + config.mass_error) if config.controller in MODEL_BASED else None
-    return (config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task, config.bound)
+    return Structure(config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task,
+                     config.bound, config.extras)
 
 
 PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
@@ -119,17 +136,34 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position") -> ca.Function:
-    """One RK4 step of the plant x = (q, q̇): D q̈ + C + G + friction = τ (forward dynamics by a linear
-    solve, not an inverse). With ``h`` None the step length is the function's third input."""
+def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payload: bool = False) -> ca.Function:
+    """The plant's q̈ at (q, q̇, u): D q̈ + C + G + friction = τ (eq. (1) with τ_dis folded into τ), by a linear
+    solve, not an inverse. With ``payload`` u = (τ, m_p): a point mass m_p at the tool point adds
+    m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the left side (J_v the tool point's velocity rows, g the gravity vector)."""
     inp, t = _plant_terms(params, task)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
-    n = q.shape[0]
-    rhs = tau - t["C"] - t["G"] - t["friction"]
+    D, rhs = t["D"], tau - t["C"] - t["G"] - t["friction"]
+    u = tau
+    if payload:
+        mass = ca.SX.sym("m_p")
+        u = ca.vertcat(tau, mass)
+        g = ca.DM([0.0, 0.0, -params.gravity] if isinstance(params, ArmParameters) else list(params.gravity))
+        Jv, Jv_dot = t["J"][0:3, :], t["Jdot"][0:3, :]
+        D = D + mass * (Jv.T @ Jv)
+        rhs = rhs - mass * (Jv.T @ (Jv_dot @ qd - g))
     # the arm keeps the QR solve its published runs were made with; any other robot solves by LDLᵀ (D is
     # symmetric positive definite: no pivoting, no square roots, n³/3 operations)
-    qdd = ca.solve(t["D"], rhs) if isinstance(params, ArmParameters) else spd_solve(t["D"], rhs)
-    f_dyn = ca.Function("plant", [q, qd, tau], [qdd])
+    qdd = ca.solve(D, rhs) if isinstance(params, ArmParameters) else spd_solve(D, rhs)
+    return ca.Function("plant", [q, qd, u], [qdd], ["q", "qd", "u"], ["qdd"])
+
+
+def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position",
+              payload: bool = False) -> ca.Function:
+    """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``). With
+    ``h`` None the step length is the function's third input."""
+    f_dyn = forward_dynamics(params, task, payload)
+    n = f_dyn.size1_in(0)
+    tau = ca.SX.sym("u", f_dyn.size1_in(2))
     x = ca.SX.sym("x", 2 * n)
     hs = ca.SX.sym("h") if h is None else h
 
@@ -150,22 +184,34 @@ def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str =
 def _parts(structure: tuple) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
     sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
-    controller, accel, memory, plant, model_plant, kT_on, task, with_bound = structure
+    controller, accel, memory, plant, model_plant, kT_on, task, with_bound, extras = structure
     inp, t = _plant_terms(plant, task)
     n = inp["q"].shape[0]
     m = 3 if task == "position" else 6
-    lay = _layouts(n, m, with_bound)
+    lay = _layouts(n, m, with_bound, extras)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
     model = _model_terms(model_plant, task) if model_plant is not None else None
+    f_dyn = forward_dynamics(plant, task, extras.payload)
 
     xs = ca.SX.sym("state", _size(lay["state"]))
-    ref = ca.SX.sym("ref", lay["ref"])
+    ref_all = ca.SX.sym("ref", lay["ref"])
+    ref, dist = ref_all[:lay["ref_base"]], _split(ref_all[lay["ref_base"]:], lay["ref_extra"])
     par = ca.SX.sym("par", _size(lay["params"]))
     s, p = _split(xs, lay["state"]), _split(par, lay["params"])
+    q_true, qd_true = s["q"], s["qd"]
+    if extras.noise or extras.quantized:  # the controller sees measured joints; the plant and outputs the true
+        q_m, qd_m = (q_true + dist["noise_q"], qd_true + dist["noise_qd"]) if extras.noise else (q_true, qd_true)
+        if extras.quantized:  # an encoder: the nearest multiple of the quantum 2π/counts
+            q_m = p["quantum"] * ca.floor(q_m / p["quantum"] + 0.5)
+        s = {**s, "q": q_m, "qd": qd_m}
     J = fun["J"](s["q"], s["qd"])
     X = fun["fk"](s["q"], s["qd"])
     Xdot = J @ s["qd"]
-    Xdd_prev = (Xdot - s["Xdot_prev"]) / p["T"] if accel == "difference" else s["Xdd_exact"]
+    Xdd_filt = None
+    if accel == "filtered":  # first-order low-pass of the difference, exact discretisation β = 1 − e^(−2π f_c T)
+        Xdd_filt = s["Xdd_filt"] + p["beta"] * ((Xdot - s["Xdot_prev"]) / p["T"] - s["Xdd_filt"])
+    Xdd_prev = {"difference": lambda: (Xdot - s["Xdot_prev"]) / p["T"], "exact": lambda: s["Xdd_exact"],
+                "filtered": lambda: Xdd_filt}[accel]()
     I3 = ca.SX.eye(m)
     models = None
     if model is not None:
@@ -191,9 +237,22 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
         return ca.solve(J.T, x) if Jbar_T is None else Jbar_T @ x
 
     F_mem = {"commanded": F, "applied": task_force(tau_k / kT_torque), "torque": task_force(tau_k)}[memory]
-    qdd_now = ca.solve(D, tau_k - fun["C"](s["q"], s["qd"]) - fun["G"](s["q"], s["qd"])
-                       - fun["friction"](s["q"], s["qd"]))
-    Xdd_now = J @ qdd_now + fun["Jdot"](s["q"], s["qd"]) @ s["qd"]
+    # what reaches the plant: the torque computed `delay` samples ago (a queue in the state), the disturbances
+    # (eq. (1): τ + τ_dis; eq. (3)'s F_dis through the true Jᵀ), and the payload's mass
+    queue_next = []
+    tau_applied = tau_k
+    if extras.delay:
+        tau_applied = s["tau_queue"][:n]
+        queue_next = [ca.vertcat(s["tau_queue"][n:], tau_k)]
+    u = tau_applied
+    if extras.joint_dis:
+        u = u + dist["tau_dis"]
+    if extras.task_dis:
+        u = u + fun["J"](q_true, qd_true).T @ dist["F_dis"]
+    if extras.payload:
+        u = ca.vertcat(u, dist["payload"])
+    qdd_now = f_dyn(q_true, qd_true, u)  # the true acceleration the plant starts the sample with ("exact")
+    Xdd_now = fun["J"](q_true, qd_true) @ qdd_now + fun["Jdot"](q_true, qd_true) @ qd_true
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
     # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
     # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
@@ -223,11 +282,13 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
                                  ca.if_else(ca.norm_2(e[0:3]) > MAX_ERROR, 3,
                                             ca.if_else(ca.fabs(det_J) < MIN_DET, 4, 0))))
     halted = ca.logic_or(s["halted"] > 0, flag > 0)
-    memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, m * m, 1), Hhat)
-    out = ca.vertcat(X, *([e_o] if e_o is not None else []), s["q"], s["qd"], tau_k, F, *bound, det_J,
+    memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, m * m, 1), Hhat,
+                             *([Xdd_filt] if Xdd_filt is not None else []), *queue_next)
+    X_out = X if q_true is s["q"] else fun["fk"](q_true, qd_true)
+    out = ca.vertcat(X_out, *([e_o] if e_o is not None else []), q_true, qd_true, tau_k, F, *bound, det_J,
                      ca.if_else(s["halted"] > 0, 9, flag))
-    ctrl = ca.Function("ctrl", [xs, ref, par], [tau_k, memory_next, halted, out])
-    return {"ctrl": ctrl, "rk4": plant_rk4(plant, task=task)}
+    ctrl = ca.Function("ctrl", [xs, ref_all, par], [u, memory_next, halted, out])
+    return {"ctrl": ctrl, "rk4": plant_rk4(plant, task=task, payload=extras.payload)}
 
 
 # The driver: the whole run as one C call over preallocated numpy buffers (refs (N, N_REF) and outputs
@@ -241,6 +302,7 @@ _DRIVER = r"""
 #define N_OUT {n_out}
 #define N_REF {n_ref}
 #define N_Q {n_q}
+#define N_U {n_u}
 
 static int tdcsym_work(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi_int*),
                        casadi_int* sz) {{
@@ -255,7 +317,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
   casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + (zc[2] > zr[2] ? zc[2] : zr[2])));
   double* w = (double*)malloc(sizeof(double) * (size_t)(1 + (zc[3] > zr[3] ? zc[3] : zr[3])));
   if (!iw || !w) {{ free(iw); free(w); return 1; }}
-  double state[N_STATE], tau[N_Q], mem[N_STATE - 2 * N_Q - 1], halted, x[2 * N_Q], xn[2 * N_Q];
+  double state[N_STATE], tau[N_U], mem[N_STATE - 2 * N_Q - 1], halted, x[2 * N_Q], xn[2 * N_Q];
   memcpy(state, x0, sizeof(state));
   for (long k = 0; k < n; ++k) {{
     const double* ca_[3] = {{state, refs + N_REF * k, par}};
@@ -292,14 +354,19 @@ def _runner(structure: tuple):
     cc = compiler()
     if cc is None:
         return _VMRunner(_parts(structure))
-    plant, task, with_bound = structure[3], structure[6], structure[7]
     key = structure_key(structure)
-    lay = _layouts(_joints(plant), 3 if task == "position" else 6, with_bound)
+    lay = layouts(structure)
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
-                            n_q=_joints(plant))
+                            n_q=_joints(structure.plant), n_u=lay["u"])
     # the CasADi graph is built only when the object is not in the cache yet
     so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
     return _CRunner(str(so), _size(lay["output"]))
+
+
+def layouts(structure: Structure) -> dict:
+    """The state, outputs, parameters and references of the loop of ``structure`` (``layout._layouts``)."""
+    return _layouts(_joints(structure.plant), 3 if structure.task == "position" else 6, structure.bound,
+                    structure.extras)
 
 
 def structure_key(structure: tuple, *tags) -> str:
@@ -351,7 +418,7 @@ class _VMRunner:
 
     def __init__(self, parts: dict):
         self.ctrl, self.rk4 = parts["ctrl"], parts["rk4"]
-        self.n_q = self.rk4.size1_in(1)
+        self.n_q = self.rk4.size1_in(0) // 2
 
     def __call__(self, x0, refs, par, n_sub, h):
         state = np.array(x0, dtype=float)
@@ -385,13 +452,17 @@ def _initial_state(config: SimConfig) -> np.ndarray:
         G = num.G(q0) / config.kT_torque
         F0 = np.linalg.solve(num.J(q0).T, G) if n == m else num.J_bar(q0).T @ G
     Dhat0, Hhat0 = np.zeros(m * m), np.zeros(m)
+    extras = config.extras
     if config.controller in MODEL_BASED:
         model = _numeric(_structure(config)[4], config.task)
         if isinstance(plant, ArmParameters):
             Dhat0, Hhat0 = model.D_star(q0).reshape(-1, order="F"), model.H_star(q0, np.zeros(n))
         else:
             Dhat0, Hhat0 = model.Lambda(q0).reshape(-1, order="F"), model.task_bias(q0, np.zeros(n))
-    return np.concatenate([q0, np.zeros(n), F0, np.zeros(m), np.zeros(m), Dhat0, Hhat0, [0.0]])
+    # a delayed loop starts with its queue full of the torque that holds F0 (zero, or the gravity torque)
+    tau0 = config.kT_torque * (num.J(q0).T @ F0) if extras.delay and config.start == "gravity" else np.zeros(n)
+    return np.concatenate([q0, np.zeros(n), F0, np.zeros(m), np.zeros(m), Dhat0, Hhat0,
+                           np.zeros(m if extras.filtered else 0), np.tile(tau0, extras.delay), [0.0]])
 
 
 def _orientation_target(config: SimConfig) -> np.ndarray:
@@ -407,11 +478,32 @@ def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray
     N = len(t)
     Xd, Xd_d, Xd_dd = trajectory(config, t)
     if config.m == 3:
-        return Xd, np.hstack([Xd, Xd_d, Xd_dd])
+        return Xd, np.hstack([Xd, Xd_d, Xd_dd, *perturbations(config, t)])
     # position, R_d (column-major, as CasADi reshapes), then (v_d, ω_d = 0) and (a_d, ω̇_d = 0)
     R_d = np.tile(_orientation_target(config).reshape(-1, order="F"), (N, 1))
     zero = np.zeros((N, 3))
-    return Xd, np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero])
+    return Xd, np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero, *perturbations(config, t)])
+
+
+def perturbations(config: SimConfig, t: np.ndarray) -> list[np.ndarray]:
+    """The per-sample inputs after the reference, in the layout's ``ref_extra`` order: τ_dis, F_dis, the noise
+    of q and q̇ (Gaussian, seeded by ``config.seed``: the same seed, the same sequence), the payload mass."""
+    from ..disturbance import sampled
+
+    extras, N, dis = config.extras, len(t), config.disturbance or ()
+    cols = []
+    if extras.joint_dis:
+        cols.append(sampled(dis, t, config.n, config.m, "joint"))
+    if extras.task_dis:
+        cols.append(sampled(dis, t, config.n, config.m, "task"))
+    if extras.noise:
+        rng = np.random.default_rng(config.seed)
+        cols += [rng.standard_normal((N, config.n)) * np.broadcast_to(np.asarray(std, dtype=float), (config.n,))
+                 for std in (config.noise_q, config.noise_qd)]
+    if extras.payload:
+        mass, start = config.payload
+        cols.append((mass * (np.asarray(t) >= start))[:, None])
+    return cols
 
 
 def parameters(config: SimConfig) -> np.ndarray:
@@ -419,6 +511,10 @@ def parameters(config: SimConfig) -> np.ndarray:
     par = [config.alpha_vector, config.kT_vector, [config.Kp, config.Kd], config.tau_max_vector, [config.T]]
     if config.n > config.m:
         par += [[config.K_null, config.k_q], np.asarray(config.robot.q0)]
+    if config.accel == "filtered":
+        par.append([1 - math.exp(-2 * math.pi * config.accel_cutoff * config.T)])
+    if config.quantization is not None:
+        par.append([2 * math.pi / config.quantization])
     return np.concatenate(par)
 
 
