@@ -12,6 +12,24 @@ import numpy as np
 from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
 from .layout import OUTPUT, _layouts, _split
 
+REJECTION_WINDOW = 1.0  # s after a disturbance starts over which its rejection is measured
+
+
+@dataclass(frozen=True)
+class Rejection:
+    """How a run rejects its disturbance (or payload change), from its ``onset`` (s) over the next ``window``
+    (s, ``REJECTION_WINDOW`` or to the run's end): the Cartesian error's ``rms`` and ``peak`` there (m), the same
+    rms over the window before the onset (``rms_before``, None at t = 0), and ``settling`` — the time (s) after
+    the onset from which the error stays within the tracking tolerance (0 if it never leaves it; None if it has
+    not come back by the window's end)."""
+
+    onset: float
+    window: float
+    rms: float
+    peak: float
+    rms_before: float | None
+    settling: float | None
+
 
 @dataclass
 class RunMetrics:
@@ -31,6 +49,8 @@ class RunMetrics:
     orientation_rms: float | None
     bound_max: float
     alpha_range: tuple[float, float]
+    torque_rms: float | None  # N·m, over joints and samples: the noise sensitivity of a law
+    rejection: Rejection | None  # None without a disturbance or payload, or if unstable
 
     @property
     def follows(self) -> bool:
@@ -60,12 +80,15 @@ class SimResult(RunMetrics):
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
         keys = ("verdict", "follows", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error",
-                "orientation_rms", "chatter", "saturation", "bound_max", "alpha_range")
+                "orientation_rms", "chatter", "saturation", "bound_max", "alpha_range", "torque_rms")
         out = {k: getattr(self, k) for k in keys}
+        out["rejection"] = None if self.rejection is None else asdict(self.rejection)
         c = self.config
         out["track_tol"] = c.tolerance
-        out["config"] = {k: getattr(c, k) for k in (f.name for f in fields(c)) if k not in ("params", "robot",
-                                                                                              "trajectory")}
+        skip = ("params", "robot", "trajectory", "disturbance")
+        out["config"] = {k: getattr(c, k) for k in (f.name for f in fields(c)) if k not in skip}
+        out["config"]["disturbance"] = None if c.disturbance is None else [
+            {"kind": type(d).__name__, **asdict(d)} for d in c.disturbance]
         out["config"]["trajectory"] = None if c.trajectory is None else asdict(c.trajectory)
         if c.robot is None:
             out["config"]["mass_model"] = c.params.mass_model
@@ -138,7 +161,7 @@ def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple
     err = Xd - y["X"]
     tmax = config.tau_max_vector
     metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None,
-                   orientation_rms=None)
+                   orientation_rms=None, torque_rms=None, rejection=None)
     if stable:
         sq = np.sum(err**2, axis=1)
         dtau = np.abs(np.diff(y["tau"], axis=0))
@@ -149,11 +172,47 @@ def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple
                        saturation=float(np.mean(np.abs(y["tau"]) >= tmax * (1 - 1e-12))))
         if "e_o" in y:
             metrics["orientation_rms"] = float(np.sqrt(np.mean(np.sum(y["e_o"] ** 2, axis=1))))
+        metrics["torque_rms"] = float(np.sqrt(np.mean(y["tau"] ** 2)))
+        metrics["rejection"] = rejection(config, t, np.sqrt(sq))
     metrics.update(stable=stable, reason="stable" if stable else REASONS[int(flags[k_bad])],
                    t_unstable=None if stable else float(t[k_bad]),
                    bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
                    alpha_range=(0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan")))
     return metrics, bound
+
+
+def onset(config: SimConfig) -> float | None:
+    """When the first disturbance (or the payload) starts, s; None if the run has none."""
+    from ..disturbance import Chirp, Samples, Sine, Step
+
+    starts = []
+    for d in config.disturbance or ():
+        starts.append(d.time if isinstance(d, Step) else d.start if isinstance(d, Sine | Chirp) else 0.0
+                      if isinstance(d, Samples) else 0.0)
+    if config.payload is not None:
+        starts.append(config.payload[1])
+    return min(starts) if starts else None
+
+
+def rejection(config: SimConfig, t: np.ndarray, err: np.ndarray) -> Rejection | None:
+    """``Rejection`` of a stable run from its error norms per sample (None without a disturbance, or when it
+    starts after the run's end)."""
+    t0 = onset(config)
+    if t0 is None or t0 >= t[-1]:
+        return None
+    window = min(REJECTION_WINDOW, float(t[-1] - t0) + config.T)
+    after = (t >= t0) & (t < t0 + window)
+    before = (t < t0) & (t >= t0 - window)
+    outside = np.nonzero(after & (err > config.tolerance))[0]
+    if outside.size == 0:
+        settling = 0.0
+    elif outside[-1] == np.nonzero(after)[0][-1]:
+        settling = None  # still outside the tolerance when the window ends
+    else:
+        settling = float(t[outside[-1] + 1] - t0)
+    return Rejection(onset=float(t0), window=float(window), rms=float(np.sqrt(np.mean(err[after] ** 2))),
+                     peak=float(err[after].max()), rms_before=float(np.sqrt(np.mean(err[before] ** 2)))
+                     if before.any() else None, settling=settling)
 
 
 def _result(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarray) -> SimResult:
