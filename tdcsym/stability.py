@@ -487,6 +487,12 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
         raise TypeError(f"sampled_stability expects a SimConfig, got {type(config).__name__}")
     if isinstance(points, bool) or not isinstance(points, int) or points < 2:
         raise ValueError(f"points must be an integer ≥ 2, got {points!r}")
+    extras = config.extras
+    if extras != type(extras)():
+        # the linearisation is about the noise-free, undisturbed nominal loop; a delay, a filter or a payload
+        # change its state, and disturbances and noise are inputs, not part of the one-sample map's Jacobian
+        raise ValueError("the sampled-data test models the loop without disturbances, noise, quantization, delay, "
+                         "filter or payload (yet): test the nominal configuration")
     t0 = time.perf_counter()
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))

@@ -11,7 +11,7 @@ from ..control import CONTROLLERS, KT_ON
 from ..kinematics import TASKS
 from ..params import ArmParameters
 from ..robot import Robot
-from .config import SimConfig
+from .config import ACCEL, SimConfig
 from .result import SimResult
 from .run import simulate
 
@@ -100,7 +100,7 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--plant-dt", type=float, default=d.plant_dt, help="the plant's RK4 step (s)")
     ap.add_argument("--track-tol", type=float, default=None,
                     help="the largest error (m) of a run that tracks; default a quarter of the path's radius")
-    ap.add_argument("--accel", default=d.accel, choices=("difference", "exact"),
+    ap.add_argument("--accel", default=d.accel, choices=ACCEL,
                     help="Ẍ(t−T): the difference (Ẋ_k − Ẋ_k−1)/T, or the plant's exact acceleration")
     ap.add_argument("--memory", default=d.memory, choices=("commanded", "applied", "torque"),
                     help="the F(t−T) the law remembers: its own command, the applied (saturated) force, or "
@@ -121,6 +121,27 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link (default: the one moving "
                                                   "leaf, grippers skipped)")
     ap.add_argument("--task", default=d.task, choices=TASKS, help="position (m = 3) or pose (m = 6)")
+    dis = ap.add_argument_group("disturbances, measurement and computation (what a DOB is for)")
+    dis.add_argument("--step", metavar="TIME:VALUE[,…]", action="append", default=[],
+                     help="a step disturbance of VALUE (one, or one per joint / task coordinate) from TIME s on")
+    dis.add_argument("--sine", metavar="AMPLITUDE[,…]:FREQ[:PHASE]", action="append", default=[],
+                     help="a sinusoidal disturbance, FREQ in Hz, PHASE in rad")
+    dis.add_argument("--chirp", metavar="AMPLITUDE[,…]:F0:F1:DURATION", action="append", default=[],
+                     help="a linear chirp from F0 to F1 Hz over DURATION s")
+    dis.add_argument("--task-space", action="store_true",
+                     help="the disturbances are task forces F_dis (N; eq. 3), not joint torques τ_dis (N·m; eq. 1)")
+    dis.add_argument("--payload", metavar="MASS:TIME", help="a point mass (kg) at the tool from TIME s on")
+    dis.add_argument("--noise-q", type=float, nargs="+", default=[d.noise_q], metavar="STD",
+                     help="Gaussian noise on the measured q (rad; 1 or n values)")
+    dis.add_argument("--noise-qd", type=float, nargs="+", default=[d.noise_qd], metavar="STD",
+                     help="Gaussian noise on the measured q̇ (rad/s; 1 or n values)")
+    dis.add_argument("--quantization", type=int, default=d.quantization, metavar="COUNTS",
+                     help="an encoder of COUNTS per revolution on the measured q")
+    dis.add_argument("--delay", type=int, default=d.delay, metavar="SAMPLES",
+                     help="computation delay: the torque reaches the plant SAMPLES samples late")
+    dis.add_argument("--seed", type=int, default=d.seed, help="the noise's seed")
+    dis.add_argument("--accel-cutoff", type=float, default=d.accel_cutoff, metavar="HZ",
+                     help="with --accel filtered: the first-order low-pass cutoff of the Ẍ(t−T) estimate")
     ap.add_argument("--K-null", type=float, default=d.K_null, help="redundant robots: null-space posture gain")
     ap.add_argument("--k-q", type=float, default=d.k_q, help="redundant robots: null-space damping gain")
     if plot:
@@ -130,6 +151,30 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
         ap.add_argument("--no-stability", dest="stability", action="store_false",
                         help="skip the sampled-data stability test printed beside the run")
     return ap
+
+
+def _disturbances(a) -> tuple:
+    """The --step, --sine, --chirp options as ``tdcsym.disturbance`` objects; ValueError names the option."""
+    from ..disturbance import Chirp, Sine, Step
+
+    space = "task" if a.task_space else "joint"
+    out = []
+    for flag, texts, make in (("--step", a.step, lambda t, v: Step(float(t), v, space=space)),
+                              ("--sine", a.sine, lambda v, f, *ph: Sine(v, float(f), *map(float, ph), space=space)),
+                              ("--chirp", a.chirp, lambda v, f0, f1, dur: Chirp(v, float(f0), float(f1), float(dur),
+                                                                                space=space))):
+        for text in texts:
+            parts = text.split(":")
+            try:
+                values = [tuple(float(x) for x in p.split(",")) if "," in p else p for p in parts]
+                if flag == "--step":
+                    values[1] = values[1] if isinstance(values[1], tuple) else float(values[1])
+                else:
+                    values[0] = values[0] if isinstance(values[0], tuple) else float(values[0])
+                out.append(make(*values))
+            except (ValueError, TypeError) as err:
+                raise ValueError(f"{flag} {text!r}: {err}") from None
+    return tuple(out)
 
 
 def config_from_args(a) -> SimConfig:
@@ -157,12 +202,25 @@ def config_from_args(a) -> SimConfig:
     if robot is not None:
         print(f"robot {robot.chain()}", file=sys.stderr)
     try:
+        disturbance = _disturbances(a) or None
+        payload = None
+        if a.payload is not None:
+            mass, _, time = a.payload.partition(":")
+            payload = (float(mass), float(time or 0.0))
+    except ValueError as err:
+        raise UsageError(str(err) if str(err).startswith("--") else f"--payload {a.payload!r}: {err}") from None
+    if not (a.step or a.sine or a.chirp) and a.task_space:
+        raise UsageError("--task-space needs a --step, --sine or --chirp")
+    try:
         return SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
                          kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
                          radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration, track_tol=a.track_tol,
                          plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start, kT_on=a.kT_on,
                          mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
-                         robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q)
+                         robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q, disturbance=disturbance,
+                         payload=payload, noise_q=a.noise_q[0] if len(a.noise_q) == 1 else tuple(a.noise_q),
+                         noise_qd=a.noise_qd[0] if len(a.noise_qd) == 1 else tuple(a.noise_qd),
+                         quantization=a.quantization, delay=a.delay, seed=a.seed, accel_cutoff=a.accel_cutoff)
     except ValueError as err:
         raise UsageError(str(err)) from None
 
@@ -211,6 +269,12 @@ def main(argv: list[str] | None = None) -> int:
                       f"saturation = {res.saturation:.3f}")
             else:
                 print(f"lost (unstable): {res.reason} at t = {res.t_unstable:.3f} s")
+            rej = res.rejection
+            if rej is not None:
+                settle = "not back within tolerance" if rej.settling is None else f"settling {rej.settling:.3f} s"
+                before = "" if rej.rms_before is None else f" (before: {rej.rms_before:.6f} m)"
+                print(f"rejection from t = {rej.onset:g} s over {rej.window:g} s: rms = {rej.rms:.6f} m{before}, "
+                      f"peak = {rej.peak:.5f} m, {settle}; torque rms = {res.torque_rms:.3f} N·m")
             line = bound_line(res, None if test is None else test.alpha_lower)
             if line is not None:
                 print(line)
