@@ -13,11 +13,11 @@ import random
 
 from tdcsym.derivation import Derivation, InstanceModel
 
-from . import model_dob, nonmodel_dob, operational_space, performance, robot_dynamics, stability, tdc
+from . import delay, model_dob, nonmodel_dob, operational_space, performance, robot_dynamics, stability, tdc
 from .base import SYMBOLS, Equation, Section
 
 SECTIONS: list[Section] = [robot_dynamics.section, operational_space.section, model_dob.section, nonmodel_dob.section,
-                           tdc.section, stability.section, performance.section]
+                           tdc.section, stability.section, delay.section, performance.section]
 EQUATIONS: dict[str, Equation] = {e.number: e for s in SECTIONS for e in s.equations}
 
 

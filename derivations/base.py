@@ -21,6 +21,8 @@ D_star, D_star_prev, D_hat, D_hat_prev, M_KT, M_KT_prev = SYMBOLS.signals("D_sta
 (X_dd, X_dd_prev, F, F_prev, H_star, H_star_prev, F_ud, F_ud_prev, V, V_prev, F_hat_ud, F_hat_ud_prev, F_est,
  F_est_prev, H_hat, H_hat_prev, H_bar, H_bar_prev, zeta, zeta_prev, F_eff, F_eff_prev) = SYMBOLS.signals(
     "X_dd F H_star F_ud V F_hat_ud F_est H_hat H_bar zeta F_eff")
+F_a, F_a_prev = SYMBOLS.signal("F_a")  # the force the plant receives, when the computation delays it
+F_prev2, X_dd_prev2 = SYMBOLS.vectors("F_prev2 X_dd_prev2")  # values at t − 2T (for the delayed loop only)
 alpha, k_T = SYMBOLS.scalars("alpha k_T")
 # K_T is a joint-space diagonal of positive torque constants (Sec. V), in every numeric cross-check
 SYMBOLS.samplers[K_T] = lambda rng: sp.diag(*[sp.Rational(rng.randint(5, 30), 10) for _ in range(3)])
@@ -43,7 +45,8 @@ LATEX = {
     "C_star": r"C^{*}(t)", "G_star": r"G^{*}(t)", "tau_u": r"\tau_u", "tau_dis": r"\tau_{dis}",
     "F_u": r"F_u(t)", "F_dis": r"F_{dis}(t)", "F_ud": r"F_{ud}(t)", "F_ud_prev": r"F_{ud}(t-T)",
     "M_KT": r"J^{-T}K_TJ^{T}(t)", "M_KT_prev": r"J^{-T}K_TJ^{T}(t-T)", "F_eff": r"F_{eff}(t)",
-    "F_eff_prev": r"F_{eff}(t-T)", "alpha": r"\alpha^{*}", "k_T": r"k_T",
+    "F_eff_prev": r"F_{eff}(t-T)", "alpha": r"\alpha^{*}", "k_T": r"k_T", "F_a": r"F_a(t)",
+    "F_a_prev": r"F_a(t-T)", "F_prev2": r"F(t-2T)", "X_dd_prev2": r"\ddot X(t-2T)",
 }
 
 

@@ -245,6 +245,39 @@ def lag_lower_limit(eqs: dict | None = None, mutant: bool = False) -> tuple[bool
         f"numpy agrees at {agree}/300")
 
 
+def delay_condition(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
+    """The one-sample delay's condition from entry 41d: stable iff 0 < α* < λ (per eigen-direction of D*).
+
+    The characteristic polynomial is read from 41d (Ẍ(t−kT) ↦ z^(2−k), V = 0, D* = λ, D̄* = α scalars), not typed;
+    the Schur–Cohn (Jury) conditions of a monic quadratic z² + a₁z + a₀, |a₀| < 1 and |a₁| < 1 + a₀, are solved
+    exactly (SymPy) for α > 0, and numpy's roots at 300 random (α, λ) agree with the claim. The mutant claims the
+    undelayed range α* < 2λ of (41)."""
+    eqs = EQUATIONS if eqs is None else eqs
+    from .base import V_prev, X_dd, X_dd_prev, X_dd_prev2
+
+    lam, a, z = sp.symbols("lambda alpha z", positive=True)
+    eq = eqs["41d"]
+    if eq.lhs != X_dd:
+        return False, "exact (SymPy)", f"41d's left side is {eq.lhs}, not Ẍ(t)"
+    rhs = sp.expand(eq.rhs).xreplace({D_star: lam, D_bar: a, V_prev: 0, X_dd_prev: z, X_dd_prev2: 1})
+    p = sp.Poly(sp.expand(z**2 - rhs), z)
+    if p.degree() != 2 or p.LC() != 1:
+        return False, "exact (SymPy)", f"41d gives p(z) = {p.as_expr()}, not a monic quadratic"
+    _, a1, a0 = p.all_coeffs()
+    region = sp.solve([sp.Abs(a0) < 1, sp.Abs(a1) < 1 + a0], a)  # α > 0, λ > 0 by the symbols' assumptions
+    claim = a < (2 * lam if mutant else lam)
+    exact = sp.simplify(region) == sp.simplify(claim)
+    rng = np.random.default_rng(7)
+    agree = 0
+    for _ in range(300):
+        vals = {lam: rng.uniform(0.2, 5), a: rng.uniform(0.01, 10)}
+        roots = np.roots([float(c.subs(vals)) for c in p.all_coeffs()])
+        agree += bool((np.abs(roots) < 1).all()) == bool(claim.subs(vals))
+    holds = bool(exact and agree == 300)
+    return holds, "exact (SymPy Schur–Cohn) + numpy roots at 300 random points", (
+        f"p(z) = {p.as_expr()}; Schur stable iff {region}; numpy agrees at {agree}/300")
+
+
 LEMMAS = {
     "3J̄: wide J: J D⁻¹(I − JᵀJ̄ᵀ) = 0 (null space leaves the task alone)": null_space,
     "41: (41) bounds the matrix of the recursion (40)": recursion_matrix,
@@ -255,6 +288,7 @@ LEMMAS = {
     "41: (41) sufficient, not necessary": not_necessary_example,
     "42: P_error grows as √N": rms_without_mean,
     "41L: the lag inside the PD loop: α* > (K_P/K_D)·T·λ (Routh)": lag_lower_limit,
+    "41d: one-sample delay: 0 < α* < λ (Schur–Cohn)": delay_condition,
 }
 # what each lemma is evidence of (tdcsym.prove's status words): these two sample their general claim (exactly for
 # small k or n = 1, then at random states); the rest are symbolic proofs or exact (counter)examples, "proved"
