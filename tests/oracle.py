@@ -82,11 +82,14 @@ def _vex(M):
     return 0.5 * np.array([M[2, 1] - M[1, 2], M[0, 2] - M[2, 0], M[1, 0] - M[0, 1]])
 
 
-def pinocchio_tdc_loop(cfg, urdf, seconds: float | None = None):
+def pinocchio_tdc_loop(cfg, urdf, seconds: float | None = None, tau_dis=None, noise=None, delay: int = 0):
     """The TDC closed loop (27) written again with numpy and Pinocchio only, for ``cfg.robot`` from ``urdf``:
     position or pose task (orientation error vex(R_d Rᵀ)/2), Ẍ(t−T) by difference, τ = sat(K_T JᵀF + N τ₀)
     with the null-space posture torque through J̄ (Λ J D⁻¹, from Pinocchio's D) when redundant, RK4 of ``aba``
-    plus the joints' friction at plant_dt. Returns (q, τ) per sample, for ``seconds`` (default: the whole run)."""
+    plus the joints' friction at plant_dt. ``tau_dis`` (N, n): joint torques added to the plant's input, held
+    per sample; ``noise`` ((N, n), (N, n)): added to the q, q̇ the controller reads; ``delay``: the torque reaches
+    the plant that many samples late (zeros before). Returns (q, τ) per sample, for ``seconds`` (default: the
+    whole run)."""
     from tdcsym.simulator import trajectory
 
     model, data, frame = pinocchio_chain(urdf, cfg.robot)
@@ -106,12 +109,16 @@ def pinocchio_tdc_loop(cfg, urdf, seconds: float | None = None):
     viscous = np.array([j.viscous for j in cfg.robot.joints])
     F_prev, Xdot_prev = np.zeros(m), np.zeros(m)
     qs, taus = [], []
+    queue = [np.zeros(n)] * delay
 
     def f(x, tau):
         v = x[n:]
         return np.concatenate([v, pin.aba(model, data, x[:n], v, tau - coulomb * np.sign(v) - viscous * v)])
 
     for k in range(N):
+        q_true, qd_true = q, qd
+        if noise is not None:
+            q, qd = q + noise[0][k], qd + noise[1][k]
         pin.computeJointJacobians(model, data, q)
         pin.framesForwardKinematics(model, data, q)
         J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:m]
@@ -134,14 +141,17 @@ def pinocchio_tdc_loop(cfg, urdf, seconds: float | None = None):
             tau0 = -cfg.K_null * (qd + cfg.k_q * (q - q0))
             command = command + tau0 - J.T @ (Jbar_T @ tau0)
         tau = np.clip(command, -tmax, tmax)
+        q, qd = q_true, qd_true
         qs.append(q.copy())
         taus.append(tau)
+        queue.append(tau)
+        u = queue.pop(0) + (0 if tau_dis is None else tau_dis[k])
         x = np.concatenate([q, qd])
         for _ in range(cfg.substeps):
-            k1 = f(x, tau)
-            k2 = f(x + h / 2 * k1, tau)
-            k3 = f(x + h / 2 * k2, tau)
-            k4 = f(x + h * k3, tau)
+            k1 = f(x, u)
+            k2 = f(x + h / 2 * k1, u)
+            k3 = f(x + h / 2 * k2, u)
+            k4 = f(x + h * k3, u)
             x = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
         q, qd = x[:n], x[n:]
         F_prev, Xdot_prev = F, Xdot
