@@ -309,3 +309,37 @@ alpha = [0.5, 1.0, 2.0]
         load_spec(text.replace(str(urdf), str(tmp_path / "missing.urdf")))
     with pytest.raises(ValueError, match="fixed setting"):
         load_spec(text + 'robot = ["a.urdf"]\n')
+
+
+def test_sweep_over_disturbance_amplitude_frequency_and_payload(tmp_path):
+    """Axes over a sine's amplitude and frequency (dis_*), and over a payload mass: each row is the run that
+    SimConfig gives for its settings, with the rejection metrics."""
+    from tdcsym.disturbance import Sine
+    from tdcsym.sweep.spec import load_spec
+
+    spec = load_spec("""
+[sweep]
+T = 0.001
+alpha = 1.0
+t_end = 2.0
+dis_kind = "sine"
+dis_time = 1.0
+metrics = ["rejection_rms", "torque_rms", "settling"]
+[axes]
+dis_value = [2.0, 10.0]
+dis_frequency = [1.0, 4.0]
+""")
+    assert spec.configs()[1].disturbance == (Sine(2.0, 4.0, start=1.0),)
+    rows = sw.run_sweep(spec, tmp_path / "out", workers=1, progress=False)["rows"]
+    one = simulate(SimConfig(T=0.001, alpha=1.0, t_end=2.0, disturbance=Sine(10.0, 4.0, start=1.0)))
+    (r,) = [r for r in rows if r["dis_value"] == 10.0 and r["dis_frequency"] == 4.0]
+    # the sweep runs SIMD lanes (vector sin/cos): the same numbers to rounding
+    assert r["rejection_rms"] == pytest.approx(one.rejection.rms, rel=1e-9)
+    assert r["torque_rms"] == pytest.approx(one.torque_rms, rel=1e-9)
+    heavy = load_spec("[sweep]\nT = 0.001\nt_end = 2.0\npayload_time = 1.0\n[axes]\npayload_mass = [0.5, 2.0]\n")
+    assert [c.payload for c in heavy.configs()] == [(0.5, 1.0), (2.0, 1.0)]
+    for bad, needle in (("dis_kind = \"pulse\"\ndis_value = 1.0", "dis_kind"),
+                        ("dis_kind = \"sine\"\ndis_value = 1.0", "dis_frequency"),
+                        ("payload_time = 1.0", "payload_time needs payload_mass")):
+        with pytest.raises(ValueError, match=needle):
+            load_spec(f"[sweep]\nT = 0.001\nt_end = 2.0\n{bad}\n[axes]\nalpha = [1.0, 1.1]\n")

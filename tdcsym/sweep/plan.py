@@ -32,8 +32,10 @@ class Chunk:
     points: int = 0  # points of the sampled-data test (0: no test)
 
 
-def _settings(c, names, fixed: dict) -> dict:
-    d = {n: getattr(c, n) for n in names if n not in ("mass_model", "robot", "tip")}
+def _settings(c, names, fixed: dict, raw: dict) -> dict:
+    """One run's settings as stored: the configuration's own values (normalised), the spec's for the settings
+    that are not SimConfig fields (``raw``: the spec's values of this run)."""
+    d = {n: getattr(c, n) if hasattr(c, n) else raw[n] for n in names if n not in ("mass_model", "robot", "tip")}
     if "mass_model" in names:
         d["mass_model"] = c.params.mass_model
     for n in ("robot", "tip"):  # as the spec gives them (a path and a link name)
@@ -47,12 +49,13 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     names = list(spec.axes)
     keys = list(spec.fixed) + names
     try:
+        raws = spec.settings()
         configs = spec.configs()
     except (ValueError, TypeError) as err:
         raise ValueError(f"sweep spec: {err}") from None
     groups: dict = {}
-    for c in configs:
-        groups.setdefault(_structure(c), []).append(_settings(c, keys, spec.fixed))
+    for c, raw in zip(configs, raws):
+        groups.setdefault(_structure(c), []).append(_settings(c, keys, spec.fixed, raw))
     robot = spec.robot
     # the robot's description itself (not only its path) addresses the chunks: an edited URDF is recomputed
     digest_robot = robot.digest() if robot is not None else None

@@ -16,7 +16,8 @@ from ..robot import Robot
 from ..simulator import SimConfig
 
 METRICS = ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_max", "t_unstable",
-           "orientation_rms", "rho_max", "fraction_unstable", "growth")
+           "orientation_rms", "rho_max", "fraction_unstable", "growth", "torque_rms", "rejection_rms",
+           "rejection_peak", "settling")
 STABILITY_METRICS = ("rho_max", "fraction_unstable", "growth")  # the sampled-data test (tdcsym.stability)
 PREDICT_METRICS = (*STABILITY_METRICS, "bound_max")  # what predict = true computes (bound_max on the desired path)
 UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": "max error, m",
@@ -24,13 +25,23 @@ UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": 
          "bound_max": "(41): max_k ‖A_k‖₂", "alpha_max": "admissible α* < 2λ_min(D*)/k_T, kg",
          "t_unstable": "time of instability, s", "orientation_rms": "orientation RMS error, rad",
          "rho_max": "sampled-data test: max_k ρ(∂Φ_k/∂x)", "fraction_unstable": "share of the path with ρ > 1",
-         "growth": "largest Σ log ρ over a stretch of the path"}
+         "growth": "largest Σ log ρ over a stretch of the path", "torque_rms": "torque rms, N·m",
+         "rejection_rms": "error rms after the disturbance starts, m", "rejection_peak": "peak error after the "
+         "disturbance starts, m", "settling": "settling time back within the tolerance, s"}
 LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)", "radius": "radius (m)",
-          "Kp": "K_P (1/s²)", "Kd": "K_D (1/s)", "mass_model": "mass model", "plant_dt": "plant step (s)"}
+          "Kp": "K_P (1/s²)", "Kd": "K_D (1/s)", "mass_model": "mass model", "plant_dt": "plant step (s)",
+          "dis_value": "disturbance amplitude (N·m or N)", "dis_frequency": "disturbance frequency (Hz)",
+          "payload_mass": "payload (kg)", "noise_q": "q noise std (rad)", "noise_qd": "q̇ noise std (rad/s)",
+          "delay": "computation delay (samples)", "accel_cutoff": "Ẍ filter cutoff (Hz)"}
 # a sweep above either is refused without --yes (a typo in num should not start hours of work)
 MAX_RUNS = 100_000
 MAX_HOURS = 1.0
-_SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params", "trajectory"}
+_SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params", "trajectory", "disturbance"}
+# a disturbance and a payload as sweepable numbers (a TOML file cannot hold a Step object): dis_kind "step"
+# (dis_time, dis_value) or "sine" (dis_value = amplitude, dis_frequency, dis_phase, from dis_time), dis_space
+# "joint" or "task"; payload_mass from payload_time
+_DIS_FIELDS = {"dis_kind", "dis_value", "dis_frequency", "dis_time", "dis_phase", "dis_space", "payload_mass",
+               "payload_time"}
 _ARM_FIELDS = {"mass_model"}
 _ROBOT_FIELDS = {"robot", "tip"}  # robot = "path.urdf" (relative to the working directory), tip = "LINK"
 
@@ -70,10 +81,15 @@ class SweepSpec:
             return None
         return robot_from(str(self.fixed["robot"]), self.fixed.get("tip"))
 
-    def configs(self) -> list[SimConfig]:
+    def settings(self) -> list[dict]:
+        """Each run's settings as the spec gives them (the fixed ones and its point on the axes)."""
         names = list(self.axes)
-        return [config({**self.fixed, **dict(zip(names, combo))}, self.robot)
-                for combo in itertools.product(*(self.axes[n] for n in names))]
+        combos = itertools.product(*(self.axes[n] for n in names))
+        return [{**self.fixed, **dict(zip(names, combo))} for combo in combos]
+
+    def configs(self) -> list[SimConfig]:
+        robot = self.robot
+        return [config(s, robot) for s in self.settings()]
 
 
 @lru_cache(maxsize=16)
@@ -93,10 +109,35 @@ def config(values: dict, robot: Robot | None = None) -> SimConfig:
         settings["robot"] = robot if robot is not None else robot_from(str(path), tip)
     elif tip is not None:
         raise ValueError("sweep spec: tip needs robot = \"path.urdf\"")
-    for name in ("kT", "alpha", "normal", "center"):
+    for name in ("kT", "alpha", "normal", "center", "payload", "noise_q", "noise_qd"):
         if isinstance(settings.get(name), list):
             settings[name] = tuple(settings[name])
+    dis = {k: settings.pop(k) for k in list(settings) if k in _DIS_FIELDS}
+    if "payload_mass" in dis:
+        settings["payload"] = (dis.pop("payload_mass"), dis.pop("payload_time", 0.0))
+    elif "payload_time" in dis:
+        raise ValueError("sweep spec: payload_time needs payload_mass")
+    if dis:
+        settings["disturbance"] = _disturbance(dis)
     return SimConfig(**settings, params=ArmParameters(**arm))
+
+
+def _disturbance(d: dict):
+    """The Step or Sine of a spec's dis_* settings."""
+    from ..disturbance import Sine, Step
+
+    kind, space = d.pop("dis_kind", None), d.pop("dis_space", "joint")
+    value = tuple(d.pop("dis_value")) if isinstance(d.get("dis_value"), list) else d.pop("dis_value", None)
+    if kind not in ("step", "sine") or value is None:
+        raise ValueError(f"sweep spec: a disturbance needs dis_kind = \"step\" or \"sine\" and dis_value, got "
+                         f"dis_kind = {kind!r}, dis_value = {value!r}")
+    if kind == "step":
+        if set(d) - {"dis_time"}:
+            raise ValueError(f"sweep spec: a step takes dis_time and dis_value, not {sorted(set(d) - {'dis_time'})}")
+        return Step(d.get("dis_time", 0.0), value, space=space)
+    if "dis_frequency" not in d:
+        raise ValueError("sweep spec: a sine needs dis_frequency (Hz)")
+    return Sine(value, d["dis_frequency"], d.get("dis_phase", 0.0), space=space, start=d.get("dis_time", 0.0))
 
 
 def log_spaced(values) -> bool:
@@ -165,7 +206,7 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     axes_raw = raw.get("axes", {})
     if not axes_raw:
         raise ValueError("sweep spec: [axes] is missing or empty")
-    allowed = _SIM_FIELDS | _ARM_FIELDS | _ROBOT_FIELDS
+    allowed = _SIM_FIELDS | _ARM_FIELDS | _ROBOT_FIELDS | _DIS_FIELDS
     for name in axes_raw:
         if name in _ROBOT_FIELDS:
             raise ValueError(f"sweep spec: {name!r} must be a fixed setting in [sweep], not an axis")

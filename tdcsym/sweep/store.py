@@ -29,7 +29,11 @@ def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None, t
     if res is not None:
         out.update(stable=res.stable, verdict=res.verdict, reason=res.reason, rms_paper=res.rms_paper, rms=res.rms,
                    max_error=res.max_error, chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
-                   alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms)
+                   alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms,
+                   torque_rms=res.torque_rms)
+        if res.rejection is not None:
+            out.update(rejection_rms=res.rejection.rms, rejection_peak=res.rejection.peak,
+                       settling=res.rejection.settling)
     elif test is not None:
         out.update(bound_max=test.bound41_max)
     if test is not None:
