@@ -147,7 +147,8 @@ def test_equivalent_mutants_are_the_same_statement(mutation):
     import sympy as sp
 
     from tdcsym.derivations import PAPER
-    from tdcsym.prove import _value_under, mutants
+    from tdcsym.prove import mutants
+    from tdcsym.prove.instance import _value_under
 
     equivalent = [m for m in mutation if m.outcome == "equivalent"]
     assert 0 < len(equivalent) < 10

@@ -1,0 +1,7 @@
+"""``python -m tdcsym.prove``."""
+
+import sys
+
+from .cli import main
+
+sys.exit(main())

@@ -1,0 +1,142 @@
+"""Every check of a derivation in one run (``run``): the model's checks, each entry at the generic and instance
+levels, the lemmas and the findings; ``--only`` ranges; who cites whom."""
+
+from __future__ import annotations
+
+import re
+import time
+
+from ..derivation import Derivation
+from .instance import ArmPoint, check_instance, instance_points
+from .report import Report, StepResult
+from .steps import _paper, check_generic
+
+# --- the whole report ------------------------------------------------------------------------------
+
+def _first_number(number: str) -> int | None:
+    """Entries go by their first equation number ("13a" → 13, "21≡27" → 21; "PD" has none)."""
+    first = re.match(r"\D*(\d+)", number)
+    return None if first is None else int(first.group(1))
+
+
+def _parse_only(only: str | None):
+    """``A-B``, ``A`` or the open ranges ``A-`` and ``-B``; raises ValueError naming the value."""
+    if not only:
+        return lambda number: True
+    lo, dash, hi = only.partition("-")
+    try:
+        lo_i = int(lo) if lo else 1
+        hi_i = int(hi) if hi else (10**9 if dash else lo_i)
+    except ValueError:
+        raise ValueError(f"--only expects A-B, A, A- or -B with integers, got {only!r}") from None
+    if lo_i > hi_i:
+        raise ValueError(f"--only {only!r}: the range is reversed ({lo_i} > {hi_i})")
+    return lambda number: (n := _first_number(number)) is not None and lo_i <= n <= hi_i
+
+
+def citations(equations: dict, derivation: Derivation | None = None) -> dict[str, set[str]]:
+    """Who reads each entry: other entries (``uses``), findings (``cites``) and lemmas (their number)."""
+    d = derivation or _paper()
+    cited: dict[str, set[str]] = {n: set() for n in equations}
+    for eq in equations.values():
+        for use in eq.uses:
+            cited.setdefault(use.number, set()).add(eq.number)
+    for f in d.extra("findings"):
+        for n in f.cites:
+            cited.setdefault(n, set()).add(f"finding {f.id}")
+    for name in d.extra("lemmas"):
+        cited.setdefault(name.split(":")[0], set()).add(f"lemma {name}")
+    return cited
+
+
+def dependents(number: str, equations: dict) -> set[str]:
+    """The entries that read ``number``, directly or through other entries (and itself)."""
+    out, stack = {number}, [number]
+    while stack:
+        n = stack.pop()
+        for eq in equations.values():
+            if eq.number not in out and any(u.number == n for u in eq.uses):
+                out.add(eq.number)
+                stack.append(eq.number)
+    return out
+
+
+def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
+        select: set[str] | None = None, points: list[ArmPoint] | None = None,
+        derivation: Derivation | None = None, first_failure: bool = False) -> Report:
+    """Check every entry of ``derivation`` (default: the paper, with the arm's properties, the lemmas and the
+    findings it carries) and collect the results.
+
+    ``equations`` replaces the derivation's entries (e.g. a mutated copy); ``select`` restricts the run to
+    those entries and the findings and lemmas that cite them (the model checks are skipped). ``instance``:
+    also check with the derivation's instance model, if it has one. ``first_failure``: stop at the first
+    failing row (all a mutation test needs to know)."""
+    d = derivation or _paper()
+    equations = d.equations if equations is None else equations
+    keep_only = _parse_only(only)
+    checks, lemmas = d.extra("checks"), d.extra("lemmas")
+    check_evidence, lemma_evidence = d.extra("check_evidence"), d.extra("lemma_evidence")
+
+    def keep(number: str) -> bool:
+        return keep_only(number) and (select is None or number in select)
+
+    report = Report(derivation=d.name)
+    points = (points or instance_points(d)) if instance else []
+    for name, (number, fn, method) in checks.items() if select is None else ():
+        if not keep(number):
+            continue
+        t0 = time.perf_counter()
+        ok = fn()
+        report.results.append(StepResult(name.split(":", 1)[0], "robot dynamics (1)-(4)", "identity",
+                                         check_evidence.get(name, "proved") if ok else "failed", "arm (Table 1, rods)",
+                                         method, time.perf_counter() - t0, name.split(":", 1)[1].strip()))
+    cited = citations(equations, d)
+    for eq in equations.values():
+        if not keep(eq.number):
+            continue
+        def failure(exc: Exception, eq=eq) -> StepResult:  # a citation that no longer resolves
+            return StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
+                              f"{type(exc).__name__}: {exc}")
+
+        try:
+            res, _ = check_generic(eq, equations, d)
+        except (ValueError, ZeroDivisionError, KeyError) as exc:
+            res = failure(exc)
+        if eq.kind == "definition" and not cited.get(eq.number):
+            res.status, res.detail = "failed", "a definition that nothing cites: no check can see it"
+        report.results.append(res)
+        if first_failure and not res.ok:
+            return report
+        if instance and res.method != "citation":
+            try:
+                inst = check_instance(eq, equations, points, d)
+            except (ValueError, ZeroDivisionError, KeyError) as exc:
+                inst = failure(exc)
+            if inst is not None:
+                report.results.append(inst)
+                if first_failure and not inst.ok:
+                    return report
+        if progress:
+            progress(eq.number)
+    for name, fn in lemmas.items():
+        number = name.split(":")[0]
+        if not keep(number):
+            continue
+        t0 = time.perf_counter()
+        try:
+            ok, method, detail = fn(equations)
+        except (ValueError, ZeroDivisionError, TypeError, KeyError, NotImplementedError) as exc:
+            ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"  # cannot evaluate: not proved
+        report.results.append(StepResult(number, "lemmas", "lemma", lemma_evidence.get(name, "proved") if ok
+                                         else "failed", "lemma", method, time.perf_counter() - t0,
+                                         name.split(":", 1)[1].strip() + ": " + detail))
+        if first_failure and not ok:
+            return report
+    for f in d.extra("findings"):
+        if keep_only(f.equation.split("-")[0]) and (select is None or set(f.cites) & select):
+            try:
+                report.findings.append(f.evaluate(equations))
+            except (ValueError, ZeroDivisionError, KeyError) as exc:
+                report.findings.append({"id": f.id, "equation": f.equation, "text": f"{f.text} ({exc})",
+                                        "confirmed": False, "method": f.method})
+    return report

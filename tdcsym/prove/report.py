@@ -1,0 +1,120 @@
+"""What a check found (``StepResult``), a derivation's report (``Report``: rows, findings, the tally of status
+words) and its text, JSON-able and Markdown forms."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+STATUS_OK = ("definition", "proved", "proved under assumptions", "assumed", "condition checked", "checked exactly",
+             "checked exactly under assumptions", "checked numerically")
+# What each status word claims. "proved": a symbolic proof (a certificate re-checked by an independent checker, or
+# an exact symbolic identity). "checked exactly": exact rational arithmetic at random points — by Schwartz–Zippel a
+# nonzero polynomial of degree d vanishes at a uniformly random point of Sⁿ with probability ≤ d/|S|, so a false
+# identity passes N independent points with probability ≤ (d/|S|)ᴺ; evidence, not a proof. "checked numerically":
+# floating-point samples. "… under assumptions": the same, given the entry's named hypotheses.
+EVIDENCE = ("proved", "checked exactly", "checked numerically")
+
+
+@dataclass
+class StepResult:
+    number: str
+    section: str
+    kind: str
+    status: str
+    level: str
+    method: str
+    seconds: float
+    detail: str = ""
+    latex: str = ""
+    counterexample: dict | None = None  # a refuted step: exact values (as text) where every citation holds
+
+
+    @property
+    def ok(self) -> bool:
+        return self.status in STATUS_OK
+
+
+@dataclass
+class Report:
+    results: list[StepResult] = field(default_factory=list)
+    findings: list[dict] = field(default_factory=list)
+    derivation: str = "jung-lee"
+
+    @property
+    def failed(self) -> list[StepResult]:
+        return [r for r in self.results if not r.ok] + [
+            StepResult(f["id"], "findings", "finding", "failed", "finding", f["method"], 0.0, f["text"])
+            for f in self.findings if not f["confirmed"]]
+
+    def tally(self) -> dict[str, str]:
+        """Each equation's status: "failed" if any row failed; "definition" for a pure definition (one that
+        something cites, so that a check can see it); "under assumptions" if a row holds only under the entry's
+        hypotheses; otherwise the evidence: the strongest for the entry's own statement (its generic and instance
+        rows: "proved" or "checked exactly"), lowered to the weakest of its further claims (the arm's checks and
+        the lemmas: e.g. D ≻ 0 of eq. 1 is "checked numerically"). Never more than the evidence says."""
+        rank = {word: k for k, word in enumerate(EVIDENCE)}
+        rows: dict[str, list[StepResult]] = {}
+        for r in self.results + self.failed:
+            rows.setdefault(r.number, []).append(r)
+        out: dict[str, str] = {}
+        for number, rs in rows.items():
+            if any(not r.ok for r in rs):
+                out[number] = "failed"
+            elif all(r.status == "definition" for r in rs):
+                out[number] = "definition"
+            elif any(r.status in ("proved under assumptions", "assumed", "checked exactly under assumptions")
+                     for r in rs):
+                out[number] = "under assumptions"
+            else:
+                words = [r.status for r in rs if r.status in EVIDENCE]
+                own = [rank[r.status] for r in rs if r.status in EVIDENCE and r.level.startswith(("generic",
+                                                                                                   "instance"))]
+                claims = [rank[r.status] for r in rs if r.status in EVIDENCE and not r.level.startswith(
+                    ("generic", "instance"))]
+                out[number] = EVIDENCE[max([min(own, default=0), *claims])] if words else "proved"
+        return out
+
+    def summary(self) -> str:
+        tally = list(self.tally().values())
+        levels: dict[str, int] = {}
+        for r in self.results:
+            levels[r.level.split(" (")[0]] = levels.get(r.level.split(" (")[0], 0) + 1
+        rows = ", ".join(f"{k} {v}" for k, v in levels.items())
+        return (f"{len(tally)} equations (rows: {rows}): {tally.count('definition')} definitions; "
+                f"{tally.count('proved')} proved, {tally.count('checked exactly')} checked exactly, "
+                f"{tally.count('checked numerically')} checked numerically, {tally.count('under assumptions')} under "
+                f"assumptions, {tally.count('failed')} failed")
+
+
+def format_table(report: Report) -> str:
+    rows = [("eq.", "kind", "status", "level", "method", "s", "detail")]
+    for r in report.results:
+        rows.append((r.number, r.kind, r.status, r.level, r.method, f"{r.seconds:.2f}", r.detail[:110]))
+    widths = [max(len(row[i]) for row in rows) for i in range(6)]
+    lines = ["  ".join(v.ljust(w) for v, w in zip(row[:6], widths)) + "  " + row[6] for row in rows]
+    lines.insert(1, "-" * min(160, sum(widths) + 20))
+    return "\n".join(lines)
+
+
+def format_findings(report: Report) -> str:
+    out = ["", "Findings (each checked mechanically where it can be):"]
+    for f in report.findings:
+        mark = "confirmed" if f["confirmed"] else "NOT CONFIRMED"
+        out.append(f"  [{f['id']}] ({f['equation']}) {f['text']}  — {mark} ({f['method']})")
+    return "\n".join(out)
+
+
+def markdown(report: Report) -> str:
+    lines = [f"# tdcsym proof report: {report.derivation}", "",
+             "Generic steps hold for every n×n matrix, every n, wherever the inverses exist.", "",
+             "| eq. | kind | status | level | method | s | statement / detail |",
+             "|---|---|---|---|---|---|---|"]
+    for r in report.results:
+        stmt = f"${r.latex}$ " if r.latex else ""
+        detail = (stmt + r.detail).replace("|", "\\|")
+        lines.append(f"| {r.number} | {r.kind} | {r.status} | {r.level} | {r.method} | {r.seconds:.2f} | {detail} |")
+    lines += ["", "## Findings", ""]
+    lines += [f"- **{f['id']}** ({f['equation']}): {f['text']} — *{'confirmed' if f['confirmed'] else 'not confirmed'}*"
+              f" ({f['method']})" for f in report.findings]
+    lines += ["", report.summary()]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,160 @@
+"""The generic level: a step's rules from its citations, decided in the free algebra (any n), and a condition's
+transition matrix identified."""
+
+from __future__ import annotations
+
+import time
+
+import sympy as sp
+
+from ..algebra import Rule, Verdict, normal, prove, rewrite
+from ..derivation import Derivation
+from .report import StepResult
+
+
+def _paper():
+    from tdcsym.derivations import PAPER
+
+    return PAPER
+
+
+# --- rules from citations -------------------------------------------------------------------------
+
+def rules_for(eq, equations: dict, derivation: Derivation | None = None) -> list[Rule]:
+    """The hypotheses a step may use: its citations, design choices and assumptions.
+
+    A citation with ``solve_for`` becomes the rule atom = L⁻¹(…) (L the atom's left coefficient,
+    invertible wherever the step is meant: D*, Jᵀ or 1 in the paper); the engine uses every rule as a
+    two-sided relation atom − expr, with the atom as its elimination hint. ``derivation`` (default: the
+    paper) says which signals have delayed twins."""
+    delayed = (derivation or _paper()).delayed
+    rules = []
+    for use in eq.uses:
+        if use.number not in equations:
+            raise ValueError(f"entry ({eq.number}) cites ({use.number}), which is not an entry of the derivation")
+        cited = equations[use.number]
+        lhs, rhs = cited.lhs, cited.rhs
+        if use.delayed:
+            lhs, rhs = delayed(lhs), delayed(rhs)
+        label = f"({use.number}){' delayed' if use.delayed else ''}"
+        if use.solve_for is not None:
+            rules.append(Rule.solve(sp.Eq(lhs, rhs, evaluate=False), use.solve_for, label))
+        elif isinstance(lhs, sp.Symbol):
+            rules.append(Rule(lhs, rhs, label))
+        else:
+            raise ValueError(f"equation {eq.number} cites ({use.number}) whose left side {lhs} is not a "
+                             "symbol: give Use(..., solve_for=atom)")
+    rules += [a.rule() for a in eq.design + eq.assumptions]
+    return rules
+
+
+def _inherited(eq, equations: dict) -> list[str]:
+    """Approximations a step leans on through its citations (transitively)."""
+    out, stack, seen = [], [u.number for u in eq.uses], set()
+    while stack:
+        n = stack.pop()
+        if n in seen:
+            continue
+        seen.add(n)
+        cited = equations[n]
+        if cited.kind == "approximation":
+            out.append(n)
+        stack += [u.number for u in cited.uses]
+    return sorted(out)
+
+
+# --- generic level --------------------------------------------------------------------------------
+
+def check_generic(eq, equations: dict, derivation: Derivation | None = None) -> tuple[StepResult, Verdict | None]:
+    """The step in the free algebra (any n): its statement from its citations, design and assumptions."""
+    d = derivation or _paper()
+    t0 = time.perf_counter()
+    base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)", latex=eq.latex())
+    if eq.kind == "definition":
+        return StepResult(status="definition", method="by definition", seconds=0.0, detail=eq.note, **base), None
+    if eq.kind == "condition" and any(name.split(":")[0] == eq.number for name in d.extra("lemmas")):
+        return StepResult(status="condition checked", method=f"lemmas ({eq.number})", seconds=0.0, detail=eq.note,
+                          **base), None
+    if eq.kind == "condition":
+        return check_condition(eq, equations, d, base, t0)
+    if eq.kind == "approximation" and not eq.uses:
+        # the statement must be what its assumptions say (so a mutated statement fails)
+        verdict = prove(eq.lhs, eq.rhs, [a.rule() for a in eq.assumptions])
+        trivial = prove(eq.lhs, eq.rhs).holds is True  # a tautology says nothing its assumptions say
+        names = "; ".join(a.name for a in eq.assumptions)
+        status = "assumed" if verdict.holds is True and not trivial else "failed"
+        return StepResult(status=status, method="hypothesis (statement implied by its assumptions)",
+                          seconds=time.perf_counter() - t0, detail=names, **base), verdict
+    rules = rules_for(eq, equations, d)
+    verdict = prove(eq.lhs, eq.rhs, rules)
+    detail = []
+    if eq.kind == "approximation":
+        exact = rewrite(eq.lhs - eq.rhs, [r for r in rules if r.label not in {a.name for a in eq.assumptions}])
+        detail.append("assumptions: " + "; ".join(a.name for a in eq.assumptions))
+        detail.append(f"exact residual without them: {exact}")
+    inherited = _inherited(eq, equations)
+    if inherited and eq.kind == "identity":
+        detail.append("exact given its citations; the paper reached them through the approximation " +
+                      ", ".join(f"({n})" for n in inherited))
+    if eq.design:
+        detail.append("design: " + "; ".join(a.name for a in eq.design))
+    if verdict.holds is True and verdict.certificate is not None and "inconsistent" in verdict.reason:
+        status = "failed"  # it would hold vacuously: a step of the paper must not rest on that
+        detail.append(verdict.reason)
+    elif verdict.holds is True:
+        status = "proved under assumptions" if eq.kind == "approximation" else "proved"
+        detail.append(f"certificate: {len(verdict.certificate.terms)} cofactor terms")
+    elif verdict.holds is False:
+        status = "failed"
+        detail.append(f"counterexample margin {verdict.margin}; residual lhs − rhs = {verdict.residual}"
+                      + _cited(eq))
+    else:
+        status = "undecided"
+        detail.append(f"{verdict.reason}; residual lhs − rhs = {verdict.residual}" + _cited(eq))
+    return StepResult(status=status, method=verdict.method, seconds=time.perf_counter() - t0,
+                      detail=" | ".join(detail), counterexample=_as_text(verdict.counterexample), **base), verdict
+
+
+def _as_text(values: dict | None) -> dict | None:
+    """A counterexample for people and JSON: each symbol's exact value as rows of rationals."""
+    if not values:
+        return None
+    return {str(k): [[str(x) for x in row] for row in sp.Matrix(v).tolist()] if isinstance(v, sp.MatrixBase)
+            else str(v) for k, v in sorted(values.items(), key=lambda kv: str(kv[0]))}
+
+
+def _cited(eq) -> str:
+    """What a failing step rested on, for the user to look at."""
+    parts = [f"({u.number}){' delayed' if u.delayed else ''}" for u in eq.uses]
+    parts += [a.name for a in eq.design + eq.assumptions]
+    return f"; from {', '.join(parts)}" if parts else "; the entry cites nothing"
+
+
+def check_condition(eq, equations: dict, derivation: Derivation, base: dict, t0: float) -> tuple[StepResult,
+                                                                                                  Verdict | None]:
+    """A condition ‖A‖ < 1 (a derivation without its own lemmas): A must be the transition matrix of the
+    recursion it cites, x(t) = A x(t−T) + r(t) with r free of x(t−T) — proved in the free algebra. That
+    ‖A‖ ≤ γ < 1 and a bounded r bound x (‖x(k)‖ ≤ γᵏ‖x(0)‖ + sup‖r‖/(1 − γ)) is the geometric series."""
+    def failed(why: str, verdict: Verdict | None = None) -> tuple[StepResult, Verdict | None]:
+        return StepResult(status="failed", method="condition", seconds=time.perf_counter() - t0, detail=why,
+                          **base), verdict
+
+    if eq.rhs != 1:
+        return failed(f"the bound of a contraction condition ‖A‖ < 1 is 1, not {eq.rhs}")
+    if not eq.uses:
+        return failed("a condition must cite the recursion x(t) = A x(t−T) + r(t) whose matrix A it bounds")
+    for use in eq.uses:
+        rec = equations[use.number]
+        x_prev = derivation.symbols.shift.get(rec.lhs)
+        if x_prev is None:
+            return failed(f"({use.number})'s left side {rec.lhs} is not a declared signal x(t) (Symbols.signal)")
+        forcing = normal(rec.rhs).xreplace({x_prev: 0})
+        verdict = prove(rec.rhs - forcing, eq.lhs * x_prev)
+        if verdict.holds is not True:
+            return failed(f"‖{eq.lhs}‖ is not the matrix of {x_prev} in ({use.number}): residual "
+                          f"{verdict.residual}", verdict)
+    return StepResult(status="proved", method="transition matrix identified (free-algebra proof)",
+                      seconds=time.perf_counter() - t0,
+                      detail=f"A multiplies the delayed state in ({', '.join(u.number for u in eq.uses)}); ‖A‖ ≤ γ < 1 "
+                             "with r bounded ⇒ bounded (geometric series)" + (f" | {eq.note}" if eq.note else ""),
+                      **base), verdict
