@@ -207,8 +207,10 @@ class Robot:
         return np.array([j.effort for j in self.joints])
 
     def key(self) -> str:
-        """A stable text of everything that changes the dynamics (keys caches; ``params`` is implied)."""
-        parts = [(f.name, getattr(self, f.name)) for f in fields(self) if f.name != "params"]
+        """A stable text of everything that changes the dynamics (keys caches; ``params`` is implied). Not ``q0``:
+        the home configuration is where runs start, a runtime input of the generated code, so changing it
+        recompiles nothing."""
+        parts = [(f.name, getattr(self, f.name)) for f in fields(self) if f.name not in ("params", "q0")]
         return repr(parts)
 
     def digest(self) -> str:

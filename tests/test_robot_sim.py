@@ -183,3 +183,17 @@ def test_a_path_through_the_singular_set_is_refused():
     ok = Waypoints(t=(0.0, 1.0, 2.0), X=((0.3, 0.3, 0.5), (0.25, 0.3, 0.45), (0.2, 0.3, 0.5)))
     res = simulate(SimConfig(T=0.001, alpha=1.1, trajectory=ok))
     assert res.verdict == "tracks"
+
+
+def test_changing_only_q0_recompiles_nothing(ur5, capfd):
+    """q0 is where runs start, a runtime input: a robot that differs only in q0 reuses every compiled object."""
+    cfg = SimConfig(robot=ur5, controller="tdc", T=0.001, alpha=0.5, t_end=0.2, trajectory=Circle(radius=0.1,
+                    period=2.0))
+    simulate(cfg)
+    capfd.readouterr()
+    moved = ur5.with_q0(np.asarray(ur5.q0) + 0.05)
+    assert moved.digest() == ur5.digest() and moved != ur5
+    res = simulate(SimConfig(robot=moved, controller="tdc", T=0.001, alpha=0.5, t_end=0.2,
+                             trajectory=Circle(radius=0.1, period=2.0)))
+    assert res.stable and np.allclose(res.q[0], moved.q0)
+    assert "compiling" not in capfd.readouterr().err
