@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .robot import Body, Joint, _default_q0
+from .chain import Body, Joint, _compose, _default_q0
 
 _MOVING = {"revolute": "revolute", "continuous": "revolute", "prismatic": "prismatic"}
 _KNOWN = set(_MOVING) | {"fixed", "floating", "planar"}
@@ -59,8 +59,6 @@ def _frame(origin) -> tuple[np.ndarray, np.ndarray]:
     return T[:3, :3], T[:3, 3]
 
 
-def _compose(a, b):
-    return a[0] @ b[0], a[1] + a[0] @ b[1]
 
 
 def _own_body(link) -> Body:
@@ -79,7 +77,8 @@ def _gripper(joint) -> bool:
     return bool(re.search("gripper|finger", f"{joint.name} {joint.child}", re.IGNORECASE))
 
 
-def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequence[float] | None):
+def chain_from_urdf(path: Path, base: str | None, tip: str | None, q0: Sequence[float] | None) -> dict:
+    """The fields of the ``Robot`` of the chain base → tip of the URDF at ``path`` (``Robot.from_urdf`` builds it)."""
     robot = _load(path)
     links = {link.name: link for link in robot.links}
     by_child = {}
@@ -190,5 +189,5 @@ def chain_from_urdf(cls, path: Path, base: str | None, tip: str | None, q0: Sequ
         raise ValueError(f"URDF {path.name}: no moving joint between {base!r} and {tip!r}")
     if q0 is None:
         q0 = [_default_q0(jt.lower, jt.upper) for jt in joints]
-    return cls(robot.name, tuple(joints), tuple(q0), tool_rotation=pending[0], tool_translation=pending[1],
-               base_name=base, tip_name=tip)
+    return dict(name=robot.name, joints=tuple(joints), q0=tuple(q0), tool_rotation=pending[0],
+                tool_translation=pending[1], base_name=base, tip_name=tip)
