@@ -43,6 +43,7 @@ from .simulator.loop import (
     _parts,
     _plant_key,
     _structure,
+    layouts,
     parameters,
     plant_rk4,
     references,
@@ -353,6 +354,10 @@ def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par:
     return np.hstack([xT, mem, np.zeros((len(states), 1))]), A
 
 
+def _layouts_of(config: SimConfig) -> dict:
+    return layouts(_structure(config))
+
+
 def _plant(config: SimConfig) -> ArmParameters | Robot:
     return config.params if config.robot is None else config.robot
 
@@ -370,7 +375,10 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     Ẍ(t−T) = Ẍ_d(t−T), the nominal model's D̂*(t−T), Ĥ*(t−T); and the remembered force F(t−T) that makes the law
     command the inverse-dynamics torque τ = D q̈ + C + G + friction of the path at t (saturated at ±τ_max; solved
     by Newton on the law itself, least squares for a redundant robot): the state on the path that the loop holds
-    there. ``refs``, ``par``: the run's references (all N samples) and parameters (``simulator.loop.references``,
+    there. With a computation delay of d samples the torque queue holds the path's torques at t … t + (d−1)T and
+    the law is solved to command the one at t + dT; a filtered estimate holds Ẍ_d(t−T); disturbances and noise are
+    inputs of the loop, zero on the nominal path (the test is of the undisturbed loop they act on).
+    ``refs``, ``par``: the run's references (all N samples) and parameters (``simulator.loop.references``,
     ``parameters``), if already made.
     Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
     e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, the paper's (41) there, and the law's
@@ -380,12 +388,17 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
     plant = _plant(config)
     n, m = config.n, config.m
+    d = config.extras.delay  # with a delay the law commands now the torque the path needs d samples later
     path = _joint_path(plant, config.task, config.path, config.T, config.duration,
-                       tuple(int(k) for k in np.unique(np.concatenate([samples, samples - 1]))),
+                       tuple(int(k) for k in np.unique(np.concatenate([samples - 1, *(samples + j for j in
+                                                                                       range(d + 1))]))),
                        None if config.task == "position" else tuple(_orientation_target(config).ravel()))
     now = np.array([path["index"][int(k)] for k in samples])
     before = np.array([path["index"][int(k) - 1] for k in samples])
+    later = [np.array([path["index"][int(k) + j] for k in samples]) for j in range(d + 1)]
     refs = references(config, samples * config.T)[1] if refs is None else refs[samples]
+    refs = refs.copy()
+    refs[:, _layouts_of(config)["ref_base"]:] = 0  # disturbances and noise are inputs: the nominal loop has none
     par = parameters(config) if par is None else par
     P = len(samples)
     Dhat, Hhat = np.zeros((P, m * m)), np.zeros((P, m))
@@ -396,18 +409,25 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
             Dhat, Hhat = model.D_star(qp).transpose(0, 2, 1).reshape(P, -1), model.H_star(qp, qdp)
         else:
             Dhat, Hhat = model.Lambda(qp).transpose(0, 2, 1).reshape(P, -1), model.task_bias(qp, qdp)
-    states = np.hstack([path["q"][now], path["qd"][now], np.zeros((P, m)), path["v"][before], path["a"][before],
-                        Dhat, Hhat, np.zeros((P, 1))])
     tau_max = config.tau_max_vector
-    targets = np.clip(path["tau"][now], -tau_max, tau_max)
+    queue = [np.clip(path["tau"][later[j]], -tau_max, tau_max) for j in range(d)]  # applied at t, …, t + (d−1)T
+    states = np.hstack([path["q"][now], path["qd"][now], np.zeros((P, m)), path["v"][before], path["a"][before],
+                        Dhat, Hhat, *([path["a"][before]] if config.extras.filtered else []), *queue,
+                        np.zeros((P, 1))])
+    targets = np.clip(path["tau"][later[d]], -tau_max, tau_max)
     block = slice(2 * n, 2 * n + m)  # F(t−T) in the state
     tau, mem, jc = _ctrl(config, states, refs, par)
+    # the command: the plant's input, or with a delay the queue's newest entry (the last n of the memory)
+    cmd, dcmd = (mem[:, -n:], jc[:, -n:, block]) if d else (tau, jc[:, :n, block])
     # the law is affine in F(t−T) away from saturation: one Newton step solves it (PD remembers nothing: B = 0)
-    states[:, block] += (np.linalg.pinv(jc[:, :n, block]) @ (targets - tau)[:, :, None])[:, :, 0]
+    states[:, block] += (np.linalg.pinv(dcmd) @ (targets - cmd)[:, :, None])[:, :, 0]
     evaluated = _ctrl(config, states, refs, par)
     tau = evaluated[0]
-    reached = np.abs(tau - targets).max(axis=1) <= 1e-9 * max(1.0, np.abs(targets).max())
-    taus = np.where(reached[:, None], targets, tau)
+    if d:  # the plant receives the queue's head, exactly the path's torque at t
+        taus = queue[0]
+    else:
+        reached = np.abs(tau - targets).max(axis=1) <= 1e-9 * max(1.0, np.abs(targets).max())
+        taus = np.where(reached[:, None], targets, tau)
     # (41) on the path: A = I − J D⁻¹ K_T Jᵀ D̄* (= I − D*⁻¹J⁻ᵀK_TJᵀD̄* for a square J; Λ⁻¹ in place of D*⁻¹)
     J = path["J"][now]
     gain = path["JDinv"][now] @ (config.kT_torque[:, None] * np.transpose(J, (0, 2, 1)))
@@ -488,11 +508,10 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     if isinstance(points, bool) or not isinstance(points, int) or points < 2:
         raise ValueError(f"points must be an integer ≥ 2, got {points!r}")
     extras = config.extras
-    if extras != type(extras)():
-        # the linearisation is about the noise-free, undisturbed nominal loop; a delay, a filter or a payload
-        # change its state, and disturbances and noise are inputs, not part of the one-sample map's Jacobian
-        raise ValueError("the sampled-data test models the loop without disturbances, noise, quantization, delay, "
-                         "filter or payload (yet): test the nominal configuration")
+    if extras.payload or extras.quantized:
+        # a payload changes the plant the nominal path is solved for; an encoder's rounding has no derivative
+        raise ValueError("the sampled-data test does not model a payload or encoder quantization: test the "
+                         "configuration without them")
     t0 = time.perf_counter()
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))

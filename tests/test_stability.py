@@ -160,3 +160,26 @@ def test_cli():
     assert "lower α* limit" in proc.stdout
     bad = _cli("--T", "-1")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "SimConfig.T" in bad.stderr
+
+
+def test_the_test_sees_a_computation_delay_and_the_filter():
+    """The delay queue and the filter state are part of the loop's state, so the sampled-data test sees them: with
+    one sample of delay the arm at T = 1 ms is stable below λ_min(D*) = 0.875 kg and unstable above (lemma 41d, and
+    the simulations of tests/test_disturbance.py); without the delay the same α* is stable. Noise and disturbances
+    are inputs: the test of a noisy, disturbed loop is the test of the loop they act on."""
+    from tdcsym.disturbance import Sine
+
+    base = dict(controller="tdc", T=0.001)
+    assert sampled_stability(SimConfig(alpha=0.8, delay=1, **base)).stable
+    assert not sampled_stability(SimConfig(alpha=0.95, delay=1, **base)).stable
+    assert sampled_stability(SimConfig(alpha=0.95, **base)).stable
+    for a in (0.8, 0.95):
+        assert simulate(SimConfig(alpha=a, delay=1, **base)).verdict == ("tracks" if a < 0.875 else "chatters")
+    filtered = sampled_stability(SimConfig(alpha=1.0, accel="filtered", accel_cutoff=20.0, **base))
+    assert filtered.stable == (simulate(SimConfig(alpha=1.0, accel="filtered", accel_cutoff=20.0, **base)).verdict
+                               == "tracks")
+    plain = sampled_stability(SimConfig(alpha=1.0, **base))
+    noisy = sampled_stability(SimConfig(alpha=1.0, noise_qd=1e-3, disturbance=Sine(5.0, 2.0), **base))
+    assert noisy.rho_max == pytest.approx(plain.rho_max, rel=1e-9)
+    with pytest.raises(ValueError, match="payload or encoder quantization"):
+        sampled_stability(SimConfig(alpha=1.0, payload=(1.0, 0.0), **base))
