@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from oracle import pinocchio_tdc_loop, robots_dir
 
-from tdcsym import Robot, SimConfig, simulate
+from tdcsym import ArmParameters, Robot, SimConfig, simulate
 from tdcsym.disturbance import Chirp, Samples, Sine, Step
 from tdcsym.robot import Body
 from tdcsym.simulator.result import rejection
@@ -58,15 +58,17 @@ def test_tdc_and_nonmodel_dob_stay_one_law(extra):
     assert tdc.stable and np.abs(tdc.q - dob.q).max() < 1e-12 and np.abs(tdc.tau - dob.tau).max() < 1e-9
 
 
-def test_payload_is_a_point_mass_at_the_tool(ur5):
-    """payload = (m, 0) equals the robot whose last body carries a point mass m at the tool point (its inertia
-    by the parallel-axis theorem, built here with Robot's own bodies): the same run to rounding."""
+def test_payload_is_a_point_mass_at_the_tool():
+    """payload = (m, 0) on the paper's arm equals the arm as a generic Robot whose last body carries a point mass m
+    at the tool point (its inertia by the parallel-axis theorem, built with Robot's own bodies; the generic
+    pipeline, not the arm's exact one): the same run to rounding."""
     mass = 2.0
-    cfg = SimConfig(robot=ur5, controller="tdc", T=0.001, alpha=0.5, t_end=1.0, trajectory=Circle(radius=0.1,
-                    period=2.0), payload=(mass, 0.0))
-    last = ur5.joints[-1]
-    point = Body(mass, ur5.tool_translation, np.zeros((3, 3)), "payload")
-    heavier = dataclasses.replace(ur5, joints=(*ur5.joints[:-1], dataclasses.replace(last, body=last.body + point)))
+    arm = Robot.from_params(ArmParameters())
+    cfg = SimConfig(controller="tdc", T=0.001, alpha=1.0, t_end=2.0, payload=(mass, 0.0))
+    last = arm.joints[-1]
+    point = Body(mass, arm.tool_translation, np.zeros((3, 3)), "payload")
+    heavier = dataclasses.replace(arm, joints=(*arm.joints[:-1], dataclasses.replace(last, body=last.body + point)),
+                                  params=None, name="table1_rod_with_payload")
     a, b = simulate(cfg), simulate(dataclasses.replace(cfg, robot=heavier, payload=None))
     assert a.stable and np.abs(a.q - b.q).max() < 1e-9
     light = simulate(dataclasses.replace(cfg, payload=None))
