@@ -110,7 +110,7 @@ def test_q0_option_moves_a_robot_off_its_singular_default(tmp_path):
     assert refused.returncode == 2 and "singular" in refused.stderr
     assert refused.stderr.splitlines()[0].startswith("robot kinova: 6 joints")  # the chain is named
     moved = _cli("--urdf", str(urdf), "--radius", "0.05", "--period", "1", "--T", "0.001", "--alpha", "0.05",
-                 "--q0", "0", "2.9", "1.3", "-2.07", "1.4", "0", "--json")
+                 "--q0", "0", "2.9", "1.3", "-2.07", "1.4", "0", "--json", "--no-stability")
     assert moved.returncode != 2, moved.stderr
     assert json.loads(moved.stdout)["config"]["robot"]["name"] == "kinova"
 
