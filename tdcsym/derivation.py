@@ -278,10 +278,13 @@ def load(spec: str) -> Derivation:
             raise ValueError(f"{spec!r}: not a Python file")
         module = importlib.util.module_from_spec(loader)
         sys.modules[name] = module  # dataclasses defined in the file need their module
+        write, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # no __pycache__ beside the user's file
         try:
             loader.loader.exec_module(module)
         except Exception as exc:  # the user's file failed: say where, in one line
             raise ValueError(f"{spec!r} failed to load: {type(exc).__name__}: {exc}") from exc
+        finally:
+            sys.dont_write_bytecode = write
     else:
         try:
             module = importlib.import_module(spec)

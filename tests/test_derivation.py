@@ -15,8 +15,9 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted((ROOT / "examples" / "derivations").glob("*.py"))
 
 
-def _prove(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "tdcsym.prove", *args], capture_output=True, text=True, cwd=cwd)
+def _prove(*args, cwd=None, env=None):
+    return subprocess.run([sys.executable, "-m", "tdcsym.prove", *args], capture_output=True, text=True, cwd=cwd,
+                          env=env)
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
@@ -158,6 +159,18 @@ def test_module_name_and_duplicate_numbers():
     b.add("1", x, x, "definition")
     with pytest.raises(ValueError, match="numbered twice"):
         Derivation("dup", [a, b], S)
+
+
+def test_loading_a_derivation_writes_nothing_beside_it(tmp_path):
+    """Nothing a user runs writes into their folder (or the source tree's examples/): no __pycache__."""
+    import os
+    import shutil
+
+    path = tmp_path / "joint_space_tdc.py"
+    shutil.copy(EXAMPLES[0], path)
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}  # as a user's shell has it
+    assert _prove("--derivation", str(path), "--no-instance", env=env).returncode == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["joint_space_tdc.py"]
 
 
 def test_the_readme_derivation_runs_on_the_cli(tmp_path):
