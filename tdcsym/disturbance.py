@@ -54,6 +54,11 @@ class Disturbance:
             raise ValueError(f"{type(self).__name__}.{name} has {v.size} values; the {self.space} space has {width}")
         return v
 
+    @property
+    def onset(self) -> float:
+        """When the disturbance starts acting, s (0 for a sequence: it acts from its first sample)."""
+        return 0.0
+
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:  # pragma: no cover - every subclass has one
         raise NotImplementedError
 
@@ -70,6 +75,10 @@ class Step(Disturbance):
         object.__setattr__(self, "time", _finite("Step.time", self.time))
         object.__setattr__(self, "value", _values("Step.value", self.value))
         super().__post_init__()
+
+    @property
+    def onset(self) -> float:
+        return self.time
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
         return (t[:, None] >= self.time) * self._scale("value", width)[None, :]
@@ -92,6 +101,10 @@ class Sine(Disturbance):
         if self.frequency < 0:
             raise ValueError(f"Sine.frequency must be ≥ 0 Hz, got {self.frequency}")
         super().__post_init__()
+
+    @property
+    def onset(self) -> float:
+        return self.start
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
         wave = np.sin(2 * np.pi * self.frequency * t + self.phase) * (t >= self.start)
@@ -117,6 +130,10 @@ class Chirp(Disturbance):
         if self.f0 < 0 or self.f1 < 0 or self.duration <= 0:
             raise ValueError(f"Chirp needs f0, f1 ≥ 0 Hz and duration > 0 s, got {self.f0}, {self.f1}, {self.duration}")
         super().__post_init__()
+
+    @property
+    def onset(self) -> float:
+        return self.start
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
         tau = t - self.start

@@ -354,10 +354,6 @@ def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par:
     return np.hstack([xT, mem, np.zeros((len(states), 1))]), A
 
 
-def _layouts_of(config: SimConfig) -> dict:
-    return layouts(_structure(config))
-
-
 def _plant(config: SimConfig) -> ArmParameters | Robot:
     return config.params if config.robot is None else config.robot
 
@@ -398,7 +394,8 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     later = [np.array([path["index"][int(k) + j] for k in samples]) for j in range(d + 1)]
     refs = references(config, samples * config.T)[1] if refs is None else refs[samples]
     refs = refs.copy()
-    refs[:, _layouts_of(config)["ref_base"]:] = 0  # disturbances and noise are inputs: the nominal loop has none
+    # disturbances and noise are inputs: the nominal loop has none
+    refs[:, layouts(_structure(config))["ref_base"]:] = 0
     par = parameters(config) if par is None else par
     P = len(samples)
     Dhat, Hhat = np.zeros((P, m * m)), np.zeros((P, m))

@@ -154,25 +154,24 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
 
 
 def _disturbances(a) -> tuple:
-    """The --step, --sine, --chirp options as ``tdcsym.disturbance`` objects; ValueError names the option."""
+    """The --step, --sine, --chirp options as ``tdcsym.disturbance`` objects, their fields in the metavars' order
+    (a comma makes a value one per joint); ValueError names the option."""
     from ..disturbance import Chirp, Sine, Step
+
+    def values(text: str) -> list:
+        return [tuple(float(x) for x in part.split(",")) if "," in part else float(part) for part in text.split(":")]
 
     space = "task" if a.task_space else "joint"
     out = []
-    for flag, texts, make in (("--step", a.step, lambda t, v: Step(float(t), v, space=space)),
-                              ("--sine", a.sine, lambda v, f, *ph: Sine(v, float(f), *map(float, ph), space=space)),
-                              ("--chirp", a.chirp, lambda v, f0, f1, dur: Chirp(v, float(f0), float(f1), float(dur),
-                                                                                space=space))):
+    for flag, texts, kind, form, parts in (("--step", a.step, Step, "TIME:VALUE", (2,)),
+                                           ("--sine", a.sine, Sine, "AMPLITUDE:FREQ[:PHASE]", (2, 3)),
+                                           ("--chirp", a.chirp, Chirp, "AMPLITUDE:F0:F1:DURATION", (4,))):
         for text in texts:
-            parts = text.split(":")
             try:
-                values = [tuple(float(x) for x in p.split(",")) if "," in p else p for p in parts]
-                if flag == "--step":
-                    values[1] = values[1] if isinstance(values[1], tuple) else float(values[1])
-                else:
-                    values[0] = values[0] if isinstance(values[0], tuple) else float(values[0])
-                out.append(make(*values))
-            except (ValueError, TypeError) as err:
+                if text.count(":") + 1 not in parts:
+                    raise ValueError(f"expects {form}")
+                out.append(kind(*values(text), space=space))
+            except ValueError as err:
                 raise ValueError(f"{flag} {text!r}: {err}") from None
     return tuple(out)
 

@@ -136,25 +136,29 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payload: bool = False) -> ca.Function:
-    """The plant's q̈ at (q, q̇, u): D q̈ + C + G + friction = τ (eq. (1) with τ_dis folded into τ), by a linear
-    solve, not an inverse. With ``payload`` u = (τ, m_p): a point mass m_p at the tool point adds
-    m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the left side (J_v the tool point's velocity rows, g the gravity vector)."""
-    inp, t = _plant_terms(params, task)
-    q, qd, tau = inp["q"], inp["qd"], inp["tau"]
+def acceleration(params: ArmParameters | Robot, t: dict, qd, tau, mass=None):
+    """The plant's q̈ from its terms ``t`` at one state (D, C, G, friction; J, J̇ with a payload) under τ:
+    D q̈ + C + G + friction = τ (eq. (1) with τ_dis folded into τ), by a linear solve, not an inverse. A payload
+    ``mass`` m_p at the tool point adds m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the left side (J_v the tool point's
+    velocity rows, g the gravity vector)."""
     D, rhs = t["D"], tau - t["C"] - t["G"] - t["friction"]
-    u = tau
-    if payload:
-        mass = ca.SX.sym("m_p")
-        u = ca.vertcat(tau, mass)
+    if mass is not None:
         g = ca.DM([0.0, 0.0, -params.gravity] if isinstance(params, ArmParameters) else list(params.gravity))
         Jv, Jv_dot = t["J"][0:3, :], t["Jdot"][0:3, :]
         D = D + mass * (Jv.T @ Jv)
         rhs = rhs - mass * (Jv.T @ (Jv_dot @ qd - g))
     # the arm keeps the QR solve its published runs were made with; any other robot solves by LDLᵀ (D is
     # symmetric positive definite: no pivoting, no square roots, n³/3 operations)
-    qdd = ca.solve(D, rhs) if isinstance(params, ArmParameters) else spd_solve(D, rhs)
-    return ca.Function("plant", [q, qd, u], [qdd], ["q", "qd", "u"], ["qdd"])
+    return ca.solve(D, rhs) if isinstance(params, ArmParameters) else spd_solve(D, rhs)
+
+
+def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payload: bool = False) -> ca.Function:
+    """``acceleration`` as a function of (q, q̇, u): u = τ, or (τ, m_p) with ``payload``."""
+    inp, t = _plant_terms(params, task)
+    q, qd, tau = inp["q"], inp["qd"], inp["tau"]
+    mass = ca.SX.sym("m_p") if payload else None
+    u = tau if mass is None else ca.vertcat(tau, mass)
+    return ca.Function("plant", [q, qd, u], [acceleration(params, t, qd, tau, mass)], ["q", "qd", "u"], ["qdd"])
 
 
 def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position",
@@ -191,7 +195,6 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     lay = _layouts(n, m, with_bound, extras)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
     model = _model_terms(model_plant, task) if model_plant is not None else None
-    f_dyn = forward_dynamics(plant, task, extras.payload)
 
     xs = ca.SX.sym("state", _size(lay["state"]))
     ref_all = ca.SX.sym("ref", lay["ref"])
@@ -199,7 +202,8 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     par = ca.SX.sym("par", _size(lay["params"]))
     s, p = _split(xs, lay["state"]), _split(par, lay["params"])
     q_true, qd_true = s["q"], s["qd"]
-    if extras.noise or extras.quantized:  # the controller sees measured joints; the plant and outputs the true
+    sensed = extras.noise or extras.quantized
+    if sensed:  # the controller sees measured joints; the plant and outputs the true
         q_m, qd_m = (q_true + dist["noise_q"], qd_true + dist["noise_qd"]) if extras.noise else (q_true, qd_true)
         if extras.quantized:  # an encoder: the nearest multiple of the quantum 2π/counts
             q_m = p["quantum"] * ca.floor(q_m / p["quantum"] + 0.5)
@@ -207,11 +211,10 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     J = fun["J"](s["q"], s["qd"])
     X = fun["fk"](s["q"], s["qd"])
     Xdot = J @ s["qd"]
-    Xdd_filt = None
-    if accel == "filtered":  # first-order low-pass of the difference, exact discretisation β = 1 − e^(−2π f_c T)
-        Xdd_filt = s["Xdd_filt"] + p["beta"] * ((Xdot - s["Xdot_prev"]) / p["T"] - s["Xdd_filt"])
-    Xdd_prev = {"difference": lambda: (Xdot - s["Xdot_prev"]) / p["T"], "exact": lambda: s["Xdd_exact"],
-                "filtered": lambda: Xdd_filt}[accel]()
+    Xdd_diff = (Xdot - s["Xdot_prev"]) / p["T"]
+    # the filtered estimate: a first-order low-pass of the difference, exact discretisation β = 1 − e^(−2π f_c T)
+    Xdd_filt = s["Xdd_filt"] + p["beta"] * (Xdd_diff - s["Xdd_filt"]) if accel == "filtered" else None
+    Xdd_prev = {"difference": Xdd_diff, "exact": s["Xdd_exact"], "filtered": Xdd_filt}[accel]
     I3 = ca.SX.eye(m)
     models = None
     if model is not None:
@@ -244,15 +247,19 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     if extras.delay:
         tau_applied = s["tau_queue"][:n]
         queue_next = [ca.vertcat(s["tau_queue"][n:], tau_k)]
-    u = tau_applied
+    # the plant's terms at the true state: the controller's own J and D unless it measures another state
+    true = {k: fun[k](q_true, qd_true) for k in ("C", "G", "friction", "Jdot")}
+    true |= {"J": fun["J"](q_true, qd_true), "D": fun["D"](q_true, qd_true)} if sensed else {"J": J, "D": D}
+    u_tau = tau_applied
     if extras.joint_dis:
-        u = u + dist["tau_dis"]
+        u_tau = u_tau + dist["tau_dis"]
     if extras.task_dis:
-        u = u + fun["J"](q_true, qd_true).T @ dist["F_dis"]
-    if extras.payload:
-        u = ca.vertcat(u, dist["payload"])
-    qdd_now = f_dyn(q_true, qd_true, u)  # the true acceleration the plant starts the sample with ("exact")
-    Xdd_now = fun["J"](q_true, qd_true) @ qdd_now + fun["Jdot"](q_true, qd_true) @ qd_true
+        u_tau = u_tau + true["J"].T @ dist["F_dis"]
+    mass = dist["payload"] if extras.payload else None
+    u = u_tau if mass is None else ca.vertcat(u_tau, mass)
+    # the true acceleration the plant starts the sample with (the "exact" memory): the plant's own equation
+    qdd_now = acceleration(plant, true, qd_true, u_tau, mass)
+    Xdd_now = true["J"] @ qdd_now + true["Jdot"] @ qd_true
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
     # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
     # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
@@ -284,7 +291,7 @@ def _parts(structure: tuple) -> dict[str, ca.Function]:
     halted = ca.logic_or(s["halted"] > 0, flag > 0)
     memory_next = ca.vertcat(F_mem, Xdot, Xdd_now, ca.reshape(Dhat, m * m, 1), Hhat,
                              *([Xdd_filt] if Xdd_filt is not None else []), *queue_next)
-    X_out = X if q_true is s["q"] else fun["fk"](q_true, qd_true)
+    X_out = fun["fk"](q_true, qd_true) if sensed else X
     out = ca.vertcat(X_out, *([e_o] if e_o is not None else []), q_true, qd_true, tau_k, F, *bound, det_J,
                      ca.if_else(s["halted"] > 0, 9, flag))
     ctrl = ca.Function("ctrl", [xs, ref_all, par], [u, memory_next, halted, out])

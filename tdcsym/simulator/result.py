@@ -183,12 +183,7 @@ def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple
 
 def onset(config: SimConfig) -> float | None:
     """When the first disturbance (or the payload) starts, s; None if the run has none."""
-    from ..disturbance import Chirp, Samples, Sine, Step
-
-    starts = []
-    for d in config.disturbance or ():
-        starts.append(d.time if isinstance(d, Step) else d.start if isinstance(d, Sine | Chirp) else 0.0
-                      if isinstance(d, Samples) else 0.0)
+    starts = [d.onset for d in config.disturbance or ()]
     if config.payload is not None:
         starts.append(config.payload[1])
     return min(starts) if starts else None
