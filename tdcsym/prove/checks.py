@@ -61,6 +61,12 @@ def dependents(number: str, equations: dict) -> set[str]:
     return out
 
 
+def _unresolved(eq, exc: Exception) -> StepResult:
+    """The row of an entry whose check could not be made (a citation that no longer resolves)."""
+    return StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
+                      f"{type(exc).__name__}: {exc}")
+
+
 def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
         select: set[str] | None = None, points: list[ArmPoint] | None = None,
         derivation: Derivation | None = None, first_failure: bool = False) -> Report:
@@ -94,14 +100,10 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
     for eq in equations.values():
         if not keep(eq.number):
             continue
-        def failure(exc: Exception, eq=eq) -> StepResult:  # a citation that no longer resolves
-            return StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
-                              f"{type(exc).__name__}: {exc}")
-
         try:
             res, _ = check_generic(eq, equations, d)
         except (ValueError, ZeroDivisionError, KeyError) as exc:
-            res = failure(exc)
+            res = _unresolved(eq, exc)
         if eq.kind == "definition" and not cited.get(eq.number):
             res.status, res.detail = "failed", "a definition that nothing cites: no check can see it"
         report.results.append(res)
@@ -111,7 +113,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
             try:
                 inst = check_instance(eq, equations, points, d)
             except (ValueError, ZeroDivisionError, KeyError) as exc:
-                inst = failure(exc)
+                inst = _unresolved(eq, exc)
             if inst is not None:
                 report.results.append(inst)
                 if first_failure and not inst.ok:

@@ -145,29 +145,26 @@ def _mutate_entry(number: str) -> list[Mutant]:
 
 def mutation_report(derivation: Derivation | None = None, instance: bool = True, points: list[ArmPoint] | None = None,
                     progress=None, jobs: int = 1) -> list[Mutant]:
-    """Every entry of the derivation mutated (sign, scalar, dropped term, factor order, t ↔ t−T; a condition's
-    bound), each mutant put back and the entries that read it re-checked. ``jobs`` > 1 forks that many
-    processes (one entry per task)."""
+    """Every entry of the derivation mutated (``mutants``: sign, scalar, dropped term, factor order, t ↔ t−T, a
+    foreign term; a condition's bound), each mutant put back and the entries that read it re-checked. ``jobs`` > 1
+    forks that many processes (one entry per task)."""
     import multiprocessing
 
     d = derivation or _paper()
-    equations = d.equations
-    _MUTATING.update(derivation=d, equations=equations, instance=instance,
+    equations = list(d.equations)
+    _MUTATING.update(derivation=d, equations=d.equations, instance=instance,
                      points=(points or instance_points(d)) if instance else [])
+    fork = jobs > 1 and "fork" in multiprocessing.get_all_start_methods()
+    pool = multiprocessing.get_context("fork").Pool(jobs) if fork else None
     out: list[Mutant] = []
     try:
-        if jobs > 1 and "fork" in multiprocessing.get_all_start_methods():
-            with multiprocessing.get_context("fork").Pool(jobs) as pool:
-                for number, found in zip(equations, pool.imap(_mutate_entry, list(equations))):
-                    out += found
-                    if progress:
-                        progress(number)
-        else:
-            for number in equations:
-                out += _mutate_entry(number)
-                if progress:
-                    progress(number)
+        for number, found in zip(equations, (pool.imap if pool else map)(_mutate_entry, equations)):
+            out += found
+            if progress:
+                progress(number)
     finally:
+        if pool:
+            pool.terminate()
         _MUTATING.clear()
     return out
 
