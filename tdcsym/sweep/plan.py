@@ -48,15 +48,15 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     """The chunks of a sweep: runs grouped by structure, ``spec.chunk`` per chunk, content-addressed."""
     names = list(spec.axes)
     keys = list(spec.fixed) + names
+    robot = spec.robot
+    raws = spec.settings()
     try:
-        raws = spec.settings()
-        configs = spec.configs()
+        configs = [config(raw, robot) for raw in raws]
     except (ValueError, TypeError) as err:
         raise ValueError(f"sweep spec: {err}") from None
     groups: dict = {}
     for c, raw in zip(configs, raws):
         groups.setdefault(_structure(c), []).append(_settings(c, keys, spec.fixed, raw))
-    robot = spec.robot
     # the robot's description itself (not only its path) addresses the chunks: an edited URDF is recomputed
     digest_robot = robot.digest() if robot is not None else None
     chunks = []
