@@ -56,8 +56,8 @@ class Disturbance:
 
     @property
     def onset(self) -> float:
-        """When the disturbance starts acting, s (0 for a sequence: it acts from its first sample)."""
-        return 0.0
+        """When the disturbance starts acting, s: its ``start`` (0 for a sequence: it acts from its first sample)."""
+        return getattr(self, "start", 0.0)
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:  # pragma: no cover - every subclass has one
         raise NotImplementedError
@@ -102,10 +102,6 @@ class Sine(Disturbance):
             raise ValueError(f"Sine.frequency must be ≥ 0 Hz, got {self.frequency}")
         super().__post_init__()
 
-    @property
-    def onset(self) -> float:
-        return self.start
-
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
         wave = np.sin(2 * np.pi * self.frequency * t + self.phase) * (t >= self.start)
         return wave[:, None] * self._scale("amplitude", width)[None, :]
@@ -130,10 +126,6 @@ class Chirp(Disturbance):
         if self.f0 < 0 or self.f1 < 0 or self.duration <= 0:
             raise ValueError(f"Chirp needs f0, f1 ≥ 0 Hz and duration > 0 s, got {self.f0}, {self.f1}, {self.duration}")
         super().__post_init__()
-
-    @property
-    def onset(self) -> float:
-        return self.start
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
         tau = t - self.start
