@@ -490,19 +490,31 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
 
 
 
-def main(argv: list[str] | None = None) -> int:
-    from tdcsym.cli import Parser, UsageError, check_dir, guard
-    from tdcsym.cli import prog as cli_prog
+def build_parser():
+    """The parser of ``python -m tdcsym.paper_checks`` (``--help`` and the documentation's CLI reference)."""
+    from tdcsym.cli import Parser, prog
 
-    prog = cli_prog("tdcsym.paper_checks")
-    ap = Parser(prog=prog, description="Reproduce the paper's Tables 2-9 and Figs. 5-11 side by side with its printed "
-                                       "values, under one assumption set decided on evidence; writes REPORT.md, "
-                                       "results.csv and the figures (about 2 minutes on 2 cores).")
+    ap = Parser(prog=prog("tdcsym.paper_checks"),
+                description="Reproduce the paper's Tables 2-9 and Figs. 5-11 side by side with its printed values, "
+                            "under one assumption set decided on evidence; writes REPORT.md, results.csv and the "
+                            "figures (about 2 minutes on 2 cores).",
+                epilog="Exit codes: 0 written (a distance to the paper is reported, not an error); 1 a part could "
+                       "not run; 2 a bad option or value (one line on stderr, before the work); 130 interrupted.")
     ap.add_argument("--reduced", action="store_true", help="a few cells on a coarse grid (fast)")
     ap.add_argument("--out", type=Path, default=None,
                     help=f"output folder (default: ./{DEFAULT_OUT}, never the source tree)")
     ap.add_argument("--update-report", action="store_true",
                     help=f"regenerate the committed report in {OUT} (deliberately)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m tdcsym.paper_checks`` with ``argv``; returns the exit code (0 written, 1 could not run, 2 a bad
+    option or value)."""
+    from tdcsym.cli import UsageError, check_dir, guard
+
+    ap = build_parser()
+    prog = ap.prog
     args = ap.parse_args(argv)
 
     def work() -> int:

@@ -50,9 +50,13 @@ class Body:
     I_yy = 0.35 kg m²)."""
 
     mass: float = 0.0
+    """kg."""
     com: Vec = _ZERO
+    """The centre of mass in the body's frame (m)."""
     inertia: Mat3 = ((0.0,) * 3,) * 3
+    """The inertia about the com, in the body's frame (kg m²), symmetric positive semidefinite."""
     name: str = ""
+    """The link's name (from the URDF or DH row)."""
 
     def __post_init__(self) -> None:
         label = f"link {self.name!r}" if self.name else "body"
@@ -101,18 +105,31 @@ class Joint:
     ``model.armature``)."""
 
     name: str
+    """The joint's name."""
     type: str
+    """``"revolute"`` or ``"prismatic"``."""
     axis: Vec
+    """The motion's axis in the joint's frame (unit vector)."""
     body: Body
+    """The body it moves."""
     origin_rotation: Mat3 = _EYE
+    """The joint frame's rotation in the parent body's frame."""
     origin_translation: Vec = _ZERO
+    """The joint frame's origin in the parent body's frame (m)."""
     lower: float = -math.inf
+    """Lower limit (rad or m); −inf where not given."""
     upper: float = math.inf
+    """Upper limit (rad or m)."""
     effort: float = math.inf
+    """The torque (N m) or force (N) limit, τ_max."""
     velocity: float = math.inf
+    """The velocity limit (rad/s or m/s)."""
     coulomb: float = 0.0
+    """Coulomb friction: τ_f = coulomb·sign(q̇) + viscous·q̇."""
     viscous: float = 0.0
+    """Viscous friction coefficient."""
     armature: float = 0.0
+    """The rotor inertia reflected at the joint (J_m·G²), added to D's diagonal."""
 
     def __post_init__(self) -> None:
         if self.type not in JOINT_TYPES:

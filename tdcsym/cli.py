@@ -55,6 +55,7 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
+        """Print ``PROG: error: MESSAGE`` on stderr and exit with code 2 (argparse's own errors, one line)."""
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

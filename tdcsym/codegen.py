@@ -196,14 +196,16 @@ F_prev = 0, Xdot_prev = J q̇). Work sizes of this export: {sizes}.
 """
 
 
-def main(argv: list[str] | None = None) -> int:
-    from .cli import Parser, check_dir, guard
-    from .cli import prog as cli_prog
+def build_parser():
+    """The parser of ``python -m tdcsym.codegen`` (``--help`` and the documentation's CLI reference)."""
+    from .cli import Parser, prog
 
-    prog = cli_prog("tdcsym.codegen")
-    ap = Parser(prog=prog, description="Write a self-contained C export (no dependency but libm) of the dynamics and "
-                                       "of tdc_step, the Cartesian TDC law (27) for one sample, for the paper's arm "
-                                       "or any URDF robot, with a README and a real-time loop snippet.")
+    ap = Parser(prog=prog("tdcsym.codegen"),
+                description="Write a self-contained C export (no dependency but libm) of the dynamics and of "
+                            "tdc_step, the Cartesian TDC law (27) for one sample, for the paper's arm or any URDF "
+                            "robot, with a README and a real-time loop snippet.",
+                epilog="Exit codes: 0 written; 2 a bad option or value (one line on stderr, before the work); 130 "
+                       "interrupted.")
     ap.add_argument("--out", required=True, type=Path, help="output directory (created if missing)")
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"),
                     help="the paper's arm: uniform rods or point masses at the link ends")
@@ -213,6 +215,16 @@ def main(argv: list[str] | None = None) -> int:
                     "joints, else position)")
     ap.add_argument("--prefix", help="the start of every exported C name (default: arm_ for the paper's arm, "
                                      "<robot name>_ for a robot; '' for bare names)")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m tdcsym.codegen`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code (0 written,
+    2 a bad option or value)."""
+    from .cli import check_dir, guard
+
+    ap = build_parser()
+    prog = ap.prog
     a = ap.parse_args(argv)
 
     def work() -> int:

@@ -54,6 +54,9 @@ class Symbols:
     takes in the numeric cross-checks (e.g. a diagonal positive gain)."""
 
     def __init__(self, latex: Mapping[str, str] | None = None) -> None:
+        """Args:
+            latex: LaTeX names of symbols by name (e.g. ``{"D_bar": r"\\bar D^{*}"}``); ``signal(latex=…)`` adds more.
+        """
         self.shift: dict[sp.Symbol, sp.Symbol] = {}
         self.declared: list[sp.Symbol] = []
         self.latex_names: dict[str, str] = dict(latex or {})
@@ -66,22 +69,58 @@ class Symbols:
         return tuple(symbols)
 
     def matrices(self, names: str, symmetric: bool = False, shape: tuple = ("n", "n")) -> tuple:
-        """n×n matrices (``shape=(rows, cols)`` otherwise), e.g. ``D, D_bar = S.matrices("D D_bar")``."""
+        """Matrices, e.g. ``D, D_bar = S.matrices("D D_bar")``.
+
+        Args:
+            names: space-separated names, one matrix each.
+            symmetric: declare them symmetric (Xᵀ = X in the engine).
+            shape: (rows, cols) as dimension labels or sizes; default n×n.
+
+        Returns:
+            The matrices, in the order of ``names``.
+        """
         return self._keep(matrices(names, symmetric, shape))
 
     def vectors(self, names: str, rows: str | int = "n") -> tuple:
-        """Column vectors, e.g. ``e, e_d = S.vectors("e e_d")``."""
+        """Column vectors, e.g. ``e, e_d = S.vectors("e e_d")``.
+
+        Args:
+            names: space-separated names.
+            rows: their dimension label or size (default ``"n"``).
+
+        Returns:
+            The vectors, in the order of ``names``.
+        """
         return self._keep(vectors(names, rows))
 
     def scalars(self, names: str) -> tuple:
-        """Real scalars, e.g. ``alpha, = S.scalars("alpha")``."""
+        """Real scalars, e.g. ``alpha, = S.scalars("alpha")``.
+
+        Args:
+            names: space-separated names.
+
+        Returns:
+            The scalars, in the order of ``names``.
+        """
         return self._keep(scalars(names))
 
     def signal(self, name: str, kind: str = "vector", delayed_name: str | None = None, symmetric: bool = False,
                latex: str | None = None) -> tuple[sp.Symbol, sp.Symbol]:
-        """A signal and its value at t − T (named ``delayed_name``, default ``name + "_prev"``), as a pair.
+        """A signal and its value at t − T, as a pair ``(x, x_prev)``; ``delayed`` maps the one to the other.
 
-        ``kind``: ``"vector"``, ``"matrix"`` or ``"scalar"``."""
+        Args:
+            name: the signal's name at t.
+            kind: ``"vector"``, ``"matrix"`` or ``"scalar"``.
+            delayed_name: the name at t − T (default ``name + "_prev"``).
+            symmetric: for a matrix signal, symmetric.
+            latex: its LaTeX name; reports show ``latex(t)`` and ``latex(t-T)``.
+
+        Returns:
+            ``(now, before)``.
+
+        Raises:
+            ValueError: an unknown ``kind``, or a signal declared twice.
+        """
         prev = delayed_name or f"{name}_prev"
         if kind == "vector":
             pair = vectors(f"{name} {prev}")
@@ -101,7 +140,12 @@ class Symbols:
         return now, before
 
     def signals(self, names: str, kind: str = "vector") -> tuple:
-        """Several signals: ``(x, x_prev, y, y_prev, …)`` for ``names = "x y …"``."""
+        """Several signals at once: ``(x, x_prev, y, y_prev, …)``.
+
+        Args:
+            names: space-separated names (``"x y …"``).
+            kind: the kind of all of them, as in ``signal``.
+        """
         return tuple(s for name in names.split() for s in self.signal(name, kind))
 
     @property
@@ -122,7 +166,11 @@ class Symbols:
         return expr.xreplace(self.shift)
 
     def latex(self, expr: sp.Expr) -> str:
-        """LaTeX with the declared names (``latex_names``) for the symbols."""
+        """``expr`` in LaTeX with the declared names (``latex_names``) for the symbols.
+
+        Args:
+            expr: a SymPy expression over the declared symbols.
+        """
         expr = sp.sympify(expr)
         names = {x: self.latex_names[x.name] for x in expr.free_symbols if x.name in self.latex_names}
         return sp.latex(expr, symbol_names=names)
@@ -134,8 +182,11 @@ class Use:
     rewrite rule that eliminates ``solve_for`` (default: its left-hand side, which must then be a symbol)."""
 
     number: str
+    """The cited entry's number (of the same derivation)."""
     solve_for: sp.Symbol | None = None
+    """The symbol the citation eliminates (default: the entry's left-hand side)."""
     delayed: bool = False
+    """Cite the entry's value at t − T (every declared signal replaced by its twin)."""
 
 
 @dataclass(frozen=True)
@@ -143,11 +194,16 @@ class Assumption:
     """A named hypothesis ``atom = expr`` (used as the rule atom → expr), e.g. D̂*(t−T) = D̂*(t)."""
 
     name: str
+    """The hypothesis' name, as reports show it (e.g. ``'D* slow'``)."""
     atom: sp.Symbol
+    """The symbol it replaces."""
     expr: sp.Expr
+    """What it replaces it with."""
     why: str = ""
+    """One line on why the source may assume it."""
 
     def rule(self) -> Rule:
+        """The assumption as the engine's rewrite rule ``atom → expr``, labelled with its name."""
         return Rule(self.atom, sp.sympify(self.expr), self.name)
 
 
@@ -161,17 +217,29 @@ class Equation:
     ``instance`` asks for the exact check with the derivation's instance model too."""
 
     number: str
+    """The entry's number, unique in its derivation (``'27'``, ``'32a'``)."""
     section: str
+    """The name of its section."""
     lhs: sp.Expr
+    """The left-hand side (for a condition: the matrix A of ‖A‖ < rhs)."""
     rhs: sp.Expr
+    """The right-hand side (for a condition: the bound, 1)."""
     kind: str
+    """One of ``KINDS``: definition, identity, approximation, condition."""
     uses: tuple[Use, ...] = ()
+    """The citations it follows from."""
     assumptions: tuple[Assumption, ...] = ()
+    """Named hypotheses of an approximation."""
     design: tuple[Assumption, ...] = ()
+    """Substitutions made by choice (e.g. D̂* := D̄*), not approximations."""
     paper: str = ""
+    """The statement as the source prints it."""
     note: str = ""
+    """What a reader should know (typos, conventions)."""
     instance: bool = True
+    """Also check it exactly with the derivation's instance model."""
     symbols: Symbols | None = field(default=None, compare=False, repr=False)  # for the LaTeX names
+    """The symbol table whose LaTeX names ``latex()`` uses."""
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -199,11 +267,25 @@ class Section:
     """An ordered list of entries under one heading (``symbols``: the table whose LaTeX names they use)."""
 
     name: str
+    """The heading."""
     symbols: Symbols | None = None
+    """The symbol table of its entries (their LaTeX names)."""
     equations: list[Equation] = field(default_factory=list)
+    """Its entries, in order (``add`` appends)."""
 
-    def add(self, number: str, lhs, rhs, kind: str, **kwargs) -> Equation:
-        """Append the entry ``lhs = rhs`` of ``kind`` (keywords as ``Equation``) and return it."""
+    def add(self, number: str, lhs: sp.Expr | float, rhs: sp.Expr | float, kind: str, **kwargs: object) -> Equation:
+        """Append the entry ``lhs = rhs`` and return it.
+
+        Args:
+            number: its number (unique in the derivation).
+            lhs: the left-hand side.
+            rhs: the right-hand side.
+            kind: one of ``KINDS``.
+            **kwargs: the other fields of ``Equation`` (``uses``, ``assumptions``, ``design``, ``paper``, ``note``, …).
+
+        Raises:
+            tdcsym.algebra.ShapeError: the sides' shapes differ (the error names the entry).
+        """
         kwargs.setdefault("symbols", self.symbols)
         eq = Equation(number, self.name, sp.sympify(lhs), sp.sympify(rhs), kind, **kwargs)
         self.equations.append(eq)
@@ -218,8 +300,11 @@ class InstanceModel:
     read them, e.g. a gain); what the model returns replaces them. ``name`` labels the rows."""
 
     name: str
+    """Labels the instance rows (e.g. ``'the 3-link arm'``)."""
     n: int
+    """The size of the concrete system's matrices."""
     values: Callable[[random.Random, dict], dict]
+    """``values(rng, free)`` → {symbol: exact value} of one state."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -231,12 +316,19 @@ class Derivation:
     findings); each is a zero-argument callable returning them, so that heavy models load only when run."""
 
     name: str
+    """Its name, as reports show it."""
     sections: list[Section]
+    """Its sections, in order."""
     symbols: Symbols
+    """The symbol table the entries are written over."""
     source: str = ""
+    """Where it comes from (a citation)."""
     instance: InstanceModel | None = None
+    """Exact values of a concrete system for the instance rows, or None (generic checks only)."""
     n: int | dict = 3  # the size of the random exact matrices of the cross-checks, or {dimension label: size}
+    """The size of the random exact matrices of the cross-checks, or {dimension label: size}."""
     extras: Callable[[], dict] | None = None
+    """A zero-argument callable returning extra rows (``checks``, ``lemmas``, ``findings``)."""
 
     def __post_init__(self) -> None:
         seen: dict[str, str] = {}
@@ -258,16 +350,31 @@ class Derivation:
         return {e.number: e for s in self.sections for e in s.equations}
 
     def delayed(self, expr: sp.Expr) -> sp.Expr:
+        """``expr`` at t − T (``Symbols.delayed`` of this derivation's symbols)."""
         return self.symbols.delayed(expr)
 
     def extra(self, name: str):
-        """One of the extras (``checks``, ``lemmas``, ``findings`` and their evidence words), or empty."""
+        """One of the extras by ``name`` (``checks``, ``lemmas``, ``findings`` and their evidence words), or empty.
+
+        Args:
+            name: the extra's key.
+        """
         return ({} if self.extras is None else self.extras()).get(name, {} if name != "findings" else ())
 
 
 def load(spec: str) -> Derivation:
-    """The derivation named by ``spec``: a path to a ``.py`` file or an importable module name, holding a
-    module-level ``DERIVATION`` (or exactly one ``Derivation``). Raises ``ValueError`` naming ``spec``."""
+    """The derivation named by ``spec``, without writing ``__pycache__`` beside a user's file.
+
+    Args:
+        spec: a path to a ``.py`` file or an importable module name, holding a module-level ``DERIVATION`` (or exactly
+            one ``Derivation``).
+
+    Returns:
+        The derivation.
+
+    Raises:
+        ValueError: the file or module does not load, or holds no single derivation (the message names ``spec``).
+    """
     if spec.endswith(".py") or Path(spec).is_file():
         path = Path(spec)
         if not path.is_file():

@@ -60,6 +60,18 @@ class Disturbance:
         return getattr(self, "start", 0.0)
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:  # pragma: no cover - every subclass has one
+        """The disturbance at the sample times.
+
+        Args:
+            t: the sample times (s), shape (N,).
+            width: the columns: n joint torques, or m task forces for ``space="task"``.
+
+        Returns:
+            An (N, ``width``) array.
+
+        Raises:
+            ValueError: a per-coordinate value has neither 1 nor ``width`` entries.
+        """
         raise NotImplementedError
 
 
@@ -68,8 +80,11 @@ class Step(Disturbance):
     """``value`` from ``time`` (s) on, 0 before."""
 
     time: float
+    """When it starts (s)."""
     value: float | tuple[float, ...]
+    """Its value: one number, or one per joint / task coordinate."""
     space: str = "joint"
+    """Where it acts: ``"joint"`` (torques τ_dis, N·m) or ``"task"`` (forces F_dis, N and N·m)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "time", _finite("Step.time", self.time))
@@ -78,9 +93,13 @@ class Step(Disturbance):
 
     @property
     def onset(self) -> float:
+        """When it starts acting (s): ``time``."""
         return self.time
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
+        """``value`` from ``time`` on, zero before, at the times ``t``, as ``width`` columns
+        (``Disturbance.sample``).
+        """
         return (t[:, None] >= self.time) * self._scale("value", width)[None, :]
 
 
@@ -89,10 +108,15 @@ class Sine(Disturbance):
     """``amplitude`` · sin(2π ``frequency`` t + ``phase``), from ``start`` (s) on."""
 
     amplitude: float | tuple[float, ...]
+    """One number, or one per joint / task coordinate."""
     frequency: float
+    """Hz."""
     phase: float = 0.0
+    """rad."""
     space: str = "joint"
+    """Where it acts: ``"joint"`` (torques τ_dis, N·m) or ``"task"`` (forces F_dis, N and N·m)."""
     start: float = 0.0
+    """When it starts (s); zero before."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "amplitude", _values("Sine.amplitude", self.amplitude))
@@ -103,6 +127,9 @@ class Sine(Disturbance):
         super().__post_init__()
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
+        """``amplitude``·sin(2π ``frequency`` t + ``phase``) from ``start`` on, at the times ``t``, as ``width``
+        columns (``Disturbance.sample``).
+        """
         wave = np.sin(2 * np.pi * self.frequency * t + self.phase) * (t >= self.start)
         return wave[:, None] * self._scale("amplitude", width)[None, :]
 
@@ -113,11 +140,17 @@ class Chirp(Disturbance):
     0 ≤ τ ≤ ``duration``; 0 outside."""
 
     amplitude: float | tuple[float, ...]
+    """One number, or one per joint / task coordinate."""
     f0: float
+    """The start frequency (Hz)."""
     f1: float
+    """The end frequency (Hz)."""
     duration: float
+    """Seconds from ``f0`` to ``f1``; zero after."""
     space: str = "joint"
+    """Where it acts: ``"joint"`` (torques τ_dis, N·m) or ``"task"`` (forces F_dis, N and N·m)."""
     start: float = 0.0
+    """When it starts (s)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "amplitude", _values("Chirp.amplitude", self.amplitude))
@@ -128,6 +161,9 @@ class Chirp(Disturbance):
         super().__post_init__()
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
+        """A linear chirp from ``f0`` to ``f1`` Hz over ``duration`` s from ``start``, at the times ``t``, as
+        ``width`` columns (``Disturbance.sample``).
+        """
         tau = t - self.start
         on = (tau >= 0) & (tau <= self.duration)
         wave = np.sin(2 * np.pi * (self.f0 * tau + (self.f1 - self.f0) * tau**2 / (2 * self.duration))) * on
@@ -140,7 +176,9 @@ class Samples(Disturbance):
     past its end, 0."""
 
     values: tuple
+    """(N,) or (N, width): sample k acts over [kT, (k+1)T)."""
     space: str = "joint"
+    """Where it acts: ``"joint"`` (torques τ_dis, N·m) or ``"task"`` (forces F_dis, N and N·m)."""
 
     def __post_init__(self) -> None:
         v = np.asarray(self.values, dtype=float)
@@ -150,6 +188,9 @@ class Samples(Disturbance):
         super().__post_init__()
 
     def sample(self, t: np.ndarray, width: int) -> np.ndarray:
+        """``values`` row by row (sample k over [kT, (k+1)T)), zero past their end, at the times ``t``, as ``width``
+        columns (``Disturbance.sample``).
+        """
         v = np.asarray(self.values, dtype=float)
         if v.shape[1] not in (1, width):
             raise ValueError(f"Samples.values has {v.shape[1]} columns; the {self.space} space has {width}")
@@ -161,8 +202,18 @@ class Samples(Disturbance):
 
 def sampled(disturbances: tuple[Disturbance, ...], t: np.ndarray, n: int, m: int,
             space: str) -> np.ndarray | None:
-    """The sum of the disturbances of ``space`` at the sample times ``t``: (N, n) joint torques or (N, m) task
-    forces; None if there are none."""
+    """The sum of the disturbances of one space at the sample times.
+
+    Args:
+        disturbances: the configuration's disturbances.
+        t: the sample times (s), shape (N,).
+        n: the robot's joints.
+        m: the task's dimension.
+        space: ``"joint"`` (columns n) or ``"task"`` (columns m).
+
+    Returns:
+        (N, n) joint torques or (N, m) task forces, or None if none acts in ``space``.
+    """
     mine = [d for d in disturbances if d.space == space]
     if not mine:
         return None

@@ -11,6 +11,13 @@ class SingularConfigurationError(ValueError):
 
     def __init__(self, q, det: float, rows: list[int] | None = None, measure: str = "det J",
                  singular_set: str = "sin q3 = 0 or l2 cos q2 + l3 cos(q2+q3) = 0"):
+        """Args:
+            q: the configuration (rad or m).
+            det: the measure's value there.
+            rows: for a batch, the singular rows.
+            measure: what was measured (``"det J"``, or the manipulability).
+            singular_set: where the robot is singular, in words.
+        """
         self.q = np.asarray(q, dtype=float)
         self.det = det
         self.rows = rows

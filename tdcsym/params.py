@@ -21,13 +21,21 @@ class ArmParameters:
     """
 
     masses: tuple[float, float, float] = (10.0, 3.0, 3.0)
+    """m1, m2, m3 (kg), Table 1."""
     lengths: tuple[float, float, float] = (0.5, 0.3, 0.3)
+    """l1, l2, l3 (m), Table 1."""
     q0: tuple[float, float, float] = (math.pi / 4, math.pi / 4, -math.pi / 2)
+    """The start configuration (rad); fk(q0) = (0.3, 0.3, 0.5) m."""
     coulomb: float = 0.5
+    """Coulomb friction per joint (N m), Table 1."""
     viscous: float = 0.3
+    """Viscous friction per joint (N m s/rad), Table 1."""
     tau_max: float = 50.0
+    """The torque limit per joint (N m)."""
     gravity: float = 9.81
+    """g (m/s²)."""
     mass_model: str = "rod"
+    """``"rod"`` (uniform slender rods) or ``"point"`` (point masses at the link ends)."""
 
     def __post_init__(self) -> None:
         for name in ("masses", "lengths", "q0"):
@@ -64,6 +72,7 @@ class ArmParameters:
         return repr(sorted((f.name, getattr(self, f.name)) for f in fields(self)))
 
     def as_dict(self) -> dict:
+        """The parameters as a plain dict (``dataclasses.asdict``), e.g. for a cache key or JSON."""
         return asdict(self)
 
 

@@ -38,19 +38,23 @@ Mat = list  # a matrix is a list of rows of ring elements
 
 
 def mul(A: Mat, B: Mat) -> Mat:
+    """The matrix product AB of nested lists over the trig-polynomial ring."""
     return [[sum((A[i][k] * B[k][j] for k in range(len(B))), ZERO) for j in range(len(B[0]))]
             for i in range(len(A))]
 
 
 def transpose(A: Mat) -> Mat:
+    """Aᵀ of a nested-list matrix."""
     return [list(r) for r in zip(*A)]
 
 
 def mapm(f, A: Mat) -> Mat:
+    """``f`` applied to every entry of A."""
     return [[f(e) for e in row] for row in A]
 
 
 def add(A: Mat, B: Mat) -> Mat:
+    """A + B, entrywise."""
     return [[a + b for a, b in zip(ra, rb)] for ra, rb in zip(A, B)]
 
 
@@ -97,10 +101,12 @@ def d_dt(p):
 
 
 def col(*xs) -> Mat:
+    """A column vector of ring elements from ``xs``."""
     return [[RING(x)] for x in xs]
 
 
 def diag(*xs) -> Mat:
+    """The 3×3 diagonal matrix diag(``xs``) over the ring."""
     return [[RING(xs[i]) if i == j else ZERO for j in range(3)] for i in range(3)]
 
 

@@ -39,14 +39,23 @@ class Robot:
     ``params`` is set for the paper's arm (``from_params``): its exact trig-polynomial derivation applies."""
 
     name: str
+    """The robot's name (labels caches, C exports, sweep rows)."""
     joints: tuple[Joint, ...]
+    """The moving joints, base to tip."""
     q0: tuple[float, ...]
+    """The start configuration, one value per joint (not part of the compiled code's key)."""
     gravity: Vec = (0.0, 0.0, -9.81)
+    """Gravity in the world frame (m/s²)."""
     tool_rotation: Mat3 = _EYE
+    """The tool frame's rotation in the last body's frame."""
     tool_translation: Vec = _ZERO
+    """The tool point in the last body's frame (m)."""
     base_name: str = "base"
+    """The chain's first link (from the URDF)."""
     tip_name: str = "tip"
+    """The chain's last link."""
     params: ArmParameters | None = field(default=None, compare=False)
+    """The paper's arm parameters, set by ``from_params`` (the exact route applies)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -87,9 +96,15 @@ class Robot:
         return repr(parts)
 
     def digest(self) -> str:
+        """SHA-256 of ``key()``: what identifies the robot's compiled code (``q0`` is not part of it)."""
         return hashlib.sha256(self.key().encode()).hexdigest()
 
     def with_q0(self, q0: Sequence[float]) -> Robot:
+        """The same robot starting at ``q0`` (nothing recompiles: ``q0`` is not part of ``key()``).
+
+        Args:
+            q0: one value per joint (rad or m), within the limits.
+        """
         return replace(self, q0=tuple(q0))
 
     def chain(self) -> str:
@@ -111,9 +126,18 @@ class Robot:
 
     @classmethod
     def from_params(cls, params: ArmParameters | None = None) -> Robot:
-        """The paper's 3-link arm (Table 1, both mass models), the same chain as ``tdcsym.model``: joint 1 about
-        the vertical z axis at the base, link 1 a column of length l1, joints 2 and 3 pitch joints about −y (a
-        positive angle raises the link), links 2 and 3 along their x axes, the tool at the end of link 3."""
+        """The paper's 3-link arm as a chain, the same as ``tdcsym.model``'s.
+
+        Joint 1 about the vertical z axis at the base, link 1 a column of length l1, joints 2 and 3 pitch joints
+        about
+        −y (a positive angle raises the link), links 2 and 3 along their x axes, the tool at the end of link 3.
+
+        Args:
+            params: Table 1 (default) or other parameters, either mass model.
+
+        Raises:
+            TypeError: ``params`` is not an ``ArmParameters``.
+        """
         p = params if params is not None else ArmParameters()
         if not isinstance(p, ArmParameters):
             raise TypeError(f"params must be an ArmParameters, got {type(p).__name__}")
@@ -141,11 +165,21 @@ class Robot:
     @classmethod
     def from_urdf(cls, path: str | Path, base: str | None = None, tip: str | None = None,
                   q0: Sequence[float] | None = None) -> Robot:
-        """The chain from ``base`` (default: the root link) to ``tip`` of a URDF file. ``tip`` defaults to the
-        unique last moving body, or to the one link fixed below it if there is exactly one (a tool flange); a
-        chain that branches needs ``tip``. ``q0`` defaults to the middle of each joint's limits, moved off 0 by
-        0.3 rad where the middle is 0 (a straight arm is singular); check it with ``tdcsym.numeric(robot)``.
-        The parsed chain is cached by the file's contents."""
+        """The chain of a URDF file (parsed with yourdfpy; meshes are never read), cached by the file's contents.
+
+        Args:
+            path: the URDF file.
+            base: the chain's first link (default: the root link).
+            tip: its last link (default: the unique last moving body, or the one link fixed below it, a tool
+                flange);
+                a chain that branches needs it.
+            q0: the start configuration (default: the middle of each joint's limits, moved off 0 by 0.3 rad where
+                the
+                middle is 0, since a straight arm is singular).
+
+        Raises:
+            ValueError: no such file, it does not parse, or the chain is ambiguous (the message says which).
+        """
         from ._urdf import chain_from_urdf  # the reader loads yourdfpy: only when a URDF is read
 
         path = Path(path)
@@ -169,10 +203,20 @@ class Robot:
     @classmethod
     def from_dh(cls, links: Sequence[DHLink], convention: str = "standard", name: str = "dh_robot",
                 gravity: Sequence[float] = (0.0, 0.0, -9.81), q0: Sequence[float] | None = None) -> Robot:
-        """A chain from Denavit–Hartenberg rows (``DHLink``), ``convention`` "standard" (link i's frame is
-        Rz(θ) Tz(d) Tx(a) Rx(α) from frame i−1; joint i moves about z_{i−1}) or "modified" (Craig: Rx(α) Tx(a)
-        Rz(θ) Tz(d); joint i moves about z_i). Each row's com and inertia are in link i's frame, as in
-        robotics-toolbox-python. The tool frame is the last link's frame."""
+        """A chain from Denavit–Hartenberg rows, each with its link's dynamics (as robotics-toolbox-python).
+
+        Args:
+            links: the rows (``DHLink``), base to tip.
+            convention: ``"standard"`` (frame i = frame i−1 · Rz(θ) Tz(d) Tx(a) Rx(α); joint i moves about z_{i−1})
+                or
+                ``"modified"`` (Craig: Rx(α) Tx(a) Rz(θ) Tz(d); joint i moves about z_i).
+            name: the robot's name.
+            gravity: gravity in the base frame (m/s²).
+            q0: the start configuration (default as ``from_urdf``).
+
+        Raises:
+            ValueError: an unknown convention, or a row that is not a ``DHLink``.
+        """
         if convention not in ("standard", "modified"):
             raise ValueError(f"convention must be 'standard' or 'modified', got {convention!r}")
         links = list(links)
@@ -211,21 +255,37 @@ class DHLink:
     d = q + ``offset`` and ``theta`` is fixed (``d`` must be 0)."""
 
     a: float = 0.0
+    """The link length a (m)."""
     alpha: float = 0.0
+    """The link twist α (rad)."""
     d: float = 0.0
+    """The link offset d (m); 0 for a prismatic joint (d is its variable)."""
     theta: float = 0.0
+    """The joint angle θ (rad); 0 for a revolute joint (θ is its variable)."""
     offset: float = 0.0
+    """Added to the joint variable: θ = q + offset (revolute) or d = q + offset (prismatic)."""
     type: str = "revolute"
+    """``"revolute"`` or ``"prismatic"``."""
     mass: float = 0.0
+    """The link's mass (kg)."""
     com: Vec = _ZERO
+    """Its centre of mass in link i's frame (m)."""
     inertia: Mat3 = ((0.0,) * 3,) * 3
+    """Its inertia about the com in link i's frame (kg m²)."""
     lower: float = -math.inf
+    """Lower joint limit (rad or m)."""
     upper: float = math.inf
+    """Upper joint limit."""
     effort: float = math.inf
+    """Torque or force limit."""
     coulomb: float = 0.0
+    """Coulomb friction coefficient."""
     viscous: float = 0.0
+    """Viscous friction coefficient."""
     armature: float = 0.0
+    """Reflected rotor inertia."""
     name: str = ""
+    """The joint's name (default ``"jointI"``)."""
 
     def __post_init__(self) -> None:
         label = f"DH row {self.name!r}" if self.name else "DH row"

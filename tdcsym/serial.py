@@ -81,6 +81,7 @@ def encode_matrices(d: dict[str, sp.Matrix]) -> dict:
 
 
 def decode_matrices(data: dict) -> dict[str, sp.Matrix]:
+    """The SymPy matrices that ``encode_matrices`` wrote into ``data`` (names, shapes and entries), by name."""
     entries = from_data(data)
     out, at = {}, 0
     for name, (rows, cols) in zip(data["names"], data["shapes"]):

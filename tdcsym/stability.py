@@ -529,6 +529,18 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
                             bound41, time.perf_counter() - t0)
 
 
+def build_parser():
+    """The parser of ``python -m tdcsym.stability``: the options of ``simulate`` and ``--points``."""
+    from .cli import prog
+    from .simulator.cli import parser
+
+    ap = parser(prog("tdcsym.stability"), "The sampled-data stability test of one configuration: the loop's "
+                "one-sample map linearised along the desired path, without simulating (same options as simulate).",
+                "Exit codes: 0 stable (ρ_max < 1), 1 unstable, 2 a bad option or value.", plot=False)
+    ap.add_argument("--points", type=int, default=50, help="points of the desired path")
+    return ap
+
+
 def main(argv: list[str] | None = None) -> int:
     """``python -m tdcsym.stability [the simulate options] [--points N] [--json]``: the test, one line (exit 0
     stable, 1 unstable, 2 a user error)."""
@@ -536,14 +548,10 @@ def main(argv: list[str] | None = None) -> int:
     import sys
 
     from .cli import UsageError, guard
-    from .cli import prog as cli_prog
-    from .simulator.cli import config_from_args, parser
+    from .simulator.cli import config_from_args
 
-    name = cli_prog("tdcsym.stability")
-    ap = parser(name, "The sampled-data stability test of one configuration: the loop's one-sample map "
-                      "linearised along the desired path, without simulating (same options as simulate).",
-                "Exit codes: 0 stable (ρ_max < 1), 1 unstable, 2 a bad option or value.", plot=False)
-    ap.add_argument("--points", type=int, default=50, help="points of the desired path")
+    ap = build_parser()
+    name = ap.prog
     a = ap.parse_args(argv)
 
     def work() -> int:

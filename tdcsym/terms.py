@@ -37,6 +37,10 @@ BASE = ("D", "C", "C_mat", "G", "potential", "friction", "fk", "orientation", "J
 
 
 def task_size(task: str) -> int:
+    """m, the task's dimension: 3 for ``"position"``, 6 for ``"pose"``.
+
+    Raises:
+        ValueError: ``task`` is neither."""
     if task not in kin.TASKS:
         raise ValueError(f"task must be one of {kin.TASKS}, got {task!r}")
     return 3 if task == "position" else 6

@@ -33,6 +33,7 @@ class Backend:
     is_singular: object
 
     def shape(self, M) -> tuple[int, int]:
+        """(rows, columns) of a matrix of this backend."""
         return tuple(M.shape)
 
 

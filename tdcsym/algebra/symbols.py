@@ -105,6 +105,7 @@ def shape_of(x: sp.Symbol) -> str:
 
 
 def is_square(s) -> bool:
+    """Whether shape ``s`` is square (a scalar counts as 1×1)."""
     return s is SCALAR or s[0] == s[1]
 
 

@@ -23,10 +23,14 @@ def _fail(msg: str) -> int:
     return 2
 
 
-def main(argv: list[str] | None = None) -> int:
+def build_parser():
+    """The command line's parser (``--help``, and the documentation's CLI reference, are generated from it)."""
     from tdcsym.cli import Parser, prog
 
-    parser = Parser(prog=prog("tdcsym.prove"), description=_DOC.splitlines()[0])
+    parser = Parser(prog=prog("tdcsym.prove"), description=_DOC.splitlines()[0],
+                    epilog="Exit codes: 0 every step holds (and, with --mutants, every mutant is caught); 1 a step "
+                           "failed, an entry cannot fail or a mutant survives; 2 a bad option or value (one line on "
+                           "stderr, before the work).")
     parser.add_argument("--derivation", metavar="PATH_OR_MODULE", help="the derivation to check: a .py file or a "
                         "module holding DERIVATION (tdcsym.derivation.Derivation); default: the paper "
                         "(tdcsym.derivations)")
@@ -47,7 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task of J (default: pose "
                         "for 6 joints, else position)")
     parser.add_argument("--points", type=int, default=3, metavar="N", help="with --urdf: rational states")
-    args = parser.parse_args(argv)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m tdcsym.prove`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    args = build_parser().parse_args(argv)
     if args.urdf:
         return _main_urdf(args)
     if args.tip or args.base or args.task:

@@ -177,6 +177,8 @@ def cannot_fail(report: list[Mutant], derivation: Derivation | None = None) -> l
 
 
 def format_mutants(report: list[Mutant], derivation: Derivation | None = None) -> str:
+    """The mutation summary: counts (caught, equivalent, survive), the survivors and the entries of
+    ``derivation`` that cannot fail (``cannot_fail``)."""
     weak = cannot_fail(report, derivation)
     counts = {k: sum(m.outcome == k for m in report) for k in ("caught", "equivalent", "survives")}
     lines = ["", f"Mutants: {len(report)} ({counts['caught']} caught, {counts['equivalent']} equivalent, "

@@ -17,6 +17,9 @@ EVIDENCE = ("proved", "checked exactly", "checked numerically")
 
 @dataclass
 class StepResult:
+    """One row of a proof report: entry ``number`` of ``section``, its ``kind`` and ``status`` (one of
+    ``STATUS_OK`` or "failed"), the ``level`` (generic, instance, lemma, arm), the ``method`` that decided it,
+    ``seconds``, a ``detail`` line, the statement in ``latex`` and, for a refuted step, its ``counterexample``."""
     number: str
     section: str
     kind: str
@@ -36,6 +39,7 @@ class StepResult:
 
 @dataclass
 class Report:
+    """The rows of one ``prove`` run (``results``), the paper's ``findings`` and the ``derivation``'s name."""
     results: list[StepResult] = field(default_factory=list)
     findings: list[dict] = field(default_factory=list)
     derivation: str = "jung-lee"
@@ -75,6 +79,8 @@ class Report:
         return out
 
     def summary(self) -> str:
+        """The last line of ``python -m tdcsym.prove``: ``E equations (rows: …): K definitions; P proved, …, F
+        failed``."""
         tally = list(self.tally().values())
         levels: dict[str, int] = {}
         for r in self.results:
@@ -87,6 +93,7 @@ class Report:
 
 
 def format_table(report: Report) -> str:
+    """``report`` as the fixed-width table ``python -m tdcsym.prove`` prints."""
     rows = [("eq.", "kind", "status", "level", "method", "s", "detail")]
     for r in report.results:
         rows.append((r.number, r.kind, r.status, r.level, r.method, f"{r.seconds:.2f}", r.detail[:110]))
@@ -97,6 +104,7 @@ def format_table(report: Report) -> str:
 
 
 def format_findings(report: Report) -> str:
+    """The findings of ``report``, one line each, with whether the check confirmed them."""
     out = ["", "Findings (each checked mechanically where it can be):"]
     for f in report.findings:
         mark = "confirmed" if f["confirmed"] else "NOT CONFIRMED"
@@ -105,6 +113,7 @@ def format_findings(report: Report) -> str:
 
 
 def markdown(report: Report) -> str:
+    """``report`` as Markdown with each statement in LaTeX (``--markdown FILE``)."""
     lines = [f"# tdcsym proof report: {report.derivation}", "",
              "Generic steps hold for every n×n matrix, every n, wherever the inverses exist.", "",
              "| eq. | kind | status | level | method | s | statement / detail |",

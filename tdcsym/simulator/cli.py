@@ -18,7 +18,12 @@ from .run import simulate
 # --- command line ----------------------------------------------------------------------------------
 
 def plot(result: SimResult, path: str) -> None:
-    """The paper's Figs. 6/7/11 for one run: circle tracking, joint torques, axis errors."""
+    """The paper's Figs. 6/7/11 for one run (circle tracking, joint torques, axis errors), saved to ``path``.
+
+    Args:
+        result: the run.
+        path: the figure's file (its suffix picks the format).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -54,9 +59,11 @@ EXIT_CODES = {"tracks": 0, "drifts": 3, "chatters": 4, "saturated": 5, "lost": 6
 
 
 def bound_line(res: SimResult, alpha_lower: float | None = None) -> str | None:
-    """The bound (41) of a run as one line (None for PD, which has no D̄*): enough digits to tell a value just
-    below 1 from 1, the paper's J⁻ᵀ form for a square Jacobian, J D⁻¹ K_T Jᵀ for a redundant robot; with
-    ``alpha_lower`` the lag model's lower α* limit (entry 41L) beside it."""
+    """The bound (41) of the run ``res`` as one line (None for PD, which has no D̄*).
+
+    Enough digits to tell a value just below 1 from 1; the paper's J⁻ᵀ form for a square Jacobian, J D⁻¹ K_T Jᵀ for
+    a redundant robot; with ``alpha_lower`` the lag model's lower α* limit (entry 41L) beside it.
+    """
     cfg = res.config
     if cfg.controller == "pd":
         return None
@@ -76,8 +83,15 @@ def bound_line(res: SimResult, alpha_lower: float | None = None) -> str | None:
 
 
 def parser(prog: str, description: str, epilog: str, plot: bool = True):
-    """The options of one configuration (every ``SimConfig`` knob, with its default in ``--help``), shared by
-    ``simulate`` and ``stability``."""
+    """The options of one configuration (every ``SimConfig`` knob, its default in ``--help``), shared by
+    ``simulate`` and ``stability``.
+
+    Args:
+        prog: the command's name.
+        description: its description.
+        epilog: its epilog (exit codes).
+        plot: offer ``--plot FILE``.
+    """
     from ..cli import PLOT_SUFFIXES, Parser
 
     d = SimConfig()
@@ -224,18 +238,26 @@ def config_from_args(a) -> SimConfig:
         raise UsageError(str(err)) from None
 
 
+def build_parser():
+    """The parser of ``python -m tdcsym.simulate`` (``--help`` and the documentation's CLI reference)."""
+    from ..cli import prog
+
+    return parser(prog("tdcsym.simulate"), "Run one closed-loop simulation (PD, TDC or a DOB in Cartesian space) of "
+                  "the paper's arm or any URDF robot, and print its verdict and the bound (41).",
+                  "Exit codes, by verdict: " + ", ".join(f"{c} {v}" for v, c in EXIT_CODES.items())
+                  + "; 2 a bad option or value (one line on stderr, before the run); 130 interrupted.")
+
+
 def main(argv: list[str] | None = None) -> int:
-    """``python -m tdcsym.simulate``: parse, validate, run once, print; the exit code says the verdict."""
+    """``python -m tdcsym.simulate``: parse ``argv`` (default ``sys.argv[1:]``), validate, run once, print; the
+    exit code says the verdict (``EXIT_CODES``).
+    """
     import json
 
     from ..cli import PLOT_SUFFIXES, UsageError, check_file, guard
-    from ..cli import prog as cli_prog
 
-    prog = cli_prog("tdcsym.simulate")
-    ap = parser(prog, "Run one closed-loop simulation (PD, TDC or a DOB in Cartesian space) of the paper's arm or "
-                      "any URDF robot, and print its verdict and the bound (41).",
-                "Exit codes, by verdict: " + ", ".join(f"{c} {v}" for v, c in EXIT_CODES.items())
-                + "; 2 a bad option or value (one line on stderr, before the run); 130 interrupted.")
+    ap = build_parser()
+    prog = ap.prog
     a = ap.parse_args(argv)
 
     def work() -> int:

@@ -29,64 +29,97 @@ REASONS = {1: "non-finite state", 2: f"joint speed > {MAX_QD:g} rad/s", 3: f"tra
 
 @dataclass(frozen=True)
 class SimConfig:
-    """One simulation; validated on construction (a bad value raises ValueError naming it). The fields are the
-    package docstring's options; for any robot also ``robot`` (a ``tdcsym.Robot``; ``Robot.from_params`` is
-    normalised to ``params``), ``task`` ("position" | "pose"), ``trajectory`` (a ``Circle`` or ``Waypoints``;
-    default the circle of ``radius``, ``normal``, ``period``, ``center``, ``ramp``), ``alpha`` as m values (a
-    diagonal D̄*, robots only), ``K_null``, ``k_q`` (the null-space posture gains of a redundant robot) and
-    ``bound`` (False: the bound (41) is not computed) and ``t_end`` (the run's length in s; default the path's
-    duration, one turn of the circle: the circle goes on turning, waypoints hold their last point) and ``track_tol``
-    (m: a run "tracks" only if its largest Cartesian error stays within it; default ``tolerance``).
+    """One simulation: the plant, the law, the path, the timing and what acts on the loop, each field below.
 
-    What a DOB is for, all compiled into the loop (none of them costs anything when left at its default):
-    ``disturbance`` — a ``tdcsym.disturbance`` Step, Sine, Chirp or Samples (or a tuple of them, summed):
-    joint torques τ_dis, or task forces F_dis with ``space="task"``, acting on the plant as D q̈ + C + G =
-    τ + τ_dis + JᵀF_dis (eqs. (1), (3)), sampled on the control grid and held; ``payload`` = (mass_kg, time):
-    a point mass at the tool from ``time`` on (the plant's inertia and gravity change; the controllers keep
-    their model); ``noise_q``, ``noise_qd`` — Gaussian noise (std, rad and rad/s; one number or one per joint)
-    on the q and q̇ the controller measures, seeded by ``seed``; ``quantization`` — an encoder of that many
-    counts per revolution on the measured q; ``delay`` — the torque reaches the plant ``delay`` samples after
-    it is computed (the computation delay); ``accel="filtered"`` — Ẍ(t−T) by difference through a first-order
-    low-pass of cutoff ``accel_cutoff`` Hz (``LoopExtras``), beside "difference" and "exact"."""
+    Validated on construction: a bad value raises ``ValueError`` naming it, before anything is built. The
+    semantics (plant, controller sample, acceleration estimate, memory, metrics, verdicts) are those of
+    ``tdcsym.simulator``; every field is also an option of ``python -m tdcsym.simulate`` and an axis of a sweep.
+    Disturbances, payload, noise, quantization, delay and the filtered acceleration are all compiled into the loop
+    (``LoopExtras``); left at their defaults they cost nothing."""
 
     controller: str = "tdc"
+    """The law: ``pd``, ``tdc`` (27), ``dob_nonmodel`` (18)–(20), ``dob_model`` (14), ``tdc_model`` (26)."""
     T: float = 0.001
+    """Sampling time T (s); a whole multiple of ``plant_dt``."""
     alpha: float | tuple[float, ...] = 1.0
+    """The constant inertia α* of D̄* = α*I (kg), or m values: a diagonal D̄* (robots only)."""
     kT: float | tuple[float, float, float] = 1.0
+    """The torque constant k_T of K_T = k_T I (28): a scalar, or one value per joint."""
     Kp: float = 100.0
+    """Proportional gain K_P (1/s²) of V = Ẍ_d + K_D ė + K_P e, eq. (6)."""
     Kd: float = 20.0
+    """Derivative gain K_D (1/s), eq. (6)."""
     period: float = 10.0
+    """The circle's period P (s): one turn."""
     radius: float = 0.2
+    """The circle's radius ρ (m)."""
     normal: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """The circle plane's normal (normalised)."""
     center: tuple[float, float, float] | None = None
+    """The circle's centre (m); default X0 − ρu, so that the circle passes through the start point."""
     ramp: float = 0.0
+    """Seconds of constant angular acceleration at the start (the turn then lasts P + ramp/2)."""
     plant_dt: float = 1e-4
+    """The plant's fixed RK4 step (s)."""
     accel: str = "difference"
+    """Ẍ(t−T): ``"difference"`` (Ẋ_k − Ẋ_{k−1})/T, ``"exact"`` (the plant's), or ``"filtered"`` (the difference
+    through a first-order low-pass of ``accel_cutoff`` Hz)."""
     memory: str = "commanded"
+    """The F(t−T) the law remembers: ``"commanded"`` (its own), ``"applied"`` (J⁻ᵀK_T⁻¹τ_applied, anti-windup)
+    or ``"torque"`` (J⁻ᵀτ_applied: k_T compounds)."""
     start: str = "zero"
+    """F(−T): ``"zero"``, or ``"gravity"`` (the force holding gravity at q0)."""
     mass_error: float = 0.0
+    """Relative mass error of the model-based laws' nominal model (``dob_model``, ``tdc_model``)."""
     metric_dt: float | None = None
+    """The grid (s) of ``rms_paper`` (a logging rate); default every sample."""
     params: ArmParameters = field(default_factory=ArmParameters)
+    """The paper's arm (Table 1): masses, lengths, friction, limits, q0."""
     kT_on: str = "torque"
+    """Where k_T acts: ``"torque"`` (τ = K_T JᵀF, 28k) or ``"command"`` (on the commanded acceleration, 27k)."""
     max_samples: int = 1_000_000
+    """Refuse runs of more samples (raise it to allow them)."""
     max_substeps: int = 10_000
+    """Refuse more RK4 sub-steps per sample (T / ``plant_dt``)."""
     max_memory_mb: float = 2048.0
+    """Refuse runs whose buffers are estimated above this many MB."""
     robot: Robot | None = None
+    """Any robot (``tdcsym.Robot``) instead of the paper's arm; ``Robot.from_params`` is normalised to ``params``."""
     task: str = "position"
+    """The task of a robot: ``"position"`` (m = 3) or ``"pose"`` (m = 6, orientation error vex(R_d Rᵀ)/2)."""
     trajectory: Circle | Waypoints | None = None
+    """The desired path: a ``Circle`` or ``Waypoints`` (``tdcsym.trajectory``); default the circle of
+    ``radius``, ``normal``, ``period``, ``center``, ``ramp``."""
     K_null: float = 1.0
+    """Null-space damping gain of a redundant robot's posture torque τ₀ = −K_null(q̇ + k_q(q − q0))."""
     k_q: float = 1.0
+    """Null-space stiffness of the posture torque (1/s)."""
     bound: bool = True
+    """Compute the bound (41) along the run (``False``: the same run, the bound's arrays NaN)."""
     t_end: float | None = None
+    """The run's length (s); default the path's duration (one turn of the circle)."""
     track_tol: float | None = None
+    """The largest Cartesian error (m) of a run that "tracks"; default ``tolerance`` (a quarter of the
+    path's radius)."""
     disturbance: Disturbance | tuple[Disturbance, ...] | None = None
+    """A ``tdcsym.disturbance`` Step, Sine, Chirp or Samples (or a tuple, summed): joint torques τ_dis, or task
+    forces F_dis with ``space="task"``; the plant gets D q̈ + C + G = τ + τ_dis + JᵀF_dis (eqs. (1), (3))."""
     payload: tuple[float, float] | None = None
+    """(mass_kg, time): a point mass at the tool from ``time`` on (the plant changes; the controllers keep
+    their model)."""
     noise_q: float | tuple[float, ...] = 0.0
+    """Gaussian noise (std, rad or m; one value or one per joint) on the q the controller measures."""
     noise_qd: float | tuple[float, ...] = 0.0
+    """Gaussian noise (std, rad/s; one value or one per joint) on the measured q̇."""
     quantization: int | None = None
+    """An encoder of this many counts per revolution on the measured q."""
     delay: int = 0
+    """Samples of computation delay: the torque reaches the plant ``delay`` samples after it is computed
+    (at most 100)."""
     seed: int = 0
+    """The seed of the measurement noise."""
     accel_cutoff: float | None = None
+    """The cutoff (Hz) of ``accel="filtered"``'s low-pass, β = 1 − e^(−2π f_c T)."""
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:

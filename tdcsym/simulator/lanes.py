@@ -104,7 +104,9 @@ def _lane_function(f) -> str:
 
 
 def lane_source(parts: dict) -> str:
-    """The lane versions of the loop's ``ctrl`` and ``rk4``, generated from their SX instructions."""
+    """The lane versions of the loop's ``ctrl`` and ``rk4`` (C source), generated from their SX instructions in
+    ``parts`` (by function name).
+    """
     return _VEC_HEAD.format(lanes=LANES) + "\n".join(_lane_function(parts[name]) for name in ("ctrl", "rk4")) + "\n"
 
 
@@ -189,10 +191,18 @@ def lane_runner(structure: tuple) -> _LaneRunner | None:
 
 
 def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
-    """``simulate`` for many runs, LANES at a time in lockstep where they share a structure and their inputs'
-    timing (T, the plant step, the sample count and the reference); any other run goes through ``simulate``.
-    With ``metrics_only`` each run is a ``RunMetrics`` (the scalar results, no per-sample arrays: what sweeps
-    keep)."""
+    """``simulate`` for many runs, LANES at a time in lockstep (one per SIMD lane).
+
+    Runs that share a structure and their inputs' timing (T, the plant step, the sample count and the reference) go
+    together; any other run goes through ``simulate``.
+
+    Args:
+        configs: the runs.
+        metrics_only: return ``RunMetrics`` (the scalar results, no per-sample arrays: what sweeps keep).
+
+    Returns:
+        One result per configuration, in order.
+    """
     configs = list(configs)
     results: list = [None] * len(configs)
     groups: dict = {}

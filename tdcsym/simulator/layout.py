@@ -13,12 +13,19 @@ class LoopExtras:
     τ_dis, F_dis, the measurement noise of q and q̇, the encoder quantum and the payload mass."""
 
     delay: int = 0
+    """Samples of computation delay (a torque queue of that length)."""
     filtered: bool = False
+    """The low-pass state of ``accel="filtered"``."""
     joint_dis: bool = False
+    """A per-sample input of joint torques τ_dis."""
     task_dis: bool = False
+    """A per-sample input of task forces F_dis."""
     noise: bool = False
+    """Per-sample measurement noise of q and q̇."""
     quantized: bool = False
+    """The encoder quantum on the measured q."""
     payload: bool = False
+    """A per-sample payload mass at the tool."""
 
 
 NO_EXTRAS = LoopExtras()

@@ -26,7 +26,7 @@ from .layout import NO_EXTRAS, LoopExtras, _layouts, _size, _split
 
 
 def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """X_d, Ẋ_d, Ẍ_d at times ``t`` (arrays (N, 3)), exactly as the module docstring defines them."""
+    """X_d, Ẋ_d, Ẍ_d of ``config``'s path at the times ``t`` (arrays (N, 3)), as ``tdcsym.simulator`` defines them."""
     X0, anchor = _start(config)
     return config.path.sample(t, X0, anchor)
 
@@ -119,7 +119,9 @@ def _model_terms(model, task: str) -> ca.Function:
 
 
 def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """A⁻¹b for a symmetric positive definite SX matrix by A = L diag(d) Lᵀ (unrolled; no pivoting needed)."""
+    """A⁻¹b for a symmetric positive definite SX matrix ``A`` and right-hand side ``b``, by A = L diag(d) Lᵀ
+    (unrolled; no pivoting needed).
+    """
     n = A.shape[0]
     L = [[None] * n for _ in range(n)]
     d = [None] * n
@@ -136,11 +138,19 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     return ca.vertcat(*x)
 
 
-def acceleration(params: ArmParameters | Robot, t: dict, qd, tau, mass=None):
-    """The plant's q̈ from its terms ``t`` at one state (D, C, G, friction; J, J̇ with a payload) under τ:
-    D q̈ + C + G + friction = τ (eq. (1) with τ_dis folded into τ), by a linear solve, not an inverse. A payload
-    ``mass`` m_p at the tool point adds m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the left side (J_v the tool point's
-    velocity rows, g the gravity vector)."""
+def acceleration(params: ArmParameters | Robot, t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None) -> ca.SX:
+    """The plant's q̈ at one state, by a linear solve of eq. (1) (τ_dis folded into τ), not an inverse.
+
+    D q̈ + C + G + friction = τ; a payload ``mass`` m_p at the tool point adds m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the
+    left side (J_v the tool point's velocity rows, g the gravity vector).
+
+    Args:
+        params: the plant (the paper's arm or a robot): its gravity for the payload.
+        t: the plant's terms at the state, by name (D, C, G, friction; J, Jdot with a payload).
+        qd: q̇.
+        tau: the torque acting (τ + τ_dis + JᵀF_dis).
+        mass: the payload's mass (SX), or None.
+    """
     D, rhs = t["D"], tau - t["C"] - t["G"] - t["friction"]
     if mass is not None:
         g = ca.DM([0.0, 0.0, -params.gravity] if isinstance(params, ArmParameters) else list(params.gravity))
@@ -153,7 +163,13 @@ def acceleration(params: ArmParameters | Robot, t: dict, qd, tau, mass=None):
 
 
 def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payload: bool = False) -> ca.Function:
-    """``acceleration`` as a function of (q, q̇, u): u = τ, or (τ, m_p) with ``payload``."""
+    """``acceleration`` as a CasADi function of (q, q̇, u).
+
+    Args:
+        params: the plant.
+        task: the task whose tool point carries a payload.
+        payload: u = (τ, m_p) instead of u = τ.
+    """
     inp, t = _plant_terms(params, task)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
     mass = ca.SX.sym("m_p") if payload else None
@@ -163,8 +179,14 @@ def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payl
 
 def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position",
               payload: bool = False) -> ca.Function:
-    """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``). With
-    ``h`` None the step length is the function's third input."""
+    """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``).
+
+    Args:
+        params: the plant.
+        h: the step (s); None: the step length is the function's third input.
+        task: as ``forward_dynamics``.
+        payload: as ``forward_dynamics``.
+    """
     f_dyn = forward_dynamics(params, task, payload)
     n = f_dyn.size1_in(0)
     tau = ca.SX.sym("u", f_dyn.size1_in(2))
@@ -481,7 +503,7 @@ def _orientation_target(config: SimConfig) -> np.ndarray:
 
 
 def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(X_d (N, 3), the loop's references (N, width)) at times ``t``."""
+    """(X_d (N, 3), the loop's references (N, width)) of ``config`` at the times ``t``."""
     N = len(t)
     Xd, Xd_d, Xd_dd = trajectory(config, t)
     if config.m == 3:
@@ -493,8 +515,11 @@ def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def perturbations(config: SimConfig, t: np.ndarray) -> list[np.ndarray]:
-    """The per-sample inputs after the reference, in the layout's ``ref_extra`` order: τ_dis, F_dis, the noise
-    of q and q̇ (Gaussian, seeded by ``config.seed``: the same seed, the same sequence), the payload mass."""
+    """The per-sample inputs after the reference at the times ``t``, in the layout's ``ref_extra`` order: τ_dis,
+    F_dis, the noise of q and q̇ (Gaussian, seeded by ``config.seed``: the same seed, the same sequence), the
+    payload
+    mass.
+    """
     from ..disturbance import sampled
 
     extras, N, dis = config.extras, len(t), config.disturbance or ()
@@ -514,7 +539,9 @@ def perturbations(config: SimConfig, t: np.ndarray) -> list[np.ndarray]:
 
 
 def parameters(config: SimConfig) -> np.ndarray:
-    """The loop's runtime parameters (the layout's ``params``): α*, k_T, gains, τ_max, T, the null-space terms."""
+    """The loop's runtime parameters of ``config`` (the layout's ``params``): α*, k_T, gains, τ_max, T, the
+    null-space terms, the filter's β.
+    """
     par = [config.alpha_vector, config.kT_vector, [config.Kp, config.Kd], config.tau_max_vector, [config.T]]
     if config.n > config.m:
         par += [[config.K_null, config.k_q], np.asarray(config.robot.q0)]

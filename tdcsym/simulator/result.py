@@ -24,11 +24,18 @@ class Rejection:
     not come back by the window's end)."""
 
     onset: float
+    """When the first disturbance (or the payload) starts (s)."""
     window: float
+    """The window after the onset (s)."""
     rms: float
+    """The Cartesian error's rms over the window (m)."""
     peak: float
+    """Its largest value there (m)."""
     rms_before: float | None
+    """The rms over the window before the onset (m); None at t = 0."""
     settling: float | None
+    """Seconds after the onset from which the error stays within the tolerance (0: it never left; None: not back
+    by the window's end)."""
 
 
 @dataclass
@@ -37,20 +44,35 @@ class RunMetrics:
     arrays per sample."""
 
     config: SimConfig
+    """The configuration that ran."""
     stable: bool
+    """Not lost (see ``verdict`` for what tracking means)."""
     reason: str
+    """Why it was lost (``REASONS``), or empty."""
     t_unstable: float | None
+    """When it was lost (s), or None."""
     rms_paper: float | None
+    """P_error of (42) as printed: √Σ‖e_k‖² (no 1/N), over every sample or the ``metric_dt`` grid (m)."""
     rms: float | None
+    """The true root mean square of ‖e_k‖ (m)."""
     max_error: float | None
+    """The largest ‖e_k‖ (m)."""
     axis_rms: np.ndarray | None
+    """The rms error per task coordinate."""
     chatter: float | None
+    """Mean |τ_k − τ_{k−1}| / τ_max."""
     saturation: float | None
+    """The fraction of joint samples at ±τ_max."""
     orientation_rms: float | None
+    """The pose task's orientation error rms (rad), or None."""
     bound_max: float
+    """The largest ‖I − D*⁻¹D̄*‖₂ of (41) along the run (NaN with ``bound=False``)."""
     alpha_range: tuple[float, float]
-    torque_rms: float | None  # N·m, over joints and samples: the noise sensitivity of a law
-    rejection: Rejection | None  # None without a disturbance or payload, or if unstable
+    """The α* interval (0, 2 λ_min(D*)/k_T) admissible by (41) for the whole run."""
+    torque_rms: float | None
+    """The torque's rms over joints and samples (N m): a law's noise sensitivity."""
+    rejection: Rejection | None
+    """How the disturbance is rejected (``Rejection``); None without one, or if unstable."""
 
     @property
     def follows(self) -> bool:
@@ -68,14 +90,24 @@ class SimResult(RunMetrics):
     """Arrays per sample k (t, X, X_d, q, qd, tau, F, bound) and the metrics (None if unstable)."""
 
     t: np.ndarray
+    """Sample times t_k (s), shape (N,)."""
     X: np.ndarray
+    """Tool positions X_k (N, m)."""
     X_d: np.ndarray
+    """Desired X_d(t_k) (N, m)."""
     q: np.ndarray
+    """Joint positions (N, n)."""
     qd: np.ndarray
+    """Joint velocities (N, n)."""
     tau: np.ndarray
+    """Applied torques (N, n)."""
     F: np.ndarray
+    """The law's Cartesian forces F_k (N, m)."""
     bound: dict
-    e_o: np.ndarray | None = None  # pose task: the orientation error vex(R_d Rᵀ)/2 per sample
+    """The bound (41) per sample by name: ``norm2`` (‖I − D*⁻¹D̄*‖₂), ``spectral_radius``, ``lambda_min_D_star``,
+    ``alpha_max`` (2 λ_min(D*)/k_T), ``det_J``; NaN where not computed."""
+    e_o: np.ndarray | None = None
+    """The pose task's orientation error vex(R_d Rᵀ)/2 per sample, or None."""
 
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
@@ -99,9 +131,20 @@ class SimResult(RunMetrics):
 
 def verdict(stable: bool, chatter: float | None, saturation: float | None, max_error: float | None = None,
             track_tol: float | None = None) -> str:
-    """The classification of a run (package docstring), shared by the CLI, sweeps and paper_checks: "lost",
-    "saturated", "chatters", then "drifts" (smooth but farther than ``track_tol`` from the path at some sample),
-    else "tracks"."""
+    """The classification of a run, shared by the CLI, sweeps and paper_checks.
+
+    Args:
+        stable: not lost.
+        chatter: mean |Δτ|/τ_max, or None.
+        saturation: the fraction of samples at ±τ_max, or None.
+        max_error: the largest Cartesian error (m), or None.
+        track_tol: the tolerance of "tracks" (m); None: no "drifts".
+
+    Returns:
+        ``"lost"``, ``"saturated"``, ``"chatters"``, ``"drifts"`` (smooth but farther than ``track_tol`` from the
+        path
+        at some sample) or ``"tracks"``, in that order of precedence.
+    """
     if not stable:
         return "lost"
     if saturation is not None and saturation > SATURATION_LIMIT:
@@ -143,7 +186,11 @@ def _p_error_parts():
 
 
 def p_error(e_norm: np.ndarray) -> float:
-    """P_error of (42) over the samples' Cartesian error norms ‖X_d − X‖ (generated from the entry)."""
+    """P_error of (42), generated from the entry (√Σ‖e_k‖², as printed: no 1/N).
+
+    Args:
+        e_norm: the samples' Cartesian error norms ‖X_d − X‖ (m).
+    """
     outer, summand = _p_error_parts()
     n = len(e_norm)
     return float(outer(np.sum(summand(np.asarray(e_norm, dtype=float), n)), n))
@@ -182,7 +229,7 @@ def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple
 
 
 def onset(config: SimConfig) -> float | None:
-    """When the first disturbance (or the payload) starts, s; None if the run has none."""
+    """When the first disturbance (or the payload) of ``config`` starts (s); None if it has none."""
     starts = [d.onset for d in config.disturbance or ()]
     if config.payload is not None:
         starts.append(config.payload[1])
@@ -190,8 +237,16 @@ def onset(config: SimConfig) -> float | None:
 
 
 def rejection(config: SimConfig, t: np.ndarray, err: np.ndarray) -> Rejection | None:
-    """``Rejection`` of a stable run from its error norms per sample (None without a disturbance, or when it
-    starts after the run's end)."""
+    """The ``Rejection`` of a stable run.
+
+    Args:
+        config: the run's configuration (its disturbances and payload give the onset).
+        t: the sample times (s).
+        err: the Cartesian error norm per sample (m).
+
+    Returns:
+        None without a disturbance, or when it starts after the run's end.
+    """
     t0 = onset(config)
     if t0 is None or t0 >= t[-1]:
         return None

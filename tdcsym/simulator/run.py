@@ -22,14 +22,40 @@ def _run(config: SimConfig) -> SimResult:
 
 
 def simulate(config: SimConfig) -> SimResult:
-    """Run one closed-loop simulation (compiled once per structure; T and the run length are inputs)."""
+    """Run one closed-loop simulation: PD, TDC (27) or a DOB (14), (18)–(20) on the paper's arm or any robot.
+
+    The loop is compiled once per structure (law, options, plant) and cached; T, the run length, the gains, α*, k_T,
+    the path and the disturbance samples are inputs, so a new value never recompiles.
+
+    Args:
+        config: the run (validated when it was built).
+
+    Returns:
+        The arrays per sample, the metrics (P_error of (42), rms, max error, chatter, saturation), the bound (41)
+        along the run and the verdict (``SimResult.verdict``).
+
+    Raises:
+        TypeError: ``config`` is not a ``SimConfig``.
+        ValueError: the desired path leaves the workspace or crosses the singular set (checked before the run).
+    """
     if not isinstance(config, SimConfig):
         raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
     return _run(config)
 
 
 def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult]:
-    """Many runs on ``threads`` threads (the compiled loop releases the GIL); any structures."""
+    """Many runs on threads (the compiled loop releases the GIL); any mix of structures.
+
+    Args:
+        configs: the runs, one or many.
+        threads: threads at once (1: one after the other).
+
+    Returns:
+        One ``SimResult`` per configuration, in order.
+
+    Raises:
+        TypeError: an item is not a ``SimConfig``.
+    """
     configs = list(configs)
     for c in configs:
         if not isinstance(c, SimConfig):
@@ -60,13 +86,24 @@ def _progress(iterable, total: int, desc: str):
 
 
 def precompile(configs) -> None:
-    """Compile (or load) each structure's loop once, e.g. before a process pool forks."""
+    """Compile (or load from the cache) the loop of every structure among ``configs`` once, e.g. before a process
+    pool forks.
+    """
     for structure in {_structure(c) for c in configs}:
         _runner(structure)
 
 
 def simulate_many(configs: list[SimConfig], workers: int | None = None, desc: str = "simulate") -> list[SimResult]:
-    """Run many simulations with a progress bar; ``workers`` > 1 uses a process pool."""
+    """Many runs with a progress bar on stderr.
+
+    Args:
+        configs: the runs.
+        workers: processes (> 1: a process pool); default 1 below 8 runs, else min(2, cores).
+        desc: the progress bar's label.
+
+    Returns:
+        One ``SimResult`` per configuration, in order.
+    """
     configs = list(configs)
     precompile(configs)
     workers = workers if workers is not None else (1 if len(configs) < 8 else min(2, os.cpu_count() or 1))

@@ -14,8 +14,8 @@ from .spec import MAX_HOURS, MAX_RUNS, load_spec
 from .store import failed
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0 done, 1 some runs failed, 2 a user error, 130/143 stopped)."""
+def build_parser() -> Parser:
+    """The parser of ``python -m tdcsym.sweep`` (``--help`` and the documentation's CLI reference)."""
     from . import __doc__ as doc
 
     name = prog("tdcsym.sweep")
@@ -36,6 +36,13 @@ def main(argv: list[str] | None = None) -> int:
                     help=f"run a sweep above {MAX_RUNS} runs or {MAX_HOURS:g} estimated hours")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     ap.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar on stderr")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit code (0 done, 1 some runs failed, 2 a user error, 130/143 stopped)."""
+    ap = build_parser()
+    name = ap.prog
     a = ap.parse_args(argv)
 
     def work() -> int:

@@ -87,6 +87,7 @@ class Estimate:
         return self.runs > MAX_RUNS or self.seconds > 3600 * MAX_HOURS
 
     def line(self) -> str:
+        """The plan in one line (runs, chunks, estimated time and disk), as the sweep prints it first."""
         def span(t: float) -> str:
             if t < 120:
                 return f"{t:.2g} s" if t < 10 else f"{t:.0f} s"
@@ -97,6 +98,7 @@ class Estimate:
                 f"({span(self.seconds * self.workers)} on one core) and {self.disk_bytes / 1e6:.2g} MB on disk")
 
     def as_dict(self) -> dict:
+        """The estimate as JSON-ready numbers (``--dry-run --json``)."""
         return {"runs": self.runs, "chunks_at_least": self.chunks, "plant_steps": self.plant_steps,
                 "estimated_seconds": self.seconds, "workers": self.workers, "disk_bytes": self.disk_bytes}
 

@@ -88,6 +88,7 @@ class SweepSpec:
         return [{**self.fixed, **dict(zip(names, combo))} for combo in combos]
 
     def configs(self) -> list[SimConfig]:
+        """Every run of the sweep as a ``SimConfig`` (the axes' product over the fixed settings), in plan order."""
         robot = self.robot
         return [config(s, robot) for s in self.settings()]
 

@@ -43,6 +43,7 @@ def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None, t
 
 
 def failed_rows(ch: Chunk, err: BaseException) -> list[dict]:
+    """One row per run of chunk ``ch``, each recording ``err`` as its error (the chunk could not run)."""
     return [row(s, None, f"{type(err).__name__}: {err}", ch.robot) for s in ch.settings]
 
 
@@ -52,6 +53,7 @@ def failed(r: dict) -> bool:
 
 
 def is_failed(rows: list[dict]) -> bool:
+    """Whether any row of a chunk records an error (``failed``)."""
     return any(failed(r) for r in rows)
 
 
@@ -65,6 +67,7 @@ def _parquet(rows: list[dict]) -> bytes:
 
 
 def write_chunk(folder: Path, chunk: Chunk, rows: list[dict]) -> None:
+    """Write ``chunk``'s ``rows`` to ``folder/ID.parquet`` atomically (a killed sweep leaves no half file)."""
     atomic_write_bytes(folder / f"{chunk.id}.parquet", _parquet(rows))
 
 
@@ -86,6 +89,7 @@ def read_chunk(path: Path, chunk: Chunk) -> list[dict] | None:
 
 
 def write_results(out: Path, rows: list[dict]) -> Path:
+    """Write every row to ``out/results.parquet`` atomically and return its path."""
     path = out / "results.parquet"
     atomic_write_bytes(path, _parquet(rows))
     return path
