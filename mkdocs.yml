@@ -46,7 +46,7 @@ plugins:
           merge_init_into_class: true
 extra_javascript:
   - assets/mathjax-config.js
-  - assets/mathjax/MathJax.js?config=TeX-AMS_CHTML
+  - assets/mathjax/MathJax.js?config=TeX-AMS-MML_HTMLorMML-full
 extra_css:
   - assets/extra.css
 nav:

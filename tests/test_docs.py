@@ -233,7 +233,7 @@ _MATH_DONE = """() => new Promise(done => {
 
 _PAGE_FACTS = r"""() => ({
     title: document.title,
-    math: document.querySelectorAll(".MathJax_CHTML, .MathJax_Display").length,
+    math: document.querySelectorAll(".MathJax, .MathJax_Display").length,
     mathErrors: document.querySelectorAll(".MathJax_Error, merror, .mjx-merror").length,
     untypeset: [...document.querySelectorAll(".arithmatex")].filter(e => /\\\(|\\\[/.test(e.textContent)).length,
     images: [...document.images].map(i => ({src: i.currentSrc || i.src, ok: i.complete && i.naturalWidth > 0})),
