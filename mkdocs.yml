@@ -36,6 +36,10 @@ plugins:
       python:
         options:
           docstring_style: google
+          # an Args entry naming no parameter fails the build; a type is read from the signature where it has one
+          docstring_options:
+            warn_unknown_params: true
+            warn_missing_types: false
           show_source: false
           members_order: source
           show_root_heading: true

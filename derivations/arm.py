@@ -38,7 +38,12 @@ def _model(mass_model: str, symbolic: bool = True):
 
 
 def skew_symmetry(mass_model: str = "rod", mutant: bool = False) -> bool:
-    """Ḋ − 2C_mat is skew-symmetric (mutant: Ḋ − C_mat; C_matᵀ would not do, Ḋ − 2C_matᵀ is skew too)."""
+    """Ḋ − 2C_mat is skew-symmetric (mutant: Ḋ − C_mat; C_matᵀ would not do, Ḋ − 2C_matᵀ is skew too).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     arm = _model(mass_model)
     D = ring_matrix(arm.cs["D"])
     Cm = ring_matrix(arm.cs["C_mat"])
@@ -48,14 +53,24 @@ def skew_symmetry(mass_model: str = "rod", mutant: bool = False) -> bool:
 
 
 def coriolis_matrix(mass_model: str = "rod", mutant: bool = False) -> bool:
-    """C = C_mat q̇ (mutant: C_matᵀ q̇)."""
+    """C = C_mat q̇ (mutant: C_matᵀ q̇).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     arm = _model(mass_model)
     Cm = arm.cs["C_mat"].T if mutant else arm.cs["C_mat"]
     return _zero(ring_matrix(arm.cs["C"] - Cm * arm.qd))
 
 
 def inertia_symmetric(mass_model: str = "rod", mutant: bool = False) -> bool:
-    """D = Dᵀ (mutant: D compared with D with its first column negated)."""
+    """D = Dᵀ (mutant: D compared with D with its first column negated).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     arm = _model(mass_model)
     D = arm.cs["D"]
     other = D.copy()
@@ -65,7 +80,13 @@ def inertia_symmetric(mass_model: str = "rod", mutant: bool = False) -> bool:
 
 
 def inertia_positive_definite(mass_model: str = "rod", mutant: bool = False, n: int = 2000) -> bool:
-    """D ≻ 0 at n random non-singular states (numeric, vectorised; mutant: −D)."""
+    """D ≻ 0 at n random non-singular states (numeric, vectorised; mutant: −D).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+        n: random states.
+    """
     arm = derive(ArmParameters(mass_model=mass_model))
     q = sp.symbols("q1:4", real=True)
     entries = sp.lambdify(q, list(arm.D) + [arm.det_J], modules="numpy")
@@ -77,7 +98,12 @@ def inertia_positive_definite(mass_model: str = "rod", mutant: bool = False, n: 
 
 
 def jacobian(mass_model: str = "rod", mutant: bool = False) -> bool:
-    """J = ∂fk/∂q, differentiated here in q by SymPy, independently of the ring derivation."""
+    """J = ∂fk/∂q, differentiated here in q by SymPy, independently of the ring derivation.
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     arm = _model(mass_model)
     Jq = arm.fk.jacobian(arm.q)
     if mutant:
@@ -90,6 +116,11 @@ def cartesian_dynamics(mass_model: str = "rod", mutant: bool = False, symbolic: 
 
     With J⁻¹ = adj/δ (δ = det J), both sides times δ³ are trig polynomials; their difference is
     reduced to 0. The mutant flips the sign of the Coriolis term −J⁻ᵀDJ⁻¹J̇J⁻¹Ẋ in C*.
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+        symbolic: with masses, lengths and g as symbols.
     """
     arm = _model(mass_model)
     R = {k: ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
@@ -112,6 +143,11 @@ def stored_cartesian_terms(mass_model: str = "rod", mutant: bool = False, symbol
     """The model's D*, C*, G* (built with J⁻¹Ẋ = q̇) equal eq. (3)'s literal forms (times δ³).
 
     Mutant: C* compared with the literal form without its J⁻ᵀC term.
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+        symbolic: with masses, lengths and g as symbols.
     """
     arm = _model(mass_model, symbolic)
     R = {k: ring_matrix(arm.cs[k]) for k in ("D", "C", "G", "J", "Jdot", "adj_J")}
@@ -129,7 +165,12 @@ def stored_cartesian_terms(mass_model: str = "rod", mutant: bool = False, symbol
 
 
 def determinant(mass_model: str = "rod", mutant: bool = False) -> bool:
-    """det J = −l2 l3 sin q3 (l2 cos q2 + l3 cos(q2+q3)), from J by cofactors (mutant: + sign)."""
+    """det J = −l2 l3 sin q3 (l2 cos q2 + l3 cos(q2+q3)), from J by cofactors (mutant: + sign).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     arm = _model(mass_model)
     _, l2, l3 = sp.symbols("l1:4", positive=True)
     c2, c3 = sp.symbols("c2 c3", real=True)
@@ -139,7 +180,12 @@ def determinant(mass_model: str = "rod", mutant: bool = False) -> bool:
 
 
 def initial_position(mass_model: str = "rod", mutant: bool = False) -> bool:
-    """fk(q0) = (3/10, 3/10, 1/2) exactly, as the paper states (mutant: q0 with q3 = +π/2)."""
+    """fk(q0) = (3/10, 3/10, 1/2) exactly, as the paper states (mutant: q0 with q3 = +π/2).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     arm = derive(ArmParameters(mass_model=mass_model))
     q0 = (sp.pi / 4, sp.pi / 4, sp.pi / 2 if mutant else -sp.pi / 2)
     X0 = sp.simplify(arm.fk.subs(dict(zip(arm.q, q0))))
@@ -149,7 +195,12 @@ def initial_position(mass_model: str = "rod", mutant: bool = False) -> bool:
 def operational_space(mass_model: str = "rod", mutant: bool = False) -> bool:
     """Λ = D*, μ + p = H* and J̄ = J⁻¹ for the arm (entries 3Λ, 3μ, 3J̄), exactly at 3 rational states of the
     torus, with Λ, μ + p, J̄ from the any-robot core (tdcsym.terms) and D*, H* from the Euler–Lagrange model
-    (mutant: J D⁻¹ Jᵀ, Λ's inverse, claimed equal to D*)."""
+    (mutant: J D⁻¹ Jᵀ, Λ's inverse, claimed equal to D*).
+
+    Args:
+        mass_model: ``"rod"`` or ``"point"`` (the mass model).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     from fractions import Fraction
 
     from tdcsym.kinematics import torus_point
@@ -202,7 +253,12 @@ def _rational_angle(rng: random.Random) -> tuple[sp.Rational, sp.Rational]:
 
 def instance_values(rng: random.Random, free: dict) -> dict:
     """The instance model of the paper's derivation: exact-rational D*, H*, J, … of the Table 1 arm (rods) at
-    two random states (t and t − T) where J is invertible, D̂* = D*, D̄* = α*I, K_P = 100I, K_D = 20I."""
+    two random states (t and t − T) where J is invertible, D̂* = D*, D̄* = α*I, K_P = 100I, K_D = 20I.
+
+    Args:
+        rng: the random source of the state.
+        free: random exact values of every declared symbol (the gains are read from it).
+    """
     from tdcsym.ring import c, qd, s
 
     from . import base as b

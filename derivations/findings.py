@@ -40,16 +40,25 @@ from .base import (
 
 @dataclass(frozen=True)
 class Finding:
-    """``cites``: the entries the check reads (so a wrong entry makes the finding fail)."""
+    """What the mechanical reading found in the paper (a typo, a sign convention, a missing 1/N), with its check."""
 
     id: str
+    """A short name."""
     equation: str
+    """The paper's equation it is about."""
     text: str
+    """The finding in one sentence."""
     check: Callable[[dict], bool] | None = None
+    """Decides it from the entries (None: a reading only)."""
     method: str = "reading"
+    """How it was checked."""
     cites: tuple[str, ...] = ()
+    """The entries the check reads (so a wrong entry makes the finding fail)."""
 
     def evaluate(self, eqs: dict | None = None) -> dict:
+        """The finding as a report row, with ``confirmed`` its check's answer on ``eqs`` (default the paper's
+        entries).
+        """
         confirmed = True if self.check is None else bool(self.check(EQUATIONS if eqs is None else eqs))
         return {"id": self.id, "equation": self.equation, "text": self.text, "confirmed": confirmed,
                 "method": self.method}

@@ -42,7 +42,12 @@ def recursion_matrix(eqs: dict | None = None, mutant: bool = False) -> tuple[boo
     """The matrix bounded in (41) is the one that multiplies ζ(k−1) in (40) (proved, any n).
 
     The coefficient of ζ(t−T) is read off (40)'s left side ζ − Aζ(t−T) = 0; the mutant compares it
-    with D̄*⁻¹D* − I instead."""
+    with D̄*⁻¹D* − I instead.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     lhs = eqs["40"].lhs
     coeff = -sp.Add(*[t.subs(zeta_prev, 1) for t in sp.Add.make_args(sp.expand(lhs)) if t.has(zeta_prev)])
@@ -56,7 +61,12 @@ def norm_bound_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[boo
 
     Checked exactly for k = 1..12 with symbolic γ, ρ_i (the closed form γᵏb₀ + Σγʲρ), and on 200
     random sequences of 30 steps that run the recursion (37) *as entry 37 writes it*, with SPD D*(k)
-    and D̄* = α*I. The mutant drops the forcing term (as if r = 0)."""
+    and D̄* = α*I. The mutant drops the forcing term (as if r = 0).
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     gamma, b0 = sp.symbols("gamma b0", positive=True)
     rho = sp.symbols("rho1:13", nonnegative=True)
@@ -92,7 +102,12 @@ def spd_lemma(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str,
     For 1×1 matrices entry 41 reads 1 − α/λ; SymPy solves |1 − α/λ| < 1 for λ > 0 (giving
     0 < α < 2λ); since the matrix is Q(I − αΛ⁻¹)Qᵀ the n×n case is the intersection over the
     eigenvalues, 0 < α < 2λ_min — compared with numpy's 2-norm of entry 41 at 2000 random SPD D*.
-    The mutant claims 0 < α < λ_min."""
+    The mutant claims 0 < α < λ_min.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     a = sp.Symbol("alpha", real=True)
     lam = sp.Symbol("lambda", positive=True)
@@ -117,7 +132,12 @@ def symmetric_similarity(eqs: dict | None = None, mutant: bool = False) -> tuple
 
     So A(k) is similar to a symmetric matrix by the *constant* R: ρ(A(k)) = ‖R A(k) R⁻¹‖₂, and
     ρ(A(k)) ≤ γ for all k gives ‖A(k)…A(1)‖₂ ≤ κ(R) γᵏ — pointwise ρ suffices for SPD D̄*.
-    Proved with the engine for every n. The mutant takes a non-symmetric R."""
+    Proved with the engine for every n. The mutant takes a non-symmetric R.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     (Ds,) = matrices("Ds", symmetric=True)
     (R,) = matrices("R_ns") if mutant else matrices("R", symmetric=True)
@@ -139,7 +159,12 @@ def spectral_radius_counterexample(eqs: dict | None = None, mutant: bool = False
 
     With D̄* = [[−1, 3], [−1, 2]] and the SPD D*(1) = [[5, 3], [3, 2]], D*(2) = [[1, −1], [−1, 2]],
     entry 41 gives A₁, A₂ with ρ = 0, but ρ(A₂A₁) = 16: alternating, ζ grows like 16^m.
-    The mutant claims the alternating product stays bounded."""
+    The mutant claims the alternating product stays bounded.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     A1, A2 = (evaluate(_A(eqs), {D_star: Dk, D_bar: _DBAR_NS}, 2, EXACT) for Dk in (_D1, _D2))
     spd = all(all(v > 0 for v in Dk.eigenvals()) for Dk in (_D1, _D2))
@@ -152,7 +177,12 @@ def spectral_radius_counterexample(eqs: dict | None = None, mutant: bool = False
 
 def not_necessary_example(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
     """(41) is sufficient, not necessary: with D* = I and D̄* = [[1/2, −4], [0, 1/2]], entry 41 gives
-    A = [[1/2, 4], [0, 1/2]]: ‖A‖₂ > 1 yet Aᵏ → 0. The mutant claims Aᵏ does not tend to 0."""
+    A = [[1/2, 4], [0, 1/2]]: ‖A‖₂ > 1 yet Aᵏ → 0. The mutant claims Aᵏ does not tend to 0.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     half = sp.Rational(1, 2)
     A = evaluate(_A(eqs), {D_star: sp.eye(2), D_bar: sp.Matrix([[half, -4], [0, half]])}, 2, EXACT)
@@ -168,7 +198,12 @@ def rms_without_mean(eqs: dict | None = None, mutant: bool = False) -> tuple[boo
     """(42) as entry 42 writes it has no 1/N: for a constant error ε over N samples it is ε√N, not ε.
 
     So on the same circle T = 0.001 s has 10× the samples of T = 0.01 s and its P_error is
-    √10 ≈ 3.16× larger for the same tracking quality. The mutant claims P_error = ε."""
+    √10 ≈ 3.16× larger for the same tracking quality. The mutant claims P_error = ε.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     from .performance import N, e_k
 
@@ -183,7 +218,12 @@ def rms_without_mean(eqs: dict | None = None, mutant: bool = False) -> tuple[boo
 def null_space(eqs: dict | None = None, mutant: bool = False) -> tuple[bool, str, str]:
     """For a wide J (m×n, m < n) and a symmetric D, J̄ and Λ as entry 3J̄ defines them: J D⁻¹(I − JᵀJ̄ᵀ) = 0,
     so a null-space torque (I − JᵀJ̄ᵀ)τ₀ leaves the task acceleration alone (proved, any m < n). The mutant
-    drops D⁻¹ (J(I − JᵀJ̄ᵀ) = 0, true only for square J): refuted at unequal sizes."""
+    drops D⁻¹ (J(I − JᵀJ̄ᵀ) = 0, true only for square J): refuted at unequal sizes.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     from .base import J_T, D, J
     from .operational_space import J_bar, Lambda
 
@@ -208,7 +248,12 @@ def lag_lower_limit(eqs: dict | None = None, mutant: bool = False) -> tuple[bool
     The lag's pole is read from 41L (its coefficient of Ẍ(t−T), with D* = λ, D̄* = α scalars); its continuous
     equivalent τ_e = T/(1 − pole); the closed loop's characteristic polynomial is derived, not typed: u(τ_e s + 1)
     = V, V = s²X_d + (K_D s + K_P)(X_d − X), u = s²X. Routh–Hurwitz for the cubic gives the condition exactly
-    (SymPy); numpy's roots at 300 random parameter sets agree with it. The mutant swaps K_P and K_D."""
+    (SymPy); numpy's roots at 300 random parameter sets agree with it. The mutant swaps K_P and K_D.
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     from .base import V, X_dd, X_dd_prev
 
@@ -251,7 +296,12 @@ def delay_condition(eqs: dict | None = None, mutant: bool = False) -> tuple[bool
     The characteristic polynomial is read from 41d (Ẍ(t−kT) ↦ z^(2−k), V = 0, D* = λ, D̄* = α scalars), not typed;
     the Schur–Cohn (Jury) conditions of a monic quadratic z² + a₁z + a₀, |a₀| < 1 and |a₁| < 1 + a₀, are solved
     exactly (SymPy) for α > 0, and numpy's roots at 300 random (α, λ) agree with the claim. The mutant claims the
-    undelayed range α* < 2λ of (41)."""
+    undelayed range α* < 2λ of (41).
+
+    Args:
+        eqs: the entries by number (default the paper's; a mutated copy in the mutation tests).
+        mutant: check the deliberately wrong statement of the docstring instead (it must fail: the check can fail).
+    """
     eqs = EQUATIONS if eqs is None else eqs
     from .base import V_prev, X_dd, X_dd_prev, X_dd_prev2
 

@@ -21,17 +21,35 @@ class Assumptions:
     """One documented reading of the paper's simulation set-up (defaults: the pre-evidence baseline)."""
 
     mass_model: str = "rod"
+    """``"rod"`` or ``"point"`` (Table 1 does not say)."""
     normal: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    """The circle plane's normal."""
     period: float = 10.0
+    """The circle's period (s)."""
     accel: str = "difference"
+    """How Ẍ(t−T) is estimated (``SimConfig.accel``)."""
     memory: str = "commanded"
+    """The F(t−T) remembered (``SimConfig.memory``)."""
     plant_dt: float = 1e-4
-    metric: str = "every"  # (42) over every control sample | "grid" every 10 ms | "mean" with 1/N
-    kT_placement: str = "torque"  # τ = k_T JᵀF | "feedback": k_T scales K_P, K_D | "command": k_T on V (27k)
+    """The plant's RK4 step (s)."""
+    metric: str = "every"
+    """(42) over ``"every"`` control sample, on a 10 ms ``"grid"``, or the ``"mean"`` with 1/N."""
+    kT_placement: str = "torque"
+    """Where k_T acts: ``"torque"`` (τ = k_T JᵀF), ``"feedback"`` (k_T scales K_P, K_D) or ``"command"`` (on V, 27k)."""
     pd_T: float = 0.001
-    center: str = "start"  # X0 on the circle | "X0": the circle centred at X0 (the arm starts 0.2 m off it)
+    """The sampling time of the PD table (s)."""
+    center: str = "start"
+    """``"start"`` (X0 on the circle) or ``"X0"`` (the circle centred at X0)."""
 
     def config(self, controller: str, T: float, alpha: float, kT: float) -> SimConfig:
+        """The simulation of one table cell under this reading.
+
+        Args:
+            controller: the law.
+            T: the sampling time (s).
+            alpha: α*.
+            kT: k_T.
+        """
         gains = dict(Kp=100.0, Kd=20.0)
         if self.kT_placement == "feedback":
             gains = dict(Kp=100.0 * kT, Kd=20.0 * kT)
@@ -50,7 +68,11 @@ class Assumptions:
         (the simulator's verdict: diverged, > 0.5 m off, too fast or singular).
 
         The metric needs no new simulation: "every" is ``rms_paper``, "grid" sums the same squared
-        errors on the 10 ms grid only, "mean" is the true RMS."""
+        errors on the 10 ms grid only, "mean" is the true RMS.
+
+        Args:
+            res: the cell's run.
+        """
         if not res.stable:
             return None
         if self.metric == "mean":
@@ -62,12 +84,20 @@ class Assumptions:
 def follows(res: SimResult) -> bool:
     """The paper's 'the robot can follow the circular trajectory' (Table 7's lower limit): the simulator's own
     ``SimResult.follows`` (stable, every error within ``SimConfig.tolerance``, a quarter of the radius), the same
-    rule its "tracks" / "drifts" verdicts use."""
+    rule its "tracks" / "drifts" verdicts use.
+
+    Args:
+        res: the run.
+    """
     return res.follows
 
 
 def chatters(res: SimResult) -> bool:
-    """The simulator's verdict: a stable run that chatters or sits saturated does not 'track'."""
+    """The simulator's verdict: a stable run that chatters or sits saturated does not 'track'.
+
+    Args:
+        res: the run.
+    """
     return res.verdict in ("chatters", "saturated")
 
 
@@ -123,4 +153,5 @@ def options(item: str, reduced: bool = False) -> list:
 
 
 def with_choice(a: Assumptions, item: str, value) -> Assumptions:
+    """The reading ``a`` with ``item`` set to ``value`` (one candidate weighed)."""
     return replace(a, **{item: value})

@@ -35,16 +35,25 @@ MISS = math.log(10)  # a verdict mismatch (one unstable, one not) counts as a fa
 
 @dataclass(frozen=True)
 class Cell:
+    """One cell of the paper's Tables 2–9: its set-up and the printed value."""
     table: str
-    key: str  # the column header value as printed
+    """The table (``table2`` … ``table9``)."""
+    key: str
+    """The column header's value as printed."""
     controller: str
+    """The law."""
     T: float
+    """The sampling time (s)."""
     alpha: float
+    """α*."""
     kT: float
-    paper: float | None  # None: printed "Unstable"
+    """k_T."""
+    paper: float | None
+    """The printed value; None where it prints "Unstable"."""
 
 
 def cells(tables=TABLES, reduced: bool = False, pd_T: float = 0.001) -> list[Cell]:
+    """The cells of ``tables`` (all, or every third with ``reduced``), the PD table at ``pd_T``."""
     out = []
     for name in tables:
         t = PAPER[name]
@@ -61,28 +70,44 @@ def cells(tables=TABLES, reduced: bool = False, pd_T: float = 0.001) -> list[Cel
 
 
 def run_cells(cs: list[Cell], a: Assumptions, desc: str = "cells") -> list[SimResult]:
+    """The runs of the cells ``cs`` under the reading ``a`` (``desc`` labels the progress bar)."""
     return simulate_many([a.config(c.controller, c.T if c.table != "table2" else a.pd_T, c.alpha, c.kT)
                           for c in cs], desc=desc)
 
 
 def cell_miss(c: Cell, ours: float | None) -> float:
-    """|ln(ours/paper)|, or ln 10 for a verdict mismatch, 0 when both are 'Unstable'."""
+    """|ln(ours/paper)|, or ln 10 for a verdict mismatch, 0 when both are 'Unstable'.
+
+    Args:
+        c: the cell.
+        ours: our value, or None for 'Unstable'.
+    """
     if c.paper is None or ours is None:
         return 0.0 if c.paper is None and ours is None else MISS
     return abs(math.log(ours / c.paper))
 
 
 def score(cs: list[Cell], results: list[SimResult], a: Assumptions) -> float:
+    """The mean ``cell_miss`` of the cells ``cs`` with their ``results`` under the reading ``a``: its distance to
+    the
+    paper.
+    """
     return float(np.mean([cell_miss(c, a.value(r)) for c, r in zip(cs, results)]))
 
 
 @dataclass
 class Decision:
+    """The reading chosen on evidence, and the evidence."""
     chosen: Assumptions
-    scores: dict = field(default_factory=dict)  # item -> {candidate: score}
-    evidence: dict = field(default_factory=dict)  # item -> tables used
-    moves: dict = field(default_factory=dict)  # item -> {candidate: {table3: [...], table5: [...]}}
-    readings: dict = field(default_factory=dict)  # k_T reading -> (its best set's score, that set)
+    """The chosen ``Assumptions``."""
+    scores: dict = field(default_factory=dict)
+    """Item → {candidate: score}."""
+    evidence: dict = field(default_factory=dict)
+    """Item → the tables used."""
+    moves: dict = field(default_factory=dict)
+    """Item → {candidate: how Tables 3 and 5 move}."""
+    readings: dict = field(default_factory=dict)
+    """k_T reading → (its best set's score, that set)."""
 
 
 def decide(reduced: bool = False) -> Decision:
@@ -92,7 +117,11 @@ def decide(reduced: bool = False) -> Decision:
        combinations (the metric needs no extra run); 2. the PD runs' sampling time on Table 2;
     3. the reading of k_T jointly with the period, mass model and metric on every k_T table and
     Tables 3/5 (``_decide_kT``: this may revise step 1's period, mass model and metric); 4. the rest one
-    at a time, each on its own evidence (``EVIDENCE``). Ties keep the earlier candidate."""
+    at a time, each on its own evidence (``EVIDENCE``). Ties keep the earlier candidate.
+
+    Args:
+        reduced: a few cells on a coarse grid (the test suite's run).
+    """
     import itertools
 
     d = Decision(Assumptions())
@@ -182,7 +211,11 @@ def _decide_kT(d: Decision, a: Assumptions, joint: dict, joint_items: tuple, cs3
 
 
 def alpha_grid(reduced: bool = False) -> np.ndarray:
-    """α* from 0.01 to 8 (beyond 2 λ_min(D*) for both mass models at k_T = 1), log-spaced."""
+    """α* from 0.01 to 8 (beyond 2 λ_min(D*) for both mass models at k_T = 1), log-spaced.
+
+    Args:
+        reduced: 12 points instead of 72.
+    """
     n = 12 if reduced else 72
     return np.round(np.geomspace(0.01, 8.0, n), 4)
 
@@ -191,7 +224,13 @@ CASES = {"case1": (0.001, 1.0), "case2": (0.001, 10.0), "case3": (0.01, 1.0), "c
 
 
 def sweep(a: Assumptions, reduced: bool = False, cases=tuple(CASES)) -> dict:
-    """For each case of Table 7, a fine α* grid: our value, follows, chatters, the bound along the run."""
+    """For each case of Table 7, a fine α* grid: our value, follows, chatters, the bound along the run.
+
+    Args:
+        a: the reading.
+        reduced: the coarse grid.
+        cases: the Table 7 cases to run.
+    """
     grid = alpha_grid(reduced)
     out = {}
     for case in cases:
@@ -202,7 +241,12 @@ def sweep(a: Assumptions, reduced: bool = False, cases=tuple(CASES)) -> dict:
 
 
 def table7_from_sweep(sw: dict, a: Assumptions) -> dict:
-    """The paper's rule: lower limit = smallest α* that follows the circle; upper = last α* before chattering."""
+    """The paper's rule: lower limit = smallest α* that follows the circle; upper = last α* before chattering.
+
+    Args:
+        sw: the sweep (``sweep``).
+        a: the reading (its value of (42)).
+    """
     rows = {}
     for case, s in sw.items():
         ok = [follows(r) and not chatters(r) for r in s["results"]]
@@ -228,7 +272,11 @@ def _interval(mask, alphas) -> tuple[float, float] | None:
 
 
 def bound_intervals(sw: dict) -> dict:
-    """Per case: the α* set where (41) holds along the run (max‖A_k‖₂ < 1) vs where the run is good."""
+    """Per case: the α* set where (41) holds along the run (max‖A_k‖₂ < 1) vs where the run is good.
+
+    Args:
+        sw: the sweep.
+    """
     out = {}
     for case, s in sw.items():
         alphas = s["alpha"]
@@ -247,7 +295,11 @@ def test_intervals(sw: dict) -> dict:
     """Per case, three predictions of where the run is good (follows the circle, no chatter) against the
     simulations on the same α* grid: (41) along the run, the sampled-data test (``tdcsym.stability``, 50 points
     of the desired path, no simulation) and the lag formula 41L with (41)'s upper end; each as the α* interval it
-    calls stable, its agreement with the simulation, and its confusion counts (predicted × simulated)."""
+    calls stable, its agreement with the simulation, and its confusion counts (predicted × simulated).
+
+    Args:
+        sw: the sweep.
+    """
     from tdcsym.stability import sampled_stability
 
     out = {}
@@ -272,7 +324,13 @@ def test_intervals(sw: dict) -> dict:
 
 
 def sensitivity(cs: list[Cell], a: Assumptions, reduced: bool = False) -> dict:
-    """Each cell's value under every single-item alternative to the chosen set: an error bar."""
+    """Each cell's value under every single-item alternative to the chosen set: an error bar.
+
+    Args:
+        cs: the cells.
+        a: the chosen reading.
+        reduced: fewer candidates.
+    """
     spread = {(c.table, c.key): [] for c in cs}
     for item in CANDIDATES:
         for option in options(item, reduced):

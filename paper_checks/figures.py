@@ -22,6 +22,9 @@ def _label(r, key: str) -> str:
 
 
 def tracking(results: list, key: str, title: str, path: Path) -> None:
+    """The paper's tracking figure: the circle and each run's path (labelled by ``key``), titled ``title``, saved
+    to ``path``; ``results`` the runs.
+    """
     fig = plt.figure(figsize=(13, 3.9))
     for i, r in enumerate(results):
         ax = fig.add_subplot(1, len(results), i + 1, projection="3d")
@@ -42,6 +45,7 @@ def tracking(results: list, key: str, title: str, path: Path) -> None:
 
 
 def torques(results: list, title: str, path: Path) -> None:
+    """The joint torques of each of ``results`` over time, titled ``title``, saved to ``path``."""
     fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 3.2), squeeze=False)
     for ax, r in zip(axes[0], results):
         ax.plot(r.t, r.tau, lw=0.6)
@@ -54,6 +58,7 @@ def torques(results: list, title: str, path: Path) -> None:
 
 
 def axis_errors(r, title: str, path: Path) -> None:
+    """The per-axis tracking errors of the run ``r`` over time, titled ``title``, saved to ``path``."""
     fig, ax = plt.subplots(figsize=(7, 3.2))
     ax.plot(r.t, r.X_d - r.X, lw=0.8)
     ax.set(title=title, xlabel="t (s)", ylabel="error (m)")
@@ -64,7 +69,13 @@ def axis_errors(r, title: str, path: Path) -> None:
 
 
 def assumptions_moves(decision, paper: dict, path: Path) -> None:
-    """How Tables 3 and 5 move under each candidate of each jointly decided item."""
+    """How Tables 3 and 5 move under each candidate of each jointly decided item.
+
+    Args:
+        decision: the ``Decision``.
+        paper: the paper's printed values.
+        path: the figure's file.
+    """
     from .assumptions import JOINT
 
     fig, axes = plt.subplots(2, len(JOINT), figsize=(3.8 * len(JOINT), 7), squeeze=False)
@@ -92,6 +103,9 @@ def assumptions_moves(decision, paper: dict, path: Path) -> None:
 
 
 def bound_vs_sim(sweep: dict, intervals: dict, T: float, path: Path) -> None:
+    """The bound (41) along each run of the ``sweep`` against the simulated verdicts, with the ``intervals`` each
+    predicts, at sampling time ``T``; saved to ``path``.
+    """
     cases = [c for c, s in sweep.items() if s["T"] == T]
     fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 3.6), squeeze=False)
     for ax, case in zip(axes[0], cases):
@@ -110,6 +124,9 @@ def bound_vs_sim(sweep: dict, intervals: dict, T: float, path: Path) -> None:
 
 
 def ours_vs_paper(rows: list[dict], path: Path) -> None:
+    """Our value against the paper's for every cell of ``rows`` (log-log, the diagonal and factor-2 bands), saved to
+    ``path``.
+    """
     fig, ax = plt.subplots(figsize=(5, 5))
     for table in sorted({r["table"] for r in rows}):
         pts = [(r["paper"], r["ours"]) for r in rows if r["table"] == table and r["paper"] and r["ours"]]

@@ -51,12 +51,16 @@ DEFAULT_OUT = "paper_checks_output"
 
 
 def fmt(v) -> str:
+    """A table cell's text: ``"Unstable"`` for None, 4 decimals for a float ``v``."""
     if v is None:
         return "Unstable"
     return f"{v:.4f}" if isinstance(v, float) else str(v)
 
 
 def cell_rows(cs: list[Cell], res: list[SimResult], a: Assumptions, spread: dict | None) -> list[dict]:
+    """One report row per cell of ``cs`` with its run in ``res``: the paper's value, ours under the reading ``a``,
+    their ratio, the range over the single-item alternatives ``spread`` (or None), the verdict's facts.
+    """
     rows = []
     for c, r in zip(cs, res):
         ours = a.value(r)
@@ -72,7 +76,11 @@ def cell_rows(cs: list[Cell], res: list[SimResult], a: Assumptions, spread: dict
 
 
 def consistency(t7_ours: dict) -> list[tuple[str, str, str]]:
-    """The paper against itself: (check, what the paper prints, verdict)."""
+    """The paper against itself: (check, what the paper prints, verdict).
+
+    Args:
+        t7_ours: our Table 7 (``table7_from_sweep``).
+    """
     v = {t: PAPER[t]["values"] for t in TABLES}
     t7 = PAPER["table7"]
     out = [
@@ -106,6 +114,9 @@ def consistency(t7_ours: dict) -> list[tuple[str, str, str]]:
 
 
 def claims(rows: list[dict], t7: dict, intervals: dict, tested: dict | None = None) -> list[tuple[str, str, str]]:
+    """The paper's claims, each with what we find and a verdict: from the cell ``rows``, our Table 7 ``t7``, the
+    bound's ``intervals`` and, if given, the ``tested`` predictions of the sampled-data test.
+    """
     by = {(r["table"], r["key"]): r for r in rows}
 
     def best(table):
@@ -167,6 +178,7 @@ def claims(rows: list[dict], t7: dict, intervals: dict, tested: dict | None = No
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
+    """Write the cell ``rows`` to ``path`` as CSV."""
     keys = sorted({k for r in rows for k in r})
     with path.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=keys)
@@ -176,6 +188,9 @@ def write_csv(path: Path, rows: list[dict]) -> None:
 
 
 def run(reduced: bool = False, out: Path = OUT) -> Path:
+    """The whole reproduction: decide the reading, run every cell and sweep, write REPORT.md, results.csv and the
+    figures into ``out``; ``reduced`` a few cells on a coarse grid. Returns the report's path.
+    """
     t0 = time.perf_counter()
 
     def stage(k: int, what: str) -> None:  # progress on stderr: the run takes minutes
@@ -218,13 +233,26 @@ def run(reduced: bool = False, out: Path = OUT) -> Path:
 
 
 def within(rows: list[dict], f: float) -> int:
-    """How many cells with numbers on both sides have ours/paper within a factor f."""
+    """How many cells with numbers on both sides have ours/paper within a factor f.
+
+    Args:
+        rows: the cell rows.
+        f: the factor.
+    """
     return sum(1 for r in rows if r["paper"] and r["ours"] and 1 / f <= r["ours"] / r["paper"] <= f)
 
 
 def compare_readings(a: Assumptions, d, rows: list[dict], sw: dict, reduced: bool) -> dict:
     """Each reading of k_T with everything else as decided: its k_T-table cells, Table 7 (the k_T = 10
-    cases rerun; the k_T = 1 cases are the same under every reading), the bound and the claims."""
+    cases rerun; the k_T = 1 cases are the same under every reading), the bound and the claims.
+
+    Args:
+        a: the chosen reading.
+        d: the ``Decision``.
+        rows: the cell rows.
+        sw: the Table 7 sweep.
+        reduced: the coarse run.
+    """
     out = {}
     kcs = cells(KT_TABLES, reduced)
     others = [r for r in rows if r["table"] not in KT_TABLES]
@@ -260,6 +288,9 @@ def _bias(rows: list[dict]) -> dict | None:
 
 
 def make_figures(a, d, sw, intervals, rows, out: Path, reduced: bool) -> dict:
+    """Every figure of the report into ``out`` (reading ``a``, decision ``d``, sweep ``sw``, its ``intervals``, the
+    cell ``rows``; ``reduced`` the coarse run); returns their paths by name.
+    """
     figs = {}
     f = PAPER["figures"]
     figures.assumptions_moves(d, PAPER, out / "assumptions.png")
@@ -397,6 +428,10 @@ def _bound_lines(intervals: dict) -> list[str]:
 
 
 def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
+    """REPORT.md: the reading ``a`` and decision ``d``, the cell ``rows``, Table 7 ``t7``, the bound's
+    ``intervals``,
+    the figures ``figs``, whether ``reduced``, and the ``extra`` sections (readings, tested predictions).
+    """
     L = ["# paper_checks: Jung & Lee's Tables 2–9 and Figs. 5–11, reproduced", ""]
     if reduced:
         L += ["**Reduced run** (a few cells, coarse grid): for the test suite, not for reading.", ""]

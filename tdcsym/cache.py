@@ -124,14 +124,27 @@ def load(path: Path, decode: Callable[[Any], Any]) -> Any | None:
 
 
 def store(path: Path, data: Any) -> None:
-    """Write JSON-able ``data`` as an entry."""
+    """Write JSON-able ``data`` as an entry.
+
+    Args:
+        path: the entry's file.
+        data: what to store (JSON-able).
+    """
     payload = json.dumps(data, separators=(",", ":")).encode()
     atomic_write_bytes(path, MAGIC + hashlib.sha256(payload).digest() + payload)
 
 
 def cached(name: str, key: str, build: Callable[[], Any], encode: Callable[[Any], Any],
            decode: Callable[[Any], Any]) -> Any:
-    """``build()``'s result, stored (``encode``d) under ``cache_dir()/name-key.json`` and reused while valid."""
+    """``build()``'s result, stored (``encode``d) under ``cache_dir()/name-key.json`` and reused while valid.
+
+    Args:
+        name: the kind of entry (the file's prefix).
+        key: what identifies the value (a digest).
+        build: computes the value when there is no valid entry.
+        encode: value → JSON-able data.
+        decode: data → value; a ValueError marks the entry invalid (it is rebuilt).
+    """
     path = cache_dir() / f"{name}-{key}.json"
     obj = load(path, decode)
     if obj is None:
@@ -142,7 +155,12 @@ def cached(name: str, key: str, build: Callable[[], Any], encode: Callable[[Any]
 
 def clean_stale(folder: Path, max_age: float = 600.0) -> int:
     """Remove ``tmp*`` build folders older than ``max_age`` seconds (left by killed builds; a live
-    build takes seconds). Returns how many were removed."""
+    build takes seconds). Returns how many were removed.
+
+    Args:
+        folder: where builds run.
+        max_age: seconds.
+    """
     removed = 0
     now = time.time()
     for p in folder.glob("tmp*"):

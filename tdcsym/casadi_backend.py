@@ -39,7 +39,12 @@ def _pow(base, exp: sp.Expr, conv):
 
 
 def to_casadi(exprs: list[sp.Expr], inputs: dict[sp.Symbol, ca.SX]) -> list[ca.SX]:
-    """Translate ``exprs`` to SX with common subexpressions shared (SymPy's cse first)."""
+    """Translate ``exprs`` to SX with common subexpressions shared (SymPy's cse first).
+
+    Args:
+        exprs: SymPy expressions.
+        inputs: SymPy symbol → the SX it becomes.
+    """
     replacements, reduced = sp.cse(exprs, optimizations="basic")
     env: dict[sp.Symbol, ca.SX] = dict(inputs)
     cache: dict[sp.Expr, ca.SX] = {}

@@ -23,7 +23,11 @@ PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif",
 
 
 def prog(module: str) -> str:
-    """The command's name as the user typed it: ``tdcsym-simulate`` (a console script) or ``python -m MODULE``."""
+    """The command's name as the user typed it: ``tdcsym-simulate`` (a console script) or ``python -m MODULE``.
+
+    Args:
+        module: the module run by ``python -m``.
+    """
     name = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else ""
     return name if name.startswith("tdcsym-") else f"python -m {module}"
 
@@ -55,13 +59,23 @@ class Parser(argparse.ArgumentParser):
         super().__init__(*args, **kwargs)
 
     def error(self, message: str):  # noqa: D401 - argparse's hook
-        """Print ``PROG: error: MESSAGE`` on stderr and exit with code 2 (argparse's own errors, one line)."""
+        """Print ``PROG: error: MESSAGE`` on stderr and exit with code 2 (argparse's own errors, one line).
+
+        Args:
+            message: argparse's message.
+        """
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def check_file(path: str, option: str, suffixes: tuple[str, ...] | None = None) -> Path:
     """An output file path that can be written: its folder exists and is writable, it is not a
-    directory, and (if ``suffixes``) it has one of them."""
+    directory, and (if ``suffixes``) it has one of them.
+
+    Args:
+        path: the path the user gave.
+        option: the option's name, for the error line.
+        suffixes: the allowed suffixes, or None.
+    """
     p = Path(path)
     if p.is_dir():
         raise UsageError(f"{option} {path!r} is a directory, not a file")
@@ -77,7 +91,12 @@ def check_file(path: str, option: str, suffixes: tuple[str, ...] | None = None) 
 
 
 def check_dir(path: str, option: str) -> Path:
-    """An output folder: created if missing (its parent must exist), writable, not a file."""
+    """An output folder: created if missing (its parent must exist), writable, not a file.
+
+    Args:
+        path: the folder the user gave.
+        option: the option's name, for the error line.
+    """
     p = Path(path)
     if p.exists() and not p.is_dir():
         raise UsageError(f"{option} {path!r} is a file, not a folder")
@@ -94,7 +113,12 @@ def check_dir(path: str, option: str) -> Path:
 
 
 def guard(prog: str, main: Callable[[], int]) -> int:
-    """Run ``main``; a user's error becomes one line on stderr (exit 2), Ctrl-C exit 130, SIGTERM exit 143."""
+    """Run ``main``; a user's error becomes one line on stderr (exit 2), Ctrl-C exit 130, SIGTERM exit 143.
+
+    Args:
+        prog: the command's name, the error line's start.
+        main: the command's work; returns the exit code.
+    """
     from .cache import UnsafeCacheError
     from .errors import SingularConfigurationError
 

@@ -69,7 +69,12 @@ The work sizes above are this export's ({sizes}); `{p}tdc_step_work` returns the
 
 
 def tdc_step_function(params: ArmParameters | Robot | None = None, task: str = "position") -> ca.Function:
-    """The TDC sample step (27) as a casadi.Function (see the module docstring for its signature)."""
+    """The TDC sample step (27) as a casadi.Function (see the module docstring for its signature).
+
+    Args:
+        params: the paper's arm (default Table 1) or a robot.
+        task: ``"position"`` or ``"pose"``.
+    """
     if isinstance(params, Robot):
         return _robot_step(params, task)
     inp, t = casadi_terms(params)
@@ -133,7 +138,11 @@ def _identifier(text: str) -> str:
 
 
 def default_prefix(params: ArmParameters | Robot | None = None) -> str:
-    """The C name prefix of an export: ``arm_`` for the paper's arm, ``<robot name>_`` for a robot."""
+    """The C name prefix of an export: ``arm_`` for the paper's arm, ``<robot name>_`` for a robot.
+
+    Args:
+        params: the paper's arm or a robot.
+    """
     return "arm_" if not isinstance(params, Robot) else _identifier(params.name) + "_"
 
 
@@ -147,7 +156,14 @@ def export(out: Path, params: ArmParameters | Robot | None = None, task: str = "
            prefix: str | None = None) -> list[Path]:
     """Write the C pair and README into ``out`` for the arm (``params``) or any ``Robot``; returns the paths.
     Every exported C name starts with ``prefix`` (default ``default_prefix(params)``; "" for bare names), so that
-    exports of several robots link into one program. Raises ValueError for a prefix that is not a C identifier."""
+    exports of several robots link into one program. Raises ValueError for a prefix that is not a C identifier.
+
+    Args:
+        out: the folder written into.
+        params: the paper's arm (default Table 1) or a robot.
+        task: ``"position"`` or ``"pose"``.
+        prefix: the start of every exported C name.
+    """
     params = params if params is not None else ArmParameters()
     prefix = default_prefix(params) if prefix is None else prefix
     if prefix and not re.fullmatch(r"[A-Za-z_]\w*", prefix):

@@ -40,8 +40,15 @@ KT_ON = ("torque", "command")
 
 
 def law(controller: str, signals: dict[sp.Symbol, ca.SX], kT_on: str = "torque", m: int = 3) -> ca.SX:
-    """The task-space force F(t) of ``controller`` from the signals (keys: derivations.base symbols), for a task
-    of dimension ``m`` (3 for the paper's position task)."""
+    """The task-space force F(t) of a law, evaluated from its entry in ``derivations/`` (written once).
+
+    Args:
+        controller: ``pd`` (PD), ``tdc`` (27, or 27k), ``tdc_model`` (26), ``dob_model`` (14), ``dob_nonmodel``
+            (18)–(20).
+        signals: the signals by ``derivations.base`` symbol (X_d, e, ė, V, F(t−T), Ẍ(t−T), D̄*, …) as SX.
+        kT_on: ``"command"``: k_T on the commanded acceleration (27k).
+        m: the task's dimension (3 for the paper's position task).
+    """
     v = dict(signals)
     if controller == "pd":
         return _rhs("PD", v, m)
@@ -61,19 +68,38 @@ def law(controller: str, signals: dict[sp.Symbol, ca.SX], kT_on: str = "torque",
 
 
 def torque_gain(controller: str, kT_on: str) -> bool:
-    """Whether K_T multiplies the torque (28k): always for PD, and for the others unless k_T is on the
-    commanded acceleration (27k)."""
+    """Whether K_T multiplies the torque (28k): always for PD (``controller`` ``"pd"``), and for the others unless
+    ``kT_on`` is ``"command"`` (k_T on the commanded acceleration, 27k).
+    """
     return kT_on == "torque" or controller == "pd"
 
 
 def sample(controller: str, J: ca.SX, X: ca.SX, Xdot: ca.SX, ref: ca.SX, Xdd_prev: ca.SX, F_prev: ca.SX,
            alpha: ca.SX, kT: ca.SX, Kp: ca.SX, Kd: ca.SX, tau_max: ca.SX, model: dict | None = None,
            kT_on: str = "torque", errors: tuple | None = None, tau_null: ca.SX | None = None):
-    """One controller sample at t_k: (τ_k, F_k, e_k). ``ref`` = (X_d, Ẋ_d, Ẍ_d) stacked (m each, m = rows of J);
-    or ``errors`` = (e, ė, Ẍ_d) given directly (the pose task's orientation error). ``model`` the D̂*, Ĥ* at t
-    and t − T for the model-based laws. τ_k = sat(K_T Jᵀ F_k + τ_null, ±τ_max) with K_T = diag(kT) (28k), or,
-    with ``kT_on="command"``, τ_k = sat(Jᵀ F_k + τ_null) and k_T = kT[0] inside the law (27k); ``tau_null`` is
-    a redundant robot's null-space torque (I − JᵀJ̄ᵀ)τ₀ (None: none)."""
+    """One controller sample at t_k: (τ_k, F_k, e_k).
+
+    τ_k = sat(K_T Jᵀ F_k + τ_null, ±τ_max) with K_T = diag(kT) (28k), or, with ``kT_on="command"``,
+    τ_k = sat(Jᵀ F_k + τ_null) and k_T = kT[0] inside the law (27k).
+
+    Args:
+        controller: the law (as ``law``).
+        J: the task Jacobian at q_k (m×n).
+        X: the tool's task coordinates X_k.
+        Xdot: Ẋ_k = J q̇_k.
+        ref: (X_d, Ẋ_d, Ẍ_d) stacked (m each), unless ``errors`` is given.
+        Xdd_prev: the acceleration estimate Ẍ(t−T).
+        F_prev: the remembered F(t−T).
+        alpha: α* (or the diagonal of D̄*).
+        kT: k_T per joint.
+        Kp: K_P of (6).
+        Kd: K_D of (6).
+        tau_max: the torque limits.
+        model: D̂*, Ĥ* at t and t − T for the model-based laws.
+        kT_on: where k_T acts (``"torque"`` or ``"command"``).
+        errors: (e, ė, Ẍ_d) given directly (the pose task's orientation error).
+        tau_null: a redundant robot's null-space torque (I − JᵀJ̄ᵀ)τ₀, or None.
+    """
     m, n = J.shape
     if errors is None:
         Xd, Xd_d, Xd_dd = ref[0:m], ref[m:2 * m], ref[2 * m:3 * m]
@@ -99,18 +125,37 @@ def vex(M: ca.SX) -> ca.SX:
 
 
 def pose_errors(X: ca.SX, R: ca.SX, Xdot: ca.SX, ref: ca.SX) -> tuple[tuple, ca.SX]:
-    """The pose task's (e, ė, Ẍ_d) and its orientation error e_o, from ``ref`` = (X_d (3), R_d (9, column-major),
-    Ẋ_d (6: v_d, ω_d), Ẍ_d (6)): e = (X_d − X, e_o) with e_o = vex(R_d Rᵀ)/2 = sin θ·axis of the rotation from R
-    to R_d (world frame; a first-order error, so |θ| < π/2 is assumed), ė = Ẋ_d − J q̇ with J's angular rows ω."""
+    """The pose task's (e, ė, Ẍ_d) and its orientation error e_o.
+
+    e = (X_d − X, e_o) with e_o = vex(R_d Rᵀ)/2 = sin θ·axis of the rotation from R to R_d (world frame; a
+    first-order error, so |θ| < π/2 is assumed), ė = Ẋ_d − Ẋ with the angular rows ω.
+
+    Args:
+        X: the tool position.
+        R: the tool rotation.
+        Xdot: (v, ω) of the tool, J q̇.
+        ref: (X_d (3), R_d (9, column-major), Ẋ_d (6: v_d, ω_d), Ẍ_d (6)).
+    """
     R_d = ca.reshape(ref[3:12], 3, 3)
     e_o = vex(R_d @ R.T)
     return (ca.vertcat(ref[0:3] - X, e_o), ref[12:18] - Xdot, ref[18:24]), e_o
 
 
 def null_space_torque(J: ca.SX, D: ca.SX, q: ca.SX, qd: ca.SX, q0: ca.SX, K_null: ca.SX, k_q: ca.SX):
-    """A redundant robot's posture torque through the dynamically consistent null space, and J̄ᵀ:
+    """A redundant robot's posture torque through the dynamically consistent null space, and J̄ᵀ.
+
     τ_null = (I − JᵀJ̄ᵀ) τ₀, τ₀ = −K_null (q̇ + k_q (q − q0)), J̄ᵀ = Λ J D⁻¹ (Λ = (J D⁻¹ Jᵀ)⁻¹), so that
-    J D⁻¹ τ_null = 0 (lemma 3J̄): the task acceleration does not see it. The projector uses the robot's D."""
+    J D⁻¹ τ_null = 0 (lemma 3J̄): the task acceleration does not see it.
+
+    Args:
+        J: the task Jacobian.
+        D: the robot's inertia matrix (the projector's metric).
+        q: the joint positions.
+        qd: the joint velocities.
+        q0: the posture the null space pulls toward.
+        K_null: the damping gain.
+        k_q: the stiffness (1/s).
+    """
     DJ = ca.solve(D, J.T)
     Jbar_T = ca.solve(J @ DJ, DJ.T)
     tau0 = -K_null * (qd + k_q * (q - q0))

@@ -41,16 +41,27 @@ class Constants:
     frame and gravity; ``revolute`` flags."""
 
     R0: tuple
+    """Per joint, its frame's rotation in the parent body's frame."""
     p0: tuple
+    """Per joint, its frame's origin in the parent's frame."""
     axis: tuple
+    """Per joint, its axis."""
     mass: tuple
+    """Per body, its mass."""
     com: tuple
+    """Per body, its centre of mass."""
     inertia: tuple
+    """Per body, its inertia about the com."""
     tool_R: np.ndarray
+    """The tool frame's rotation in the last body's frame."""
     tool_p: np.ndarray
+    """The tool point in the last body's frame."""
     gravity: np.ndarray
+    """Gravity (world frame)."""
     revolute: tuple
+    """Per joint, revolute (True) or prismatic."""
     armature: tuple
+    """Per joint, the reflected rotor inertia."""
 
 
 def _rational(x: float) -> Fraction:
@@ -143,7 +154,16 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
     """D, C_mat, C, G, potential, fk, orientation, J, Jdot of the chain at (c, s, q, q̇) — c_i, s_i the cosine
     and sine of revolute joint i (ignored for prismatic joints), q_i the joint values (used by prismatic joints
     only), all in one number type. ``task`` "position" (J: 3×n, the tool point) or "pose" (J: 6×n, the tool
-    point's velocity stacked on the angular velocity, the geometric Jacobian in the world frame)."""
+    point's velocity stacked on the angular velocity, the geometric Jacobian in the world frame).
+
+    Args:
+        K: the robot's numbers (``Constants``) in the number type used.
+        c: cos q_i.
+        s: sin q_i.
+        q: the joint values.
+        qd: q̇ (the velocity terms C, C_mat, J̇).
+        task: ``"position"`` or ``"pose"``.
+    """
     if task not in TASKS:
         raise ValueError(f"task must be one of {TASKS}, got {task!r}")
     n = len(K.mass)
@@ -268,7 +288,11 @@ def _composite_inertia(K: Constants, bodies: list, z_axes: list, anchors: list, 
 # --- exact evaluation: rational points of the torus, dual numbers for time derivatives ---------------------
 
 def torus_point(t) -> tuple[list[Fraction], list[Fraction]]:
-    """(c, s) with c_i = (1 − t_i²)/(1 + t_i²), s_i = 2 t_i/(1 + t_i²): rational, and exactly c² + s² = 1."""
+    """(c, s) with c_i = (1 − t_i²)/(1 + t_i²), s_i = 2 t_i/(1 + t_i²): rational, and exactly c² + s² = 1.
+
+    Args:
+        t: rationals, one per revolute joint.
+    """
     t = [Fraction(x) for x in t]
     return [(1 - x * x) / (1 + x * x) for x in t], [2 * x / (1 + x * x) for x in t]
 
@@ -315,6 +339,13 @@ class Dual:
 
 
 def dual_state(c, s, q, qd) -> tuple[list, list, list, list]:
-    """c, s, q as dual numbers whose ε parts are their time derivatives along q̇ (ċ = −s q̇, ṡ = c q̇)."""
+    """c, s, q as dual numbers whose ε parts are their time derivatives along q̇ (ċ = −s q̇, ṡ = c q̇).
+
+    Args:
+        c: cos q_i.
+        s: sin q_i.
+        q: joint values.
+        qd: q̇, the direction of the derivative.
+    """
     return ([Dual(ci, -si * v) for ci, si, v in zip(c, s, qd)], [Dual(si, ci * v) for ci, si, v in zip(c, s, qd)],
             [Dual(qi, v) for qi, v in zip(q, qd)], [Dual(v) for v in qd])

@@ -154,6 +154,9 @@ def trig_reduce(expr: sp.Expr) -> sp.Expr:
     {s_i² + c_i² − 1} is a Gröbner basis in lex order s > c (leading terms s_i² are coprime), so the
     remainder is canonical: two trig polynomials are equal as functions iff their normal forms are.
     The expression may contain q̇, q̈ and the parameter symbols; it is reduced in the derivation ring.
+
+    Args:
+        expr: a polynomial in c_i, s_i (and other symbols).
     """
     return rg.normal_form(to_ring(expr)).as_expr()
 
@@ -210,8 +213,11 @@ class SymbolicArm:
     """
 
     params: ArmParameters
+    """The arm's parameters (numbers, or symbols with ``symbolic``)."""
     symbolic: bool
+    """Masses, lengths and g are symbols."""
     cs: dict = field(repr=False)
+    """The symbols c_i = cos q_i, s_i = sin q_i the terms are polynomials in."""
 
     q = q
     qd = qd
@@ -249,6 +255,12 @@ class SymbolicArm:
 
         Cartesian terms (D_star, C_star, G_star, H_star) raise ``SingularConfigurationError`` where
         |det J| < SINGULAR_TOL instead of returning inf/NaN.
+
+        Args:
+            name: the term (an attribute's name).
+            q_val: q (rad).
+            qd_val: q̇, for the velocity terms.
+            qdd_val: q̈, for the terms with accelerations.
         """
         if name not in _FIELDS:
             raise ValueError(f"unknown term {name!r}; known: {', '.join(_FIELDS)}")

@@ -38,13 +38,22 @@ Mat = list  # a matrix is a list of rows of ring elements
 
 
 def mul(A: Mat, B: Mat) -> Mat:
-    """The matrix product AB of nested lists over the trig-polynomial ring."""
+    """The matrix product AB of nested lists over the trig-polynomial ring.
+
+    Args:
+        A: the left factor.
+        B: the right factor.
+    """
     return [[sum((A[i][k] * B[k][j] for k in range(len(B))), ZERO) for j in range(len(B[0]))]
             for i in range(len(A))]
 
 
 def transpose(A: Mat) -> Mat:
-    """Aᵀ of a nested-list matrix."""
+    """Aᵀ of a nested-list matrix.
+
+    Args:
+        A: the matrix.
+    """
     return [list(r) for r in zip(*A)]
 
 
@@ -63,6 +72,9 @@ def normal_form(p):
 
     One pass suffices: each monomial s_i^(2a+b)·… (b ∈ {0, 1}) becomes s_i^b (1 − c_i²)^a …, and
     that creates no new power of any s. (sympy's generic ``rem`` is quadratic in the term count.)
+
+    Args:
+        p: a ring element.
     """
     out: dict[tuple, object] = {}
     for monom, coeff in p.items():
@@ -86,17 +98,30 @@ def normal_form(p):
 
 
 def reduced(A: Mat) -> Mat:
-    """Every entry in normal form."""
+    """Every entry in normal form.
+
+    Args:
+        A: a matrix of ring elements.
+    """
     return mapm(normal_form, A)
 
 
 def d_dq(p, i: int):
-    """∂/∂q_i by the chain rule: ∂c_i/∂q_i = −s_i, ∂s_i/∂q_i = c_i."""
+    """∂/∂q_i by the chain rule: ∂c_i/∂q_i = −s_i, ∂s_i/∂q_i = c_i.
+
+    Args:
+        p: a ring element.
+        i: the joint.
+    """
     return -S[i] * p.diff(C[i]) + C[i] * p.diff(S[i])
 
 
 def d_dt(p):
-    """d/dt of a polynomial in c, s, q̇ (q̈ appears where q̇ does)."""
+    """d/dt of a polynomial in c, s, q̇ (q̈ appears where q̇ does).
+
+    Args:
+        p: a ring element.
+    """
     return sum((d_dq(p, j) * QD[j] + p.diff(QD[j]) * QDD[j] for j in range(3)), ZERO)
 
 
@@ -111,7 +136,11 @@ def diag(*xs) -> Mat:
 
 
 def to_ring(expr: sp.Expr):
-    """A polynomial expression in c, s, q̇, q̈ and the parameter symbols as a ring element."""
+    """A polynomial expression in c, s, q̇, q̈ and the parameter symbols as a ring element.
+
+    Args:
+        expr: the SymPy expression.
+    """
     expr = sp.sympify(expr)
     extra = expr.free_symbols - set(RING.symbols)
     if extra:

@@ -322,7 +322,11 @@ def to_json(robot: Robot) -> dict:
 
 
 def from_json(data: dict) -> Robot:
-    """The inverse of ``to_json``: every value goes through the constructors' validation again."""
+    """The inverse of ``to_json``: every value goes through the constructors' validation again.
+
+    Args:
+        data: what ``to_json`` wrote.
+    """
     joints = tuple(Joint(**{**j, "body": Body(**j["body"])}) for j in data["joints"])
     return Robot(**{**data, "joints": joints})
 

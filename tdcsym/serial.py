@@ -42,7 +42,11 @@ def to_data(exprs: list[sp.Expr]) -> dict:
 
 
 def from_data(data: dict) -> list[sp.Expr]:
-    """The expressions of a table written by ``to_data``; raises ``ValueError`` on anything else."""
+    """The expressions of a table written by ``to_data``; raises ``ValueError`` on anything else.
+
+    Args:
+        data: the table.
+    """
     built: list[sp.Expr] = []
     for node in data["nodes"]:
         if not isinstance(node, list) or not node or not isinstance(node[0], str):
@@ -74,7 +78,11 @@ _ASSUMPTION_KEYS = {"real", "positive", "negative", "nonnegative", "nonpositive"
 
 
 def encode_matrices(d: dict[str, sp.Matrix]) -> dict:
-    """{name: matrix} as one shared node table and the shapes."""
+    """{name: matrix} as one shared node table and the shapes.
+
+    Args:
+        d: {name: matrix}.
+    """
     names = list(d)
     table = to_data([e for k in names for e in d[k]])
     return {"names": names, "shapes": [list(d[k].shape) for k in names], **table}

@@ -65,7 +65,8 @@ class SampledStability:
     stands for the samples around it), over ``window`` = (t_start, t_end); ``stable`` ρ_max < 1; ``margin``
     1 − ρ_max; ``alpha_lower`` the lag model's lower α* limit (entry 41L) at the path's largest λ_max(D*) (Λ for a
     robot), None for PD; ``bound41_max`` the paper's max ‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂ at the same points (the
-    simulator's ``bound_max`` is along the simulated run); ``seconds`` what the test cost."""
+    simulator's ``bound_max`` is along the simulated run); ``seconds`` what the test cost; ``config`` the
+    configuration tested."""
 
     config: SimConfig
     t: np.ndarray
@@ -291,8 +292,17 @@ _FLOWS: dict = {}  # (plant, task, n_sub, h, the states' and torques' bytes) →
 
 
 def plant_flow(plant, task: str, x0: np.ndarray, taus: np.ndarray, n_sub: int, h: float):
-    """(x(T), ∂x(T)/∂x(0), ∂x(T)/∂τ) of the plant from P states ``x0`` (P, 2n) under held torques ``taus`` (P, n):
-    the loop's RK4 sub-steps and their exact derivatives."""
+    """(x(T), ∂x(T)/∂x(0), ∂x(T)/∂τ) of the plant over one sample: the loop's RK4 sub-steps and their exact
+    derivatives.
+
+    Args:
+        plant: the arm's parameters or a robot.
+        task: the task (for the payload rows).
+        x0: P start states (P, 2n).
+        taus: the torques held over the sample (P, n).
+        n_sub: RK4 sub-steps per sample.
+        h: the sub-step (s).
+    """
     key = (plant, task, n_sub, h, x0.tobytes(), taus.tobytes())
     if key in _FLOWS:
         return _FLOWS[key]
@@ -330,13 +340,26 @@ def _ctrl(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarr
 
 def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray | None = None,
                    taus: np.ndarray | None = None, evaluated: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Φ_k of the compiled loop at P states at once: ``states`` (P, n_state) loop states (the layout of
-    ``simulator.layout``), ``refs`` (P, width) the references of those samples; returns the next states (P, n_state)
-    and A = ∂Φ/∂x (P, d, d) over the state without its halt flag (d = n_state − 1): the controller's Jacobian,
-    then the plant's flow with τ held, A = [Φx [I 0] + Φu ∂τ/∂x; ∂memory/∂x]. ``taus``: the torques the law
-    commands there, when known exactly (the nominal path's: then the flow is shared by every α*, k_T); they must
-    equal the law's to 1e-9 (relative), else ValueError. ``evaluated``: the law's (τ, memory, Jacobian) at these
-    states, if already computed."""
+    """Φ_k of the compiled loop at P states at once, and its Jacobian.
+
+    A = ∂Φ/∂x over the state without its halt flag (d = n_state − 1): the controller's Jacobian, then the plant's
+    flow with τ held, A = [Φx [I 0] + Φu ∂τ/∂x; ∂memory/∂x].
+
+    Args:
+        config: the configuration (its law, options and plant).
+        states: (P, n_state) loop states (the layout of ``simulator.layout``).
+        refs: (P, width) the references of those samples.
+        par: the loop's runtime parameters (default ``simulator.loop.parameters(config)``).
+        taus: the torques the law commands there, when known exactly (the nominal path's: then the flow is shared
+            by every α*, k_T); they must equal the law's to 1e-9 (relative).
+        evaluated: the law's (τ, memory, Jacobian) at these states, if already computed.
+
+    Returns:
+        (the next states (P, n_state), A (P, d, d)).
+
+    Raises:
+        ValueError: ``taus`` differ from the law's.
+    """
     states = np.atleast_2d(np.asarray(states, dtype=float))
     refs = np.atleast_2d(np.asarray(refs, dtype=float))
     par = parameters(config) if par is None else np.asarray(par, dtype=float)
@@ -360,7 +383,9 @@ def _plant(config: SimConfig) -> ArmParameters | Robot:
 
 def nominal_states(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray]:
-    """The nominal loop states and references at ``samples``: ``_nominal``'s, without the torques."""
+    """The nominal loop states and references of ``config`` at the sample indices ``samples`` (each ≥ 1) of its
+    desired path (``refs``: those references, if already computed).
+    """
     return _nominal(config, samples, refs)[:2]
 
 
@@ -468,16 +493,26 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
 
 
 def precompile(configs) -> None:
-    """Compile (or load) the test's code for each structure and plant, e.g. before a process pool forks."""
+    """Compile (or load) the test's code for the structure and plant of each of ``configs``, e.g. before a process
+    pool forks.
+    """
     for c in configs:
         _ctrl_runner(_structure(c))
         _flow_runner(_plant(c), c.task)
 
 
 def lower_limit(config: SimConfig, lam_max: float) -> float | None:
-    """The lag model's lower α* limit (entry 41L): α* > (K_P/K_D)·T·λ_max / k_T (k_T its largest joint value;
-    k_T = 1 on the commanded acceleration, 27k), for the laws with a constant D̄*; None for PD and the model-based
-    laws."""
+    """The lag model's lower α* limit (entry 41L): α* > (K_P/K_D)·T·λ_max / k_T.
+
+    k_T is its largest joint value (k_T = 1 on the commanded acceleration, 27k).
+
+    Args:
+        config: the configuration (its gains, T, k_T, law).
+        lam_max: the path's largest λ_max(D*) (Λ for a robot).
+
+    Returns:
+        The limit for the laws with a constant D̄*; None for PD and the model-based laws.
+    """
     if config.controller not in ("tdc", "dob_nonmodel"):
         return None
     return config.Kp / config.Kd * config.T * lam_max / float(config.kT_torque.max())
@@ -498,8 +533,19 @@ def _growth(log_rho: np.ndarray, per_point: float) -> tuple[float, int, int]:
 
 
 def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
-    """The sampled-data stability test of ``config`` at ``points`` samples of its desired path (module docstring);
-    raises ValueError for fewer than 2 points or a path that leaves the workspace."""
+    """The sampled-data stability test: the loop's one-sample map linearised at points of the desired path.
+
+    Args:
+        config: the configuration (a payload or an encoder is refused).
+        points: samples of the path tested (≥ 2).
+
+    Returns:
+        ``SampledStability``: ρ_max < 1 is "stable" in the frozen-time, local sense stated in the module docstring.
+
+    Raises:
+        TypeError: ``config`` is not a ``SimConfig``.
+        ValueError: fewer than 2 points, a payload or quantization, or a path that leaves the workspace.
+    """
     if not isinstance(config, SimConfig):
         raise TypeError(f"sampled_stability expects a SimConfig, got {type(config).__name__}")
     if isinstance(points, bool) or not isinstance(points, int) or points < 2:
@@ -542,8 +588,9 @@ def build_parser():
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m tdcsym.stability [the simulate options] [--points N] [--json]``: the test, one line (exit 0
-    stable, 1 unstable, 2 a user error)."""
+    """``python -m tdcsym.stability [the simulate options] [--points N] [--json]`` with ``argv``: the test, one
+    line (exit 0 stable, 1 unstable, 2 a user error).
+    """
     import json
     import sys
 

@@ -107,7 +107,18 @@ def _wrap(X: ca.SX) -> np.ndarray:
 
 def operational(D, C, G, J, Jdot, qd, solve, square: bool) -> dict:
     """The operational-space terms (and, if ``square``, eqs. (3)–(4)) from D, C, G, J, J̇ — written once for
-    every backend: ``solve(A, B)`` = A⁻¹B in that backend."""
+    every backend: ``solve(A, B)`` = A⁻¹B in that backend.
+
+    Args:
+        D: the inertia matrix.
+        C: the Coriolis/centrifugal vector.
+        G: gravity.
+        J: the task Jacobian.
+        Jdot: its time derivative.
+        qd: q̇.
+        solve: ``solve(A, B)`` = A⁻¹B in the backend.
+        square: J is square: also D*, C*, G*, H*.
+    """
     eye = np.eye(J.shape[0], dtype=int).astype(object)  # exact 1 and 0 in every backend
     Dinv_JT = solve(D, J.T)
     Lambda = solve(J @ Dinv_JT, eye)
@@ -172,7 +183,13 @@ class RobotTerms:
         return {k: ca.Function(k, [self.q, self.qd], [v]) for k, v in self.sx.items()}
 
     def evaluate(self, name: str, q, qd=None) -> np.ndarray:
-        """Term ``name`` at (q, q̇) as floats (CasADi's virtual machine; ``tdcsym.numeric`` is the fast path)."""
+        """Term ``name`` at (q, q̇) as floats (CasADi's virtual machine; ``tdcsym.numeric`` is the fast path).
+
+        Args:
+            name: the term.
+            q: q.
+            qd: q̇, for the velocity terms.
+        """
         if name not in self.sx:
             raise ValueError(f"unknown term {name!r}; known: {', '.join(self.sx)}")
         args = [_state(v, self.n, label) for v, label in ((q, "q"), (qd, "qd"))]
@@ -180,7 +197,13 @@ class RobotTerms:
         return out.reshape(-1) if out.shape[1] == 1 else out
 
     def exact(self, t, qd=None, q=None) -> dict[str, np.ndarray]:
-        """Every term exactly (``fractions.Fraction`` arrays) at the rational torus point t (see ``exact``)."""
+        """Every term exactly (``fractions.Fraction`` arrays) at the rational torus point t (see ``exact``).
+
+        Args:
+            t: the torus point (rationals).
+            qd: q̇ (rational).
+            q: the prismatic joints' values (rational).
+        """
         return exact(self.robot, self.task, t, qd, q)
 
     def sizes(self) -> dict[str, int]:
@@ -211,7 +234,12 @@ def _sx_solve(A, B):
 
 @lru_cache(maxsize=32)
 def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
-    """The terms of ``robot`` (see the module docstring) as CasADi SX; kept per process."""
+    """The terms of ``robot`` (see the module docstring) as CasADi SX; kept per process.
+
+    Args:
+        robot: the robot.
+        task: ``"position"`` or ``"pose"``.
+    """
     m = task_size(task)
     q = ca.SX.sym("q", robot.n)
     qd = ca.SX.sym("qd", robot.n)
@@ -253,7 +281,15 @@ def exact(robot: Robot, task: str, t, qd=None, q=None) -> dict[str, np.ndarray]:
     q_i (prismatic joints, rational), with rational q̇; the robot's numbers as exact rationals with exactly
     orthogonal rotations (``kinematics.constants(exact=True)``). Also, by dual numbers (a route independent of
     the closed forms of C_mat, J̇ and G): ``Ddot`` (Ḋ), ``Jdot_dual`` (dJ/dt) and ``Vdot`` (dV/dt). Raises
-    ``ZeroDivisionError`` on the singular set."""
+    ``ZeroDivisionError`` on the singular set.
+
+    Args:
+        robot: the robot.
+        task: ``"position"`` or ``"pose"``.
+        t: the torus point: one rational per revolute joint.
+        qd: q̇ (rational).
+        q: the prismatic joints' values (rational).
+    """
     m = task_size(task)
     n = robot.n
     c, s = kin.torus_point(t)
@@ -277,7 +313,14 @@ def exact_checks(robot: Robot, task: str = "position", points: int = 3, seed: in
     Λ = D* and μ + p = H* (square J); J D⁻¹ (I − Jᵀ J̄ᵀ) = 0 (any n: the null space leaves the task alone);
     D symmetric positive definite; Ḋ − 2 C_mat skew; C = C_mat q̇; J̇ = dJ/dt and G·q̇ = dV/dt (dual numbers).
     Points exactly on the singular set are
-    skipped (drawn again). Each row: (name, holds, detail)."""
+    skipped (drawn again). Each row: (name, holds, detail).
+
+    Args:
+        robot: the robot.
+        task: ``"position"`` or ``"pose"``.
+        points: random rational states.
+        seed: the random seed.
+    """
     rng = np.random.default_rng(seed)
     n, m = robot.n, task_size(task)
     rows: dict[str, list[str]] = {}

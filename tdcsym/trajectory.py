@@ -145,7 +145,9 @@ class Waypoints:
         return np.linalg.solve(A, rhs)
 
     def sample(self, t: np.ndarray, X0: np.ndarray | None = None, anchor: np.ndarray | None = None):
-        """X_d, Ẋ_d, Ẍ_d at times ``t`` (held at the last waypoint after its time)."""
+        """X_d, Ẋ_d, Ẍ_d at times ``t`` (held at the last waypoint after its time); ``X0`` and ``anchor`` are unused
+        (the waypoints are absolute), accepted so that every path samples alike.
+        """
         knots, X = np.asarray(self.t), np.asarray(self.X)
         M = self._moments()
         t = np.clip(np.asarray(t, dtype=float), knots[0], knots[-1])
@@ -161,10 +163,26 @@ class Waypoints:
 
 def follow_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t: np.ndarray,
                 lower: np.ndarray, upper: np.ndarray, label: str) -> np.ndarray:
-    """The joint path (K, n) that follows X_d (and R_d, for the pose task) by damped Newton steps from q0 (``num``:
-    compiled numerics with ``fk``, ``J`` and, for the pose task, ``orientation``); raise ``ValueError`` at the
-    first time the path cannot be reached within the joint limits, or is reached only at a manipulability below
-    MIN_MANIPULABILITY (the singular set; ``num.manipulability``, or |det J| for the paper's arm)."""
+    """The joint path that follows X_d (and R_d, for the pose task) by damped Newton steps from q0.
+
+    Args:
+        num: compiled numerics with ``fk``, ``J`` and, for the pose task, ``orientation``.
+        q0: the start configuration.
+        X_d: the desired positions (K, 3).
+        R_d: the desired rotations (K, 3, 3), or None for the position task.
+        t: the times (s), for the error message.
+        lower: the joint lower limits.
+        upper: the joint upper limits.
+        label: names the path in the error message.
+
+    Returns:
+        The joint path (K, n).
+
+    Raises:
+        ValueError: at the first time the path cannot be reached within the joint limits, or only at a
+            manipulability below MIN_MANIPULABILITY (the singular set; ``num.manipulability``, or |det J| for the
+            paper's arm).
+    """
     q = np.array(q0, dtype=float)
     pose = R_d is not None
     measure = num.manipulability if hasattr(num, "manipulability") else (lambda x: abs(num.det_J(x)))
@@ -194,5 +212,10 @@ def follow_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t:
 
 def check_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t: np.ndarray,
                lower: np.ndarray, upper: np.ndarray, label: str) -> None:
-    """``follow_path``'s checks alone: raise ``ValueError`` where the path is unreachable or singular."""
+    """``follow_path``'s checks alone (``num``, ``q0``, ``X_d``, ``R_d``, ``t``, ``lower``, ``upper``, ``label``
+    as there).
+
+    Raises:
+        ValueError: where the path is unreachable or singular.
+    """
     follow_path(num, q0, X_d, R_d, t, lower, upper, label)

@@ -36,9 +36,13 @@ class Budget:
     """Bounds of one completion: longest overlap word, basis size, S-pairs examined, seconds."""
 
     max_degree: int = 16
+    """The longest overlap word considered."""
     max_rules: int = 400
+    """The largest basis."""
     max_pairs: int = 20000
+    """S-pairs examined at most."""
     max_seconds: float = 5.0
+    """Wall-clock seconds at most."""
 
 
 @dataclass(frozen=True)
@@ -50,8 +54,11 @@ class Certificate:
     ``("inverse", u, "right" | "left")`` for S·u − 1 and u·S − 1. Checked by ``certificate.check``."""
 
     stand_ins: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    """Each inverse letter's symbol and the inverse it stands for."""
     generators: tuple[tuple[tuple, sp.Expr], ...]
+    """(origin, relation) of every generator used."""
     terms: tuple[tuple[sp.Expr, sp.Expr, int, sp.Expr], ...]
+    """(coefficient, left word, generator index, right word) of each term."""
 
 
 @dataclass
@@ -60,11 +67,17 @@ class Outcome:
     basis, nonzero normal form) or "budget" (stopped with the reason in ``reason``)."""
 
     status: str
+    """``"zero"``, ``"inconsistent"``, ``"not in ideal"`` or ``"budget"``."""
     normal_form: sp.Expr
+    """The goal's normal form."""
     certificate: Certificate | None = None
+    """The cofactors when the goal is in the ideal."""
     conditions: tuple[sp.Expr, ...] = ()
+    """Expressions assumed nonzero (inverses of scalars)."""
     reason: str = ""
+    """Why the completion stopped, for ``'budget'``."""
     stats: dict = field(default_factory=dict)
+    """Counts and seconds."""
 
 
 class _Alphabet:
@@ -290,9 +303,18 @@ def _sub_rep(rep: dict, sub: dict, K) -> dict:
 
 def complete_and_reduce(goal: sp.Expr, relations: list[sp.Expr], eliminate: list[set] | None = None,
                         budget: Budget | None = None) -> Outcome:
-    """Decide whether ``goal`` lies in the two-sided ideal of ``relations`` (each an expression = 0)
-    together with the relations of every inverse that occurs. ``eliminate[k]``: atoms relation k is
-    meant to define (an ordering hint only; the answer does not depend on it, the effort does)."""
+    """Decide whether ``goal`` lies in the two-sided ideal of ``relations`` and the inverses' relations.
+
+    Args:
+        goal: the expression to reduce.
+        relations: hypotheses, each an expression = 0.
+        eliminate: ``eliminate[k]`` the atoms relation k is meant to define (an ordering hint only: the answer does
+            not depend on it, the effort does).
+        budget: the completion's bounds (default ``Budget()``).
+
+    Returns:
+        The ``Outcome`` (status, normal form, certificate).
+    """
     t0 = time.perf_counter()
     budget = budget or Budget()
     alphabet = _Alphabet()

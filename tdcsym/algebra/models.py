@@ -28,12 +28,16 @@ class Backend:
     """How to evaluate a matrix expression: exact SymPy matrices (``EXACT``) or, e.g., CasADi SX."""
 
     eye: object
+    """``eye(n)``: the n×n identity."""
     inv: object
+    """``inv(M)``: the inverse."""
     number: object
+    """``number(x)``: a SymPy number in this backend."""
     is_singular: object
+    """``is_singular(M)``: whether ``M`` has no inverse."""
 
     def shape(self, M) -> tuple[int, int]:
-        """(rows, columns) of a matrix of this backend."""
+        """(rows, columns) of the matrix ``M`` of this backend."""
         return tuple(M.shape)
 
 
@@ -41,11 +45,18 @@ EXACT = Backend(eye=sp.eye, inv=lambda M: M.inv(), number=lambda x: x, is_singul
 
 
 def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
-    """Value of a matrix expression with its symbols replaced by ``values``; scalars become c·I(n).
+    """The value of a matrix expression with its symbols replaced by values; scalars become c·I(n).
 
-    A transposed letter takes the transpose of its letter's value. With the default backend the
-    result is exact (SymPy rationals); the laws the simulator runs are evaluated by the same
-    function with a CasADi backend, so each equation is written once."""
+    A transposed letter takes the transpose of its letter's value. With the default backend the result is exact
+    (SymPy rationals); the laws the simulator runs are evaluated by the same function with a CasADi backend, so each
+    equation is written once.
+
+    Args:
+        e: the expression.
+        values: symbol → value.
+        n: the size of the identity a scalar multiplies.
+        backend: how matrices are built and inverted (``EXACT`` or CasADi's).
+    """
     def ev(x: sp.Expr):
         if x.is_Number:
             return backend.eye(n) * backend.number(x)
@@ -126,8 +137,15 @@ def _dim(label, dims: dict) -> int:
 
 
 def random_value(x: sp.Symbol, n: int | dict, rng: random.Random):
-    """A random exact value: a nonzero rational, or a rational matrix of ``x``'s shape (invertible
-    if square, symmetric if declared so). ``n``: one size for every label, or {label: size}."""
+    """A random exact value for the symbol ``x``: a nonzero rational, or a rational matrix of its shape (invertible
+    if
+    square, symmetric if declared so).
+
+    Args:
+        x: the symbol.
+        n: one size for every dimension label, or {label: size}.
+        rng: the random source.
+    """
     if shape_of(x) == "scalar":
         return sp.Rational(rng.randint(1, 9), rng.randint(1, 9)) * rng.choice((1, -1))
     dims = n if isinstance(n, dict) else {x.rows: n, x.cols: n}
@@ -145,9 +163,13 @@ class Model:
     """Values of every atom (and the sizes used) at which all hypotheses hold exactly."""
 
     values: dict
+    """Symbol → exact value."""
     dims: dict
-    residual: object  # value of the goal there
+    """The sizes used, by dimension label."""
+    residual: object
+    """The goal's value there (nonzero)."""
     margin: Fraction | float
+    """The largest entry of ``residual`` in absolute value."""
 
 
 def _exact_zero(M) -> bool:
@@ -210,9 +232,15 @@ def _base(x):
 
 def find_model(goal: sp.Expr, hypotheses: list[sp.Expr], targets: list[list], tries: int = 3,
                seed: int = 1) -> Model | None:
-    """Values satisfying every hypothesis (each an expression = 0) at which ``goal`` ≠ 0, or None.
+    """Exact values at which every hypothesis holds and ``goal`` ≠ 0, or None: a counterexample.
 
-    ``targets[k]``: atoms hypothesis k may be solved for, in order of preference."""
+    Args:
+        goal: the expression that should be nonzero.
+        hypotheses: each an expression = 0.
+        targets: ``targets[k]`` the atoms hypothesis k may be solved for, in order of preference.
+        tries: random draws per size.
+        seed: the random seed.
+    """
     atoms = set().union(*(_atoms(h) for h in hypotheses), _atoms(goal))
     labels = sorted({lab for a in atoms if isinstance(a, Letter) for lab in a.shape if not isinstance(lab, int)})
     configs = [dict.fromkeys(labels, 3), dict.fromkeys(labels, 4)]

@@ -33,8 +33,9 @@ DEFAULT_BUDGET = Budget()
 
 
 def normal(e) -> sp.Expr:
-    """Expanded normal form with no hypotheses: products distributed, x⁻¹x and x x⁻¹ cancelled, and
-    every consequence of the inverses' relations applied (so inv(I − A)A and inv(I − A) − I agree)."""
+    """The expanded normal form of ``e`` with no hypotheses: products distributed, x⁻¹x and x x⁻¹ cancelled, and
+    every consequence of the inverses' relations applied (so inv(I − A)A and inv(I − A) − I agree).
+    """
     return complete_and_reduce(as_expr(e), []).normal_form
 
 
@@ -44,15 +45,27 @@ class Rule:
     the engine uses atom − expr as a two-sided relation)."""
 
     atom: sp.Symbol
+    """The symbol the hypothesis is meant to eliminate (an ordering hint)."""
     expr: sp.Expr
+    """What ``atom`` equals."""
     label: str = ""
+    """Its name in reports and certificates."""
 
     def __post_init__(self) -> None:
         check_equal_shapes(as_expr(self.atom), as_expr(self.expr), f"rule {self.atom} -> {self.expr}")
 
     @classmethod
     def solve(cls, eq: sp.Eq, atom: sp.Symbol, label: str = "") -> Rule:
-        """Solve ``eq`` for ``atom`` occurring linearly as ``L·atom`` (L on the left): atom = L⁻¹·(…)."""
+        """``eq`` solved for ``atom``, which must occur linearly as ``L·atom`` (L on the left): atom = L⁻¹·(…).
+
+        Args:
+            eq: the equation.
+            atom: the symbol to solve for.
+            label: the rule's name.
+
+        Raises:
+            ValueError: ``atom`` is not a right factor of every term it occurs in.
+        """
         diff = normal(eq.lhs - eq.rhs)
         coeff = sp.S.Zero
         rest = sp.S.Zero
@@ -70,7 +83,12 @@ class Rule:
 
 
 def relation(h) -> tuple[sp.Expr, set]:
-    """A hypothesis (``Eq`` or ``Rule``) as (expression = 0, atoms it is meant to eliminate)."""
+    """The hypothesis ``h`` (``Eq`` or ``Rule``) as (expression = 0, the atoms it is meant to eliminate).
+
+    Raises:
+        TypeError: ``h`` is neither.
+        ShapeError: its sides' shapes differ.
+    """
     if isinstance(h, Rule):
         return as_expr(h.atom) - as_expr(h.expr), {h.atom}
     if h is sp.true:
@@ -111,7 +129,7 @@ def _eliminate_scalars(lhs, rhs, rels):
 
 
 def rewrite(e, given=()) -> sp.Expr:
-    """The normal form of ``e`` modulo the hypotheses (0 iff ``e`` = 0 follows, within the budget)."""
+    """The normal form of ``e`` modulo the hypotheses ``given`` (0 iff ``e`` = 0 follows, within the budget)."""
     e, _, rels, _ = _eliminate_scalars(as_expr(e), sp.S.Zero, [relation(h) for h in given])
     return complete_and_reduce(e, [r for r, _ in rels], [a for _, a in rels]).normal_form
 
@@ -121,23 +139,47 @@ class Verdict:
     """``holds``: True (proved, ``certificate``), False (refuted, ``counterexample``), None (``reason``)."""
 
     holds: bool | None
+    """True (proved, with ``certificate``), False (refuted, with ``counterexample``) or None (undecided: ``reason``)."""
     residual: sp.Expr
+    """The normal form of lhs − rhs (0 when proved)."""
     counterexample: dict | None = None
+    """Exact values of every symbol where each hypothesis holds and the sides differ."""
     margin: object = None
+    """How far from zero the counterexample's residual is."""
     method: str = "noncommutative Gröbner completion"
+    """What decided it."""
     notes: list[str] = field(default_factory=list)
+    """Conditions and remarks (e.g. 'valid where … ≠ 0')."""
     certificate: Certificate | None = None
+    """Cofactors re-checked independently (``certificate.check``)."""
     reason: str = ""
+    """Why, in one line."""
     stats: dict = field(default_factory=dict)
+    """The completion's counts (rules, pairs, seconds)."""
 
     def __bool__(self) -> bool:
         return self.holds is True
 
 
 def prove(lhs, rhs, given=(), budget: Budget = DEFAULT_BUDGET, check: bool = True) -> Verdict:
-    """Decide ``lhs = rhs`` given hypotheses (``sympy.Eq`` or ``Rule``), for matrices of every size.
+    """Decide ``lhs = rhs`` given hypotheses, for matrices of every size (a noncommutative Gröbner completion).
 
-    Raises ``ShapeError`` for an ill-typed claim or hypothesis and ``TypeError`` for strings."""
+    Args:
+        lhs: the claim's left side (an expression of ``matrices``, ``vectors``, ``scalars``, ``inv``,
+            ``transpose``).
+        rhs: its right side.
+        given: hypotheses, each a ``sympy.Eq`` or a ``Rule``.
+        budget: the completion's bounds (``Budget``).
+        check: re-check a proof's certificate with the independent checker (a True it does not confirm becomes
+            None).
+
+    Returns:
+        A ``Verdict``: proved with a certificate, refuted with an exact counterexample, or undecided with a reason.
+
+    Raises:
+        ShapeError: an ill-typed claim or hypothesis.
+        TypeError: a string or float where an expression belongs.
+    """
     lhs, rhs = as_expr(lhs), as_expr(rhs)
     check_equal_shapes(lhs, rhs, "claim")
     rels = [relation(h) for h in given]

@@ -59,24 +59,46 @@ def _declare(names: str, rows, cols, symmetric: bool = False) -> tuple[Letter, .
 
 
 def matrices(names: str, symmetric: bool = False, shape: tuple = ("n", "n")) -> tuple[Letter, ...]:
-    """Generic matrices, n×n unless ``shape=(rows, cols)`` says otherwise, e.g. ``matrices("D Db")``."""
+    """Generic matrices, e.g. ``matrices("D Db")``.
+
+    Args:
+        names: space-separated names.
+        symmetric: declare them symmetric.
+        shape: (rows, cols), labels or sizes; default n×n.
+    """
     return _declare(names, shape[0], shape[1], symmetric)
 
 
 def vectors(names: str, rows: str | int = "n") -> tuple[Letter, ...]:
-    """Generic column vectors (n×1 signals), e.g. ``V, X_dd = vectors("V X_dd")``."""
+    """Generic column vectors (signals), e.g. ``V, X_dd = vectors("V X_dd")``.
+
+    Args:
+        names: space-separated names.
+        rows: their dimension label or size.
+    """
     return _declare(names, rows, 1)
 
 
 def scalars(names: str) -> tuple[sp.Symbol, ...]:
-    """Real scalars (commutative symbols), e.g. ``alpha, k_T = scalars("alpha k_T")``."""
+    """Real scalars (commutative symbols), e.g. ``alpha, k_T = scalars("alpha k_T")``.
+
+    Args:
+        names: space-separated names.
+
+    Raises:
+        TypeError: ``names`` is not a string.
+    """
     if not isinstance(names, str):
         raise TypeError(f"names must be a string of symbol names, got {names!r}")
     return tuple(sp.symbols(names, real=True, seq=True))
 
 
 def as_expr(x) -> sp.Expr:
-    """An expression from a SymPy object or an exact number; strings (and floats) are refused."""
+    """``x`` as an expression: a SymPy object or an exact number; strings (and floats) are refused.
+
+    Raises:
+        TypeError: a string, a boolean or a float.
+    """
     if isinstance(x, str):
         raise TypeError(f"strings are not parsed (no sympify of user text): {x!r}; build expressions "
                         "from matrices(), vectors(), scalars()")
@@ -96,7 +118,7 @@ def as_expr(x) -> sp.Expr:
 
 
 def shape_of(x: sp.Symbol) -> str:
-    """``"scalar"``, ``"vector"`` (k×1) or ``"matrix"`` (anything else)."""
+    """``"scalar"``, ``"vector"`` (k×1) or ``"matrix"`` (anything else): the kind of the symbol ``x``."""
     if x.is_commutative:
         return "scalar"
     if not isinstance(x, Letter):
@@ -151,7 +173,11 @@ def shape(e) -> tuple | None:
 
 
 def check_equal_shapes(lhs: sp.Expr, rhs: sp.Expr, what: str) -> tuple | None:
-    """The common shape of an equation's sides; 0 fits any shape, a scalar any square one."""
+    """The common shape of an equation's sides ``lhs`` and ``rhs``; 0 fits any shape, a scalar any square one.
+
+    Raises:
+        ShapeError: the shapes differ (the message starts with ``what``, e.g. the entry's name).
+    """
     sl, sr = shape(lhs), shape(rhs)
     if sl is SCALAR or sr is SCALAR:
         other, scalar_side = (sr, lhs) if sl is SCALAR else (sl, rhs)
@@ -166,10 +192,11 @@ def check_equal_shapes(lhs: sp.Expr, rhs: sp.Expr, what: str) -> tuple | None:
 
 
 def inv(x) -> sp.Expr:
-    """The two-sided inverse: inv(A*B) = inv(B)*inv(A) for square factors; scalars invert as scalars.
+    """The two-sided inverse of ``x``: inv(A*B) = inv(B)*inv(A) for square factors; scalars invert as scalars.
 
-    The inverse of a sum (or of a product with non-square factors) stays one symbol-like term whose
-    relations S·S⁻¹ = S⁻¹·S = I the engine adds."""
+    The inverse of a sum (or of a product with non-square factors) stays one symbol-like term whose relations
+    S·S⁻¹ = S⁻¹·S = I the engine adds.
+    """
     x = as_expr(x)
     if x.is_commutative:
         if x == 0:
@@ -188,7 +215,7 @@ def inv(x) -> sp.Expr:
 
 
 def transpose(x) -> sp.Expr:
-    """The transpose, an anti-automorphism: (AB)ᵀ = BᵀAᵀ, (A⁻¹)ᵀ = (Aᵀ)⁻¹, Dᵀ = D if symmetric."""
+    """The transpose of ``x``, an anti-automorphism: (AB)ᵀ = BᵀAᵀ, (A⁻¹)ᵀ = (Aᵀ)⁻¹, Dᵀ = D if symmetric."""
     x = as_expr(x)
     if x.is_commutative:
         return x

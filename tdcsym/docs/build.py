@@ -59,7 +59,11 @@ def check_out(out: Path) -> None:
 def package_view(stage: Path) -> Path:
     """A copy of the package's sources laid out as installed (``derivations/`` and ``paper_checks/`` inside
     ``tdcsym/``), for mkdocstrings' static reading (griffe resolves symbolic links back to the checkout, where the
-    two folders are not inside the package). Returns the folder to search (it holds ``tdcsym/``)."""
+    two folders are not inside the package). Returns the folder to search (it holds ``tdcsym/``).
+
+    Args:
+        stage: the scratch folder the copy goes into.
+    """
     import tdcsym
     import tdcsym.derivations
     import tdcsym.paper_checks

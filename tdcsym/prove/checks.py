@@ -35,7 +35,12 @@ def _parse_only(only: str | None):
 
 
 def citations(equations: dict, derivation: Derivation | None = None) -> dict[str, set[str]]:
-    """Who reads each entry: other entries (``uses``), findings (``cites``) and lemmas (their number)."""
+    """Who reads each entry: other entries (``uses``), findings (``cites``) and lemmas (their number).
+
+    Args:
+        equations: the entries by number.
+        derivation: their derivation (its findings and lemmas); default the paper.
+    """
     d = derivation or _paper()
     cited: dict[str, set[str]] = {n: set() for n in equations}
     for eq in equations.values():
@@ -50,7 +55,12 @@ def citations(equations: dict, derivation: Derivation | None = None) -> dict[str
 
 
 def dependents(number: str, equations: dict) -> set[str]:
-    """The entries that read ``number``, directly or through other entries (and itself)."""
+    """The entries that read ``number``, directly or through other entries (and itself).
+
+    Args:
+        number: an entry's number.
+        equations: the entries by number.
+    """
     out, stack = {number}, [number]
     while stack:
         n = stack.pop()
@@ -76,7 +86,18 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
     ``equations`` replaces the derivation's entries (e.g. a mutated copy); ``select`` restricts the run to
     those entries and the findings and lemmas that cite them (the model checks are skipped). ``instance``:
     also check with the derivation's instance model, if it has one. ``first_failure``: stop at the first
-    failing row (all a mutation test needs to know)."""
+    failing row (all a mutation test needs to know).
+
+    Args:
+        only: only the entries numbered in this range (``29-41``, ``5-``, ``-7``, ``13``).
+        instance: also the exact instance rows.
+        progress: called with each row's number as it is checked, or None.
+        equations: replaces the derivation's entries (e.g. a mutated copy).
+        select: only these entries (and the findings and lemmas that cite them).
+        points: the instance points (default: drawn from the instance model).
+        derivation: what to check (default the paper).
+        first_failure: stop at the first failing row.
+    """
     d = derivation or _paper()
     equations = d.equations if equations is None else equations
     keep_only = _parse_only(only)

@@ -28,7 +28,13 @@ InstancePoint = ArmPoint
 
 
 def instance_points(derivation: Derivation, n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
-    """``n_points`` exact points of the derivation's instance model (random values for what it leaves free)."""
+    """``n_points`` exact points of the derivation's instance model (random values for what it leaves free).
+
+    Args:
+        derivation: its instance model gives the values.
+        n_points: how many points.
+        seed: the random seed.
+    """
     model = derivation.instance
     if model is None:
         return []
@@ -41,7 +47,12 @@ def instance_points(derivation: Derivation, n_points: int = 3, seed: int = 7) ->
 
 
 def arm_points(n_points: int = 3, seed: int = 7) -> list[ArmPoint]:
-    """Exact-rational values of D*, H*, J, … of the Table 1 arm (rods) at random states (the paper's model)."""
+    """Exact-rational values of D*, H*, J, … of the Table 1 arm (rods) at random states (the paper's model).
+
+    Args:
+        n_points: how many states.
+        seed: the random seed.
+    """
     return instance_points(_paper(), n_points, seed)
 
 
@@ -82,7 +93,14 @@ def _max_abs(M: sp.Matrix) -> sp.Rational:
 
 def check_instance(eq, equations: dict, points: list[ArmPoint], derivation: Derivation | None = None
                    ) -> StepResult | None:
-    """Both sides evaluated exactly with the instance model's values where the step's hypotheses hold."""
+    """Both sides evaluated exactly with the instance model's values where the step's hypotheses hold.
+
+    Args:
+        eq: the entry.
+        equations: the entries by number (its citations).
+        points: the instance points.
+        derivation: its derivation (default the paper).
+    """
     d = derivation or _paper()
     if d.instance is None or not points or not eq.instance or eq.kind in ("definition", "condition") or not eq.uses:
         return None
@@ -100,7 +118,14 @@ def check_instance(eq, equations: dict, points: list[ArmPoint], derivation: Deri
 
 def same_equation_numerically(a: sp.Eq, b: sp.Eq, n_points: int = 3, derivation: Derivation | None = None) -> bool:
     """Independent of the engine: a.lhs − a.rhs = ±(b.lhs − b.rhs) at random exact values (the same
-    equation, e.g. with its sides swapped)."""
+    equation, e.g. with its sides swapped).
+
+    Args:
+        a: one equation.
+        b: the other.
+        n_points: random exact points.
+        derivation: gives the symbols' sizes (default the paper).
+    """
     d = derivation or _paper()
     rng = random.Random(13)
     da, db = a.lhs - a.rhs, b.lhs - b.rhs
@@ -114,7 +139,15 @@ def same_equation_numerically(a: sp.Eq, b: sp.Eq, n_points: int = 3, derivation:
 
 def equivalent_numerically(lhs: sp.Expr, rhs: sp.Expr, rules: list[Rule], n_points: int = 3,
                            derivation: Derivation | None = None) -> bool:
-    """Independent of the rewriting: lhs − rhs is 0 at random exact values where the rules hold."""
+    """Independent of the rewriting: lhs − rhs is 0 at random exact values where the rules hold.
+
+    Args:
+        lhs: one side.
+        rhs: the other.
+        rules: the hypotheses, solved for their atoms.
+        n_points: random exact points.
+        derivation: gives the symbols' sizes (default the paper).
+    """
     d = derivation or _paper()
     rng = random.Random(11)
     for _ in range(n_points):

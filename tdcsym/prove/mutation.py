@@ -21,7 +21,12 @@ def mutants(eq, derivation: Derivation | None = None) -> list[tuple[str, sp.Expr
     """Mutated statements (label, lhs, rhs): a sign flipped, a scalar changed (a term doubled), a term
     dropped, a factor order swapped, t and t−T swapped (the derivation's signals), a foreign term added (the
     first declared symbol of the side's shape it does not hold: so that an entry ``x = 0`` has a mutant that
-    is not the same statement). Mutants identical to the original are skipped."""
+    is not the same statement). Mutants identical to the original are skipped.
+
+    Args:
+        eq: the entry.
+        derivation: its derivation (its signals and symbols).
+    """
     d = derivation or _paper()
     swap_t = d.symbols.swap_t
     # a condition ‖lhs‖ < rhs is mutated in its matrix (and, below, in its bound)
@@ -86,7 +91,13 @@ def _is_matrix(f: sp.Expr) -> bool:
 def refute_mutants(eq, equations: dict, derivation: Derivation | None = None) -> list[tuple[str, Verdict]]:
     """Each mutant's verdict. A mutant that is the same statement under the step's hypotheses (e.g.
     (17) with D̂*(t−T) for D̂*(t) in front of a bracket the hypotheses make 0) is not a mutant: it is
-    dropped only if random exact evaluation, independent of the rewriting, confirms the equivalence."""
+    dropped only if random exact evaluation, independent of the rewriting, confirms the equivalence.
+
+    Args:
+        eq: the entry.
+        equations: the entries by number.
+        derivation: its derivation.
+    """
     rules = rules_for(eq, equations, derivation)
     cases = [(label, lhs, rhs, rules) for label, lhs, rhs in mutants(eq, derivation)]
     # an approximation must need each of its assumptions: without one, the step must be refuted
@@ -110,9 +121,13 @@ class Mutant:
     evaluation independent of the engine: not a mutant) or ``survives`` (nothing noticed it)."""
 
     number: str
+    """The mutated entry."""
     label: str
+    """What was mutated (e.g. ``sign of term 2``)."""
     outcome: str
+    """``caught``, ``equivalent`` or ``survives``."""
     by: str = ""
+    """The first failing row of a caught mutant."""
 
 
 _MUTATING: dict = {}  # the derivation and points a forked worker reads (set before the pool starts)
@@ -147,7 +162,15 @@ def mutation_report(derivation: Derivation | None = None, instance: bool = True,
                     progress=None, jobs: int = 1) -> list[Mutant]:
     """Every entry of the derivation mutated (``mutants``: sign, scalar, dropped term, factor order, t ↔ t−T, a
     foreign term; a condition's bound), each mutant put back and the entries that read it re-checked. ``jobs`` > 1
-    forks that many processes (one entry per task)."""
+    forks that many processes (one entry per task).
+
+    Args:
+        derivation: what to mutate (default the paper).
+        instance: also the instance rows.
+        points: the instance points (default: drawn once).
+        progress: called as each entry is done, or None.
+        jobs: processes.
+    """
     import multiprocessing
 
     d = derivation or _paper()
@@ -170,7 +193,12 @@ def mutation_report(derivation: Derivation | None = None, instance: bool = True,
 
 
 def cannot_fail(report: list[Mutant], derivation: Derivation | None = None) -> list[str]:
-    """The entries no check can see: none of their (non-equivalent) mutants is caught, or none was made."""
+    """The entries no check can see: none of their (non-equivalent) mutants is caught, or none was made.
+
+    Args:
+        report: the mutants (``mutation_report``).
+        derivation: their derivation.
+    """
     d = derivation or _paper()
     caught = {m.number for m in report if m.outcome == "caught"}
     return [n for n in d.equations if n not in caught]
@@ -178,7 +206,12 @@ def cannot_fail(report: list[Mutant], derivation: Derivation | None = None) -> l
 
 def format_mutants(report: list[Mutant], derivation: Derivation | None = None) -> str:
     """The mutation summary: counts (caught, equivalent, survive), the survivors and the entries of
-    ``derivation`` that cannot fail (``cannot_fail``)."""
+    ``derivation`` that cannot fail (``cannot_fail``).
+
+    Args:
+        report: the mutants.
+        derivation: their derivation.
+    """
     weak = cannot_fail(report, derivation)
     counts = {k: sum(m.outcome == k for m in report) for k in ("caught", "equivalent", "survives")}
     lines = ["", f"Mutants: {len(report)} ({counts['caught']} caught, {counts['equivalent']} equivalent, "

@@ -26,7 +26,13 @@ def rules_for(eq, equations: dict, derivation: Derivation | None = None) -> list
     A citation with ``solve_for`` becomes the rule atom = L⁻¹(…) (L the atom's left coefficient,
     invertible wherever the step is meant: D*, Jᵀ or 1 in the paper); the engine uses every rule as a
     two-sided relation atom − expr, with the atom as its elimination hint. ``derivation`` (default: the
-    paper) says which signals have delayed twins."""
+    paper) says which signals have delayed twins.
+
+    Args:
+        eq: the entry.
+        equations: the entries by number.
+        derivation: its derivation.
+    """
     delayed = (derivation or _paper()).delayed
     rules = []
     for use in eq.uses:
@@ -66,7 +72,13 @@ def _inherited(eq, equations: dict) -> list[str]:
 # --- generic level --------------------------------------------------------------------------------
 
 def check_generic(eq, equations: dict, derivation: Derivation | None = None) -> tuple[StepResult, Verdict | None]:
-    """The step in the free algebra (any n): its statement from its citations, design and assumptions."""
+    """The step in the free algebra (any n): its statement from its citations, design and assumptions.
+
+    Args:
+        eq: the entry.
+        equations: the entries by number.
+        derivation: its derivation (default the paper).
+    """
     d = derivation or _paper()
     t0 = time.perf_counter()
     base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)", latex=eq.latex())
@@ -134,7 +146,15 @@ def check_condition(eq, equations: dict, derivation: Derivation, base: dict, t0:
                                                                                                   Verdict | None]:
     """A condition ‖A‖ < 1 (a derivation without its own lemmas): A must be the transition matrix of the
     recursion it cites, x(t) = A x(t−T) + r(t) with r free of x(t−T) — proved in the free algebra. That
-    ‖A‖ ≤ γ < 1 and a bounded r bound x (‖x(k)‖ ≤ γᵏ‖x(0)‖ + sup‖r‖/(1 − γ)) is the geometric series."""
+    ‖A‖ ≤ γ < 1 and a bounded r bound x (‖x(k)‖ ≤ γᵏ‖x(0)‖ + sup‖r‖/(1 − γ)) is the geometric series.
+
+    Args:
+        eq: the condition.
+        equations: the entries by number.
+        derivation: its derivation.
+        base: the cited recursion's verdict rows so far, by number.
+        t0: when the step started (``time.perf_counter``).
+    """
     def failed(why: str, verdict: Verdict | None = None) -> tuple[StepResult, Verdict | None]:
         return StepResult(status="failed", method="condition", seconds=time.perf_counter() - t0, detail=why,
                           **base), verdict

@@ -40,7 +40,11 @@ def build_parser() -> Parser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit code (0 done, 1 some runs failed, 2 a user error, 130/143 stopped)."""
+    """Run the command line; returns the exit code (0 done, 1 some runs failed, 2 a user error, 130/143 stopped).
+
+    Args:
+        argv: the arguments (default ``sys.argv[1:]``).
+    """
     ap = build_parser()
     name = ap.prog
     a = ap.parse_args(argv)

@@ -49,7 +49,19 @@ def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers:
               worker_timeout: float = 60.0) -> dict:
     """Run (or resume) a sweep; returns {"rows": [...], "computed": n_chunks_run, "reused": n_chunks_read,
     "retried": failed chunks recomputed on resume, "rejected": chunk files that did not match the plan,
-    "results": the results file, "map": the heat map or None}."""
+    "results": the results file, "map": the heat map or None}.
+
+    Args:
+        spec: the sweep (``load_spec``).
+        out: the output folder (chunks, results, map).
+        scheduler: a Dask scheduler's address (tcp://host:port); None: a local process pool.
+        workers: local processes (default min(2, cores)).
+        resume: reuse finished chunks.
+        progress: a progress bar on stderr.
+        client: an existing Dask client instead of ``scheduler``.
+        keep_failed: on resume, do not retry chunks that failed.
+        worker_timeout: seconds to wait for a Dask worker.
+    """
     out = Path(out)
     folder = out / "chunks"
     folder.mkdir(parents=True, exist_ok=True)
@@ -217,7 +229,12 @@ def check_address(scheduler: str) -> None:
 
 
 def connect(scheduler: str, worker_timeout: float):
-    """A Dask client, or a one-line ValueError: a malformed address, no scheduler there, no worker."""
+    """A Dask client, or a one-line ValueError: a malformed address, no scheduler there, no worker.
+
+    Args:
+        scheduler: the address.
+        worker_timeout: seconds to wait for a worker.
+    """
     from dask.distributed import Client
 
     check_address(scheduler)

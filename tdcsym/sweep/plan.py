@@ -105,7 +105,12 @@ class Estimate:
 
 def estimate(spec: SweepSpec, workers: int = 2) -> Estimate:
     """The size of ``spec`` without building its runs: the plant steps per run at the axes' first values, scaled
-    by each axis's mean over its values (exact where the axes act as factors, as T, period and plant_dt do)."""
+    by each axis's mean over its values (exact where the axes act as factors, as T, period and plant_dt do).
+
+    Args:
+        spec: the sweep.
+        workers: processes the time is divided among.
+    """
     names = list(spec.axes)
     first = {n: spec.axes[n][0] for n in names}
     robot = spec.robot

@@ -32,7 +32,13 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
     """Draw to ``path`` and return the legend's labels. The chosen metric over (x, y), other axes at their first
     value; lost (unstable) cells grey, chattering, saturated and failed runs marked (markers sized to the cells,
     so that large grids keep their colours), the legend counting every verdict; the (41) boundary
-    max_k ‖A_k‖₂ = 1 drawn as a labelled contour."""
+    max_k ‖A_k‖₂ = 1 drawn as a labelled contour.
+
+    Args:
+        rows: the sweep's rows.
+        spec: the sweep (its map axes and metric).
+        path: the figure's file.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

@@ -54,15 +54,25 @@ class SweepSpec:
     desired path, no simulation (``tdcsym.stability``)."""
 
     axes: dict
+    """Name → tuple of values (the product is swept)."""
     fixed: dict
+    """Settings every run shares."""
     chunk: int = 50
+    """Runs per stored chunk."""
     metrics: tuple = ("rms_paper", "chatter", "bound_max")
+    """The columns kept per run."""
     map_x: str | None = None
+    """The heat map's x axis (default the first axis)."""
     map_y: str | None = None
+    """Its y axis (default the second)."""
     map_metric: str = "rms_paper"
+    """The metric it colours."""
     log_axes: frozenset = frozenset()
+    """Axes drawn on a log scale."""
     predict: bool = False
+    """Only the sampled-data test, no simulation."""
     points: int = 50
+    """Path points of the sampled-data test."""
 
     @property
     def stability(self) -> bool:
@@ -95,7 +105,12 @@ class SweepSpec:
 
 @lru_cache(maxsize=16)
 def robot_from(path: str, tip: str | None) -> Robot:
-    """``Robot.from_urdf`` of a spec's ``robot`` path, parsed once per process."""
+    """``Robot.from_urdf`` of a spec's ``robot`` path, parsed once per process.
+
+    Args:
+        path: the URDF.
+        tip: the chain's last link, or None.
+    """
     return Robot.from_urdf(path, tip=tip)
 
 
@@ -142,7 +157,11 @@ def _disturbance(d: dict):
 
 
 def log_spaced(values) -> bool:
-    """Positive numbers over at least a decade, more evenly spaced in log than in linear terms."""
+    """Positive numbers over at least a decade, more evenly spaced in log than in linear terms.
+
+    Args:
+        values: an axis's values.
+    """
     if len(values) < 3 or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
                                   for v in values):
         return False
@@ -191,7 +210,11 @@ def _axis_values(name: str, raw) -> tuple:
 
 
 def load_spec(source: str | Path | dict) -> SweepSpec:
-    """Parse and validate a spec (a TOML path, TOML text, or the parsed dict); errors name the field."""
+    """Parse and validate a spec (a TOML path, TOML text, or the parsed dict); errors name the field.
+
+    Args:
+        source: a TOML file's path, TOML text, or the parsed dict.
+    """
     if isinstance(source, dict):
         raw = source
     else:

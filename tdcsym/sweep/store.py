@@ -13,7 +13,11 @@ from .spec import METRICS
 
 
 def cell(v):
-    """A setting as a table cell: vectors (tuples) as lists of numbers, never as strings."""
+    """A setting as a table cell: vectors (tuples) as lists of numbers, never as strings.
+
+    Args:
+        v: the setting's value.
+    """
     return [cell(x) for x in v] if isinstance(v, (tuple, list)) else v
 
 
@@ -48,12 +52,20 @@ def failed_rows(ch: Chunk, err: BaseException) -> list[dict]:
 
 
 def failed(r: dict) -> bool:
-    """A run that could not be computed (its reason is the error)."""
+    """A run that could not be computed (its reason is the error).
+
+    Args:
+        r: a row.
+    """
     return str(r.get("reason") or "").startswith("error:")
 
 
 def is_failed(rows: list[dict]) -> bool:
-    """Whether any row of a chunk records an error (``failed``)."""
+    """Whether any row of a chunk records an error (``failed``).
+
+    Args:
+        rows: a chunk's rows.
+    """
     return any(failed(r) for r in rows)
 
 
@@ -73,7 +85,12 @@ def write_chunk(folder: Path, chunk: Chunk, rows: list[dict]) -> None:
 
 def read_chunk(path: Path, chunk: Chunk) -> list[dict] | None:
     """The chunk's stored rows if the file is readable and matches the plan (one row per run, in
-    order, with the run's settings as key columns); None otherwise (then it is recomputed)."""
+    order, with the run's settings as key columns); None otherwise (then it is recomputed).
+
+    Args:
+        path: the chunk's file.
+        chunk: its plan.
+    """
     import pyarrow.parquet as pq
 
     try:
@@ -89,7 +106,12 @@ def read_chunk(path: Path, chunk: Chunk) -> list[dict] | None:
 
 
 def write_results(out: Path, rows: list[dict]) -> Path:
-    """Write every row to ``out/results.parquet`` atomically and return its path."""
+    """Write every row to ``out/results.parquet`` atomically and return its path.
+
+    Args:
+        out: the output folder.
+        rows: every run's row.
+    """
     path = out / "results.parquet"
     atomic_write_bytes(path, _parquet(rows))
     return path
