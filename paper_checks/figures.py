@@ -4,13 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure  # figures saved without pyplot: the user's backend is left alone
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from .assumptions import chatters, follows  # noqa: E402
+from .assumptions import chatters, follows
 
 
 def _label(r, key: str) -> str:
@@ -25,7 +22,7 @@ def tracking(results: list, key: str, title: str, path: Path) -> None:
     """The paper's tracking figure: the circle and each run's path (labelled by ``key``), titled ``title``, saved
     to ``path``; ``results`` the runs.
     """
-    fig = plt.figure(figsize=(13, 3.9))
+    fig = Figure(figsize=(13, 3.9))
     for i, r in enumerate(results):
         ax = fig.add_subplot(1, len(results), i + 1, projection="3d")
         ax.plot(*r.X_d.T, "k--", lw=0.8, label="desired X_d")
@@ -41,12 +38,12 @@ def tracking(results: list, key: str, title: str, path: Path) -> None:
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def torques(results: list, title: str, path: Path) -> None:
     """The joint torques of each of ``results`` over time, titled ``title``, saved to ``path``."""
-    fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 3.2), squeeze=False)
+    fig = Figure(figsize=(5 * len(results), 3.2))
+    axes = fig.subplots(1, len(results), squeeze=False)
     for ax, r in zip(axes[0], results):
         ax.plot(r.t, r.tau, lw=0.6)
         ax.set(title=_label(r, "alpha"), xlabel="t (s)", ylabel="τ (Nm)")
@@ -54,18 +51,17 @@ def torques(results: list, title: str, path: Path) -> None:
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def axis_errors(r, title: str, path: Path) -> None:
     """The per-axis tracking errors of the run ``r`` over time, titled ``title``, saved to ``path``."""
-    fig, ax = plt.subplots(figsize=(7, 3.2))
+    fig = Figure(figsize=(7, 3.2))
+    ax = fig.subplots()
     ax.plot(r.t, r.X_d - r.X, lw=0.8)
     ax.set(title=title, xlabel="t (s)", ylabel="error (m)")
     ax.legend(["x", "y", "z"], fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def assumptions_moves(decision, paper: dict, path: Path) -> None:
@@ -78,7 +74,8 @@ def assumptions_moves(decision, paper: dict, path: Path) -> None:
     """
     from .assumptions import JOINT
 
-    fig, axes = plt.subplots(2, len(JOINT), figsize=(3.8 * len(JOINT), 7), squeeze=False)
+    fig = Figure(figsize=(3.8 * len(JOINT), 7))
+    axes = fig.subplots(2, len(JOINT), squeeze=False)
     for j, item in enumerate(JOINT):
         for i, table in enumerate(("table3", "table5")):
             ax = axes[i][j]
@@ -99,7 +96,6 @@ def assumptions_moves(decision, paper: dict, path: Path) -> None:
             ax.legend(fontsize=7, title="candidate", title_fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def bound_vs_sim(sweep: dict, intervals: dict, T: float, path: Path) -> None:
@@ -107,7 +103,8 @@ def bound_vs_sim(sweep: dict, intervals: dict, T: float, path: Path) -> None:
     predicts, at sampling time ``T``; saved to ``path``.
     """
     cases = [c for c, s in sweep.items() if s["T"] == T]
-    fig, axes = plt.subplots(1, len(cases), figsize=(6 * len(cases), 3.6), squeeze=False)
+    fig = Figure(figsize=(6 * len(cases), 3.6))
+    axes = fig.subplots(1, len(cases), squeeze=False)
     for ax, case in zip(axes[0], cases):
         s = sweep[case]
         al = s["alpha"]
@@ -120,14 +117,14 @@ def bound_vs_sim(sweep: dict, intervals: dict, T: float, path: Path) -> None:
         ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)
 
 
 def ours_vs_paper(rows: list[dict], path: Path) -> None:
     """Our value against the paper's for every cell of ``rows`` (log-log, the diagonal and factor-2 bands), saved to
     ``path``.
     """
-    fig, ax = plt.subplots(figsize=(5, 5))
+    fig = Figure(figsize=(5, 5))
+    ax = fig.subplots()
     for table in sorted({r["table"] for r in rows}):
         pts = [(r["paper"], r["ours"]) for r in rows if r["table"] == table and r["paper"] and r["ours"]]
         if pts:
@@ -138,4 +135,3 @@ def ours_vs_paper(rows: list[dict], path: Path) -> None:
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=100)
-    plt.close(fig)

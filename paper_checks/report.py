@@ -527,14 +527,14 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
 
 def build_parser():
     """The parser of ``python -m tdcsym.paper_checks`` (``--help`` and the documentation's CLI reference)."""
-    from tdcsym.cli import Parser, prog
+    from tdcsym.cli import command
 
-    ap = Parser(prog=prog("tdcsym.paper_checks"),
-                description="Reproduce the paper's Tables 2-9 and Figs. 5-11 side by side with its printed values, "
-                            "under one assumption set decided on evidence; writes REPORT.md, results.csv and the "
-                            "figures (about 2 minutes on 2 cores).",
-                epilog="Exit codes: 0 written (a distance to the paper is reported, not an error); 1 a part could "
-                       "not run; 2 a bad option or value (one line on stderr, before the work); 130 interrupted.")
+    ap = command("tdcsym.paper_checks",
+                 "Reproduce the paper's Tables 2-9 and Figs. 5-11 side by side with its printed values, "
+                 "under one assumption set decided on evidence; writes REPORT.md, results.csv and the "
+                 "figures (about 2 minutes on 2 cores).",
+                 "Exit codes: 0 written (a distance to the paper is reported, not an error); 1 a part could "
+                 "not run; 2 a bad option or value (one line on stderr, before the work); 130 interrupted.")
     ap.add_argument("--reduced", action="store_true", help="a few cells on a coarse grid (fast)")
     ap.add_argument("--out", type=Path, default=None,
                     help=f"output folder (default: ./{DEFAULT_OUT}, never the source tree)")

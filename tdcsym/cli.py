@@ -17,7 +17,7 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["Parser", "Terminated", "UsageError", "check_dir", "check_file", "guard", "prog"]
+__all__ = ["Parser", "Terminated", "UsageError", "check_dir", "check_file", "command", "guard", "prog"]
 
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
 
@@ -65,6 +65,17 @@ class Parser(argparse.ArgumentParser):
             message: argparse's message.
         """
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def command(module: str, description: str, epilog: str) -> Parser:
+    """The parser of ``python -m MODULE``, named as the user typed it (``prog``), every default in ``--help``.
+
+    Args:
+        module: the module run by ``python -m``.
+        description: what the command does.
+        epilog: its exit codes.
+    """
+    return Parser(prog=prog(module), description=description, epilog=epilog)
 
 
 def check_file(path: str, option: str, suffixes: tuple[str, ...] | None = None) -> Path:

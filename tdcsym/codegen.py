@@ -214,14 +214,14 @@ F_prev = 0, Xdot_prev = J q̇). Work sizes of this export: {sizes}.
 
 def build_parser():
     """The parser of ``python -m tdcsym.codegen`` (``--help`` and the documentation's CLI reference)."""
-    from .cli import Parser, prog
+    from .cli import command
 
-    ap = Parser(prog=prog("tdcsym.codegen"),
-                description="Write a self-contained C export (no dependency but libm) of the dynamics and of "
-                            "tdc_step, the Cartesian TDC law (27) for one sample, for the paper's arm or any URDF "
-                            "robot, with a README and a real-time loop snippet.",
-                epilog="Exit codes: 0 written; 2 a bad option or value (one line on stderr, before the work); 130 "
-                       "interrupted.")
+    ap = command("tdcsym.codegen",
+                 "Write a self-contained C export (no dependency but libm) of the dynamics and of "
+                 "tdc_step, the Cartesian TDC law (27) for one sample, for the paper's arm or any URDF "
+                 "robot, with a README and a real-time loop snippet.",
+                 "Exit codes: 0 written; 2 a bad option or value (one line on stderr, before the work); 130 "
+                 "interrupted.")
     ap.add_argument("--out", required=True, type=Path, help="output directory (created if missing)")
     ap.add_argument("--mass-model", default="rod", choices=("rod", "point"),
                     help="the paper's arm: uniform rods or point masses at the link ends")

@@ -1,28 +1,17 @@
-"""The documentation site: built by the command a user runs, served on 127.0.0.1 and read in headless Chromium.
-
-The full build (every notebook executed) runs once per session as a subprocess; the strictness tests build small
-mutated copies of the sources (no notebooks) and must fail. The browser test needs Debian's ``chromium``; it is
-skipped where there is none, unless ``TDCSYM_REQUIRE_BROWSER=1`` (``.ci/run`` sets it and installs chromium).
-Screenshots go to ``$TDCSYM_TEST_ARTIFACTS/docs`` (``.ci/run``: ``.ci-artifacts/docs``), else to a temp folder.
-``TDCSYM_DOCS_SITE=DIR`` reads a site built before instead of building one (a developer's shortcut; CI builds).
+"""The documentation's sources: the generated pages, the strict build failing on broken inputs, and docstrings
+complete enough for the API reference. The full site, as a user builds it, is read in a browser in
+``test_site.py``.
 """
 
 from __future__ import annotations
 
 import argparse
-import functools
-import html.parser
-import http.server
 import importlib
-import os
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
-import threading
-import urllib.parse
-import urllib.request
 from pathlib import Path
 
 import pytest
@@ -33,8 +22,6 @@ from tdcsym.docs.cli_reference import COMMANDS, cli_reference
 from tdcsym.docs.equations import anchor, equations_page, expand_equations
 
 ROOT = Path(__file__).resolve().parent.parent
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
-pytestmark = pytest.mark.slow
 
 
 # ---- the generated pages, without a build --------------------------------------------------------------------
@@ -104,6 +91,7 @@ def _sources(tmp_path: Path, notebooks: bool = True) -> Path:
     return root
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mutation, message", [
     (lambda r: (r / "docs" / "index.md").write_text("# x\n\n[gone](no-such-page.md)\n"), "no-such-page.md"),
     (lambda r: (r / "docs" / "paper-chain.md").unlink(), "paper-chain.md"),
@@ -119,6 +107,7 @@ def test_the_strict_build_fails_on_a_broken_source(tmp_path, mutation, message):
     assert not (tmp_path / "site").exists()  # a failed build leaves nothing behind
 
 
+@pytest.mark.slow
 def test_an_unknown_equation_mark_fails_the_build(tmp_path):
     root = _sources(tmp_path)
     (root / "docs" / "index.md").write_text("# x\n\n<!-- eq 27x -->\n")
@@ -126,6 +115,7 @@ def test_an_unknown_equation_mark_fails_the_build(tmp_path):
         build(tmp_path / "site", notebooks=False, progress=False, root=root)
 
 
+@pytest.mark.slow
 def test_a_failing_notebook_fails_the_build_naming_it(tmp_path):
     import nbformat
 
@@ -147,170 +137,24 @@ def test_the_command_refuses_an_output_folder_with_other_files(tmp_path):
     assert p.returncode == 2 and "--jobs" in p.stderr and p.stderr.count("\n") == 1
 
 
-# ---- the full site, as a user builds it, read in a browser ---------------------------------------------------
-
-@pytest.fixture(scope="module")
-def site(tmp_path_factory) -> Path:
-    if os.environ.get("TDCSYM_DOCS_SITE"):  # a developer's shortcut: read a site built before (CI never sets it)
-        return Path(os.environ["TDCSYM_DOCS_SITE"])
-    out = tmp_path_factory.mktemp("docs") / "site"
-    p = subprocess.run([sys.executable, "-m", "tdcsym.docs", "--out", str(out), "--jobs", "2"],
-                       capture_output=True, text=True, cwd=tmp_path_factory.mktemp("cwd"))
-    assert p.returncode == 0, p.stderr[-3000:]
-    return out
-
-
-def test_the_site_has_every_page(site):
-    for page in ("index.html", "cli/index.html", "equations/index.html", "api/index.html",
-                 "api/tdcsym.simulator.config/index.html", "assets/mathjax/MathJax.js"):
-        assert (site / page).is_file(), page
-    for module in public_modules():
-        assert (site / "api" / module / "index.html").is_file(), module
-    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
-        text = (site / "notebooks" / nb.stem / "index.html").read_text()
-        assert "Executed when this site was built" in text, nb.name
-        if "plt." in nb.read_text():
-            assert "<img" in text, nb.name  # its figures are on the page
-    # nothing of the build lands in the source tree
-    assert not (ROOT / "site").exists() and not (ROOT / ".cache").exists()
-
-
-def test_the_site_loads_nothing_from_outside(site):
-    for page in site.rglob("*.html"):
-        text = page.read_text()
-        for marker in ('src="http', "src='http", 'href="https://cdn', "cdnjs", "googleapis", "jsdelivr"):
-            assert marker not in text, (page.relative_to(site), marker)
-
-
-class _Ids(html.parser.HTMLParser):
-    def __init__(self):
-        super().__init__()
-        self.ids: set[str] = set()
-
-    def handle_starttag(self, tag, attrs):
-        for k, v in attrs:
-            if k in ("id", "name") and v:
-                self.ids.add(v)
-
-
-@pytest.fixture(scope="module")
-def server(site):
-    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(site))
-    handler.log_message = lambda *a: None
-    httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
-    threading.Thread(target=httpd.serve_forever, daemon=True).start()
-    yield f"http://127.0.0.1:{httpd.server_address[1]}"
-    httpd.shutdown()
-
-
-@pytest.fixture(scope="module")
-def browser():
-    if not os.path.exists(CHROMIUM):
-        if os.environ.get("TDCSYM_REQUIRE_BROWSER") == "1":
-            pytest.fail(f"TDCSYM_REQUIRE_BROWSER=1 but there is no Chromium at {CHROMIUM} (apt install chromium)")
-        pytest.skip("no Chromium (Debian: apt install chromium)")
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=[
-            "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync"])
-        yield b
-        b.close()
-
-
-def _artifacts() -> Path:
-    folder = Path(os.environ.get("TDCSYM_TEST_ARTIFACTS", "") or Path(os.environ.get("TMPDIR", "/tmp"))
-                  / "tdcsym-test-artifacts") / "docs"
-    folder.mkdir(parents=True, exist_ok=True)
-    return folder
-
-
-_MATH_DONE = """() => new Promise(done => {
-    if (!window.MathJax || !MathJax.Hub) { done("no MathJax"); return; }
-    MathJax.Hub.Queue(() => done("typeset"));
-})"""
-
-_PAGE_FACTS = r"""() => ({
-    title: document.title,
-    math: document.querySelectorAll(".MathJax, .MathJax_Display").length,
-    mathErrors: document.querySelectorAll(".MathJax_Error, merror, .mjx-merror").length,
-    untypeset: [...document.querySelectorAll(".arithmatex")].filter(e => /\\\(|\\\[/.test(e.textContent)).length,
-    images: [...document.images].map(i => ({src: i.currentSrc || i.src, ok: i.complete && i.naturalWidth > 0})),
-    links: [...document.querySelectorAll("a[href]")].map(a => a.href),
-})"""
-
-
-@pytest.mark.parametrize("path, needs_math, needs_image", [
-    ("index.html", False, False),
-    ("equations/index.html", True, False),
-    ("api/tdcsym.simulator.config/index.html", False, False),
-    ("cli/index.html", False, False),
-    ("notebooks/04_stability/index.html", True, True),
-])
-def test_page_renders_in_chromium(browser, server, site, path, needs_math, needs_image):
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors, outside = [], []
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.on("requestfailed", lambda r: errors.append(f"request failed: {r.url}"))
-    page.on("request", lambda r: outside.append(r.url) if not r.url.startswith(server) else None)
-    response = page.goto(f"{server}/{path}", wait_until="load")
-    assert response is not None and response.status == 200
-    assert page.evaluate(_MATH_DONE) == "typeset"
-    facts = page.evaluate(_PAGE_FACTS)
-    shot = _artifacts() / (path.replace("/", "_").removesuffix(".html") + ".png")
-    page.screenshot(path=str(shot), full_page=False)
-    page.close()
-    assert "tdcsym" in facts["title"], facts["title"]
-    assert errors == [], errors
-    assert outside == [], outside  # offline: every asset is served by the site itself
-    assert facts["mathErrors"] == 0
-    if needs_math:
-        assert facts["math"] > 0 and facts["untypeset"] == 0, facts
-    assert all(i["ok"] for i in facts["images"]), [i for i in facts["images"] if not i["ok"]]
-    if needs_image:
-        assert any(i["src"].endswith(".png") for i in facts["images"])
-    # every internal link resolves: the page exists and so does its anchor
-    ids: dict[str, set[str]] = {}
-    for link in sorted(set(facts["links"])):
-        if not link.startswith(server):
-            continue
-        url, _, fragment = link.partition("#")
-        if url not in ids:
-            with urllib.request.urlopen(url) as r:  # noqa: S310 - our own server on 127.0.0.1
-                assert r.status == 200, link
-                parser = _Ids()
-                if "html" in r.headers.get("Content-Type", ""):
-                    parser.feed(r.read().decode("utf-8", "replace"))
-                ids[url] = parser.ids
-        if fragment:
-            assert urllib.parse.unquote(fragment) in ids[url], link
-
-
-def test_api_pages_show_the_docstrings(site):
-    text = (site / "api" / "tdcsym.simulator.config" / "index.html").read_text()
-    assert "SimConfig" in text and "validated on construction" in text
-    index = (site / "api" / "index.html").read_text()
-    assert all(f"api/{m}/" in index or f"{m}/" in index for m in public_modules())
-
-
 # ---- docstrings complete enough for the reference ------------------------------------------------------------
 
 def _documented(doc: str, name: str) -> bool:
     return re.search(rf"(?<![\w.]){re.escape(name)}(?!\w)", doc) is not None
 
 
-def docstring_gaps() -> list[str]:
+def docstring_gaps(search: Path | None = None, names: list[str] | None = None) -> list[str]:
     """Every public function, class and method of the reference without a docstring, and every parameter (or
-    dataclass field) its docstring does not name: read statically by griffe, as mkdocstrings reads them."""
+    dataclass field) its docstring does not name: read statically by griffe, as mkdocstrings reads them (default:
+    the package's public modules; else ``names`` under the folder ``search``)."""
     import griffe
 
     from tdcsym.docs.build import package_view
 
     with tempfile.TemporaryDirectory() as tmp:
-        loader = griffe.GriffeLoader(search_paths=[str(package_view(Path(tmp)))], allow_inspection=False)
-        modules = {name: loader.load(name, try_relative_path=False) for name in public_modules()}
+        where = search if search is not None else package_view(Path(tmp))
+        loader = griffe.GriffeLoader(search_paths=[str(where)], allow_inspection=False)
+        modules = {name: loader.load(name, try_relative_path=False) for name in names or public_modules()}
     gaps = []
 
     def params(fn) -> list[str]:
@@ -357,3 +201,58 @@ def docstring_gaps() -> list[str]:
 def test_every_public_function_and_class_is_documented_for_the_reference():
     gaps = docstring_gaps()
     assert gaps == [], f"{len(gaps)} gaps:\n" + "\n".join(gaps)
+
+
+def test_the_docstring_check_finds_what_is_missing(tmp_path):
+    pkg = tmp_path / "toy"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text('''"""A toy package."""
+from dataclasses import dataclass
+
+
+def documented(a, b):
+    """Uses ``a`` and ``b``."""
+
+
+def half(a, b):
+    """Uses ``a`` only (and ``ab``, ``b_c``, ``x.b``)."""
+
+
+def bare(x):
+    return x
+
+
+@dataclass
+class Point:
+    """A point with ``x``."""
+
+    x: float
+    y: float
+
+
+@dataclass
+class Field:
+    """Fields documented one by one."""
+
+    u: float
+    """The u."""
+''')
+    gaps = docstring_gaps(tmp_path, ["toy"])
+    assert sorted(gaps) == sorted(["toy.half: parameter 'b' not described", "toy.bare: no docstring",
+                                   "toy.Point: parameter 'y' not described"]), gaps
+
+
+def test_the_package_never_switches_the_users_matplotlib_backend(tmp_path):
+    """Figures are saved through ``matplotlib.figure.Figure``: a notebook's inline backend stays (a sweep or a
+    plot once switched it to Agg, and every later figure of the notebook vanished from its page)."""
+    sources = [p for d in ("tdcsym", "paper_checks") for p in (ROOT / d).rglob("*.py")]
+    switching = re.compile(r"matplotlib\.use\(|import matplotlib\.pyplot|from matplotlib import pyplot|switch_backend")
+    assert not [p for p in sources if switching.search(p.read_text())]
+    code = ("import matplotlib; matplotlib.use('svg'); import tdcsym\n"
+            "from tdcsym.simulator.cli import plot\n"
+            "res = tdcsym.simulate(tdcsym.SimConfig(t_end=0.05))\n"
+            f"plot(res, {str(tmp_path / 'run.png')!r}); print(matplotlib.get_backend())")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.strip() == "svg"
+    assert (tmp_path / "run.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -29,3 +29,18 @@ def test_notebooks_assert_their_claims():
     for path in sorted(NB.glob("*.ipynb")):
         code = "".join("".join(c["source"]) for c in json.loads(path.read_text())["cells"] if c["cell_type"] == "code")
         assert "assert" in code, path.name
+
+
+def test_markdown_cells_have_no_accidental_emphasis_or_links():
+    """D*, α* are stars, not emphasis (D*Ẍ + C* once rendered "D<em>Ẍ + C</em>"), and [A](x − y) is not a link:
+    outside math and code every lone star is escaped (or italicises plain words) and every ](…) is a real link."""
+    protect = re.compile(r"\$\$.*?\$\$|\$[^$\n]*\$|```.*?```|`[^`\n]*`", re.S)
+    italics = re.compile(r"(?<![\w\\])\*[a-z][a-z ,]*[a-z]\*(?!\w)")
+    for path in sorted(NB.glob("*.ipynb")):
+        for cell in json.loads(path.read_text())["cells"]:
+            if cell["cell_type"] != "markdown":
+                continue
+            text = italics.sub("", protect.sub("", "".join(cell["source"])).replace("**", ""))
+            assert not re.search(r"(?<!\\)\*", text), (path.name, text[:200])
+            for target in re.findall(r"(?<!\\)\]\(([^)]*)\)", text):
+                assert re.match(r"https?://|#|[\w./-]+\.(md|ipynb|png|py|toml)\b", target), (path.name, target)

@@ -9,15 +9,15 @@ from pathlib import Path
 
 def build_parser():
     """The parser of ``python -m tdcsym.docs`` (``--help`` and the site's own CLI reference)."""
-    from ..cli import Parser, prog
+    from ..cli import command
 
-    ap = Parser(prog=prog("tdcsym.docs"),
-                description="Build the documentation site (guide, CLI and API reference, the paper's equations, "
-                            "every notebook executed) with mkdocs in strict mode: a broken reference, a missing page "
-                            "or a failing notebook fails the build. Open DIR/index.html, or serve DIR "
-                            "(python -m http.server -d DIR).",
-                epilog="Exit codes: 0 built; 1 the build failed (the first reason on stderr); 2 a bad option or "
-                       "value, before the work.")
+    ap = command("tdcsym.docs",
+                 "Build the documentation site (guide, CLI and API reference, the paper's equations, "
+                 "every notebook executed) with mkdocs in strict mode: a broken reference, a missing page "
+                 "or a failing notebook fails the build. Open DIR/index.html, or serve DIR "
+                 "(python -m http.server -d DIR).",
+                 "Exit codes: 0 built; 1 the build failed (the first reason on stderr); 2 a bad option or "
+                 "value, before the work.")
     ap.add_argument("--out", type=Path, required=True, metavar="DIR",
                     help="the site's folder: new, empty, or a site built before (it is emptied)")
     ap.add_argument("--jobs", type=int, default=min(2, os.cpu_count() or 1), metavar="N",

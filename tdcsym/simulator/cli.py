@@ -24,13 +24,10 @@ def plot(result: SimResult, path: str) -> None:
         result: the run.
         path: the figure's file (its suffix picks the format).
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # saved without pyplot: the user's backend is left alone
 
     c = result.config
-    fig = plt.figure(figsize=(13, 4.2))
+    fig = Figure(figsize=(13, 4.2))
     ax = fig.add_subplot(1, 3, 1, projection="3d")
     ax.plot(*result.X_d.T, "k--", lw=1, label="desired")
     ax.plot(*result.X.T, "C0", lw=1.2, label="actual")
@@ -51,7 +48,6 @@ def plot(result: SimResult, path: str) -> None:
     fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha}, k_T = {c.kT}; {status}")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 # 1: an internal failure, 2: a user error

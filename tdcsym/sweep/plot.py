@@ -40,9 +40,7 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
         path: the figure's file.
     """
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # saved without pyplot: the user's backend is left alone
     from matplotlib.patches import Patch
 
     x, y, m = spec.map_x, spec.map_y, spec.map_metric
@@ -61,7 +59,8 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
         B[i, j] = np.nan if r["bound_max"] is None else r["bound_max"]
         R[i, j] = np.nan if r.get("rho_max") is None else r["rho_max"]
         verdicts[i, j] = "failed" if str(r.get("reason") or "").startswith("error:") else r.get("verdict")
-    fig, ax = plt.subplots(figsize=(9.6, 5.2))
+    fig = Figure(figsize=(9.6, 5.2))
+    ax = fig.subplots()
     X, Y = np.meshgrid(xc, yc)
     logz = m in ("rms_paper", "rms", "max_error", "chatter", "orientation_rms", "rho_max") and np.nanmin(
         Z, initial=np.inf) > 0
@@ -73,8 +72,8 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
     cell_pt = 72 * 4.6 / max(len(xs), len(ys))
     size, width = min(14.0, (0.5 * cell_pt) ** 2), min(0.8, 0.12 * cell_pt)
     simulated = any(r.get("verdict") for r in sel)
-    handles = ([Patch(facecolor=plt.get_cmap("viridis")(0.6), label=f"tracks ({int(np.sum(verdicts == 'tracks'))})")]
-               if simulated else [])
+    tracks = int(np.sum(verdicts == "tracks"))
+    handles = [Patch(facecolor=matplotlib.colormaps["viridis"](0.6), label=f"tracks ({tracks})")] if simulated else []
     for v, (marker, color) in MARKS.items():
         ii, jj = np.nonzero(verdicts == v)
         if (v == "failed" or not simulated) and not len(ii):
@@ -105,5 +104,4 @@ def heat_map(rows: list[dict], spec: SweepSpec, path: Path) -> list[str]:
               facecolor="0.6", framealpha=1.0)  # a grey frame, so that the white markers show
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return [h.get_label() for h in handles]
