@@ -239,3 +239,37 @@ def test_tdcsym_simulate_stays_the_function_after_importing_the_cli_module():
     cli = subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--help"], capture_output=True, text=True,
                          timeout=120)
     assert cli.returncode == 0 and cli.stdout.startswith("usage: python -m tdcsym.simulate")
+
+
+def test_one_entry_for_one_configuration_or_many_keeps_the_shape_and_the_results():
+    """``simulate(config)`` is one ``SimResult``; a sequence is a list of the same length and order under every
+    engine, equal to single calls (bit for bit on threads and processes, to rounding on the SIMD lanes)."""
+    from tdcsym.simulator import LANES, SimResult
+
+    base = SimConfig(controller="tdc", t_end=0.3)
+    configs = [dataclasses.replace(base, alpha=a) for a in np.linspace(0.6, 1.4, 2 * LANES + 1)]
+    single = [simulate(c) for c in configs]
+    assert isinstance(single[0], SimResult)
+    one = simulate(configs[:1])
+    assert isinstance(one, list) and len(one) == 1 and np.array_equal(one[0].q, single[0].q)
+    assert simulate([]) == []
+    for engine, exact in (("single", True), ("threads", True), ("processes", True), ("lanes", False), ("auto", False)):
+        many = simulate(configs, engine=engine, workers=2)
+        assert len(many) == len(configs), engine
+        for got, ref in zip(many, single):
+            assert got.config == ref.config and got.verdict == ref.verdict, engine
+            if exact:
+                assert np.array_equal(got.q, ref.q) and np.array_equal(got.tau, ref.tau), engine
+            else:
+                np.testing.assert_allclose(got.q, ref.q, rtol=1e-9, atol=1e-12, err_msg=engine)
+
+
+@pytest.mark.parametrize("args, kwargs, error, text", [
+    ((SimConfig(),), {"engine": "gpu"}, ValueError, "engine"),
+    (([SimConfig()],), {"workers": 0}, ValueError, "workers"),
+    (("tdc",), {}, TypeError, "SimConfig"),
+    (([SimConfig(), 3],), {}, TypeError, "int"),
+])
+def test_simulate_refuses_a_bad_call_before_running(args, kwargs, error, text):
+    with pytest.raises(error, match=text):
+        simulate(*args, **kwargs)

@@ -24,7 +24,7 @@ def anchor(number: str) -> str:
 
 def _text(text: str) -> str:
     """Plain text safe in Markdown: the paper's D* and α* are stars, not emphasis; brackets are not links."""
-    for c in "\\*_[]":
+    for c in "\\*_]":  # "]" alone breaks a link; an escaped "[" would open arithmatex's \[ display math
         text = text.replace(c, "\\" + c)
     return text
 

@@ -41,8 +41,8 @@ def _execute(source: Path, workdir: Path, timeout: int):
     try:
         client.execute()
     except CellExecutionError as err:
-        first = str(err).strip().splitlines()
-        raise NotebookError(f"{source.name}: a cell raised: {first[-1] if first else err}") from None
+        lines = _ANSI.sub("", str(err)).strip().splitlines()
+        raise NotebookError(f"{source.name}: a cell raised: {lines[-1] if lines else err}") from None
     for cell in nb.cells:
         for out in cell.get("outputs", []):
             if out.get("output_type") == "stream":
@@ -95,5 +95,8 @@ def execute_notebooks(sources: list[Path], out_dir: Path, jobs: int = 2, timeout
             print(f"  executed {source.name} ({seconds:.0f} s)", file=sys.stderr, flush=True)
         return page
 
-    with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
+    pool = ThreadPoolExecutor(max_workers=max(1, jobs))
+    try:
         return list(pool.map(one, sources))
+    finally:  # on a failure the notebooks not yet started are not started
+        pool.shutdown(wait=True, cancel_futures=True)

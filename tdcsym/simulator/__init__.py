@@ -61,20 +61,22 @@ against the workspace before the run.
 
 Modules, in the order data flows: ``layout`` (the loop's memory by name) → ``config`` (``SimConfig``) → ``loop``
 (path, plant, controller sample, the compiled driver and its inputs) → ``result`` (``SimResult``, verdicts, metrics
-from entry 42, the bound) → ``run`` (``simulate``, batches) → ``lanes`` (``simulate_lanes``: LANES runs in lockstep,
-one per SIMD lane) → ``cli`` (``python -m tdcsym.simulate``).
+from entry 42, the bound) → ``run`` (``simulate_one``, batches on threads or processes) → ``lanes``
+(``simulate_lanes``: LANES runs in lockstep, one per SIMD lane) → ``dispatch`` (``simulate``: the one entry for one
+configuration or many, ``engine="auto"`` choosing among them) → ``cli`` (``python -m tdcsym.simulate``).
 """
 
 
 from .cli import main, plot
 from .config import CHATTER_LIMIT, MAX_ERROR, MAX_QD, MIN_DET, REASONS, SATURATION_LIMIT, VERDICTS, SimConfig
+from .dispatch import ENGINES, simulate
 from .lanes import LANES, simulate_lanes
 from .layout import OUTPUT, PARAMS, STATE
 from .loop import PLANT_TERMS, plant_rk4, spd_solve, trajectory
 from .result import SimResult, p_error, verdict
-from .run import precompile, simulate, simulate_batch, simulate_many
+from .run import precompile, simulate_batch, simulate_many, simulate_one
 
-__all__ = ["SimConfig", "SimResult", "p_error", "simulate", "simulate_batch", "simulate_many", "trajectory",
-           "verdict", "simulate_lanes", "LANES", "plant_rk4", "spd_solve", "plot", "main", "precompile", "MAX_QD",
-           "MAX_ERROR", "MIN_DET", "CHATTER_LIMIT", "SATURATION_LIMIT", "VERDICTS", "REASONS", "PLANT_TERMS", "STATE",
-           "OUTPUT", "PARAMS"]
+__all__ = ["ENGINES", "SimConfig", "SimResult", "p_error", "simulate", "simulate_one", "simulate_batch",
+           "simulate_many", "trajectory", "verdict", "simulate_lanes", "LANES", "plant_rk4", "spd_solve", "plot",
+           "main", "precompile", "MAX_QD", "MAX_ERROR", "MIN_DET", "CHATTER_LIMIT", "SATURATION_LIMIT", "VERDICTS",
+           "REASONS", "PLANT_TERMS", "STATE", "OUTPUT", "PARAMS"]

@@ -12,8 +12,8 @@ from ..kinematics import TASKS
 from ..params import ArmParameters
 from ..robot import Robot
 from .config import ACCEL, SimConfig
+from .dispatch import simulate
 from .result import SimResult
-from .run import simulate
 
 # --- command line ----------------------------------------------------------------------------------
 

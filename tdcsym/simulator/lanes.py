@@ -23,7 +23,7 @@ from ..robot import Robot
 from .layout import _size
 from .loop import _checked_path, _CRunner, _inputs, _joints, _parts, _structure, layouts, structure_key
 from .result import _result, _run_metrics
-from .run import simulate
+from .run import simulate_one
 
 __all__ = ["LANES", "lane_source", "lane_runner", "simulate_lanes"]
 
@@ -212,7 +212,7 @@ def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
         runner = lane_runner(structure)
         if runner is None or len(members) < 2:
             for i in members:
-                results[i] = simulate(configs[i])  # a SimResult is a RunMetrics too
+                results[i] = simulate_one(configs[i])  # a SimResult is a RunMetrics too
             continue
         for i in members:
             c = configs[i]

@@ -1,4 +1,8 @@
-"""Running simulations: one (``simulate``), a batch on threads, many with a progress bar and processes."""
+"""Running simulations: one (``simulate_one``), a batch on threads, many with a progress bar and processes.
+
+``tdcsym.simulate`` (``simulator.dispatch``) is the one entry for one configuration or many; it picks among these
+and the SIMD lanes.
+"""
 
 from __future__ import annotations
 
@@ -21,7 +25,7 @@ def _run(config: SimConfig) -> SimResult:
     return _result(config, feed[0], feed[1], _loop_only(config, feed).T)
 
 
-def simulate(config: SimConfig) -> SimResult:
+def simulate_one(config: SimConfig) -> SimResult:
     """Run one closed-loop simulation: PD, TDC (27) or a DOB (14), (18)–(20) on the paper's arm or any robot.
 
     The loop is compiled once per structure (law, options, plant) and cached; T, the run length, the gains, α*, k_T,
@@ -39,7 +43,7 @@ def simulate(config: SimConfig) -> SimResult:
         ValueError: the desired path leaves the workspace or crosses the singular set (checked before the run).
     """
     if not isinstance(config, SimConfig):
-        raise TypeError(f"simulate expects a SimConfig, got {type(config).__name__}")
+        raise TypeError(f"simulate expects a SimConfig or a sequence of them, got {type(config).__name__}")
     return _run(config)
 
 
@@ -108,6 +112,6 @@ def simulate_many(configs: list[SimConfig], workers: int | None = None, desc: st
     precompile(configs)
     workers = workers if workers is not None else (1 if len(configs) < 8 else min(2, os.cpu_count() or 1))
     if workers <= 1:
-        return list(_progress(map(simulate, configs), len(configs), desc))
+        return list(_progress(map(simulate_one, configs), len(configs), desc))
     with ProcessPoolExecutor(workers) as pool:
-        return list(_progress(pool.map(simulate, configs, chunksize=4), len(configs), desc))
+        return list(_progress(pool.map(simulate_one, configs, chunksize=4), len(configs), desc))
