@@ -2,11 +2,11 @@
 
 ``casadi_functions(params)`` builds the ``casadi.Function`` objects (named inputs and outputs) from
 the symbolic model — the single core that ``numeric()`` and the simulator share. ``numeric(params)``
-compiles them with the system C compiler (``-O3``) into one shared object, cached on disk under
-``cache_dir()/codegen`` keyed by a hash of the expressions, the CasADi version and the compiler
-flags, and returns a ``NumericArm`` whose methods take and return numpy arrays: ``(3,)`` vectors and
-``(3, 3)`` matrices for one state, ``(N, 3)`` → ``(N, 3)`` / ``(N, 3, 3)`` for batches (CasADi
-``map``). Single calls go through a ``casadi.FunctionBuffer`` (~0.1 µs for the compiled code plus
+compiles them with the system C compiler (``-O3``), with their CPython wrappers, into one shared object
+(generated and compiled once), cached on disk under ``cache_dir()/codegen`` keyed by a hash of the expressions,
+the CasADi version and the compiler flags, and returns a ``NumericArm`` whose methods take and return numpy
+arrays: ``(3,)`` vectors and ``(3, 3)`` matrices for one state, ``(N, 3)`` → ``(N, 3)`` / ``(N, 3, 3)`` for
+batches (CasADi ``map``). Single calls go through a ``casadi.FunctionBuffer`` (~0.1 µs for the compiled code plus
 the copy in and out), not the ~15 µs generic call path.
 
 Without a C compiler the functions run in CasADi's virtual machine, with one warning.
@@ -21,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -209,8 +210,12 @@ def _cpu() -> str:
     return hashlib.sha256("\n".join(keep).encode()).hexdigest()[:16]
 
 
-def compile_shared(build, name: str, key: str, cc: str, extra_c: str = "", flags: tuple = (), transform=None,
-                   libs: tuple = ("-lm",), announce: bool = True) -> Path:
+class CompileError(RuntimeError):
+    """The C compiler failed on generated code (its last error lines in the message)."""
+
+
+def compile_shared(build, name: str, key: str, cc: str, extra_c: str | Callable[[dict], str] = "", flags: tuple = (),
+                   transform=None, libs: tuple = ("-lm",), announce: bool = True) -> Path:
     """The shared object ``name-key.so`` from the cache, or generated and compiled into it.
 
     The build goes to a private temporary folder and is renamed into place (atomic); a manifest with its SHA-256
@@ -221,13 +226,15 @@ def compile_shared(build, name: str, key: str, cc: str, extra_c: str = "", flags
         name: the object's name.
         key: what identifies its source (with the compiler, flags and CPU added).
         cc: the C compiler.
-        extra_c: C code appended to the generated source (code that calls the functions).
+        extra_c: C code appended to the generated source (code that calls the functions), or a function of the
+            built functions that writes it (its code is part of the caller's ``key``).
         flags: extra compiler flags.
         transform: source → source before compiling (e.g. the SIMD lanes), or None.
         libs: libraries to link.
         announce: say a cold build in one line on stderr (it can take a while).
     """
-    key = cache.digest(key, ca.__version__, CFLAGS, flags, cc, extra_c, _cpu(), libs,
+    extra = f"{extra_c.__module__}.{extra_c.__qualname__}" if callable(extra_c) else extra_c
+    key = cache.digest(key, ca.__version__, CFLAGS, flags, cc, extra, _cpu(), libs,
                        None if transform is None else f"{transform.__module__}.{transform.__qualname__}")
     folder = cache.cache_dir() / "codegen"
     folder.mkdir(parents=True, exist_ok=True, mode=0o700)
@@ -245,13 +252,15 @@ def compile_shared(build, name: str, key: str, cc: str, extra_c: str = "", flags
               file=sys.stderr, flush=True)
     with tempfile.TemporaryDirectory(dir=folder) as tmp:
         c_file = Path(tmp, f"{name}.c")
-        code = _source(build(), name)
-        c_file.write_text((code if transform is None else transform(code)) + extra_c)
+        functions = build()
+        code = _source(functions, name)
+        c_file.write_text((code if transform is None else transform(code))
+                          + (extra_c(functions) if callable(extra_c) else extra_c))
         out = Path(tmp, f"{name}.so")
         proc = subprocess.run([cc, *CFLAGS, *flags, str(c_file), "-o", str(out), *libs], capture_output=True,
                               text=True)
         if proc.returncode != 0:
-            raise RuntimeError(f"C compiler {cc} failed on the generated code:\n{proc.stderr[-2000:]}")
+            raise CompileError(f"C compiler {cc} failed on the generated code:\n{proc.stderr[-2000:]}")
         digest = _sha256(out)
         os.replace(out, so)  # atomic: concurrent builders each rename a complete file
         cache.atomic_write_bytes(manifest, digest.encode())
@@ -354,28 +363,24 @@ PyMODINIT_FUNC PyInit_{module}(void) {{
     return "\n".join(body)
 
 
-def _extension(build, functions: dict[str, ca.Function], key: str, cc: str):
-    """A CPython extension with one fast wrapper per function (numpy in, numpy out), compiled from
-    ``build()``'s functions on a cache miss (``functions``: the same, loaded, for their names and shapes);
-    None where Python's headers are missing or it does not build (then _Fast serves alone)."""
-    import importlib.machinery
-    import importlib.util
+def _extension_build(key: str) -> tuple[str, tuple] | None:
+    """(module name, compiler flags) of the CPython wrappers for the functions of ``key``, or None where Python's
+    headers are missing (then _Fast serves alone)."""
     import sysconfig
 
     include = sysconfig.get_paths().get("include")
     if not include or not Path(include, "Python.h").exists():
         return None
-    module = "tdcsym_ext_" + cache.digest(key, sys.version, np.__version__)[:16]
-    flags = ("-I", include, "-I", np.get_include())
-    try:
-        ext = compile_shared(build, module, key, cc, extra_c=_ext_source(functions, module), flags=flags,
-                             announce=False)  # a companion of the functions' own build, announced already
-    except RuntimeError as err:
-        warnings.warn(f"tdcsym: the fast single-call extension did not build ({str(err)[:200]}); "
-                      "single calls go through CasADi's buffers", RuntimeWarning, stacklevel=3)
-        return None
-    loader = importlib.machinery.ExtensionFileLoader(module, str(ext))
-    spec = importlib.util.spec_from_file_location(module, str(ext), loader=loader)
+    return "tdcsym_ext_" + cache.digest(key, sys.version, np.__version__)[:16], ("-I", include, "-I", np.get_include())
+
+
+def _import_extension(module: str, so: Path):
+    """The CPython module ``module`` that the shared object ``so`` holds beside the functions."""
+    import importlib.machinery
+    import importlib.util
+
+    loader = importlib.machinery.ExtensionFileLoader(module, str(so))
+    spec = importlib.util.spec_from_file_location(module, str(so), loader=loader)
     mod = importlib.util.module_from_spec(spec)
     loader.exec_module(mod)
     return mod
@@ -560,19 +565,39 @@ def _numeric(params: ArmParameters, cc: str | None) -> NumericArm:
         return NumericArm(params, casadi_functions(params), None)
     key = expressions_key(params)
     build = lambda: casadi_functions(params)  # noqa: E731
-    so, funcs = _load(build, "tdcsym_arm_" + params.mass_model, key, cc, FUNCTION_NAMES)
-    return NumericArm(params, funcs, so, _extension(build, funcs, key, cc))
+    so, funcs, ext = _load(build, "tdcsym_arm_" + params.mass_model, key, cc, FUNCTION_NAMES)
+    return NumericArm(params, funcs, so, ext)
 
 
-def _load(build, name: str, key: str, cc: str, names) -> tuple[Path, dict[str, ca.Function]]:
-    """The compiled object (``compile_shared``) and its functions ``names`` loaded from it."""
-    so = compile_shared(build, name, key, cc)
+def _load(build, name: str, key: str, cc: str, names) -> tuple[Path, dict[str, ca.Function], object | None]:
+    """The compiled object, its functions ``names`` loaded from it, and its CPython wrappers (one fast wrapper
+    per function, numpy in and out; None without Python's headers).
+
+    One object holds both, generated and compiled once: the wrappers are C appended to the functions' source.
+    If they do not build, the functions are compiled alone (with a warning: single calls then go through
+    CasADi's buffers)."""
+    ext = _extension_build(key)
+
+    def compiled() -> tuple[Path, str | None]:
+        if ext is not None:
+            module, flags = ext
+            try:
+                # the wrappers in the order of ``names``: _bind sets wrapper k's fallback to function k
+                return compile_shared(build, name, key, cc, flags=flags,
+                                      extra_c=lambda f: _ext_source({k: f[k] for k in names}, module)), module
+            except CompileError as err:
+                warnings.warn(f"tdcsym: the fast single-call wrappers did not build ({str(err)[:200]}); "
+                              "single calls go through CasADi's buffers", RuntimeWarning, stacklevel=4)
+        return compile_shared(build, name, key, cc), None
+
+    so, module = compiled()
     try:
-        return so, {k: ca.external(k, str(so)) for k in names}
+        funcs = {k: ca.external(k, str(so)) for k in names}
     except RuntimeError:  # unloadable although its checksum matched: rebuild, never trust it
         so.unlink(missing_ok=True)
-        so = compile_shared(build, name, key, cc)
-        return so, {k: ca.external(k, str(so)) for k in names}
+        so, module = compiled()
+        funcs = {k: ca.external(k, str(so)) for k in names}
+    return so, funcs, None if module is None else _import_extension(module, so)
 
 
 # --- any robot ----------------------------------------------------------------------------------------------
@@ -642,8 +667,8 @@ def _numeric_robot(robot: Robot, task: str, cc: str | None) -> NumericRobot:
         return NumericRobot(robot, task, build(), None)
     key = cache.digest(robot.digest(), task, _ROBOT_CODE_HASH)
     name = "tdcsym_robot_" + "".join(ch if ch.isalnum() else "_" for ch in robot.name)[:40]
-    so, funcs = _load(build, name, key, cc, _robot_names(robot, task))
-    return NumericRobot(robot, task, funcs, so, _extension(build, funcs, key, cc))
+    so, funcs, ext = _load(build, name, key, cc, _robot_names(robot, task))
+    return NumericRobot(robot, task, funcs, so, ext)
 
 
 def _robot_names(robot: Robot, task: str) -> list[str]:

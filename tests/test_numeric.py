@@ -220,3 +220,27 @@ def test_extension_single_calls_equal_the_casadi_buffers():
     assert arm.D(np.stack([q, q])).shape == (2, 3, 3)  # a batch: the buffered path
     with pytest.raises(ValueError, match="must have"):
         arm.D(np.zeros(4))
+
+
+def test_a_cold_numeric_generates_and_compiles_one_object(tmp_path):
+    """The functions and their CPython wrappers come from one generated source, compiled once (they were
+    generated and compiled twice: half of a cold ``numeric``)."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, tdcsym\n"
+            "L = tdcsym.DHLink\n"
+            "r = tdcsym.Robot.from_dh([L(d=0.3, alpha=1.5708, mass=3.0, com=(0, 0, -0.1), inertia=np.eye(3) / 50),"
+            " L(a=0.4, mass=2.0, com=(-0.2, 0, 0), inertia=np.diag([0, .03, .03])),"
+            " L(a=0.3, mass=1.0, com=(-0.15, 0, 0), inertia=np.diag([0, .01, .01]))], name='three')\n"
+            "num = tdcsym.numeric(r)\n"
+            "assert num.extension is not None\n"
+            "print(num.extension.D(np.array(r.q0)).tolist() == num.functions['D'](r.q0).full().tolist())")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env={**os.environ, "TDCSYM_CACHE_DIR": str(tmp_path)})
+    assert p.returncode == 0, p.stderr[-2000:]
+    assert p.stdout.strip() == "True"
+    assert p.stderr.count("tdcsym: compiling") == 1, p.stderr
+    objects = sorted(x.name for x in (tmp_path / "codegen").glob("*.so"))
+    assert len(objects) == 1 and objects[0].startswith("tdcsym_robot_three-"), objects
