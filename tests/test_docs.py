@@ -92,19 +92,26 @@ def _sources(tmp_path: Path, notebooks: bool = True) -> Path:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("mutation, message", [
-    (lambda r: (r / "docs" / "index.md").write_text("# x\n\n[gone](no-such-page.md)\n"), "no-such-page.md"),
-    (lambda r: (r / "docs" / "paper-chain.md").unlink(), "paper-chain.md"),
-    (lambda r: (r / "docs" / "disturbances.md").write_text("# x\n\n[x][tdcsym.no_such_function]\n"),
-     "no_such_function"),
-    (lambda r: (r / "docs" / "index.md").write_text('# x\n\n--8<-- "README.md:no-such-section"\n'), "section"),
-])
-def test_the_strict_build_fails_on_a_broken_source(tmp_path, mutation, message):
+def test_the_strict_build_fails_on_a_dead_link_a_missing_page_and_an_unknown_reference(tmp_path, capsys):
+    """Three broken inputs in one build (each a build of its own costs a full API render): each is named."""
     root = _sources(tmp_path)
-    mutation(root)
-    with pytest.raises(BuildError, match=message):
+    (root / "docs" / "index.md").write_text("# x\n\n[gone](no-such-page.md)\n")
+    (root / "docs" / "your-robot.md").unlink()
+    (root / "docs" / "disturbances.md").write_text("# x\n\n[x][tdcsym.no_such_function]\n")
+    with pytest.raises(BuildError, match="strict build failed"):
         build(tmp_path / "site", notebooks=False, progress=False, root=root)
+    said = capsys.readouterr().err
+    for name in ("no-such-page.md", "your-robot.md", "tdcsym.no_such_function"):
+        assert name in said, name
     assert not (tmp_path / "site").exists()  # a failed build leaves nothing behind
+
+
+@pytest.mark.slow
+def test_the_strict_build_fails_on_an_unknown_readme_section(tmp_path):
+    root = _sources(tmp_path)
+    (root / "docs" / "index.md").write_text('# x\n\n--8<-- "README.md:no-such-section"\n')
+    with pytest.raises(BuildError, match="no-such-section"):
+        build(tmp_path / "site", notebooks=False, progress=False, root=root)
 
 
 @pytest.mark.slow
@@ -154,7 +161,9 @@ def docstring_gaps(search: Path | None = None, names: list[str] | None = None) -
     with tempfile.TemporaryDirectory() as tmp:
         where = search if search is not None else package_view(Path(tmp))
         loader = griffe.GriffeLoader(search_paths=[str(where)], allow_inspection=False)
-        modules = {name: loader.load(name, try_relative_path=False) for name in names or public_modules()}
+        names = names or public_modules()
+        tops = {top: loader.load(top, try_relative_path=False) for top in {n.split(".")[0] for n in names}}
+        modules = {n: tops[n.split(".")[0]].get_member(n.split(".", 1)[1]) if "." in n else tops[n] for n in names}
     gaps = []
 
     def params(fn) -> list[str]:
@@ -181,6 +190,7 @@ def docstring_gaps(search: Path | None = None, names: list[str] | None = None) -
                 doc = member.docstring.value if member.docstring else ""
                 if not doc:
                     gaps.append(f"{member.path}: no docstring")
+                dataclass = "dataclass" in str(member.decorators)
                 every = {**member.inherited_members, **member.members}  # a dataclass' fields include its bases'
                 fields = {n for n, a in every.items() if a.is_attribute and a.docstring}
                 init = member.members.get("__init__")
@@ -188,7 +198,7 @@ def docstring_gaps(search: Path | None = None, names: list[str] | None = None) -
                     gaps.extend(f"{member.path}: parameter {p!r} not described" for p in params(init)
                                 if p not in fields and not _documented(doc + (init.docstring.value if init.docstring
                                                                               else ""), p))
-                elif "dataclass" in str(member.decorators):
+                elif dataclass:
                     gaps.extend(f"{member.path}: field {n!r} not described" for n, a in member.members.items()
                                 if a.is_attribute and not n.startswith("_") and "instance-attribute" in a.labels
                                 and n not in fields and not _documented(doc, n))

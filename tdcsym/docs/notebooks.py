@@ -43,6 +43,9 @@ def _execute(source: Path, workdir: Path, timeout: int):
     except CellExecutionError as err:
         lines = _ANSI.sub("", str(err)).strip().splitlines()
         raise NotebookError(f"{source.name}: a cell raised: {lines[-1] if lines else err}") from None
+    finally:  # a kernel manager given to the client is not shut down by it
+        if km.has_kernel:
+            km.shutdown_kernel(now=True)
     for cell in nb.cells:
         for out in cell.get("outputs", []):
             if out.get("output_type") == "stream":
