@@ -9,9 +9,12 @@ if "TDCSYM_CACHE_DIR" not in os.environ:
     os.environ["TDCSYM_CACHE_DIR"] = tempfile.mkdtemp(prefix="tdcsym-test-cache-")
 sys.path.insert(0, str(Path(__file__).parent))
 
-# The longest files first: pytest-xdist (--dist loadfile) hands whole files to the workers in collection order, so
-# a long file collected last runs alone at the end (the site's build executes every notebook: minutes).
-_FIRST = ("test_site.py", "test_paper_checks.py", "test_stability.py")
+# The longest files first: pytest-xdist (--dist loadfile --no-loadscope-reorder) hands whole files to the workers
+# in collection order, so a long file collected last would run alone at the end (notebook 08, the site's build:
+# minutes); its own reordering sorts by the number of tests, which put the long ones last.
+_FIRST = ("08_where_tdc_goes_unstable.ipynb", "test_paper_checks.py", "test_site.py", "test_stability.py",
+          "test_codegen.py", "test_prove.py", "test_hardening.py", "test_disturbance.py", "test_robots.py",
+          "10_disturbances_and_noise.ipynb")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -1,9 +1,10 @@
 """The documentation site, built by the command a user runs, served on 127.0.0.1 and read in headless Chromium.
 
-The build (every notebook executed) runs once per session as a subprocess: this is also where the notebooks run in
-the test suite (a notebook that raises fails the build). The browser tests need Debian's ``chromium``; they are
-skipped where there is none, unless ``TDCSYM_REQUIRE_BROWSER=1`` (``.ci/run`` sets it and installs chromium).
-Screenshots go to ``$TDCSYM_TEST_ARTIFACTS/docs`` (``.ci/run``: ``.ci-artifacts/docs``), else to a temp folder.
+The build runs once per session as a subprocess, with the notebook whose page the browser reads executed: the suite
+executes every notebook with nbmake, and a full build (every notebook; one that raises fails it, see test_docs.py)
+takes minutes more of CI. The browser tests need Debian's ``chromium``; they are skipped where there is none,
+unless ``TDCSYM_REQUIRE_BROWSER=1`` (``.ci/run`` sets it and installs chromium). Screenshots go to
+``$TDCSYM_TEST_ARTIFACTS/docs`` (``.ci/run``: ``.ci-artifacts/docs``), else to a temp folder.
 ``TDCSYM_DOCS_SITE=DIR`` reads a site built before instead of building one (a developer's shortcut; CI builds).
 """
 
@@ -37,7 +38,9 @@ def site(tmp_path_factory) -> Path:
     if os.environ.get("TDCSYM_DOCS_SITE"):  # a developer's shortcut: read a site built before (CI never sets it)
         return Path(os.environ["TDCSYM_DOCS_SITE"])
     out = tmp_path_factory.mktemp("docs") / "site"
-    p = subprocess.run([sys.executable, "-m", "tdcsym.docs", "--out", str(out), "--jobs", "2"],
+    # one notebook executed (the page the browser reads): the suite executes every notebook already (nbmake), and
+    # a full build takes minutes of CI; `python -m tdcsym.docs --out DIR` executes them all
+    p = subprocess.run([sys.executable, "-m", "tdcsym.docs", "--out", str(out), "--notebook", "04_stability"],
                        capture_output=True, text=True, cwd=tmp_path_factory.mktemp("cwd"))
     assert p.returncode == 0, p.stderr[-3000:]
     return out
@@ -51,9 +54,10 @@ def test_the_site_has_every_page(site):
         assert (site / "api" / module / "index.html").is_file(), module
     for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
         text = (site / "notebooks" / nb.stem / "index.html").read_text()
-        assert "Executed when this site was built" in text, nb.name
-        if "plt." in nb.read_text():
-            assert "<img" in text, nb.name  # its figures are on the page
+        if nb.stem == "04_stability":
+            assert "Executed when this site was built" in text and "<img" in text  # its outputs and figures
+        else:
+            assert "left this notebook out" in text, nb.name
     # nothing of the build lands in the source tree
     assert not (ROOT / "site").exists() and not (ROOT / ".cache").exists()
 

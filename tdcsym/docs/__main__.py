@@ -24,6 +24,8 @@ def build_parser():
                     help="notebooks executed at once")
     ap.add_argument("--no-notebooks", dest="notebooks", action="store_false",
                     help="leave the notebooks out (the guide, CLI and API pages only; seconds instead of minutes)")
+    ap.add_argument("--notebook", dest="only", action="append", default=[], metavar="STEM",
+                    help="execute only this notebook (its file name without .ipynb; repeatable), the others left out")
     ap.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
     return ap
 
@@ -39,13 +41,19 @@ def main(argv: list[str] | None = None) -> int:
     def work() -> int:
         if a.jobs < 1:
             raise UsageError(f"--jobs must be at least 1, got {a.jobs}")
+        if a.only and not a.notebooks:
+            raise UsageError("give --notebook or --no-notebooks, not both")
+        known = {p.stem for p in (source_root() / "notebooks").glob("*.ipynb")}
+        if set(a.only) - known:
+            raise UsageError(f"--notebook {sorted(set(a.only) - known)[0]!r}: no such notebook (one of "
+                             f"{', '.join(sorted(known))})")
         try:
             source_root()
             check_out(a.out.resolve())
         except BuildError as err:
             raise UsageError(str(err)) from None
         try:
-            build(a.out, jobs=a.jobs, notebooks=a.notebooks, progress=not a.quiet)
+            build(a.out, jobs=a.jobs, notebooks=a.only or a.notebooks, progress=not a.quiet)
         except BuildError as err:
             print(f"{ap.prog}: error: {err}", file=sys.stderr)
             return 1

@@ -14,6 +14,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 import yaml
@@ -94,14 +95,16 @@ class _Warnings(logging.Handler):
             print(f"  {record.levelname}: {text}", file=sys.stderr)
 
 
-def build(out: Path, jobs: int = 2, notebooks: bool = True, progress: bool = True, root: Path | None = None) -> Path:
+def build(out: Path, jobs: int = 2, notebooks: bool | Sequence[str] = True, progress: bool = True,
+          root: Path | None = None) -> Path:
     """Build the documentation site into ``out``.
 
     Args:
         out: the site's folder: created, or replaced if it holds a site built before, once the build succeeded
             (a failed build leaves it as it was); open ``out/index.html``.
         jobs: notebooks executed at once.
-        notebooks: execute and include the notebooks (``False``: the guide, CLI and API pages only, fast).
+        notebooks: execute and include the notebooks: all (``True``), none (``False``: the guide, CLI and API pages
+            only, fast) or those named (their stems, e.g. ``["04_stability"]``); the others' pages say so.
         progress: say each stage on stderr.
         root: the folder with ``mkdocs.yml``, ``docs/``, ``notebooks/`` and ``README.md`` (default: the checkout
             beside the package, ``source_root()``).
@@ -110,7 +113,8 @@ def build(out: Path, jobs: int = 2, notebooks: bool = True, progress: bool = Tru
         ``out``.
 
     Raises:
-        BuildError: a warning of the strict build, a notebook that raised, or no sources to build from.
+        BuildError: a warning of the strict build, a notebook that raised or does not exist, or no sources to build
+            from.
     """
     from mkdocs.commands.build import build as mkdocs_build
     from mkdocs.config import load_config
@@ -147,18 +151,23 @@ def build(out: Path, jobs: int = 2, notebooks: bool = True, progress: bool = Tru
         api_nav = api_pages(docs / "api")
         say(f"generated the CLI reference, the equations page and {len(api_nav)} API pages")
         nav = yaml.safe_load((root / "mkdocs.yml").read_text(encoding="utf-8"))["nav"]
-        if notebooks:
-            sources = sorted((root / "notebooks").glob("*.ipynb"))
-            say(f"executing {len(sources)} notebooks, {jobs} at a time")
+        every = sorted((root / "notebooks").glob("*.ipynb"))
+        chosen = every if notebooks is True else [] if not notebooks else [p for p in every if p.stem in notebooks]
+        if notebooks not in (True, False) and len(chosen) != len(set(notebooks)):
+            missing = sorted(set(notebooks) - {p.stem for p in every})
+            raise BuildError(f"no notebook {', '.join(missing)} in {root / 'notebooks'}")
+        (docs / "notebooks").mkdir()
+        if chosen:
+            say(f"executing {len(chosen)} notebooks, {jobs} at a time")
             try:
-                pages = execute_notebooks(sources, docs / "notebooks", jobs=jobs, progress=progress)
+                execute_notebooks(chosen, docs / "notebooks", jobs=jobs, progress=progress)
             except NotebookError as err:
                 raise BuildError(str(err)) from None
-        else:  # the guide's links still resolve: each notebook's page says it was left out
-            pages = [docs / "notebooks" / f"{p.stem}.md" for p in sorted((root / "notebooks").glob("*.ipynb"))]
-            (docs / "notebooks").mkdir()
-            for page in pages:
-                page.write_text(f"# {page.stem}\n\nThis build left the notebooks out (`--no-notebooks`).\n")
+        pages = [docs / "notebooks" / f"{p.stem}.md" for p in every]
+        for page, source in zip(pages, every):  # the guide's links still resolve: a page says it was left out
+            if source not in chosen:
+                page.write_text(f"# {page.stem}\n\nThis build left this notebook out (`--no-notebooks` or "
+                                "`--notebook`).\n")
         nav.append({"Notebooks": [f"notebooks/{p.name}" for p in pages]})
         nav.append({"API reference": ["api/index.md", *({name: f"api/{page}"} for name, page in api_nav)]})
         config = {"INHERIT": str(root / "mkdocs.yml"), "docs_dir": str(docs), "site_dir": str(stage / "site"),
