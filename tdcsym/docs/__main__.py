@@ -33,7 +33,7 @@ def build_parser():
 def main(argv: list[str] | None = None) -> int:
     """Run ``python -m tdcsym.docs`` with ``argv``; returns the exit code."""
     from ..cli import UsageError, guard
-    from .build import BuildError, build, check_out, source_root
+    from .build import BuildError, build, check_out, select_notebooks, source_root
 
     ap = build_parser()
     a = ap.parse_args(argv)
@@ -43,12 +43,8 @@ def main(argv: list[str] | None = None) -> int:
             raise UsageError(f"--jobs must be at least 1, got {a.jobs}")
         if a.only and not a.notebooks:
             raise UsageError("give --notebook or --no-notebooks, not both")
-        known = {p.stem for p in (source_root() / "notebooks").glob("*.ipynb")}
-        if set(a.only) - known:
-            raise UsageError(f"--notebook {sorted(set(a.only) - known)[0]!r}: no such notebook (one of "
-                             f"{', '.join(sorted(known))})")
-        try:
-            source_root()
+        try:  # every check before the work: the sources, the output folder, the notebooks named
+            select_notebooks(source_root(), a.only or a.notebooks)
             check_out(a.out.resolve())
         except BuildError as err:
             raise UsageError(str(err)) from None

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import yaml
 
-__all__ = ["BuildError", "build", "check_out", "package_view", "source_root"]
+__all__ = ["BuildError", "build", "check_out", "package_view", "select_notebooks", "source_root"]
 
 
 class BuildError(RuntimeError):
@@ -40,6 +40,25 @@ def source_root() -> Path:
         raise BuildError(f"no {', '.join(missing)} in {root}: the documentation builds from a source checkout "
                          "(pip install -e .)")
     return root
+
+
+def select_notebooks(root: Path, notebooks: bool | Sequence[str]) -> tuple[list[Path], list[Path]]:
+    """(every notebook of ``root``, those to execute): all, none, or those named by their stems.
+
+    Args:
+        root: the sources' folder.
+        notebooks: ``True``, ``False`` or stems.
+
+    Raises:
+        BuildError: a named notebook does not exist.
+    """
+    every = sorted((root / "notebooks").glob("*.ipynb"))
+    if notebooks is True or notebooks is False:
+        return every, every if notebooks else []
+    missing = sorted(set(notebooks) - {p.stem for p in every})
+    if missing:
+        raise BuildError(f"--notebook {missing[0]!r}: no such notebook (one of {', '.join(p.stem for p in every)})")
+    return every, [p for p in every if p.stem in notebooks]
 
 
 def check_out(out: Path) -> None:
@@ -135,6 +154,7 @@ def build(out: Path, jobs: int = 2, notebooks: bool | Sequence[str] = True, prog
     root = Path(root) if root is not None else source_root()
     out = Path(out).resolve()
     check_out(out)
+    every, chosen = select_notebooks(root, notebooks)
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="tdcsym-docs-") as tmp:
         stage = Path(tmp)
@@ -151,11 +171,6 @@ def build(out: Path, jobs: int = 2, notebooks: bool | Sequence[str] = True, prog
         api_nav = api_pages(docs / "api")
         say(f"generated the CLI reference, the equations page and {len(api_nav)} API pages")
         nav = yaml.safe_load((root / "mkdocs.yml").read_text(encoding="utf-8"))["nav"]
-        every = sorted((root / "notebooks").glob("*.ipynb"))
-        chosen = every if notebooks is True else [] if not notebooks else [p for p in every if p.stem in notebooks]
-        if notebooks not in (True, False) and len(chosen) != len(set(notebooks)):
-            missing = sorted(set(notebooks) - {p.stem for p in every})
-            raise BuildError(f"no notebook {', '.join(missing)} in {root / 'notebooks'}")
         (docs / "notebooks").mkdir()
         if chosen:
             say(f"executing {len(chosen)} notebooks, {jobs} at a time")
