@@ -20,12 +20,13 @@ import stat
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from functools import cache
 from pathlib import Path
 from typing import Any
 
-__all__ = ["MAGIC", "UnsafeCacheError", "atomic_write_bytes", "cache_dir", "cached",
+__all__ = ["MAGIC", "UnsafeCacheError", "atomic_write_bytes", "build_lock", "cache_dir", "cached",
            "check_private", "clean_stale", "digest", "load", "source_hash", "store"]
 
 MAGIC = b"TDCSYM2\n"
@@ -151,6 +152,35 @@ def cached(name: str, key: str, build: Callable[[], Any], encode: Callable[[Any]
         obj = build()
         store(path, encode(obj))
     return obj
+
+
+@contextmanager
+def build_lock(path: Path, what: str) -> Iterator[None]:
+    """Hold an exclusive lock on ``path`` (mode 0600) while building ``what``, so that processes needing the same
+    object build it once: the others wait (saying so on stderr) and then find it built. Without ``fcntl`` (not
+    POSIX) or where the lock cannot be made, no lock: concurrent builders then each build, which is safe (every
+    write is atomic), only slower.
+
+    Args:
+        path: the lock file, beside what is built.
+        what: its name, for the waiting message.
+    """
+    try:
+        import fcntl
+
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o600)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            print(f"tdcsym: waiting for another process compiling {what}", file=sys.stderr, flush=True)
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
 
 
 def clean_stale(folder: Path, max_age: float = 600.0) -> int:

@@ -240,31 +240,40 @@ def compile_shared(build, name: str, key: str, cc: str, extra_c: str | Callable[
     folder.mkdir(parents=True, exist_ok=True, mode=0o700)
     cache.check_private(folder)
     so, manifest = folder / f"{name}-{key}.so", folder / f"{name}-{key}.sha256"
-    if so.exists() and manifest.exists():
-        # a shared object runs code when loaded: only ever one that no one else could have written
-        cache.check_private(so)
-        cache.check_private(manifest)
-        if manifest.read_text().strip() == _sha256(so):
+    if _complete(so, manifest):
+        return so
+    with cache.build_lock(folder / f"{name}-{key}.lock", name):
+        if _complete(so, manifest):  # another process built it while this one waited
             return so
-    cache.clean_stale(folder)
-    if announce:
-        print(f"tdcsym: compiling {name} with {Path(cc).name} (once: cached in {folder} for next time)",
-              file=sys.stderr, flush=True)
-    with tempfile.TemporaryDirectory(dir=folder) as tmp:
-        c_file = Path(tmp, f"{name}.c")
-        functions = build()
-        code = _source(functions, name)
-        c_file.write_text((code if transform is None else transform(code))
-                          + (extra_c(functions) if callable(extra_c) else extra_c))
-        out = Path(tmp, f"{name}.so")
-        proc = subprocess.run([cc, *CFLAGS, *flags, str(c_file), "-o", str(out), *libs], capture_output=True,
-                              text=True)
-        if proc.returncode != 0:
-            raise CompileError(f"C compiler {cc} failed on the generated code:\n{proc.stderr[-2000:]}")
-        digest = _sha256(out)
-        os.replace(out, so)  # atomic: concurrent builders each rename a complete file
-        cache.atomic_write_bytes(manifest, digest.encode())
+        cache.clean_stale(folder)
+        if announce:
+            print(f"tdcsym: compiling {name} with {Path(cc).name} (once: cached in {folder} for next time)",
+                  file=sys.stderr, flush=True)
+        with tempfile.TemporaryDirectory(dir=folder) as tmp:
+            c_file = Path(tmp, f"{name}.c")
+            functions = build()
+            code = _source(functions, name)
+            c_file.write_text((code if transform is None else transform(code))
+                              + (extra_c(functions) if callable(extra_c) else extra_c))
+            out = Path(tmp, f"{name}.so")
+            proc = subprocess.run([cc, *CFLAGS, *flags, str(c_file), "-o", str(out), *libs], capture_output=True,
+                                  text=True)
+            if proc.returncode != 0:
+                raise CompileError(f"C compiler {cc} failed on the generated code:\n{proc.stderr[-2000:]}")
+            digest = _sha256(out)
+            os.replace(out, so)  # atomic: a builder without the lock still renames a complete file
+            cache.atomic_write_bytes(manifest, digest.encode())
     return so
+
+
+def _complete(so: Path, manifest: Path) -> bool:
+    """The object is in the cache, whole: its manifest holds its SHA-256."""
+    if not (so.exists() and manifest.exists()):
+        return False
+    # a shared object runs code when loaded: only ever one that no one else could have written
+    cache.check_private(so)
+    cache.check_private(manifest)
+    return manifest.read_text().strip() == _sha256(so)
 
 
 # --- single calls through a CPython extension ------------------------------------------------------------

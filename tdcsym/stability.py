@@ -111,9 +111,10 @@ def _ctrl_jacobian(structure: tuple) -> ca.Function:
 
 
 @lru_cache(maxsize=16)
-def _rk4_jacobian(plant, task: str) -> ca.Function:
-    """``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ) of the loop's own RK4 step (dense, column-major)."""
-    rk4 = plant_rk4(plant, task=task)
+def _rk4_jacobian(plant) -> ca.Function:
+    """``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ) of the loop's own RK4 step (dense, column-major). No task in
+    it: without a payload the plant's step is the same for every task (one object per plant)."""
+    rk4 = plant_rk4(plant)
     x, u, h = rk4.sx_in()
     x_next = rk4(x, u, h)
     return ca.Function("rk4_jac", [x, u, h], [x_next, ca.densify(ca.jacobian(x_next, x)),
@@ -216,14 +217,14 @@ _FLAGS = ("-O1",)
 
 
 @lru_cache(maxsize=16)
-def _flow_runner(plant, task: str):
-    """The compiled flow of ``plant`` (one object per plant and task), or None without a C compiler."""
+def _flow_runner(plant):
+    """The compiled flow of ``plant`` (one object per plant), or None without a C compiler."""
     cc = compiler()
     if cc is None:
         return None
     n = 3 if isinstance(plant, ArmParameters) else plant.n
-    key = "|".join(("flow", _CODE_HASH, _plant_key(plant), task))
-    so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant, task)}, "tdcsym_flow", key, cc,
+    key = "|".join(("flow", _CODE_HASH, _plant_key(plant)))
+    so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant)}, "tdcsym_flow", key, cc,
                         extra_c=_FLOW.format(n_q=n, work=_WORK.format(f="rk4_jac")), flags=_FLAGS)
     return _FlowRunner(str(so), n)
 
@@ -297,20 +298,20 @@ def plant_flow(plant, task: str, x0: np.ndarray, taus: np.ndarray, n_sub: int, h
 
     Args:
         plant: the arm's parameters or a robot.
-        task: the task (for the payload rows).
+        task: the task (kept for the signature: the undisturbed plant's flow is the same for every task).
         x0: P start states (P, 2n).
         taus: the torques held over the sample (P, n).
         n_sub: RK4 sub-steps per sample.
         h: the sub-step (s).
     """
-    key = (plant, task, n_sub, h, x0.tobytes(), taus.tobytes())
+    key = (plant, n_sub, h, x0.tobytes(), taus.tobytes())
     if key in _FLOWS:
         return _FLOWS[key]
-    runner = _flow_runner(plant, task)
+    runner = _flow_runner(plant)
     if runner is not None:
         out = runner(x0, taus, n_sub, h)
     else:  # CasADi's VM: slow, the same numbers
-        f = _rk4_jacobian(plant, task)
+        f = _rk4_jacobian(plant)
         n = taus.shape[1]
         parts = []
         for x, u in zip(x0, taus):
@@ -498,7 +499,7 @@ def precompile(configs) -> None:
     """
     for c in configs:
         _ctrl_runner(_structure(c))
-        _flow_runner(_plant(c), c.task)
+        _flow_runner(_plant(c))
 
 
 def lower_limit(config: SimConfig, lam_max: float) -> float | None:

@@ -144,12 +144,16 @@ def test_vm_fallback_warns_once_and_agrees(monkeypatch):
     assert vm.library is None and np.allclose(vm.D(q), compiled.D(q), rtol=1e-14)
 
 
-def test_concurrent_builds_do_not_corrupt(tmp_path):
+def test_concurrent_builds_do_not_corrupt_and_compile_once(tmp_path):
     procs = [_run(LOAD_AND_EVAL, tmp_path) for _ in range(2)]
     outs = [p.communicate(timeout=300) for p in procs]
     assert all(p.returncode == 0 for p in procs), [o[1][-500:] for o in outs]
     assert outs[0][0] == outs[1][0]
     assert not [p for p in (tmp_path / "codegen").iterdir() if p.is_dir()]  # no half-written leftovers
+    # one process compiles; the other waits for it (its build overlaps: a compile takes seconds) or finds it built
+    said = [line for _, err in outs for line in err.splitlines()]
+    assert sum(line.startswith("tdcsym: compiling") for line in said) == 1, said
+    assert len(list((tmp_path / "codegen").glob("*.so"))) == 1
 
 
 def test_spectral_radius3_against_numpy():
