@@ -29,6 +29,7 @@ from tdcsym.docs.api import public_modules
 ROOT = Path(__file__).resolve().parent.parent
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 pytestmark = pytest.mark.slow
+NOTEBOOK = "03_time_delayed_control"  # the notebook page read: math and a figure, and seconds to execute
 
 
 # ---- the full site, as a user builds it, read in a browser ---------------------------------------------------
@@ -40,7 +41,7 @@ def site(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("docs") / "site"
     # one notebook executed (the page the browser reads): the suite executes every notebook already (nbmake), and
     # a full build takes minutes of CI; `python -m tdcsym.docs --out DIR` executes them all
-    p = subprocess.run([sys.executable, "-m", "tdcsym.docs", "--out", str(out), "--notebook", "04_stability"],
+    p = subprocess.run([sys.executable, "-m", "tdcsym.docs", "--out", str(out), "--notebook", NOTEBOOK],
                        capture_output=True, text=True, cwd=tmp_path_factory.mktemp("cwd"))
     assert p.returncode == 0, p.stderr[-3000:]
     return out
@@ -54,7 +55,7 @@ def test_the_site_has_every_page(site):
         assert (site / "api" / module / "index.html").is_file(), module
     for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
         text = (site / "notebooks" / nb.stem / "index.html").read_text()
-        if nb.stem == "04_stability":
+        if nb.stem == NOTEBOOK:
             assert "Executed when this site was built" in text and "<img" in text  # its outputs and figures
         else:
             assert "left this notebook out" in text, nb.name
@@ -133,7 +134,7 @@ _PAGE_FACTS = r"""() => ({
     ("equations/index.html", True, False),
     ("api/tdcsym.simulator.config/index.html", False, False),
     ("cli/index.html", False, False),
-    ("notebooks/04_stability/index.html", True, True),
+    (f"notebooks/{NOTEBOOK}/index.html", True, True),
 ])
 def test_page_renders_in_chromium(browser, server, site, path, needs_math, needs_image):
     page = browser.new_page(viewport={"width": 1280, "height": 900})
