@@ -43,9 +43,9 @@ from .simulator.loop import (
     _parts,
     _plant_key,
     _structure,
+    forward_dynamics,
     layouts,
     parameters,
-    plant_rk4,
     references,
     structure_key,
     trajectory,
@@ -112,22 +112,49 @@ def _ctrl_jacobian(structure: tuple) -> ca.Function:
 
 @lru_cache(maxsize=16)
 def _rk4_jacobian(plant) -> ca.Function:
-    """``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ) of the loop's own RK4 step (dense, column-major). No task in
-    it: without a payload the plant's step is the same for every task (one object per plant)."""
-    rk4 = plant_rk4(plant)
-    x, u, h = rk4.sx_in()
-    x_next = rk4(x, u, h)
-    return ca.Function("rk4_jac", [x, u, h], [x_next, ca.densify(ca.jacobian(x_next, x)),
-                                              ca.densify(ca.jacobian(x_next, u))],
+    """``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ) of the loop's own RK4 step (dense, column-major).
+
+    The chain rule through the four stages, each ẋ = (q̇, q̈) and its Jacobian from generated functions called four
+    times, the Jacobian in three blocks ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ: gcc's register allocation grows faster than a
+    function's size (the Panda's step differentiated at once, as before: 7.7 MB of C, 45 s at -O1; this: 15 s, and
+    half the run time). No task in it: without a payload the plant's step is the same for every task (one object
+    per plant)."""
+    f = forward_dynamics(plant)
+    n = f.size1_in(0)
+    q, qd, u = (ca.SX.sym(k, n) for k in ("q", "qd", "tau"))
+    xdot = ca.vertcat(qd, f(q, qd, u))
+    value = ca.Function("xdot", [ca.vertcat(q, qd), u], [xdot])
+    blocks = [ca.Function(f"xdot_{k}", [ca.vertcat(q, qd), u], [ca.densify(ca.jacobian(xdot, v))])
+              for k, v in (("q", q), ("qd", qd), ("tau", u))]
+    x, tau, h = ca.MX.sym("x", 2 * n), ca.MX.sym("tau", n), ca.MX.sym("h")
+    eye = ca.DM.eye(3 * n)
+    start, hold = eye[:2 * n, :], eye[2 * n:, :]  # ∂x/∂(x, τ) and ∂τ/∂(x, τ)
+
+    def deriv(xx, dxx):  # k = ẋ at xx and ∂k/∂(x, τ), given ∂xx/∂(x, τ)
+        jac = ca.horzcat(*(block(xx, tau) for block in blocks))
+        return value(xx, tau), jac @ ca.vertcat(dxx, hold)
+
+    # the same arithmetic as plant_rk4 (x⁺ to the last bit), and its derivative stage by stage
+    k1, d1 = deriv(x, start)
+    k2, d2 = deriv(x + h / 2 * k1, start + h / 2 * d1)
+    k3, d3 = deriv(x + h / 2 * k2, start + h / 2 * d2)
+    k4, d4 = deriv(x + h * k3, start + h * d3)
+    x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    d_next = start + h / 6 * (d1 + 2 * d2 + 2 * d3 + d4)
+    return ca.Function("rk4_jac", [x, tau, h], [x_next, d_next[:, :2 * n], d_next[:, 2 * n:]],
                        ["x", "tau", "h"], ["x_next", "jac_x", "jac_tau"])
 
 
-# a generated function's work arrays, sized by its own _work (the drivers below start with it)
+# a generated function's work arrays, sized by its own _work (the drivers below start with it): arg and res as long
+# as it asks (sz_arg, sz_res), not only its inputs and outputs: an MX function passes the rest to those it calls
 _WORK = """  casadi_int sz[4];
   {f}_work(sz, sz + 1, sz + 2, sz + 3);
+  const double** arg = (const double**)malloc(sizeof(double*) * (size_t)(1 + sz[0]));
+  double** res = (double**)malloc(sizeof(double*) * (size_t)(1 + sz[1]));
   casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
   double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
-  if (!iw || !w) {{ free(iw); free(w); return 1; }}"""
+#define FREE_WORK free(arg); free(res); free(iw); free(w)
+  if (!arg || !res || !iw || !w) {{ FREE_WORK; return 1; }}"""
 
 
 def _c_function(path: str, symbol: str, argtypes: list):
@@ -159,9 +186,9 @@ CASADI_SYMBOL_EXPORT int tdcsym_flow(const double* x0, const double* taus, long 
     for (int i = 0; i < NX * NX; ++i) A[i] = (i % (NX + 1)) == 0;
     memset(B, 0, sizeof(B));
     for (long k = 0; k < n_sub; ++k) {{
-      const double* ra[3] = {{x, tau, &h}};
-      double* rr[3] = {{xn, jx, ju}};
-      if (rk4_jac(ra, rr, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+      arg[0] = x, arg[1] = tau, arg[2] = &h;
+      res[0] = xn, res[1] = jx, res[2] = ju;
+      if (rk4_jac(arg, res, iw, w, 0)) {{ FREE_WORK; return 2; }}
       for (int j = 0; j < NX; ++j)
         for (int i = 0; i < NX; ++i) {{
           double acc = 0;
@@ -182,7 +209,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_flow(const double* x0, const double* taus, long 
     memcpy(Px + NX * NX * p, A, sizeof(A));
     memcpy(Pu + NX * NQ * p, B, sizeof(B));
   }}
-  free(iw); free(w);
+  FREE_WORK;
   return 0;
 }}
 """
@@ -211,8 +238,8 @@ class _FlowRunner:
         return xT, Px.transpose(0, 2, 1), Pu.transpose(0, 2, 1)  # column-major blocks → (P, rows, cols)
 
 
-# -O1: the RK4 Jacobian is large (184k instructions for a UR5's pose task) and gcc's -O2/-O3 time grows with the
-# square of a function's size (measured there: -O1 19 s, -O2 211 s)
+# -O1: the RK4 Jacobian is large and gcc's -O2/-O3 time grows with the square of a function's size (measured on a
+# UR5's step differentiated at once: -O1 19 s, -O2 211 s)
 _FLAGS = ("-O1",)
 
 
@@ -241,11 +268,11 @@ CASADI_SYMBOL_EXPORT int tdcsym_ctrl(const double* states, const double* refs, c
                                      double* taus, double* mems, double* jacs) {{
 {work}
   for (long p = 0; p < P; ++p) {{
-    const double* a[3] = {{states + NS * p, refs + NR * p, par}};
-    double* r[3] = {{taus + NQ * p, mems + (NO - NQ) * p, jacs + (size_t)NO * NS * p}};
-    if (ctrl_jac(a, r, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+    arg[0] = states + NS * p, arg[1] = refs + NR * p, arg[2] = par;
+    res[0] = taus + NQ * p, res[1] = mems + (NO - NQ) * p, res[2] = jacs + (size_t)NO * NS * p;
+    if (ctrl_jac(arg, res, iw, w, 0)) {{ FREE_WORK; return 2; }}
   }}
-  free(iw); free(w);
+  FREE_WORK;
   return 0;
 }}
 """
