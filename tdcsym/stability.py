@@ -38,16 +38,17 @@ from .robot import Robot
 from .simulator.config import SimConfig
 from .simulator.loop import (
     _CODE_HASH,
+    Structure,
     _numeric,
     _orientation_target,
     _parts,
     _plant_key,
-    _structure,
     forward_dynamics,
     layouts,
     parameters,
     references,
     structure_key,
+    structure_of,
     trajectory,
 )
 from .trajectory import follow_path
@@ -101,7 +102,7 @@ class SampledStability:
 # --- the map and its Jacobian ----------------------------------------------------------------------------------
 
 @lru_cache(maxsize=16)
-def _ctrl_jacobian(structure: tuple) -> ca.Function:
+def _ctrl_jacobian(structure: Structure) -> ca.Function:
     """``ctrl_jac`` (x, ref, par) → (τ, memory, ∂(τ, memory)/∂x), differentiated from the loop's own ``ctrl``."""
     ctrl = _parts(structure)["ctrl"]
     xs, ref, par = ctrl.sx_in()
@@ -302,14 +303,14 @@ class _CtrlRunner:
 
 
 @lru_cache(maxsize=16)
-def _ctrl_runner(structure: tuple):
+def _ctrl_runner(structure: Structure):
     """The compiled controller Jacobian (one object per structure), or None without a C compiler."""
     cc = compiler()
     if cc is None:
         return None
     f = _ctrl_jacobian(structure)
     n_state, n, n_mem = f.size1_in(0), f.size1_out(0), f.size1_out(1)
-    so = compile_shared(lambda: {"ctrl_jac": _ctrl_jacobian(structure)}, f"tdcsym_ctrljac_{structure[0]}",
+    so = compile_shared(lambda: {"ctrl_jac": _ctrl_jacobian(structure)}, f"tdcsym_ctrljac_{structure.controller}",
                         structure_key(structure, "ctrl_jac"), cc, flags=_FLAGS,
                         extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=f.size1_in(1), n_q=n,
                                              work=_WORK.format(f="ctrl_jac")))
@@ -356,7 +357,7 @@ def plant_flow(plant, task: str, x0: np.ndarray, taus: np.ndarray, n_sub: int, h
 
 def _ctrl(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray):
     """(τ (P, n), memory (P, n_mem), ∂(τ, memory)/∂x (P, n + n_mem, n_state)) at P states."""
-    structure = _structure(config)
+    structure = structure_of(config)
     runner = _ctrl_runner(structure)
     if runner is not None:
         return runner(states, refs, par)
@@ -448,12 +449,12 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     refs = references(config, samples * config.T)[1] if refs is None else refs[samples]
     refs = refs.copy()
     # disturbances and noise are inputs: the nominal loop has none
-    refs[:, layouts(_structure(config))["ref_base"]:] = 0
+    refs[:, layouts(structure_of(config))["ref_base"]:] = 0
     par = parameters(config) if par is None else par
     P = len(samples)
     Dhat, Hhat = np.zeros((P, m * m)), np.zeros((P, m))
     if config.controller in MODEL_BASED:
-        model = _numeric(_structure(config)[4], config.task)
+        model = _numeric(structure_of(config).model, config.task)
         qp, qdp = path["q"][before], path["qd"][before]
         if isinstance(plant, ArmParameters):
             Dhat, Hhat = model.D_star(qp).transpose(0, 2, 1).reshape(P, -1), model.H_star(qp, qdp)
@@ -525,7 +526,7 @@ def precompile(configs) -> None:
     pool forks.
     """
     for c in configs:
-        _ctrl_runner(_structure(c))
+        _ctrl_runner(structure_of(c))
         _flow_runner(_plant(c))
 
 

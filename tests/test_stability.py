@@ -14,14 +14,14 @@ import pytest
 from oracle import robots_dir
 
 from tdcsym import Robot, SimConfig, simulate
-from tdcsym.simulator.loop import _inputs, _parts, _structure
+from tdcsym.simulator.loop import _inputs, _parts, structure_of
 from tdcsym.stability import nominal_states, one_sample_map, sampled_stability
 from tdcsym.trajectory import Circle
 
 
 def _phi_vm(config: SimConfig, x: np.ndarray, ref: np.ndarray, par: np.ndarray) -> np.ndarray:
     """Φ by CasADi's VM on the loop's ctrl and rk4: not the C driver under test."""
-    parts = _parts(_structure(config))
+    parts = _parts(structure_of(config))
     tau, mem, _, _ = (np.asarray(v).ravel() for v in parts["ctrl"](x, ref, par))
     q = x[:2 * config.n]
     for _ in range(config.substeps):

@@ -72,11 +72,11 @@ from .config import CHATTER_LIMIT, MAX_ERROR, MAX_QD, MIN_DET, REASONS, SATURATI
 from .dispatch import ENGINES, simulate
 from .lanes import LANES, simulate_lanes
 from .layout import OUTPUT, PARAMS, STATE
-from .loop import PLANT_TERMS, plant_rk4, spd_solve, trajectory
+from .loop import PLANT_TERMS, Structure, plant_rk4, spd_solve, structure_of, trajectory
 from .result import SimResult, p_error, verdict
 from .run import precompile, simulate_batch, simulate_many, simulate_one
 
 __all__ = ["ENGINES", "SimConfig", "SimResult", "p_error", "simulate", "simulate_one", "simulate_batch",
            "simulate_many", "trajectory", "verdict", "simulate_lanes", "LANES", "plant_rk4", "spd_solve", "plot",
            "main", "precompile", "MAX_QD", "MAX_ERROR", "MIN_DET", "CHATTER_LIMIT", "SATURATION_LIMIT", "VERDICTS",
-           "REASONS", "PLANT_TERMS", "STATE", "OUTPUT", "PARAMS"]
+           "REASONS", "PLANT_TERMS", "STATE", "OUTPUT", "PARAMS", "Structure", "structure_of"]

@@ -21,7 +21,7 @@ import numpy as np
 from ..compiled import compile_shared, compiler
 from ..robot import Robot
 from .layout import _size
-from .loop import _checked_path, _CRunner, _inputs, _joints, _parts, _structure, layouts, structure_key
+from .loop import Structure, _checked_path, _CRunner, _inputs, _joints, _parts, layouts, structure_key, structure_of
 from .result import _result, _run_metrics
 from .run import simulate_one
 
@@ -168,7 +168,7 @@ class _LaneRunner(_CRunner):
 _RUNNERS: dict = {}
 
 
-def lane_runner(structure: tuple) -> _LaneRunner | None:
+def lane_runner(structure: Structure) -> _LaneRunner | None:
     """The compiled lanes of ``structure`` (None without a C compiler: the scalar loop serves)."""
     if structure in _RUNNERS:
         return _RUNNERS[structure]
@@ -180,7 +180,7 @@ def lane_runner(structure: tuple) -> _LaneRunner | None:
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
                             n_q=_joints(structure.plant), n_u=lay["u"], n_par=_size(lay["params"]))
     try:
-        so = compile_shared(lambda: _parts(structure), f"tdcsym_lanes_{structure[0]}", key, cc, extra_c=driver,
+        so = compile_shared(lambda: _parts(structure), f"tdcsym_lanes_{structure.controller}", key, cc, extra_c=driver,
                             transform=lambda code: code + lane_source(_parts(structure)), libs=("-lmvec", "-lm"))
         _RUNNERS[structure] = _LaneRunner(str(so), _size(lay["output"]))
     except (RuntimeError, OSError) as err:  # no libmvec, an unknown operation, …: the scalar loop serves
@@ -207,7 +207,7 @@ def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
     results: list = [None] * len(configs)
     groups: dict = {}
     for i, c in enumerate(configs):
-        groups.setdefault((_structure(c), c.T, c.plant_dt, c.samples), []).append(i)
+        groups.setdefault((structure_of(c), c.T, c.plant_dt, c.samples), []).append(i)
     for (structure, *_), members in groups.items():
         runner = lane_runner(structure)
         if runner is None or len(members) < 2:

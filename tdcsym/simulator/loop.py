@@ -4,10 +4,9 @@ over a whole run, and what it is fed (T, N, gains, the trajectory are runtime in
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
-from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -66,23 +65,33 @@ def _scaled(plant, factor: float):
     return plant.scaled(factor)
 
 
-class Structure(NamedTuple):
-    """What the compiled code depends on (a named tuple: the cache key, and the seams between the loop, the
-    lanes and the stability test). T, the sub-step count, the run length, gains, α*, k_T, the trajectory, the
-    disturbances' and the noise's samples are runtime inputs."""
+@dataclass(frozen=True)
+class Structure:
+    """What the compiled code depends on (hashable: the key of the compiled objects, and the seam between the
+    loop, the lanes, the stability test and the sweeps). T, the sub-step count, the run length, gains, α*, k_T,
+    the trajectory, the disturbances' and the noise's samples are runtime inputs."""
 
     controller: str
+    """The law (``SimConfig.controller``)."""
     accel: str
+    """How Ẍ(t−T) is estimated (``SimConfig.accel``)."""
     memory: str
+    """The F(t−T) the law remembers (``SimConfig.memory``)."""
     plant: ArmParameters | Robot
+    """The plant: the paper's arm (its parameters) or a robot."""
     model: ArmParameters | Robot | None
+    """The model-based laws' nominal model (the plant with its mass error), or None."""
     kT_on: str
+    """Where k_T acts (``SimConfig.kT_on``)."""
     task: str
+    """``"position"`` or ``"pose"``."""
     bound: bool
+    """Whether the loop computes the bound (41) along the run."""
     extras: LoopExtras = NO_EXTRAS
+    """The disturbances, noise, payload, delay and filter the loop carries."""
 
 
-def _structure(config: SimConfig) -> Structure:
+def structure_of(config: SimConfig) -> Structure:
     """The ``Structure`` of ``config``: the laws, the options that change the graph, the plant (the arm's
     parameters or a Robot), the controller's model, the task and the loop's extras."""
     plant = config.params if config.robot is None else config.robot
@@ -207,10 +216,12 @@ def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str =
 
 
 @lru_cache(maxsize=16)
-def _parts(structure: tuple) -> dict[str, ca.Function]:
+def _parts(structure: Structure) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
     sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
-    controller, accel, memory, plant, model_plant, kT_on, task, with_bound, extras = structure
+    controller, accel, memory, plant = structure.controller, structure.accel, structure.memory, structure.plant
+    model_plant, kT_on, task, with_bound = structure.model, structure.kT_on, structure.task, structure.bound
+    extras = structure.extras
     inp, t = _plant_terms(plant, task)
     n = inp["q"].shape[0]
     m = 3 if task == "position" else 6
@@ -377,7 +388,7 @@ _CODE_HASH = cache.source_hash(*Path(__file__).parent.parent.rglob("*.py"),
 
 
 @lru_cache(maxsize=64)
-def _runner(structure: tuple):
+def _runner(structure: Structure):
     """The compiled driver of ``structure`` (loaded once per process), or a Python loop over CasADi's
     VM without a compiler."""
     cc = compiler()
@@ -388,7 +399,7 @@ def _runner(structure: tuple):
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
                             n_q=_joints(structure.plant), n_u=lay["u"])
     # the CasADi graph is built only when the object is not in the cache yet
-    so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure[0]}", key, cc, extra_c=driver)
+    so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure.controller}", key, cc, extra_c=driver)
     return _CRunner(str(so), _size(lay["output"]))
 
 
@@ -398,11 +409,11 @@ def layouts(structure: Structure) -> dict:
                     structure.extras)
 
 
-def structure_key(structure: tuple, *tags) -> str:
+def structure_key(structure: Structure, *tags) -> str:
     """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
-    plant, model = structure[3], structure[4]
-    return "|".join(map(str, (*tags, _CODE_HASH, _plant_key(plant), structure[:3], structure[5:],
-                              _plant_key(model) if model else "")))
+    s = structure
+    return "|".join(map(str, (*tags, _CODE_HASH, _plant_key(s.plant), (s.controller, s.accel, s.memory),
+                              (s.kT_on, s.task, s.bound, s.extras), _plant_key(s.model) if s.model else "")))
 
 
 def _plant_key(plant) -> str:
@@ -472,7 +483,7 @@ def _numeric(plant, task: str):
 
 
 def _initial_state(config: SimConfig) -> np.ndarray:
-    plant = _structure(config)[3]
+    plant = structure_of(config).plant
     num = _numeric(plant, config.task)
     n, m = config.n, config.m
     q0 = np.asarray(plant.q0, dtype=float)
@@ -483,7 +494,7 @@ def _initial_state(config: SimConfig) -> np.ndarray:
     Dhat0, Hhat0 = np.zeros(m * m), np.zeros(m)
     extras = config.extras
     if config.controller in MODEL_BASED:
-        model = _numeric(_structure(config)[4], config.task)
+        model = _numeric(structure_of(config).model, config.task)
         if isinstance(plant, ArmParameters):
             Dhat0, Hhat0 = model.D_star(q0).reshape(-1, order="F"), model.H_star(q0, np.zeros(n))
         else:
@@ -574,4 +585,4 @@ def _checked_path(robot: Robot, task: str, path) -> None:
 def _loop_only(config: SimConfig, feed: tuple) -> np.ndarray:
     """The compiled run alone (thread-safe: its buffers are its own; the GIL is released)."""
     _, _, refs, par, x0 = feed
-    return _runner(_structure(config))(x0, refs, par, config.substeps, config.plant_dt)
+    return _runner(structure_of(config))(x0, refs, par, config.substeps, config.plant_dt)

@@ -12,7 +12,7 @@ from concurrent.futures import ProcessPoolExecutor
 
 from ..robot import Robot
 from .config import SimConfig
-from .loop import _checked_path, _inputs, _loop_only, _runner, _structure
+from .loop import _checked_path, _inputs, _loop_only, _runner, structure_of
 from .result import SimResult, _result
 
 
@@ -93,7 +93,7 @@ def precompile(configs) -> None:
     """Compile (or load from the cache) the loop of every structure among ``configs`` once, e.g. before a process
     pool forks.
     """
-    for structure in {_structure(c) for c in configs}:
+    for structure in {structure_of(c) for c in configs}:
         _runner(structure)
 
 

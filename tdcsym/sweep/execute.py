@@ -12,7 +12,7 @@ from pathlib import Path
 from .. import stability
 from ..simulator import precompile, simulate_batch
 from ..simulator.lanes import LANES, lane_runner, simulate_lanes
-from ..simulator.loop import _structure
+from ..simulator.loop import structure_of
 from ..simulator.run import _progress
 from ..stability import sampled_stability
 from .plan import Chunk, plan
@@ -163,7 +163,7 @@ def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
     firsts = [config(ch.settings[0], ch.robot) for ch in todo]  # each chunk holds one structure
     if not all(ch.predict for ch in todo):
         precompile(firsts)
-        for structure in {_structure(c) for c in firsts}:  # once here, not once per worker process
+        for structure in {structure_of(c) for c in firsts}:  # once here, not once per worker process
             lane_runner(structure)
     if any(ch.points for ch in todo):
         stability.precompile(firsts)

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from ..robot import Robot
-from ..simulator.loop import _CODE_HASH, _structure
+from ..simulator.loop import _CODE_HASH, structure_of
 from .spec import MAX_HOURS, MAX_RUNS, SweepSpec, config
 
 # Measured on the 2-core development machine (benchmarks/sweep.py, the 480-run example spec): the lanes spend
@@ -56,7 +56,7 @@ def plan(spec: SweepSpec) -> list[Chunk]:
         raise ValueError(f"sweep spec: {err}") from None
     groups: dict = {}
     for c, raw in zip(configs, raws):
-        groups.setdefault(_structure(c), []).append(_settings(c, keys, spec.fixed, raw))
+        groups.setdefault(structure_of(c), []).append(_settings(c, keys, spec.fixed, raw))
     # the robot's description itself (not only its path) addresses the chunks: an edited URDF is recomputed
     digest_robot = robot.digest() if robot is not None else None
     chunks = []
