@@ -97,7 +97,23 @@ def main(argv: list[str] | None = None) -> int:
                 client.close()
         return _report(res, size, a.json, name)
 
-    return guard(name, work)
+    code = guard(name, work)
+    if argv is None and code in (130, 143):
+        _leave(code)
+    return code
+
+
+def _leave(code: int) -> None:
+    """End a stopped command-line sweep now (its chunks are saved): a worker terminated while sending its result can
+    leave the process pool's manager thread waiting for the rest for ever, and the interpreter joins that thread at
+    exit. Our exit handlers run; that join does not (``concurrent.futures`` registers it with ``threading``)."""
+    import atexit
+    import os
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 def _report(res: dict, size, as_json: bool, name: str) -> int:
