@@ -6,9 +6,9 @@
 2. A ``predict = true`` sweep of the 480-run example spec (``benchmarks/sweep_spec.toml``) against simulating the
    same sweep (``run_sweep``, 2 local processes, no resume).
 3. The plant's flow (``plant_flow``: the RK4 sub-steps and their Jacobians) of a UR5 and a Panda as generated
-   (the chain rule through the four stages, ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ apart) against the former generation (the whole
-   step differentiated at once, rebuilt here): the cold compile (each in an empty cache folder, once) and 200
-   points × 10 sub-steps (rounds).
+   (RK4 on the variational equations, the stage Jacobian in blocks ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ) against the former
+   generation (the whole step differentiated at once, rebuilt here): the cold compile (each in an empty cache
+   folder, once) and 200 points × 10 sub-steps (rounds).
 
 Run: ``python benchmarks/stability.py`` (``--flow``: section 3 alone).
 """
@@ -117,7 +117,8 @@ def flows(ur5: Robot) -> None:
     from oracle import robots_dir
 
     panda = Robot.from_urdf(robots_dir() / "panda_description" / "urdf" / "panda.urdf", tip="panda_hand_tcp")
-    print("3. the plant's flow: generated (stage chain rule) against the whole step differentiated at once")
+    print("3. the plant's flow: generated (RK4 on the variational equations, blocked stage Jacobians) against the "
+          "whole step differentiated at once")
     for name, robot in (("UR5", ur5), ("Panda", panda)):
         new, t_new = _compiled_flow(st._rk4_jacobian, robot)
         old, t_old = _compiled_flow(_whole_step, robot)

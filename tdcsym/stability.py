@@ -39,6 +39,7 @@ from .simulator.config import SimConfig
 from .simulator.loop import (
     _CODE_HASH,
     Structure,
+    _joints,
     _numeric,
     _orientation_target,
     _parts,
@@ -47,6 +48,7 @@ from .simulator.loop import (
     layouts,
     parameters,
     references,
+    rk4_step,
     structure_key,
     structure_of,
     trajectory,
@@ -115,34 +117,33 @@ def _ctrl_jacobian(structure: Structure) -> ca.Function:
 def _rk4_jacobian(plant) -> ca.Function:
     """``rk4_jac`` (x, τ, h) → (x⁺, ∂x⁺/∂x, ∂x⁺/∂τ) of the loop's own RK4 step (dense, column-major).
 
-    The chain rule through the four stages, each ẋ = (q̇, q̈) and its Jacobian from generated functions called four
-    times, the Jacobian in three blocks ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ: gcc's register allocation grows faster than a
-    function's size (the Panda's step differentiated at once, as before: 7.7 MB of C, 45 s at -O1; this: 15 s, and
-    half the run time). No task in it: without a payload the plant's step is the same for every task (one object
-    per plant)."""
+    The loop's RK4 step (``rk4_step``) applied to the variational equations; each stage's ẋ = (q̇, q̈) and its
+    Jacobian come from generated functions called four times, the Jacobian in three blocks ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ:
+    gcc's register allocation grows faster than a function's size (the Panda's step differentiated at once, as
+    before: 7.7 MB of C, 45 s at -O1; this: 15 s, and half the run time). No task in it: without a payload the
+    plant's step is the same for every task (one object per plant)."""
     f = forward_dynamics(plant)
     n = f.size1_in(0)
     q, qd, u = (ca.SX.sym(k, n) for k in ("q", "qd", "tau"))
+    state = ca.vertcat(q, qd)
     xdot = ca.vertcat(qd, f(q, qd, u))
-    value = ca.Function("xdot", [ca.vertcat(q, qd), u], [xdot])
-    blocks = [ca.Function(f"xdot_{k}", [ca.vertcat(q, qd), u], [ca.densify(ca.jacobian(xdot, v))])
+    value = ca.Function("xdot", [state, u], [xdot])
+    blocks = [ca.Function(f"xdot_{k}", [state, u], [ca.densify(ca.jacobian(xdot, v))])
               for k, v in (("q", q), ("qd", qd), ("tau", u))]
     x, tau, h = ca.MX.sym("x", 2 * n), ca.MX.sym("tau", n), ca.MX.sym("h")
-    eye = ca.DM.eye(3 * n)
-    start, hold = eye[:2 * n, :], eye[2 * n:, :]  # ∂x/∂(x, τ) and ∂τ/∂(x, τ)
+    hold = ca.DM.eye(3 * n)[2 * n:, :]  # ∂τ/∂(x, τ)
+    d = 2 * n * 3 * n  # the entries of S = ∂x/∂(x, τ), carried beside x (column-major)
 
-    def deriv(xx, dxx):  # k = ẋ at xx and ∂k/∂(x, τ), given ∂xx/∂(x, τ)
+    def deriv(xs):  # (ẋ, Ṡ = ∂ẋ/∂(x, τ) S): the variational equations
+        xx, S = xs[:2 * n], ca.reshape(xs[2 * n:], 2 * n, 3 * n)
         jac = ca.horzcat(*(block(xx, tau) for block in blocks))
-        return value(xx, tau), jac @ ca.vertcat(dxx, hold)
+        return ca.vertcat(value(xx, tau), ca.reshape(jac @ ca.vertcat(S, hold), d, 1))
 
-    # the same arithmetic as plant_rk4 (x⁺ to the last bit), and its derivative stage by stage
-    k1, d1 = deriv(x, start)
-    k2, d2 = deriv(x + h / 2 * k1, start + h / 2 * d1)
-    k3, d3 = deriv(x + h / 2 * k2, start + h / 2 * d2)
-    k4, d4 = deriv(x + h * k3, start + h * d3)
-    x_next = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    d_next = start + h / 6 * (d1 + 2 * d2 + 2 * d3 + d4)
-    return ca.Function("rk4_jac", [x, tau, h], [x_next, d_next[:, :2 * n], d_next[:, 2 * n:]],
+    # plant_rk4's step (x⁺ the same arithmetic, to the last bit), on x and S(0) = [I 0]
+    start = ca.reshape(ca.DM.eye(3 * n)[:2 * n, :], d, 1)
+    out = rk4_step(deriv, ca.vertcat(x, start), h)
+    S = ca.reshape(out[2 * n:], 2 * n, 3 * n)
+    return ca.Function("rk4_jac", [x, tau, h], [out[:2 * n], S[:, :2 * n], S[:, 2 * n:]],
                        ["x", "tau", "h"], ["x_next", "jac_x", "jac_tau"])
 
 
@@ -250,7 +251,7 @@ def _flow_runner(plant):
     cc = compiler()
     if cc is None:
         return None
-    n = 3 if isinstance(plant, ArmParameters) else plant.n
+    n = _joints(plant)
     key = "|".join(("flow", _CODE_HASH, _plant_key(plant)))
     so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant)}, "tdcsym_flow", key, cc,
                         extra_c=_FLOW.format(n_q=n, work=_WORK.format(f="rk4_jac")), flags=_FLAGS)

@@ -186,6 +186,22 @@ def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payl
     return ca.Function("plant", [q, qd, u], [acceleration(params, t, qd, tau, mass)], ["q", "qd", "u"], ["qdd"])
 
 
+def rk4_step(deriv, x, h):
+    """One classical RK4 step of ẋ = ``deriv(x)`` (SX or MX). Applied to the state with its sensitivities (the
+    variational equations) it is the exact derivative of the step (``stability._rk4_jacobian``).
+
+    Args:
+        deriv: ẋ as a function of x.
+        x: the state.
+        h: the step.
+    """
+    k1 = deriv(x)
+    k2 = deriv(x + h / 2 * k1)
+    k3 = deriv(x + h / 2 * k2)
+    k4 = deriv(x + h * k3)
+    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
 def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position",
               payload: bool = False) -> ca.Function:
     """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``).
@@ -202,14 +218,7 @@ def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str =
     x = ca.SX.sym("x", 2 * n)
     hs = ca.SX.sym("h") if h is None else h
 
-    def deriv(xx):
-        return ca.vertcat(xx[n:], f_dyn(xx[:n], xx[n:], tau))
-
-    k1 = deriv(x)
-    k2 = deriv(x + hs / 2 * k1)
-    k3 = deriv(x + hs / 2 * k2)
-    k4 = deriv(x + hs * k3)
-    x_next = x + hs / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    x_next = rk4_step(lambda xx: ca.vertcat(xx[n:], f_dyn(xx[:n], xx[n:], tau)), x, hs)
     if h is None:
         return ca.Function("rk4", [x, tau, hs], [x_next], ["x", "tau", "h"], ["x_next"])
     return ca.Function("rk4", [x, tau], [x_next], ["x", "tau"], ["x_next"])
