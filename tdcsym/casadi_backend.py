@@ -4,14 +4,23 @@
 returns SX expressions. Supported: numbers, symbols, Add, Mul, Pow (integer, half-integer and
 general real exponents), sin, cos, tan, exp, log, sqrt, Abs, sign, Min, Max, Piecewise-free code
 only; anything else raises ``UnsupportedExpression`` naming it.
+
+``casadi_terms(params)`` is the paper's arm's exact derivation (``tdcsym.model``) so translated: the closed-form
+term source of ``Robot.from_params`` (``tdcsym.terms.derive_robot``) and of everything compiled from it.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 import sympy as sp
 
-__all__ = ["UnsupportedExpression", "to_casadi"]
+from .model import derive
+from .params import ArmParameters
+from .ring import c, qd, s
+
+__all__ = ["UnsupportedExpression", "to_casadi", "casadi_terms", "TERMS"]
 
 
 class UnsupportedExpression(TypeError):
@@ -85,3 +94,34 @@ def to_casadi(exprs: list[sp.Expr], inputs: dict[sp.Symbol, ca.SX]) -> list[ca.S
     for sym, sub in replacements:
         env[sym] = conv(sub)
     return [conv(e) for e in reduced]
+
+
+TERMS = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star", "det_J")
+
+
+@lru_cache(maxsize=32)
+def casadi_terms(params: ArmParameters | None = None,
+                 names: tuple[str, ...] = TERMS) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
+    """(inputs, terms) of the paper's arm: SX symbols q, qd, tau and the model's terms as SX expressions.
+
+    Args:
+        params: the arm (default Table 1).
+        names: only these terms (the Cartesian D*, H* are most of the translation, and the plant does not need
+            them).
+    """
+    arm = derive(params)
+    q_sx, qd_sx, tau_sx = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("tau", 3)
+    inputs = {c[i]: ca.cos(q_sx[i]) for i in range(3)} | {s[i]: ca.sin(q_sx[i]) for i in range(3)}
+    inputs |= {qd[i]: qd_sx[i] for i in range(3)}
+    flat, shapes = [], {}
+    for name in names:
+        M = arm.cs[name]
+        shapes[name] = M.shape
+        flat += [M[i, j] for j in range(M.shape[1]) for i in range(M.shape[0])]  # column-major, as CasADi
+    sx = to_casadi(flat, inputs)
+    terms, k = {}, 0
+    for name in names:
+        n_rows, n_cols = shapes[name]
+        terms[name] = ca.reshape(ca.vertcat(*sx[k:k + n_rows * n_cols]), n_rows, n_cols)
+        k += n_rows * n_cols
+    return {"q": q_sx, "qd": qd_sx, "tau": tau_sx}, terms

@@ -27,10 +27,10 @@ from pathlib import Path
 
 import casadi as ca
 
-from .compiled import casadi_functions, casadi_terms, robot_functions
+from .compiled import casadi_functions, robot_functions
 from .control import null_space_torque, pose_errors, sample
 from .params import ArmParameters
-from .robot import Robot
+from .robot import Robot, as_robot
 from .terms import derive_robot
 
 __all__ = ["tdc_step_function", "export", "main"]
@@ -77,18 +77,15 @@ def tdc_step_function(params: ArmParameters | Robot | None = None, task: str = "
     """
     if isinstance(params, Robot):
         return _robot_step(params, task)
-    inp, t = casadi_terms(params)
-    q, qd = inp["q"], inp["qd"]
-    sym = {n: ca.SX.sym(n, 3) for n in ("X_d", "Xd_d", "Xdd_d", "F_prev", "Xdot_prev", "kT")}
-    alpha, Kp, Kd, T, tau_max = (ca.SX.sym(n) for n in ("alpha", "Kp", "Kd", "T", "tau_max"))
-    J = t["J"]
-    Xdot = J @ qd
-    ref = ca.vertcat(sym["X_d"], sym["Xd_d"], sym["Xdd_d"])
-    tau, F, _ = sample("tdc", J, t["fk"], Xdot, ref, (Xdot - sym["Xdot_prev"]) / T, sym["F_prev"], alpha,
-                       sym["kT"], Kp, Kd, tau_max)
-    names = ["q", "qd", "X_d", "Xd_d", "Xdd_d", "F_prev", "Xdot_prev", "alpha", "kT", "Kp", "Kd", "T", "tau_max"]
-    args = [q, qd, *(sym[n] for n in names[2:7]), alpha, sym["kT"], Kp, Kd, T, tau_max]
-    return ca.Function("tdc_step", args, [tau, F, Xdot], names, ["tau", "F", "Xdot"])
+    # the arm's export keeps its signature (scalar α*, τ_max): the robots' step with those broadcast
+    step = _robot_step(as_robot(params), "position")
+    ins = {name: ca.SX.sym(name, step.size1_in(name)) for name in step.name_in()}
+    alpha, tau_max = ca.SX.sym("alpha"), ca.SX.sym("tau_max")
+    call = ins | {"alpha": ca.repmat(alpha, 3, 1), "tau_max": ca.repmat(tau_max, 3, 1)}
+    names = [*step.name_in()]
+    args = [alpha if k == "alpha" else tau_max if k == "tau_max" else ins[k] for k in names]
+    out = step.call(call)
+    return ca.Function("tdc_step", args, [out[k] for k in step.name_out()], names, step.name_out())
 
 
 def _robot_step(robot: Robot, task: str) -> ca.Function:

@@ -30,13 +30,12 @@ import casadi as ca
 import numpy as np
 
 from . import cache
-from .casadi_backend import to_casadi
+from .casadi_backend import casadi_terms
 from .errors import SingularConfigurationError
-from .model import SINGULAR_TOL, derivation_digest, derive
+from .model import SINGULAR_TOL, derivation_digest
 from .params import ArmParameters
-from .ring import c, qd, s
 from .robot import Robot
-from .terms import BASE, OPERATIONAL, derive_robot, task_size
+from .terms import BASE, OPERATIONAL, acceleration, derive_robot, task_size
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 __all__ = ["NumericArm", "NumericRobot", "robot_functions", "casadi_functions", "numeric", "spectral_radius3",
@@ -98,37 +97,6 @@ def spectral_radius3(A: ca.SX) -> ca.SX:
     return ca.if_else(disc <= 0, rho_real, rho_complex)
 
 
-TERMS = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction", "D_star", "H_star", "det_J")
-
-
-@lru_cache(maxsize=32)
-def casadi_terms(params: ArmParameters | None = None,
-                 names: tuple[str, ...] = TERMS) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
-    """(inputs, terms) of the paper's arm: SX symbols q, qd, tau and the model's terms as SX expressions.
-
-    Args:
-        params: the arm (default Table 1).
-        names: only these terms (the Cartesian D*, H* are most of the translation, and the plant does not need
-            them).
-    """
-    arm = derive(params)
-    q_sx, qd_sx, tau_sx = ca.SX.sym("q", 3), ca.SX.sym("qd", 3), ca.SX.sym("tau", 3)
-    inputs = {c[i]: ca.cos(q_sx[i]) for i in range(3)} | {s[i]: ca.sin(q_sx[i]) for i in range(3)}
-    inputs |= {qd[i]: qd_sx[i] for i in range(3)}
-    flat, shapes = [], {}
-    for name in names:
-        M = arm.cs[name]
-        shapes[name] = M.shape
-        flat += [M[i, j] for j in range(M.shape[1]) for i in range(M.shape[0])]  # column-major, as CasADi
-    sx = to_casadi(flat, inputs)
-    terms, k = {}, 0
-    for name in names:
-        n_rows, n_cols = shapes[name]
-        terms[name] = ca.reshape(ca.vertcat(*sx[k:k + n_rows * n_cols]), n_rows, n_cols)
-        k += n_rows * n_cols
-    return {"q": q_sx, "qd": qd_sx, "tau": tau_sx}, terms
-
-
 def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Function]:
     """The arm's numeric functions as ``casadi.Function`` objects with named inputs and outputs, for ``params``
     (default Table 1).
@@ -142,7 +110,7 @@ def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Functi
     mu = sym_eig3((mobility + mobility.T) / 2)
     rho = ca.fmax(ca.fmax(ca.fabs(1 - kT * alpha * mu[0]), ca.fabs(1 - kT * alpha * mu[1])),
                   ca.fabs(1 - kT * alpha * mu[2]))
-    qdd = ca.solve(t["D"], tau_sx - t["C"] - t["G"] - t["friction"])
+    qdd = acceleration(t, qd_sx, tau_sx)
     F = ca.Function
     return {
         "fk": F("fk", [q_sx], [t["fk"]], ["q"], ["X"]),
@@ -622,7 +590,7 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
     # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
     _, Rq = ca.qr(sx["J"].T)
     manip = ca.fabs(ca.mtimes([Rq[i, i] for i in range(sx["J"].shape[0])]))
-    qdd = ca.solve(sx["D"], tau - sx["C"] - sx["G"] - sx["friction"])
+    qdd = acceleration(sx, qd, tau)
     F = ca.Function
     out = {
         "dynamics": F("dynamics", [q, qd], [sx["D"], sx["C"], sx["G"]], ["q", "qd"], ["D", "C", "G"]),
@@ -688,4 +656,5 @@ def _robot_names(robot: Robot, task: str) -> list[str]:
 
 
 _ROBOT_CODE_HASH = cache.source_hash(Path(__file__), *(Path(__file__).with_name(f) for f in
-                                                        ("kinematics.py", "terms.py", "robot.py", "_urdf.py")))
+                                                        ("kinematics.py", "terms.py", "robot.py", "_urdf.py",
+                                                         "casadi_backend.py", "model.py", "ring.py")))

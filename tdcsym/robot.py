@@ -21,7 +21,7 @@ from __future__ import annotations
 import hashlib
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from fractions import Fraction
 from pathlib import Path
 
@@ -54,8 +54,21 @@ class Robot:
     """The chain's first link (from the URDF)."""
     tip_name: str = "tip"
     """The chain's last link."""
-    params: ArmParameters | None = field(default=None, compare=False)
-    """The paper's arm parameters, set by ``from_params`` (the exact route applies)."""
+    params: ArmParameters | None = None
+    """The paper's arm parameters, set by ``from_params``: its terms come from the exact derivation
+    (``tdcsym.terms.derive_robot``), so a copy with ``params=None`` is another robot (the chain's route)."""
+
+    def __hash__(self) -> int:
+        # computed once: a robot keys the per-process caches of its compiled code, looked up on every run
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = hash(tuple(getattr(self, f.name) for f in fields(self)))
+            object.__setattr__(self, "_hash", h)
+        return h
+
+    def __getstate__(self) -> dict:
+        # the hash of strings differs between processes: never pickled
+        return {k: v for k, v in self.__dict__.items() if k != "_hash"}
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -89,10 +102,13 @@ class Robot:
         return np.array([j.effort for j in self.joints])
 
     def key(self) -> str:
-        """A stable text of everything that changes the dynamics (keys caches; ``params`` is implied). Not ``q0``:
-        the home configuration is where runs start, a runtime input of the generated code, so changing it
-        recompiles nothing."""
+        """A stable text of everything that changes the dynamics and the generated code (keys caches): the chain
+        and its term source (the paper's arm's parameters, for its exact derivation). Not ``q0``: the home
+        configuration is where runs start, a runtime input of the generated code, so changing it recompiles
+        nothing."""
         parts = [(f.name, getattr(self, f.name)) for f in fields(self) if f.name not in ("params", "q0")]
+        if self.params is not None:
+            parts.append(("exact derivation of", replace(self.params, q0=ArmParameters().q0).key()))
         return repr(parts)
 
     def digest(self) -> str:
@@ -120,7 +136,11 @@ class Robot:
             raise ValueError(f"mass scale factor must be > 0, got {factor!r}")
         joints = tuple(replace(j, body=Body(j.body.mass * factor, j.body.com,
                                             np.asarray(j.body.inertia) * factor, j.body.name)) for j in self.joints)
-        return replace(self, name=f"{self.name}*{factor:g}", joints=joints, params=None)
+        name = f"{self.name}*{factor:g}"
+        if self.params is not None:  # the arm with scaled masses keeps its exact derivation
+            arm = Robot.from_params(replace(self.params, masses=tuple(m * factor for m in self.params.masses)))
+            return replace(arm, name=name, q0=self.q0)
+        return replace(self, name=name, joints=joints)
 
     # --- constructors -----------------------------------------------------------------------------------
 
@@ -309,6 +329,12 @@ def _rz(t: float) -> np.ndarray:
 def _rx(t: float) -> np.ndarray:
     c, s = math.cos(t), math.sin(t)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def as_robot(plant: ArmParameters | Robot | None) -> Robot:
+    """The plant as a ``Robot``: a robot as it is, the paper's arm's parameters (None: Table 1) as
+    ``Robot.from_params`` (what the functions that once took either accept)."""
+    return plant if isinstance(plant, Robot) else Robot.from_params(plant)
 
 
 def to_json(robot: Robot) -> dict:

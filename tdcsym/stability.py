@@ -31,19 +31,16 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .compiled import compile_shared, compiler
+from .compiled import compile_shared, compiler, numeric
 from .control import MODEL_BASED
 from .params import ArmParameters
-from .robot import Robot
+from .robot import Robot, as_robot
 from .simulator.config import SimConfig
 from .simulator.loop import (
     _CODE_HASH,
     Structure,
-    _joints,
-    _numeric,
     _orientation_target,
     _parts,
-    _plant_key,
     forward_dynamics,
     layouts,
     parameters,
@@ -251,8 +248,8 @@ def _flow_runner(plant):
     cc = compiler()
     if cc is None:
         return None
-    n = _joints(plant)
-    key = "|".join(("flow", _CODE_HASH, _plant_key(plant)))
+    n = plant.n
+    key = "|".join(("flow", _CODE_HASH, plant.digest()))
     so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant)}, "tdcsym_flow", key, cc,
                         extra_c=_FLOW.format(n_q=n, work=_WORK.format(f="rk4_jac")), flags=_FLAGS)
     return _FlowRunner(str(so), n)
@@ -321,18 +318,19 @@ def _ctrl_runner(structure: Structure):
 _FLOWS: dict = {}  # (plant, task, n_sub, h, the states' and torques' bytes) → the flow: an α*, k_T sweep reuses it
 
 
-def plant_flow(plant, task: str, x0: np.ndarray, taus: np.ndarray, n_sub: int, h: float):
+def plant_flow(plant: Robot | ArmParameters, task: str, x0: np.ndarray, taus: np.ndarray, n_sub: int, h: float):
     """(x(T), ∂x(T)/∂x(0), ∂x(T)/∂τ) of the plant over one sample: the loop's RK4 sub-steps and their exact
     derivatives.
 
     Args:
-        plant: the arm's parameters or a robot.
+        plant: the plant (the arm's parameters are taken as ``Robot.from_params``).
         task: the task (kept for the signature: the undisturbed plant's flow is the same for every task).
         x0: P start states (P, 2n).
         taus: the torques held over the sample (P, n).
         n_sub: RK4 sub-steps per sample.
         h: the sub-step (s).
     """
+    plant = as_robot(plant)
     key = (plant, n_sub, h, x0.tobytes(), taus.tobytes())
     if key in _FLOWS:
         return _FLOWS[key]
@@ -399,16 +397,12 @@ def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par:
         if np.abs(taus - tau).max() > 1e-9 * max(1.0, np.abs(tau).max()):
             raise ValueError("one_sample_map: the given torques are not the law's at these states")
         tau = np.ascontiguousarray(taus, dtype=float)
-    xT, Px, Pu = plant_flow(_plant(config), config.task, np.ascontiguousarray(states[:, :2 * n]), tau,
+    xT, Px, Pu = plant_flow(config.plant, config.task, np.ascontiguousarray(states[:, :2 * n]), tau,
                             config.substeps, config.plant_dt)
     S = Pu @ jc[:, :n, :d]
     S[:, :, :2 * n] += Px
     A = np.concatenate([S, jc[:, n:, :d]], axis=1)
     return np.hstack([xT, mem, np.zeros((len(states), 1))]), A
-
-
-def _plant(config: SimConfig) -> ArmParameters | Robot:
-    return config.params if config.robot is None else config.robot
 
 
 def nominal_states(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None
@@ -437,7 +431,7 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     samples = np.asarray(samples, dtype=int)
     if samples.min() < 1:
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
-    plant = _plant(config)
+    plant = config.plant
     n, m = config.n, config.m
     d = config.extras.delay  # with a delay the law commands now the torque the path needs d samples later
     path = _joint_path(plant, config.task, config.path, config.T, config.duration,
@@ -455,12 +449,9 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     P = len(samples)
     Dhat, Hhat = np.zeros((P, m * m)), np.zeros((P, m))
     if config.controller in MODEL_BASED:
-        model = _numeric(structure_of(config).model, config.task)
+        model = numeric(structure_of(config).model, config.task)
         qp, qdp = path["q"][before], path["qd"][before]
-        if isinstance(plant, ArmParameters):
-            Dhat, Hhat = model.D_star(qp).transpose(0, 2, 1).reshape(P, -1), model.H_star(qp, qdp)
-        else:
-            Dhat, Hhat = model.Lambda(qp).transpose(0, 2, 1).reshape(P, -1), model.task_bias(qp, qdp)
+        Dhat, Hhat = model.Lambda(qp).transpose(0, 2, 1).reshape(P, -1), model.task_bias(qp, qdp)
     tau_max = config.tau_max_vector
     queue = [np.clip(path["tau"][later[j]], -tau_max, tau_max) for j in range(d)]  # applied at t, …, t + (d−1)T
     states = np.hstack([path["q"][now], path["qd"][now], np.zeros((P, m)), path["v"][before], path["a"][before],
@@ -494,16 +485,12 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
     Ẋ_d, Ẍ_d (with ω_d = ω̇_d = 0 for the pose task), τ = D q̈ + C + G + friction (the inverse dynamics), λ_max of
     D* (Λ for a robot) and J D⁻¹; ``index`` maps a sample to its row. Once per plant, path and timing: an α* or
     k_T sweep reuses it."""
-    num = _numeric(plant, task)
-    config = SimConfig(robot=plant if isinstance(plant, Robot) else None, task=task, trajectory=path, T=T,
-                       params=plant if isinstance(plant, ArmParameters) else ArmParameters())
+    num = numeric(plant, task)
+    config = SimConfig(robot=plant, task=task, trajectory=path, T=T)
     ks = np.asarray(samples)
     grid = np.unique(np.concatenate([np.linspace(0.0, duration, 51), ks * T]))
     Xd, Xd_d, Xd_dd = trajectory(config, grid)
-    if isinstance(plant, Robot):
-        lower, upper = (np.array([getattr(j, side) for j in plant.joints]) for side in ("lower", "upper"))
-    else:
-        lower, upper = np.full(3, -np.inf), np.full(3, np.inf)
+    lower, upper = (np.array([getattr(j, side) for j in plant.joints]) for side in ("lower", "upper"))
     R = None if R_d is None else np.asarray(R_d).reshape(3, 3)
     q_path = follow_path(num, np.asarray(plant.q0), Xd, R, grid, lower, upper, "stability: the desired path")
     rows = np.searchsorted(grid, ks * T)
@@ -515,7 +502,7 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
     qd = (Jp @ v[:, :, None])[:, :, 0]
     qdd = (Jp @ (a - (num.Jdot(q, qd) @ qd[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
     D, C, G = num.dynamics(q, qd)
-    M = num.D_star(q) if isinstance(plant, ArmParameters) else num.Lambda(q)
+    M = num.Lambda(q)
     return {"index": {int(k): i for i, k in enumerate(ks)}, "q": q, "qd": qd, "J": J, "v": v, "a": a,
             "tau": (D @ qdd[:, :, None])[:, :, 0] + C + G + num.friction(qd),
             "lam_max": np.linalg.eigvalsh((M + np.transpose(M, (0, 2, 1))) / 2)[:, -1],
@@ -528,7 +515,7 @@ def precompile(configs) -> None:
     """
     for c in configs:
         _ctrl_runner(structure_of(c))
-        _flow_runner(_plant(c))
+        _flow_runner(c.plant)
 
 
 def lower_limit(config: SimConfig, lam_max: float) -> float | None:

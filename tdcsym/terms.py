@@ -27,9 +27,12 @@ import casadi as ca
 import numpy as np
 
 from . import kinematics as kin
+from .casadi_backend import casadi_terms
+from .model import derive
 from .robot import Robot
 
-__all__ = ["RobotTerms", "derive_robot", "exact", "exact_checks", "solve_exact", "OPERATIONAL", "CARTESIAN"]
+__all__ = ["RobotTerms", "derive_robot", "acceleration", "spd_solve", "exact", "exact_checks", "solve_exact",
+           "OPERATIONAL", "CARTESIAN", "CLOSED_FORM"]
 
 OPERATIONAL = ("Lambda", "task_bias", "J_bar")
 CARTESIAN = ("D_star", "C_star", "G_star", "H_star")
@@ -172,11 +175,7 @@ class RobotTerms:
     @cached_property
     def arm(self):
         """The paper's arm derived exactly (``tdcsym.model.SymbolicArm``), or None for other robots."""
-        if self.robot.params is None:
-            return None
-        from .model import derive
-
-        return derive(self.robot.params)
+        return None if self.robot.params is None else derive(self.robot.params)
 
     @cached_property
     def _functions(self) -> dict[str, ca.Function]:
@@ -232,9 +231,19 @@ def _sx_solve(A, B):
     return out.reshape(-1) if np.asarray(B).ndim == 1 else out
 
 
+CLOSED_FORM = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction")
+"""The terms the paper's arm takes from its exact derivation (``tdcsym.model``; with D*, H* where J is square)."""
+
+
 @lru_cache(maxsize=32)
 def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
     """The terms of ``robot`` (see the module docstring) as CasADi SX; kept per process.
+
+    The term source: the chain's kinematics (``tdcsym.kinematics``) for any robot; for the paper's arm
+    (``Robot.from_params``: ``robot.params`` set) its exact trig-polynomial derivation (``tdcsym.model``, the
+    expressions the paper's runs were made with) for ``CLOSED_FORM`` and, J being square, D* and H* = Λ and
+    μ + p (entries 3Λ, 3μ), the rest from those. The two sources agree (tests compare them); a copy with
+    ``params=None`` takes the chain's route.
 
     Args:
         robot: the robot.
@@ -250,9 +259,68 @@ def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
     friction = np.array([_S(j.coulomb * ca.sign(v.x) + j.viscous * v.x) for j, v in zip(robot.joints, qds)],
                         dtype=object)
     t["friction"] = friction
-    t |= operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], qds, _sx_solve, robot.n == m)
-    sx = {name: _sx(t[name]) for name in (*BASE, *OPERATIONAL, *(CARTESIAN if robot.n == m else ()))}
+    square = robot.n == m
+    exact_form = _closed_form(robot, q, qd, square) if robot.params is not None else {}
+    t |= {k: np.reshape(_wrap(v), np.shape(t[k])) for k, v in exact_form.items() if k in CLOSED_FORM}
+    t |= operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], qds, _sx_solve, square)
+    sx = {name: _sx(t[name]) for name in (*BASE, *OPERATIONAL, *(CARTESIAN if square else ()))}
+    if square and exact_form:
+        sx |= {"D_star": exact_form["D_star"], "H_star": exact_form["H_star"], "Lambda": exact_form["D_star"],
+               "task_bias": exact_form["H_star"]}
     return RobotTerms(robot, task, q, qd, sx)
+
+
+def _closed_form(robot: Robot, q: ca.SX, qd: ca.SX, square: bool) -> dict[str, ca.SX]:
+    """The arm's exact terms (``casadi_terms``) in the symbols ``q``, ``qd``."""
+    names = (*CLOSED_FORM, *(("D_star", "H_star") if square else ()))
+    inp, terms = casadi_terms(robot.params, names)
+    f = ca.Function("closed_form", [inp["q"], inp["qd"]], [terms[k] for k in names])
+    return dict(zip(names, f(q, qd)))
+
+
+def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
+    """A⁻¹b for a symmetric positive definite SX matrix ``A`` and right-hand side ``b``, by A = L diag(d) Lᵀ
+    (unrolled; no pivoting needed).
+    """
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    d = [None] * n
+    for j in range(n):
+        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
+        for i in range(j + 1, n):
+            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+    x = [None] * n
+    for i in range(n - 1, -1, -1):
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+    return ca.vertcat(*x)
+
+
+def acceleration(t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None,
+                 gravity: tuple[float, float, float] | None = None) -> ca.SX:
+    """The plant's q̈ at one state, by a linear solve of eq. (1) (τ_dis folded into τ), not an inverse: the
+    forward dynamics of every compiled function (``numeric``'s, the loop's plant, the stability test's flow).
+
+    D q̈ + C + G + friction = τ; a payload ``mass`` m_p at the tool point adds m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the
+    left side (J_v the tool point's velocity rows, g the gravity vector).
+
+    Args:
+        t: the plant's terms at the state, by name (D, C, G, friction; J, Jdot with a payload).
+        qd: q̇.
+        tau: the torque acting (τ + τ_dis + JᵀF_dis).
+        mass: the payload's mass (SX), or None.
+        gravity: the gravity vector (``Robot.gravity``), with a payload.
+    """
+    D, rhs = t["D"], tau - t["C"] - t["G"] - t["friction"]
+    if mass is not None:
+        g = ca.DM(list(gravity))
+        Jv, Jv_dot = t["J"][0:3, :], t["Jdot"][0:3, :]
+        D = D + mass * (Jv.T @ Jv)
+        rhs = rhs - mass * (Jv.T @ (Jv_dot @ qd - g))
+    # by LDLᵀ: D is symmetric positive definite (no pivoting, no square roots, n³/3 operations)
+    return spd_solve(D, rhs)
 
 
 # --- exact --------------------------------------------------------------------------------------------

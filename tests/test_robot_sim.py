@@ -174,6 +174,26 @@ def test_robot_config_validation(ur5, panda):
     assert arm.robot is None and arm.params == tdcsym.ArmParameters()  # the paper's arm: its exact pipeline
 
 
+def test_one_plant_type_the_arm_is_a_robot():
+    """Every configuration's plant is a Robot (the paper's arm is Robot.from_params); the arm's run through its
+    chain (params=None: the kinematic core, as for any URDF) is the closed form's run to rounding."""
+    from dataclasses import replace
+
+    from tdcsym.simulator import structure_of
+
+    cfg = SimConfig(T=0.002, t_end=1.0)
+    assert cfg.plant == Robot.from_params(cfg.params) and isinstance(structure_of(cfg).plant, Robot)
+    model = structure_of(replace(cfg, controller="dob_model", mass_error=0.2)).model
+    assert model.params.masses == tuple(1.2 * m for m in cfg.params.masses)
+    exact_run = simulate(cfg)
+    chain = replace(Robot.from_params(), params=None)
+    chain_run = simulate(replace(cfg, robot=chain))
+    assert chain_run.config.robot is chain and structure_of(chain_run.config).plant.params is None
+    assert exact_run.stable and chain_run.stable
+    np.testing.assert_allclose(chain_run.X, exact_run.X, atol=1e-9)
+    np.testing.assert_allclose(chain_run.tau, exact_run.tau, atol=1e-6)
+
+
 def test_a_path_through_the_singular_set_is_refused():
     """The paper's arm: a straight line from X0 = (0.3, 0.3, 0.5) over the base axis (reach r = 0, det J = 0)."""
     wp = Waypoints(t=(0.0, 1.0, 2.0), X=((0.3, 0.3, 0.5), (0.0, 0.0, 0.5), (-0.3, -0.3, 0.5)))

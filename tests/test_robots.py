@@ -76,11 +76,15 @@ def test_urdf_robots_against_pinocchio(name):
     assert _compare(num, model, data, frame, task, seed=1) >= STATES // 2
 
 
+@pytest.mark.parametrize("source", ["exact derivation", "chain"])
 @pytest.mark.parametrize("mass_model", ["rod", "point"])
-def test_table1_arm_against_pinocchio(mass_model):
+def test_table1_arm_against_pinocchio(mass_model, source):
+    """Both term sources of the arm against Pinocchio: ``Robot.from_params`` (the exact derivation) and the same
+    chain without its parameters (the kinematic core)."""
     params = ArmParameters(mass_model=mass_model)
     model, data, frame = pinocchio_arm(params)
-    num = tdcsym.numeric(Robot.from_params(params))
+    robot = Robot.from_params(params)
+    num = tdcsym.numeric(robot if source == "exact derivation" else replace(robot, params=None))
     assert _compare(num, model, data, frame, "position", seed=2) >= STATES // 2
 
 
@@ -343,8 +347,9 @@ def test_prove_urdf_cli(capsys):
 
 
 def test_arm_through_the_generic_core_matches_the_arm_pipeline():
-    """numeric(Robot.from_params(p)) (Jacobian sums, QR solves) and numeric(p) (Euler–Lagrange, adjugates) agree."""
-    generic, exact_route = tdcsym.numeric(Robot.from_params()), tdcsym.numeric()
+    """The arm's chain through the kinematic core (Jacobian sums, QR solves; ``params=None``) and numeric(p)
+    (Euler–Lagrange, adjugates) agree."""
+    generic, exact_route = tdcsym.numeric(replace(Robot.from_params(), params=None)), tdcsym.numeric()
     rng = np.random.default_rng(6)
     for _ in range(50):
         q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
@@ -436,3 +441,51 @@ def test_from_dh_keeps_its_name():
     rows = [tdcsym.DHLink(a=0.3, mass=1.0), tdcsym.DHLink(a=0.2, mass=1.0)]
     assert Robot.from_dh(rows, name="x").name == "x"  # was: the last joint's name
     assert Robot.from_dh(rows).name == "dh_robot"
+
+
+def test_the_arms_term_source_is_its_exact_derivation():
+    """derive_robot(Robot.from_params()) takes D, C, G, fk, J, J̇, friction, D*, H* (= Λ, μ + p) from the exact
+    derivation, bit for bit, and the chain's copy (params=None) is another robot with another code key whose
+    terms agree to rounding."""
+    import casadi as ca
+
+    from tdcsym.casadi_backend import casadi_terms
+    from tdcsym.terms import CLOSED_FORM, derive_robot
+
+    params = ArmParameters(masses=(7, 2, 5))
+    arm = Robot.from_params(params)
+    chain = replace(arm, params=None)
+    assert arm != chain and arm.digest() != chain.digest() and hash(arm) != hash(chain)
+    assert arm.with_q0((0.1, 0.2, 0.3)).digest() == arm.digest()  # q0 is still no part of the code's key
+    ours, theirs = derive_robot(arm), derive_robot(chain)
+    inp, ref = casadi_terms(params, (*CLOSED_FORM, "D_star", "H_star"))
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
+        for name in (*CLOSED_FORM, "D_star", "H_star", "Lambda", "task_bias"):
+            exact_form = ca.Function("f", [inp["q"], inp["qd"]], [ref[{"Lambda": "D_star", "task_bias": "H_star"}
+                                                                      .get(name, name)]])
+            want = np.asarray(exact_form(q, qd), dtype=float).reshape(np.shape(ours.evaluate(name, q, qd)))
+            np.testing.assert_array_equal(ours.evaluate(name, q, qd), want, err_msg=name)
+        for name in ours.names:
+            a, b = ours.evaluate(name, q, qd), theirs.evaluate(name, q, qd)
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(b).max()), err_msg=name)
+
+
+def test_scaled_arm_keeps_its_exact_derivation():
+    """The nominal model of a mass error is the arm with scaled masses (its exact derivation), equal to the chain
+    scaled by the kinematic core to rounding."""
+    from tdcsym.terms import derive_robot
+
+    arm = Robot.from_params()
+    model = arm.scaled(1.25)
+    assert model.params.masses == tuple(1.25 * m for m in arm.params.masses) and model.q0 == arm.q0
+    assert model.name == "table1_rod*1.25"
+    chain = replace(arm, params=None).scaled(1.25)
+    assert chain.params is None
+    rng = np.random.default_rng(9)
+    for _ in range(10):
+        q, qd = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-2, 2, 3)
+        for name in ("D", "C", "G", "Lambda", "task_bias"):
+            a, b = derive_robot(model).evaluate(name, q, qd), derive_robot(chain).evaluate(name, q, qd)
+            np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(b).max()), err_msg=name)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from oracle import robots_dir
 
+import tdcsym
 from tdcsym import Robot, SimConfig, simulate
 from tdcsym.simulator.loop import _inputs, _parts, structure_of
 from tdcsym.stability import nominal_states, one_sample_map, sampled_stability
@@ -84,9 +85,7 @@ def test_map_is_the_simulated_loop_sample_by_sample(name):
     res = simulate(config)
     assert res.stable
     _, _, refs, par, _ = _inputs(config)
-    from tdcsym.simulator.loop import _numeric
-
-    num = _numeric(config.params if config.robot is None else config.robot, config.task)
+    num = tdcsym.numeric(config.plant, config.task)
     n, m = config.n, config.m
     ks = [3, len(res.t) // 3, len(res.t) - 3]
     states = []

@@ -67,12 +67,13 @@ configuration or many, ``engine="auto"`` choosing among them) → ``cli`` (``pyt
 """
 
 
+from ..terms import spd_solve
 from .cli import main, plot
 from .config import CHATTER_LIMIT, MAX_ERROR, MAX_QD, MIN_DET, REASONS, SATURATION_LIMIT, VERDICTS, SimConfig
 from .dispatch import ENGINES, simulate
 from .lanes import LANES, simulate_lanes
 from .layout import OUTPUT, PARAMS, STATE
-from .loop import PLANT_TERMS, Structure, plant_rk4, spd_solve, structure_of, trajectory
+from .loop import PLANT_TERMS, Structure, plant_rk4, structure_of, trajectory
 from .result import SimResult, p_error, verdict
 from .run import precompile, simulate_batch, simulate_many, simulate_one
 

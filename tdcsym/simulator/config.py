@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -298,7 +299,13 @@ class SimConfig:
     @property
     def n(self) -> int:
         """Joints: 3 for the paper's arm."""
-        return 3 if self.robot is None else self.robot.n
+        return self.plant.n
+
+    @property
+    def plant(self) -> Robot:
+        """The plant, always a ``Robot``: ``robot``, or the paper's arm ``Robot.from_params(params)`` (its terms
+        from the exact derivation). The one thing the simulator, the lanes and the stability test run."""
+        return self.robot if self.robot is not None else _arm(self.params)
 
     @property
     def m(self) -> int:
@@ -328,7 +335,7 @@ class SimConfig:
     @property
     def tau_max_vector(self) -> np.ndarray:
         """The torque limits per joint: Table 1's τ_max for the arm, each joint's effort for a robot."""
-        return np.full(3, self.params.tau_max) if self.robot is None else self.robot.tau_max
+        return self.plant.tau_max
 
     @property
     def alpha_vector(self) -> np.ndarray:
@@ -356,3 +363,9 @@ class SimConfig:
     @property
     def samples(self) -> int:
         return round(self.duration / self.T)
+
+
+@lru_cache(maxsize=16)
+def _arm(params: ArmParameters) -> Robot:
+    """``Robot.from_params(params)``, built once per parameters (every run of the arm asks for it)."""
+    return Robot.from_params(params)

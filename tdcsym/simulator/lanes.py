@@ -19,9 +19,8 @@ import warnings
 import numpy as np
 
 from ..compiled import compile_shared, compiler
-from ..robot import Robot
 from .layout import _size
-from .loop import Structure, _checked_path, _CRunner, _inputs, _joints, _parts, layouts, structure_key, structure_of
+from .loop import Structure, _CRunner, _inputs, _parts, check_reachable, layouts, structure_key, structure_of
 from .result import _result, _run_metrics
 from .run import simulate_one
 
@@ -178,7 +177,7 @@ def lane_runner(structure: Structure) -> _LaneRunner | None:
     lay = layouts(structure)
     key = structure_key(structure, "lanes", LANES)
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
-                            n_q=_joints(structure.plant), n_u=lay["u"], n_par=_size(lay["params"]))
+                            n_q=structure.plant.n, n_u=lay["u"], n_par=_size(lay["params"]))
     try:
         so = compile_shared(lambda: _parts(structure), f"tdcsym_lanes_{structure.controller}", key, cc, extra_c=driver,
                             transform=lambda code: code + lane_source(_parts(structure)), libs=("-lmvec", "-lm"))
@@ -215,11 +214,7 @@ def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
                 results[i] = simulate_one(configs[i])  # a SimResult is a RunMetrics too
             continue
         for i in members:
-            c = configs[i]
-            if c.robot is not None:
-                _checked_path(c.robot, c.task, c.path)
-            elif c.trajectory is not None:
-                _checked_path(Robot.from_params(c.params), "position", c.path)
+            check_reachable(configs[i])
         feeds = {i: _inputs(configs[i]) for i in members}
         # runs share a reference only if it is the same array (it depends on the path, not on the gains)
         by_ref: dict = {}

@@ -4,7 +4,7 @@ over a whole run, and what it is fed (T, N, gains, the trajectory are runtime in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -15,10 +15,11 @@ from tdcsym import derivations as _derivations
 from tdcsym.derivations import base as b
 
 from .. import cache
-from ..compiled import casadi_terms, compile_shared, compiler, expressions_key, spectral_radius3, sym_eig3
+from ..compiled import compile_shared, compiler, numeric, spectral_radius3, sym_eig3
 from ..control import MODEL_BASED, null_space_torque, pose_errors, sample, torque_gain
 from ..params import ArmParameters
-from ..robot import Robot
+from ..robot import Robot, as_robot
+from ..terms import acceleration, derive_robot
 from ..trajectory import Waypoints, check_path
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
 from .layout import NO_EXTRAS, LoopExtras, _layouts, _size, _split
@@ -32,14 +33,7 @@ def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
     """The tool's position at q0 and the circle's reference point (the shoulder: joint 2's origin)."""
-    if config.robot is None:  # the arm in closed form (the numbers the paper's runs were made with)
-        p = config.params
-        q0 = np.asarray(p.q0)
-        l1, l2, l3 = p.lengths
-        r = l2 * math.cos(q0[1]) + l3 * math.cos(q0[1] + q0[2])
-        return (np.array([r * math.cos(q0[0]), r * math.sin(q0[0]),
-                          l1 + l2 * math.sin(q0[1]) + l3 * math.sin(q0[1] + q0[2])]), np.array([0.0, 0.0, l1]))
-    return _robot_start(config.robot)
+    return _robot_start(config.plant)
 
 
 @lru_cache(maxsize=64)
@@ -58,13 +52,6 @@ def _robot_start(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
 
 # --- the compiled closed loop ----------------------------------------------------------------------
 
-def _scaled(plant, factor: float):
-    """The controller's nominal model: the plant with every mass (and inertia) scaled by ``factor``."""
-    if isinstance(plant, ArmParameters):
-        return replace(plant, masses=tuple(m * factor for m in plant.masses))
-    return plant.scaled(factor)
-
-
 @dataclass(frozen=True)
 class Structure:
     """What the compiled code depends on (hashable: the key of the compiled objects, and the seam between the
@@ -77,10 +64,10 @@ class Structure:
     """How Ẍ(t−T) is estimated (``SimConfig.accel``)."""
     memory: str
     """The F(t−T) the law remembers (``SimConfig.memory``)."""
-    plant: ArmParameters | Robot
-    """The plant: the paper's arm (its parameters) or a robot."""
-    model: ArmParameters | Robot | None
-    """The model-based laws' nominal model (the plant with its mass error), or None."""
+    plant: Robot
+    """The plant (``SimConfig.plant``: the paper's arm is ``Robot.from_params``)."""
+    model: Robot | None
+    """The model-based laws' nominal model (the plant with every mass scaled by 1 + the mass error), or None."""
     kT_on: str
     """Where k_T acts (``SimConfig.kT_on``)."""
     task: str
@@ -92,10 +79,10 @@ class Structure:
 
 
 def structure_of(config: SimConfig) -> Structure:
-    """The ``Structure`` of ``config``: the laws, the options that change the graph, the plant (the arm's
-    parameters or a Robot), the controller's model, the task and the loop's extras."""
-    plant = config.params if config.robot is None else config.robot
-    model = _scaled(plant, 1 + config.mass_error) if config.controller in MODEL_BASED else None
+    """The ``Structure`` of ``config``: the laws, the options that change the graph, the plant, the controller's
+    model, the task and the loop's extras."""
+    plant = config.plant
+    model = plant.scaled(1 + config.mass_error) if config.controller in MODEL_BASED else None
     return Structure(config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task,
                      config.bound, config.extras)
 
@@ -103,75 +90,22 @@ def structure_of(config: SimConfig) -> Structure:
 PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
 
 
-def _plant_terms(plant, task: str) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
-    """(inputs q, qd, tau; the plant's terms as SX): the arm's exact derivation, or any robot's (with its
-    tool orientation for the pose task)."""
-    if isinstance(plant, ArmParameters):
-        return casadi_terms(plant, PLANT_TERMS)
-    from ..terms import derive_robot
-
+def _plant_terms(plant: Robot, task: str) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
+    """(inputs q, qd, tau; the plant's terms as SX, with its tool orientation for the pose task), from its term
+    source (``terms.derive_robot``: the exact derivation for the paper's arm)."""
     t = derive_robot(plant, task)
     names = (*PLANT_TERMS, "orientation")
     return {"q": t.q, "qd": t.qd, "tau": ca.SX.sym("tau", plant.n)}, {k: t.sx[k] for k in names}
 
 
-def _model_terms(model, task: str) -> ca.Function:
-    """The nominal model's D̂*, Ĥ* at (q, q̇): eq. (3)'s D*, H* for the arm, Λ and μ + p for any robot (the
-    same where J is square: entries 3Λ, 3μ)."""
-    if isinstance(model, ArmParameters):
-        minp, mt = casadi_terms(model, ("D_star", "H_star"))
-        return ca.Function("model", [minp["q"], minp["qd"]], [mt["D_star"], mt["H_star"]])
-    from ..terms import derive_robot
-
+def _model_terms(model: Robot, task: str) -> ca.Function:
+    """The nominal model's D̂*, Ĥ* at (q, q̇): Λ and μ + p, eq. (3)'s D*, H* where J is square (entries 3Λ,
+    3μ; the exact derivation's D*, H* for the paper's arm)."""
     t = derive_robot(model, task)
     return ca.Function("model", [t.q, t.qd], [t.sx["Lambda"], t.sx["task_bias"]])
 
 
-def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """A⁻¹b for a symmetric positive definite SX matrix ``A`` and right-hand side ``b``, by A = L diag(d) Lᵀ
-    (unrolled; no pivoting needed).
-    """
-    n = A.shape[0]
-    L = [[None] * n for _ in range(n)]
-    d = [None] * n
-    for j in range(n):
-        d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
-        for i in range(j + 1, n):
-            L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
-    y = [None] * n
-    for i in range(n):
-        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
-    x = [None] * n
-    for i in range(n - 1, -1, -1):
-        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
-    return ca.vertcat(*x)
-
-
-def acceleration(params: ArmParameters | Robot, t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None) -> ca.SX:
-    """The plant's q̈ at one state, by a linear solve of eq. (1) (τ_dis folded into τ), not an inverse.
-
-    D q̈ + C + G + friction = τ; a payload ``mass`` m_p at the tool point adds m_p J_vᵀ(J_v q̈ + J̇_v q̇ − g) to the
-    left side (J_v the tool point's velocity rows, g the gravity vector).
-
-    Args:
-        params: the plant (the paper's arm or a robot): its gravity for the payload.
-        t: the plant's terms at the state, by name (D, C, G, friction; J, Jdot with a payload).
-        qd: q̇.
-        tau: the torque acting (τ + τ_dis + JᵀF_dis).
-        mass: the payload's mass (SX), or None.
-    """
-    D, rhs = t["D"], tau - t["C"] - t["G"] - t["friction"]
-    if mass is not None:
-        g = ca.DM([0.0, 0.0, -params.gravity] if isinstance(params, ArmParameters) else list(params.gravity))
-        Jv, Jv_dot = t["J"][0:3, :], t["Jdot"][0:3, :]
-        D = D + mass * (Jv.T @ Jv)
-        rhs = rhs - mass * (Jv.T @ (Jv_dot @ qd - g))
-    # the arm keeps the QR solve its published runs were made with; any other robot solves by LDLᵀ (D is
-    # symmetric positive definite: no pivoting, no square roots, n³/3 operations)
-    return ca.solve(D, rhs) if isinstance(params, ArmParameters) else spd_solve(D, rhs)
-
-
-def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payload: bool = False) -> ca.Function:
+def forward_dynamics(params: Robot | ArmParameters, task: str = "position", payload: bool = False) -> ca.Function:
     """``acceleration`` as a CasADi function of (q, q̇, u).
 
     Args:
@@ -179,11 +113,13 @@ def forward_dynamics(params: ArmParameters | Robot, task: str = "position", payl
         task: the task whose tool point carries a payload.
         payload: u = (τ, m_p) instead of u = τ.
     """
+    params = as_robot(params)
     inp, t = _plant_terms(params, task)
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
     mass = ca.SX.sym("m_p") if payload else None
     u = tau if mass is None else ca.vertcat(tau, mass)
-    return ca.Function("plant", [q, qd, u], [acceleration(params, t, qd, tau, mass)], ["q", "qd", "u"], ["qdd"])
+    qdd = acceleration(t, qd, tau, mass, params.gravity)
+    return ca.Function("plant", [q, qd, u], [qdd], ["q", "qd", "u"], ["qdd"])
 
 
 def rk4_step(deriv, x, h):
@@ -202,7 +138,7 @@ def rk4_step(deriv, x, h):
     return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
 
 
-def plant_rk4(params: ArmParameters | Robot, h: float | None = None, task: str = "position",
+def plant_rk4(params: Robot | ArmParameters, h: float | None = None, task: str = "position",
               payload: bool = False) -> ca.Function:
     """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``).
 
@@ -300,7 +236,7 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     mass = dist["payload"] if extras.payload else None
     u = u_tau if mass is None else ca.vertcat(u_tau, mass)
     # the true acceleration the plant starts the sample with (the "exact" memory): the plant's own equation
-    qdd_now = acceleration(plant, true, qd_true, u_tau, mass)
+    qdd_now = acceleration(true, qd_true, u_tau, mass, plant.gravity)
     Xdd_now = true["J"] @ qdd_now + true["Jdot"] @ qd_true
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
     # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
@@ -406,7 +342,7 @@ def _runner(structure: Structure):
     key = structure_key(structure)
     lay = layouts(structure)
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
-                            n_q=_joints(structure.plant), n_u=lay["u"])
+                            n_q=structure.plant.n, n_u=lay["u"])
     # the CasADi graph is built only when the object is not in the cache yet
     so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure.controller}", key, cc, extra_c=driver)
     return _CRunner(str(so), _size(lay["output"]))
@@ -414,24 +350,15 @@ def _runner(structure: Structure):
 
 def layouts(structure: Structure) -> dict:
     """The state, outputs, parameters and references of the loop of ``structure`` (``layout._layouts``)."""
-    return _layouts(_joints(structure.plant), 3 if structure.task == "position" else 6, structure.bound,
+    return _layouts(structure.plant.n, 3 if structure.task == "position" else 6, structure.bound,
                     structure.extras)
 
 
 def structure_key(structure: Structure, *tags) -> str:
     """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
     s = structure
-    return "|".join(map(str, (*tags, _CODE_HASH, _plant_key(s.plant), (s.controller, s.accel, s.memory),
-                              (s.kT_on, s.task, s.bound, s.extras), _plant_key(s.model) if s.model else "")))
-
-
-def _plant_key(plant) -> str:
-    """The expressions a plant's code comes from: the arm's derivation, or the robot's description."""
-    return expressions_key(plant) if isinstance(plant, ArmParameters) else plant.digest()
-
-
-def _joints(plant) -> int:
-    return 3 if isinstance(plant, ArmParameters) else plant.n
+    return "|".join(map(str, (*tags, _CODE_HASH, s.plant.digest(), (s.controller, s.accel, s.memory),
+                              (s.kT_on, s.task, s.bound, s.extras), s.model.digest() if s.model else "")))
 
 
 class _CRunner:
@@ -485,15 +412,9 @@ class _VMRunner:
         return outs
 
 
-def _numeric(plant, task: str):
-    from ..compiled import numeric
-
-    return numeric(plant) if isinstance(plant, ArmParameters) else numeric(plant, task)
-
-
 def _initial_state(config: SimConfig) -> np.ndarray:
-    plant = structure_of(config).plant
-    num = _numeric(plant, config.task)
+    plant = config.plant
+    num = numeric(plant, config.task)
     n, m = config.n, config.m
     q0 = np.asarray(plant.q0, dtype=float)
     F0 = np.zeros(m)
@@ -503,11 +424,8 @@ def _initial_state(config: SimConfig) -> np.ndarray:
     Dhat0, Hhat0 = np.zeros(m * m), np.zeros(m)
     extras = config.extras
     if config.controller in MODEL_BASED:
-        model = _numeric(structure_of(config).model, config.task)
-        if isinstance(plant, ArmParameters):
-            Dhat0, Hhat0 = model.D_star(q0).reshape(-1, order="F"), model.H_star(q0, np.zeros(n))
-        else:
-            Dhat0, Hhat0 = model.Lambda(q0).reshape(-1, order="F"), model.task_bias(q0, np.zeros(n))
+        model = numeric(structure_of(config).model, config.task)
+        Dhat0, Hhat0 = model.Lambda(q0).reshape(-1, order="F"), model.task_bias(q0, np.zeros(n))
     # a delayed loop starts with its queue full of the torque that holds F0 (zero, or the gravity torque)
     tau0 = config.kT_torque * (num.J(q0).T @ F0) if extras.delay and config.start == "gravity" else np.zeros(n)
     return np.concatenate([q0, np.zeros(n), F0, np.zeros(m), np.zeros(m), Dhat0, Hhat0,
@@ -519,7 +437,7 @@ def _orientation_target(config: SimConfig) -> np.ndarray:
     traj = config.trajectory
     if isinstance(traj, Waypoints) and traj.R is not None:
         return np.asarray(traj.R, dtype=float)
-    return _numeric(config.robot, config.task).orientation(np.asarray(config.robot.q0))
+    return numeric(config.plant, config.task).orientation(np.asarray(config.plant.q0))
 
 
 def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -579,13 +497,20 @@ def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
     return t, Xd, refs, parameters(config), _initial_state(config)
 
 
+def check_reachable(config: SimConfig) -> None:
+    """Refuse ``config`` (ValueError naming the path) if its path leaves the workspace or nears the singular set;
+    a robot's path always, the paper's arm's when a trajectory is given (its default circle is Table 1's)."""
+    if config.robot is not None or config.trajectory is not None:
+        _checked_path(config.plant, config.task, config.path)
+
+
 @lru_cache(maxsize=64)
 def _checked_path(robot: Robot, task: str, path) -> None:
     """The path is reachable and away from the singular set (``trajectory.check_path``, 201 points)."""
     config = SimConfig(robot=robot, task=task, trajectory=path)
     t = np.linspace(0.0, config.duration, 201)
     Xd = trajectory(config, t)[0]
-    num = _numeric(robot, task)
+    num = numeric(robot, task)
     check_path(num, np.asarray(robot.q0), Xd, _orientation_target(config) if task == "pose" else None, t,
                np.array([j.lower for j in robot.joints]), np.array([j.upper for j in robot.joints]),
                f"SimConfig.trajectory ({robot.name}, {task} task)")

@@ -10,17 +10,13 @@ import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
 
-from ..robot import Robot
 from .config import SimConfig
-from .loop import _checked_path, _inputs, _loop_only, _runner, structure_of
+from .loop import _inputs, _loop_only, _runner, check_reachable, structure_of
 from .result import SimResult, _result
 
 
 def _run(config: SimConfig) -> SimResult:
-    if config.robot is not None:
-        _checked_path(config.robot, config.task, config.path)
-    elif config.trajectory is not None:  # a path given for the paper's arm is checked as well (its circle is not)
-        _checked_path(Robot.from_params(config.params), "position", config.path)
+    check_reachable(config)
     feed = _inputs(config)
     return _result(config, feed[0], feed[1], _loop_only(config, feed).T)
 
