@@ -31,6 +31,7 @@ import numpy as np
 
 from . import cache
 from .casadi_backend import casadi_terms
+from .control import recursion_matrix
 from .errors import SingularConfigurationError
 from .model import SINGULAR_TOL, derivation_digest
 from .params import ArmParameters
@@ -104,12 +105,13 @@ def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Functi
     inp, t = casadi_terms(params)
     q_sx, qd_sx, tau_sx = inp["q"], inp["qd"], inp["tau"]
     alpha, kT = ca.SX.sym("alpha"), ca.SX.sym("kT")
-    # D*⁻¹ = J D⁻¹ Jᵀ is smooth where det J = 0; its eigenvalues μ give λ(D*) = 1/μ and those of
-    # A = I − k_T α D*⁻¹ (symmetric): 1 − k_T α μ, so ‖A‖₂ = ρ(A) = max |1 − k_T α μ_i|.
+    # D*⁻¹ = J D⁻¹ Jᵀ is smooth where det J = 0; its eigenvalues μ give λ(D*) = 1/μ
     mobility = t["J"] @ ca.solve(t["D"], t["J"].T)
     mu = sym_eig3((mobility + mobility.T) / 2)
-    rho = ca.fmax(ca.fmax(ca.fabs(1 - kT * alpha * mu[0]), ca.fabs(1 - kT * alpha * mu[1])),
-                  ca.fabs(1 - kT * alpha * mu[2]))
+    # A of (41)/(37K) from its entry, with D*⁻¹M = k_T J D⁻¹ Jᵀ and D̄* = α*I: symmetric, so ‖A‖₂ = ρ(A)
+    A = recursion_matrix(kT * mobility, alpha * ca.SX.eye(3), 3)
+    eig = sym_eig3((A + A.T) / 2)
+    rho = ca.fmax(ca.fabs(eig[0]), ca.fabs(eig[2]))
     qdd = acceleration(t, qd_sx, tau_sx)
     F = ca.Function
     return {

@@ -14,7 +14,10 @@ symbols bound to SX values and evaluated by ``tdcsym.algebra.evaluate`` with a C
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
+import numpy as np
 import sympy as sp
 
 from tdcsym.derivations import EQUATIONS
@@ -23,13 +26,50 @@ from tdcsym.derivations.base import delayed
 
 from .algebra import Backend, evaluate
 
-__all__ = ["CONTROLLERS", "KT_ON", "MODEL_BASED", "SX", "law", "null_space_torque", "pose_errors", "sample",
-           "torque_gain"]
+__all__ = ["CONTROLLERS", "KT_ON", "MODEL_BASED", "SX", "NUMPY", "law", "null_space_torque", "pose_errors",
+           "recursion_matrix", "sample", "torque_gain"]
 
 CONTROLLERS = ("pd", "tdc", "dob_nonmodel", "dob_model", "tdc_model")
 MODEL_BASED = ("dob_model", "tdc_model")
 
 SX = Backend(eye=ca.SX.eye, inv=ca.inv, number=lambda x: float(x), is_singular=lambda M: False)
+
+
+class _Batched(Backend):
+    """numpy arrays with any leading batch axes: (…, m, m) matrices."""
+
+    def shape(self, M) -> tuple[int, int]:
+        return tuple(np.shape(M)[-2:])
+
+
+NUMPY = _Batched(eye=np.eye, inv=np.linalg.inv, number=lambda x: float(x), is_singular=lambda M: False)
+"""Entries evaluated on numpy arrays, batched over leading axes (the bound along a run, on the nominal path)."""
+
+
+@lru_cache(maxsize=1)
+def _recursion() -> tuple[sp.Expr, sp.Symbol]:
+    """(37K)'s recursion matrix, the coefficient of ζ(t−T): I − D*⁻¹ M D̄* (M = J⁻ᵀK_TJᵀ; K_T = I gives (41)'s
+    I − D*⁻¹D̄*), with the product D*⁻¹M as one letter G = J D⁻¹ K_T Jᵀ (D*⁻¹ = J D⁻¹ Jᵀ): no J⁻¹ and no
+    inverse of D* in the code, and the same for a redundant robot (Λ⁻¹ = J D⁻¹ Jᵀ, M = J̄ᵀK_TJᵀ)."""
+    G = sp.Symbol("G", commutative=False)
+    A = sp.expand(EQUATIONS["37K"].rhs).coeff(b.zeta_prev).subs(sp.Pow(b.D_star, -1) * b.M_KT, G)
+    if A.free_symbols != {G, b.D_bar}:
+        raise RuntimeError(f"entry 37K's recursion matrix is {A}, not a function of D*⁻¹M and D̄* alone: the bound "
+                           "(41) cannot be generated from it")
+    return A, G
+
+
+def recursion_matrix(gain, D_bar, m: int, backend: Backend = SX):
+    """The matrix of the bound (41) and of the recursion (37K), A = I − D*⁻¹ M D̄*, generated from entry 37K.
+
+    Args:
+        gain: D*⁻¹M = J D⁻¹ K_T Jᵀ (m × m; numpy arrays may have leading batch axes).
+        D_bar: D̄* (the diagonal of α*).
+        m: the task's dimension.
+        backend: ``SX`` (the loop) or ``NUMPY``.
+    """
+    A, G = _recursion()
+    return evaluate(A, {G: gain, b.D_bar: D_bar}, m, backend)
 
 
 def _rhs(number: str, values: dict, m: int = 3) -> ca.SX:

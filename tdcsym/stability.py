@@ -32,7 +32,7 @@ import casadi as ca
 import numpy as np
 
 from .compiled import compile_shared, compiler, numeric
-from .control import MODEL_BASED
+from .control import MODEL_BASED, NUMPY, recursion_matrix
 from .params import ArmParameters
 from .robot import Robot, as_robot
 from .simulator.config import SimConfig
@@ -474,7 +474,8 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     # (41) on the path: A = I − J D⁻¹ K_T Jᵀ D̄* (= I − D*⁻¹J⁻ᵀK_TJᵀD̄* for a square J; Λ⁻¹ in place of D*⁻¹)
     J = path["J"][now]
     gain = path["JDinv"][now] @ (config.kT_torque[:, None] * np.transpose(J, (0, 2, 1)))
-    bound41 = float(np.linalg.norm(np.eye(m) - gain * config.alpha_vector, 2, axis=(1, 2)).max())
+    A = recursion_matrix(gain, np.diag(config.alpha_vector), m, NUMPY)
+    bound41 = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
     return states, refs, taus, float(path["lam_max"][now].max()), bound41, evaluated
 
 

@@ -4,7 +4,9 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
+import sympy as sp
 
 from tdcsym.algebra import random_value
 from tdcsym.derivations import EQUATIONS
@@ -215,6 +217,35 @@ def test_simulator_metric_is_entry_42(monkeypatch):
     finally:
         monkeypatch.undo()
         simulator._p_error_parts.cache_clear()
+
+
+def test_the_bound_is_generated_from_its_entry(monkeypatch):
+    """The bound's matrix (41)/(37K) comes from entry 37K: a wrong sign in the entry changes the code's matrix, a
+    reordered product (M D*⁻¹, not D*⁻¹M) leaves nothing to generate from and is refused."""
+    from dataclasses import replace
+
+    from tdcsym import control
+    from tdcsym.derivations import base as b
+
+    rng = np.random.default_rng(5)
+    G, alpha = rng.standard_normal((4, 3, 3)), np.diag([0.9, 1.3, 2.0])
+    np.testing.assert_array_equal(control.recursion_matrix(G, alpha, 3, control.NUMPY), np.eye(3) - G @ alpha)
+    entry = EQUATIONS["37K"]
+    term = (1 - sp.Pow(b.D_star, -1) * b.M_KT * b.D_bar) * b.zeta_prev
+    assert sp.expand(entry.rhs - term).coeff(b.zeta_prev) == 0  # the term the mutations change
+    mutants = {"sign": entry.rhs - term + (1 + sp.Pow(b.D_star, -1) * b.M_KT * b.D_bar) * b.zeta_prev,
+               "order": entry.rhs - term + (1 - b.M_KT * sp.Pow(b.D_star, -1) * b.D_bar) * b.zeta_prev}
+    try:
+        monkeypatch.setitem(EQUATIONS, "37K", replace(entry, rhs=mutants["sign"]))
+        control._recursion.cache_clear()
+        np.testing.assert_array_equal(control.recursion_matrix(G, alpha, 3, control.NUMPY), np.eye(3) + G @ alpha)
+        monkeypatch.setitem(EQUATIONS, "37K", replace(entry, rhs=mutants["order"]))
+        control._recursion.cache_clear()
+        with pytest.raises(RuntimeError, match="cannot be generated"):
+            control.recursion_matrix(G, alpha, 3, control.NUMPY)
+    finally:
+        monkeypatch.undo()
+        control._recursion.cache_clear()
 
 
 @pytest.mark.parametrize("only, message", [("9-5", "reversed"), ("200-300", "selects no equation"),

@@ -16,7 +16,7 @@ from tdcsym.derivations import base as b
 
 from .. import cache
 from ..compiled import compile_shared, compiler, numeric, spectral_radius3, sym_eig3
-from ..control import MODEL_BASED, null_space_torque, pose_errors, sample, torque_gain
+from ..control import MODEL_BASED, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..params import ArmParameters
 from ..robot import Robot, as_robot
 from ..terms import acceleration, derive_robot
@@ -193,7 +193,6 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     # the filtered estimate: a first-order low-pass of the difference, exact discretisation β = 1 − e^(−2π f_c T)
     Xdd_filt = s["Xdd_filt"] + p["beta"] * (Xdd_diff - s["Xdd_filt"]) if accel == "filtered" else None
     Xdd_prev = {"difference": Xdd_diff, "exact": s["Xdd_exact"], "filtered": Xdd_filt}[accel]
-    I3 = ca.SX.eye(m)
     models = None
     if model is not None:
         Dhat, Hhat = model(s["q"], s["qd"])
@@ -247,7 +246,7 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
         bound = []
     elif m == 3:
         lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
-        A = I3 - gain @ ca.diag(p["alpha"])
+        A = recursion_matrix(gain, ca.diag(p["alpha"]), m)
         rho = spectral_radius3(A)
         ATA = A.T @ A
         norm2 = ca.sqrt(ca.fmax(0, sym_eig3((ATA + ATA.T) / 2)[2]))

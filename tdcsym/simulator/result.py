@@ -9,6 +9,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..control import NUMPY, recursion_matrix
 from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
 from .layout import OUTPUT, _layouts, _split
 
@@ -296,7 +297,7 @@ def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
         B = y["gain"].reshape(-1, m, m).transpose(0, 2, 1)
         ok = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(B).all(axis=(1, 2))
         lam, norm2, rho = (np.full(len(M), np.nan) for _ in range(3))
-        A = np.eye(m) - B[ok] * config.alpha_vector  # B D̄* with D̄* = diag(α)
+        A = recursion_matrix(B[ok], np.diag(config.alpha_vector), m, NUMPY)  # I − B D̄*, D̄* = diag(α)
         lam[ok] = 1 / np.linalg.eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)[:, -1]
         norm2[ok] = np.linalg.norm(A, 2, axis=(1, 2))
         rho[ok] = np.abs(np.linalg.eigvals(A)).max(axis=1)
