@@ -27,7 +27,7 @@ from pathlib import Path
 
 import casadi as ca
 
-from .compiled import casadi_functions, robot_functions
+from .compiled import robot_functions
 from .control import null_space_torque, pose_errors, sample
 from .params import ArmParameters
 from .robot import Robot, as_robot
@@ -166,12 +166,8 @@ def export(out: Path, params: ArmParameters | Robot | None = None, task: str = "
     if prefix and not re.fullmatch(r"[A-Za-z_]\w*", prefix):
         raise ValueError(f"prefix {prefix!r} is not the start of a C identifier (letters, digits, _)")
     out.mkdir(parents=True, exist_ok=True)
-    if isinstance(params, Robot):
-        name = "tdcsym_" + _identifier(params.name)
-        funcs = robot_functions(params, task) | {"tdc_step": tdc_step_function(params, task)}
-    else:
-        name = HEADER_NAME
-        funcs = casadi_functions(params) | {"tdc_step": tdc_step_function(params)}
+    name = "tdcsym_" + _identifier(params.name) if isinstance(params, Robot) else HEADER_NAME
+    funcs = robot_functions(as_robot(params), task) | {"tdc_step": tdc_step_function(params, task)}
     funcs = {k: _renamed(f, prefix + k) for k, f in funcs.items()} if prefix else funcs
     # CasADi's own helpers (casadi_version, …) take the prefix too, so that two exports link together
     cg = ca.CodeGenerator(f"{name}.c", {"with_header": True, **({"prefix": prefix} if prefix else {})})

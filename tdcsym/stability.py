@@ -31,7 +31,8 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .compiled import compile_shared, compiler, numeric
+from .build import compile_shared, compiler
+from .compiled import numeric
 from .control import MODEL_BASED, NUMPY, recursion_matrix
 from .params import ArmParameters
 from .robot import Robot, as_robot

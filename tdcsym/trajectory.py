@@ -185,7 +185,7 @@ def follow_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t:
     """
     q = np.array(q0, dtype=float)
     pose = R_d is not None
-    measure = num.manipulability if hasattr(num, "manipulability") else (lambda x: abs(num.det_J(x)))
+    measure = num.manipulability
     path = np.empty((len(t), len(q)))
     for k in range(len(t)):
         for _ in range(50):

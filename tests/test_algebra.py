@@ -10,6 +10,7 @@ hypothesis and violates the claim), None where the engine is honestly undecided.
 from __future__ import annotations
 
 import itertools
+import zlib
 from dataclasses import replace
 
 import numpy as np
@@ -114,7 +115,7 @@ def _nilpotent(rng, dims, vals):
 
 def _involution(rng, dims, vals):
     n = len(vals[A])
-    P = rng.normal(size=(n, n))
+    P = np.eye(n) + 0.3 * rng.normal(size=(n, n))  # well conditioned: A⁻¹ − A is decided to 1e-8, not lost
     vals[A] = P @ np.diag([1.0, -1.0] * n)[:n, :n] @ np.linalg.inv(P)
 
 
@@ -261,7 +262,7 @@ def test_identity_against_numpy(case):
     if expected == "vacuous":
         assert verdict.holds is True and "inconsistent" in verdict.reason
         return
-    truth = _truth(lhs, rhs, given, make, seed=hash(name) % 2**32)
+    truth = _truth(lhs, rhs, given, make, seed=zlib.crc32(name.encode()))
     if verdict.holds is True:
         assert truth, f"{name}: proved but numpy says false"
     if verdict.holds is False:

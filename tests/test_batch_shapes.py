@@ -64,7 +64,7 @@ def test_every_function_keeps_the_batch_axis(num, k):
 
 
 def _singular(num) -> np.ndarray:
-    if hasattr(num, "det_J"):  # the arm: sin q3 = 0
+    if num.params is not None:  # the arm: sin q3 = 0
         return np.array([0.7, 0.7, 0.0])
     return np.array([0.3, -1.0, 1.2, 0.4, 0.0, 0.5])  # the UR5's wrist: q5 = 0
 

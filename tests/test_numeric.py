@@ -214,7 +214,7 @@ def test_extension_single_calls_equal_the_casadi_buffers():
         for _ in range(5):
             args = [rng.uniform(-1.5, 1.5, f.size1_in(i) * f.size2_in(i)) for i in range(f.n_in())]
             args = [float(a[0]) if a.size == 1 else a for a in args]
-            if name in cm.CARTESIAN:
+            if name in cm.GUARDED:
                 args[0][2] = 1.0  # away from the singular set sin q3 = 0
             ours, ref = getattr(arm.extension, name)(*args), buffered(*args)
             for a, b in zip(ours if isinstance(ours, tuple) else (ours,), ref if isinstance(ref, tuple) else (ref,)):

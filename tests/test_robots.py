@@ -455,7 +455,7 @@ def test_the_arms_term_source_is_its_exact_derivation():
     params = ArmParameters(masses=(7, 2, 5))
     arm = Robot.from_params(params)
     chain = replace(arm, params=None)
-    assert arm != chain and arm.digest() != chain.digest() and hash(arm) != hash(chain)
+    assert arm != chain and arm.digest() != chain.digest() and len({arm, chain}) == 2
     assert arm.with_q0((0.1, 0.2, 0.3)).digest() == arm.digest()  # q0 is still no part of the code's key
     ours, theirs = derive_robot(arm), derive_robot(chain)
     inp, ref = casadi_terms(params, (*CLOSED_FORM, "D_star", "H_star"))

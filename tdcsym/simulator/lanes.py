@@ -18,7 +18,7 @@ import warnings
 
 import numpy as np
 
-from ..compiled import compile_shared, compiler
+from ..build import compile_shared, compiler
 from .layout import _size
 from .loop import Structure, _CRunner, _inputs, _parts, check_reachable, layouts, structure_key, structure_of
 from .result import _result, _run_metrics

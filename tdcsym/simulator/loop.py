@@ -15,8 +15,10 @@ from tdcsym import derivations as _derivations
 from tdcsym.derivations import base as b
 
 from .. import cache
-from ..compiled import compile_shared, compiler, numeric, spectral_radius3, sym_eig3
+from ..build import compile_shared, compiler
+from ..compiled import numeric
 from ..control import MODEL_BASED, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
+from ..eigen3 import spectral_radius3, sym_eig3
 from ..params import ArmParameters
 from ..robot import Robot, as_robot
 from ..terms import acceleration, derive_robot
