@@ -37,7 +37,7 @@ from tdcsym.ring import c as C_SYM
 from tdcsym.ring import qd as QD_SYM
 from tdcsym.ring import s as S_SYM
 from tdcsym.simulator import trajectory
-from tdcsym.simulator.loop import _inputs
+from tdcsym.simulator.inputs import _inputs
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))

@@ -21,7 +21,7 @@ import numpy as np
 from tdcsym import simulate
 from tdcsym import sweep as sw
 from tdcsym.simulator import LANES, simulate_batch, simulate_lanes
-from tdcsym.simulator.loop import _inputs
+from tdcsym.simulator.inputs import _inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from simulate import build_floor  # noqa: E402  (the plain-C closed loop)

@@ -37,20 +37,10 @@ from .control import MODEL_BASED, NUMPY, recursion_matrix
 from .params import ArmParameters
 from .robot import Robot, as_robot
 from .simulator.config import SimConfig
-from .simulator.loop import (
-    _CODE_HASH,
-    Structure,
-    _orientation_target,
-    _parts,
-    forward_dynamics,
-    layouts,
-    parameters,
-    references,
-    rk4_step,
-    structure_key,
-    structure_of,
-    trajectory,
-)
+from .simulator.inputs import _orientation_target, parameters, references, trajectory
+from .simulator.loop import _parts
+from .simulator.plant import forward_dynamics, rk4_step
+from .simulator.structure import _CODE_HASH, Structure, layouts, structure_key, structure_of
 from .trajectory import follow_path
 
 __all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flow", "nominal_states", "lower_limit",
@@ -378,7 +368,7 @@ def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par:
         config: the configuration (its law, options and plant).
         states: (P, n_state) loop states (the layout of ``simulator.layout``).
         refs: (P, width) the references of those samples.
-        par: the loop's runtime parameters (default ``simulator.loop.parameters(config)``).
+        par: the loop's runtime parameters (default ``simulator.inputs.parameters(config)``).
         taus: the torques the law commands there, when known exactly (the nominal path's: then the flow is shared
             by every α*, k_T); they must equal the law's to 1e-9 (relative).
         evaluated: the law's (τ, memory, Jacobian) at these states, if already computed.
@@ -424,7 +414,7 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     there. With a computation delay of d samples the torque queue holds the path's torques at t … t + (d−1)T and
     the law is solved to command the one at t + dT; a filtered estimate holds Ẍ_d(t−T); disturbances and noise are
     inputs of the loop, zero on the nominal path (the test is of the undisturbed loop they act on).
-    ``refs``, ``par``: the run's references (all N samples) and parameters (``simulator.loop.references``,
+    ``refs``, ``par``: the run's references (all N samples) and parameters (``simulator.inputs.references``,
     ``parameters``), if already made.
     Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
     e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, the paper's (41) there, and the law's

@@ -68,7 +68,7 @@ def test_robot_export_replays_the_simulation_and_compiles_clean(tmp_path, name, 
     from oracle import robots_dir
 
     from tdcsym import Robot
-    from tdcsym.simulator.loop import _orientation_target
+    from tdcsym.simulator.inputs import _orientation_target
     from tdcsym.trajectory import Circle
 
     urdf, tip = {"ur5": (robots_dir() / "ur_description/urdf/ur5_robot.urdf", None),

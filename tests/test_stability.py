@@ -15,7 +15,9 @@ from oracle import robots_dir
 
 import tdcsym
 from tdcsym import Robot, SimConfig, simulate
-from tdcsym.simulator.loop import _inputs, _parts, structure_of
+from tdcsym.simulator.inputs import _inputs
+from tdcsym.simulator.loop import _parts
+from tdcsym.simulator.structure import structure_of
 from tdcsym.stability import nominal_states, one_sample_map, sampled_stability
 from tdcsym.trajectory import Circle
 

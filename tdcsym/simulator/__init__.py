@@ -45,7 +45,8 @@ Semantics (every choice a named option of ``SimConfig``, default first):
 - **Limits**: at least 2 samples; at most ``max_samples`` samples, ``max_substeps`` RK4 sub-steps per
   sample and an estimated ``max_memory_mb`` (outputs, inputs and work per sample): beyond them the
   configuration is refused before anything is built (raise the limits to allow it).
-- **Bound (41)** at every sample: A_k = I − D*⁻¹ J⁻ᵀ K_T Jᵀ D̄* (= I − k_T α D*⁻¹ for scalar k_T),
+- **Bound (41)** at every sample: A_k = I − D*⁻¹ J⁻ᵀ K_T Jᵀ D̄* (= I − k_T α D*⁻¹ for scalar k_T; generated
+  from entry 37K's recursion matrix, ``control.recursion_matrix``),
   ‖A_k‖₂, ρ(A_k), λ_min(D*), and the admissible interval 0 < α < 2 λ_min(D*)/k_T. ``bound=False`` leaves it
   out of the compiled loop (the run is the same to the bit; the bound's arrays are NaN).
 
@@ -59,11 +60,14 @@ robot's torque limits and friction, the pose task's orientation error and a redu
 posture torque (``tdcsym.control``); the desired path is a ``tdcsym.trajectory.Circle`` or ``Waypoints``, checked
 against the workspace before the run.
 
-Modules, in the order data flows: ``layout`` (the loop's memory by name) → ``config`` (``SimConfig``) → ``loop``
-(path, plant, controller sample, the compiled driver and its inputs) → ``result`` (``SimResult``, verdicts, metrics
-from entry 42, the bound) → ``run`` (``simulate_one``, batches on threads or processes) → ``lanes``
-(``simulate_lanes``: LANES runs in lockstep, one per SIMD lane) → ``dispatch`` (``simulate``: the one entry for one
-configuration or many, ``engine="auto"`` choosing among them) → ``cli`` (``python -m tdcsym.simulate``).
+Modules, in the order data flows: ``layout`` (the loop's memory by name) → ``config`` (``SimConfig``; its ``plant``
+is always a ``Robot``) → ``structure`` (``Structure``: what the compiled code depends on, its key) → ``plant`` (the
+robot's terms, forward dynamics, RK4) → ``inputs`` (the path, references, parameters, the initial state, the path
+check) → ``loop`` (one controller sample with the bound (41), the compiled driver) → ``result`` (``SimResult``,
+verdicts, metrics from entry 42, the bound) → ``run`` (``simulate_one``, batches on threads or processes) →
+``lanes`` (``simulate_lanes``: LANES runs in lockstep, one per SIMD lane) → ``dispatch`` (``simulate``: the one
+entry for one configuration or many, ``engine="auto"`` choosing among them) → ``cli`` (``python -m
+tdcsym.simulate``).
 """
 
 
@@ -71,11 +75,13 @@ from ..terms import spd_solve
 from .cli import main, plot
 from .config import CHATTER_LIMIT, MAX_ERROR, MAX_QD, MIN_DET, REASONS, SATURATION_LIMIT, VERDICTS, SimConfig
 from .dispatch import ENGINES, simulate
+from .inputs import trajectory
 from .lanes import LANES, simulate_lanes
 from .layout import OUTPUT, PARAMS, STATE
-from .loop import PLANT_TERMS, Structure, plant_rk4, structure_of, trajectory
+from .plant import PLANT_TERMS, plant_rk4
 from .result import SimResult, p_error, verdict
 from .run import precompile, simulate_batch, simulate_many, simulate_one
+from .structure import Structure, structure_of
 
 __all__ = ["ENGINES", "SimConfig", "SimResult", "p_error", "simulate", "simulate_one", "simulate_batch",
            "simulate_many", "trajectory", "verdict", "simulate_lanes", "LANES", "plant_rk4", "spd_solve", "plot",

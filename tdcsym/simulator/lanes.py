@@ -19,10 +19,12 @@ import warnings
 import numpy as np
 
 from ..build import compile_shared, compiler
+from .inputs import _inputs, check_reachable
 from .layout import _size
-from .loop import Structure, _CRunner, _inputs, _parts, check_reachable, layouts, structure_key, structure_of
+from .loop import _CRunner, _parts
 from .result import _result, _run_metrics
 from .run import simulate_one
+from .structure import Structure, layouts, structure_key, structure_of
 
 __all__ = ["LANES", "lane_source", "lane_runner", "simulate_lanes"]
 

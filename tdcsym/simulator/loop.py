@@ -1,165 +1,23 @@
-"""The compiled closed loop: the desired path, the plant (RK4 of any robot), one controller sample, the C driver
-over a whole run, and what it is fed (T, N, gains, the trajectory are runtime inputs)."""
+"""The compiled closed loop: one controller sample (the law, the memory, the extras, the bound (41), the halt
+checks) as a CasADi graph beside the plant's RK4 step, and the C driver that runs a whole run in one call."""
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass
 from functools import lru_cache
-from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from tdcsym import derivations as _derivations
 from tdcsym.derivations import base as b
 
-from .. import cache
 from ..build import compile_shared, compiler
-from ..compiled import numeric
-from ..control import MODEL_BASED, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
+from ..control import null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
-from ..params import ArmParameters
-from ..robot import Robot, as_robot
-from ..terms import acceleration, derive_robot
-from ..trajectory import Waypoints, check_path
+from ..terms import acceleration
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
-from .layout import NO_EXTRAS, LoopExtras, _layouts, _size, _split
-
-
-def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """X_d, Ẋ_d, Ẍ_d of ``config``'s path at the times ``t`` (arrays (N, 3)), as ``tdcsym.simulator`` defines them."""
-    X0, anchor = _start(config)
-    return config.path.sample(t, X0, anchor)
-
-
-def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
-    """The tool's position at q0 and the circle's reference point (the shoulder: joint 2's origin)."""
-    return _robot_start(config.plant)
-
-
-@lru_cache(maxsize=64)
-def _robot_start(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """A robot's tool position at q0 and its joint 2's origin there (once per robot: every run starts there)."""
-    from ..kinematics import constants, terms
-
-    q0 = np.asarray(robot.q0)
-    t = terms(constants(robot, False), np.cos(q0), np.sin(q0), q0, np.zeros(robot.n))
-    anchors = t["anchors"]
-    start = np.asarray(t["fk"], dtype=float), np.asarray(anchors[min(1, len(anchors) - 1)], dtype=float)
-    for a in start:
-        a.flags.writeable = False  # shared by every run of the robot
-    return start
-
-
-# --- the compiled closed loop ----------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class Structure:
-    """What the compiled code depends on (hashable: the key of the compiled objects, and the seam between the
-    loop, the lanes, the stability test and the sweeps). T, the sub-step count, the run length, gains, α*, k_T,
-    the trajectory, the disturbances' and the noise's samples are runtime inputs."""
-
-    controller: str
-    """The law (``SimConfig.controller``)."""
-    accel: str
-    """How Ẍ(t−T) is estimated (``SimConfig.accel``)."""
-    memory: str
-    """The F(t−T) the law remembers (``SimConfig.memory``)."""
-    plant: Robot
-    """The plant (``SimConfig.plant``: the paper's arm is ``Robot.from_params``)."""
-    model: Robot | None
-    """The model-based laws' nominal model (the plant with every mass scaled by 1 + the mass error), or None."""
-    kT_on: str
-    """Where k_T acts (``SimConfig.kT_on``)."""
-    task: str
-    """``"position"`` or ``"pose"``."""
-    bound: bool
-    """Whether the loop computes the bound (41) along the run."""
-    extras: LoopExtras = NO_EXTRAS
-    """The disturbances, noise, payload, delay and filter the loop carries."""
-
-
-def structure_of(config: SimConfig) -> Structure:
-    """The ``Structure`` of ``config``: the laws, the options that change the graph, the plant, the controller's
-    model, the task and the loop's extras."""
-    plant = config.plant
-    model = plant.scaled(1 + config.mass_error) if config.controller in MODEL_BASED else None
-    return Structure(config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task,
-                     config.bound, config.extras)
-
-
-PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
-
-
-def _plant_terms(plant: Robot, task: str) -> tuple[dict[str, ca.SX], dict[str, ca.SX]]:
-    """(inputs q, qd, tau; the plant's terms as SX, with its tool orientation for the pose task), from its term
-    source (``terms.derive_robot``: the exact derivation for the paper's arm)."""
-    t = derive_robot(plant, task)
-    names = (*PLANT_TERMS, "orientation")
-    return {"q": t.q, "qd": t.qd, "tau": ca.SX.sym("tau", plant.n)}, {k: t.sx[k] for k in names}
-
-
-def _model_terms(model: Robot, task: str) -> ca.Function:
-    """The nominal model's D̂*, Ĥ* at (q, q̇): Λ and μ + p, eq. (3)'s D*, H* where J is square (entries 3Λ,
-    3μ; the exact derivation's D*, H* for the paper's arm)."""
-    t = derive_robot(model, task)
-    return ca.Function("model", [t.q, t.qd], [t.sx["Lambda"], t.sx["task_bias"]])
-
-
-def forward_dynamics(params: Robot | ArmParameters, task: str = "position", payload: bool = False) -> ca.Function:
-    """``acceleration`` as a CasADi function of (q, q̇, u).
-
-    Args:
-        params: the plant.
-        task: the task whose tool point carries a payload.
-        payload: u = (τ, m_p) instead of u = τ.
-    """
-    params = as_robot(params)
-    inp, t = _plant_terms(params, task)
-    q, qd, tau = inp["q"], inp["qd"], inp["tau"]
-    mass = ca.SX.sym("m_p") if payload else None
-    u = tau if mass is None else ca.vertcat(tau, mass)
-    qdd = acceleration(t, qd, tau, mass, params.gravity)
-    return ca.Function("plant", [q, qd, u], [qdd], ["q", "qd", "u"], ["qdd"])
-
-
-def rk4_step(deriv, x, h):
-    """One classical RK4 step of ẋ = ``deriv(x)`` (SX or MX). Applied to the state with its sensitivities (the
-    variational equations) it is the exact derivative of the step (``stability._rk4_jacobian``).
-
-    Args:
-        deriv: ẋ as a function of x.
-        x: the state.
-        h: the step.
-    """
-    k1 = deriv(x)
-    k2 = deriv(x + h / 2 * k1)
-    k3 = deriv(x + h / 2 * k2)
-    k4 = deriv(x + h * k3)
-    return x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-
-
-def plant_rk4(params: Robot | ArmParameters, h: float | None = None, task: str = "position",
-              payload: bool = False) -> ca.Function:
-    """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``).
-
-    Args:
-        params: the plant.
-        h: the step (s); None: the step length is the function's third input.
-        task: as ``forward_dynamics``.
-        payload: as ``forward_dynamics``.
-    """
-    f_dyn = forward_dynamics(params, task, payload)
-    n = f_dyn.size1_in(0)
-    tau = ca.SX.sym("u", f_dyn.size1_in(2))
-    x = ca.SX.sym("x", 2 * n)
-    hs = ca.SX.sym("h") if h is None else h
-
-    x_next = rk4_step(lambda xx: ca.vertcat(xx[n:], f_dyn(xx[:n], xx[n:], tau)), x, hs)
-    if h is None:
-        return ca.Function("rk4", [x, tau, hs], [x_next], ["x", "tau", "h"], ["x_next"])
-    return ca.Function("rk4", [x, tau], [x_next], ["x", "tau"], ["x_next"])
+from .layout import _layouts, _size, _split
+from .plant import _model_terms, _plant_terms, plant_rk4
+from .structure import Structure, layouts, structure_key, structure_of
 
 
 @lru_cache(maxsize=16)
@@ -328,11 +186,6 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
 """
 
 
-# the generator's own code is part of the key: an edited law or loop never meets a stale object
-_CODE_HASH = cache.source_hash(*Path(__file__).parent.parent.rglob("*.py"),
-                               *Path(_derivations.__file__).parent.glob("*.py"))
-
-
 @lru_cache(maxsize=64)
 def _runner(structure: Structure):
     """The compiled driver of ``structure`` (loaded once per process), or a Python loop over CasADi's
@@ -347,19 +200,6 @@ def _runner(structure: Structure):
     # the CasADi graph is built only when the object is not in the cache yet
     so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure.controller}", key, cc, extra_c=driver)
     return _CRunner(str(so), _size(lay["output"]))
-
-
-def layouts(structure: Structure) -> dict:
-    """The state, outputs, parameters and references of the loop of ``structure`` (``layout._layouts``)."""
-    return _layouts(structure.plant.n, 3 if structure.task == "position" else 6, structure.bound,
-                    structure.extras)
-
-
-def structure_key(structure: Structure, *tags) -> str:
-    """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
-    s = structure
-    return "|".join(map(str, (*tags, _CODE_HASH, s.plant.digest(), (s.controller, s.accel, s.memory),
-                              (s.kT_on, s.task, s.bound, s.extras), s.model.digest() if s.model else "")))
 
 
 class _CRunner:
@@ -411,110 +251,6 @@ class _VMRunner:
                 x = np.asarray(self.rk4(x, tau, h)).ravel()
             state = np.concatenate([x, mem, [0.0]])
         return outs
-
-
-def _initial_state(config: SimConfig) -> np.ndarray:
-    plant = config.plant
-    num = numeric(plant, config.task)
-    n, m = config.n, config.m
-    q0 = np.asarray(plant.q0, dtype=float)
-    F0 = np.zeros(m)
-    if config.start == "gravity":  # the force that holds the arm: J⁻ᵀ K_T⁻¹ G (J̄ᵀ for a redundant robot)
-        G = num.G(q0) / config.kT_torque
-        F0 = np.linalg.solve(num.J(q0).T, G) if n == m else num.J_bar(q0).T @ G
-    Dhat0, Hhat0 = np.zeros(m * m), np.zeros(m)
-    extras = config.extras
-    if config.controller in MODEL_BASED:
-        model = numeric(structure_of(config).model, config.task)
-        Dhat0, Hhat0 = model.Lambda(q0).reshape(-1, order="F"), model.task_bias(q0, np.zeros(n))
-    # a delayed loop starts with its queue full of the torque that holds F0 (zero, or the gravity torque)
-    tau0 = config.kT_torque * (num.J(q0).T @ F0) if extras.delay and config.start == "gravity" else np.zeros(n)
-    return np.concatenate([q0, np.zeros(n), F0, np.zeros(m), np.zeros(m), Dhat0, Hhat0,
-                           np.zeros(m if extras.filtered else 0), np.tile(tau0, extras.delay), [0.0]])
-
-
-def _orientation_target(config: SimConfig) -> np.ndarray:
-    """R_d of the pose task: the Waypoints' R, or the tool's orientation at q0."""
-    traj = config.trajectory
-    if isinstance(traj, Waypoints) and traj.R is not None:
-        return np.asarray(traj.R, dtype=float)
-    return numeric(config.plant, config.task).orientation(np.asarray(config.plant.q0))
-
-
-def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(X_d (N, 3), the loop's references (N, width)) of ``config`` at the times ``t``."""
-    N = len(t)
-    Xd, Xd_d, Xd_dd = trajectory(config, t)
-    if config.m == 3:
-        return Xd, np.hstack([Xd, Xd_d, Xd_dd, *perturbations(config, t)])
-    # position, R_d (column-major, as CasADi reshapes), then (v_d, ω_d = 0) and (a_d, ω̇_d = 0)
-    R_d = np.tile(_orientation_target(config).reshape(-1, order="F"), (N, 1))
-    zero = np.zeros((N, 3))
-    return Xd, np.hstack([Xd, R_d, Xd_d, zero, Xd_dd, zero, *perturbations(config, t)])
-
-
-def perturbations(config: SimConfig, t: np.ndarray) -> list[np.ndarray]:
-    """The per-sample inputs after the reference at the times ``t``, in the layout's ``ref_extra`` order: τ_dis,
-    F_dis, the noise of q and q̇ (Gaussian, seeded by ``config.seed``: the same seed, the same sequence), the
-    payload
-    mass.
-    """
-    from ..disturbance import sampled
-
-    extras, N, dis = config.extras, len(t), config.disturbance or ()
-    cols = []
-    if extras.joint_dis:
-        cols.append(sampled(dis, t, config.n, config.m, "joint"))
-    if extras.task_dis:
-        cols.append(sampled(dis, t, config.n, config.m, "task"))
-    if extras.noise:
-        rng = np.random.default_rng(config.seed)
-        cols += [rng.standard_normal((N, config.n)) * np.broadcast_to(np.asarray(std, dtype=float), (config.n,))
-                 for std in (config.noise_q, config.noise_qd)]
-    if extras.payload:
-        mass, start = config.payload
-        cols.append((mass * (np.asarray(t) >= start))[:, None])
-    return cols
-
-
-def parameters(config: SimConfig) -> np.ndarray:
-    """The loop's runtime parameters of ``config`` (the layout's ``params``): α*, k_T, gains, τ_max, T, the
-    null-space terms, the filter's β.
-    """
-    par = [config.alpha_vector, config.kT_vector, [config.Kp, config.Kd], config.tau_max_vector, [config.T]]
-    if config.n > config.m:
-        par += [[config.K_null, config.k_q], np.asarray(config.robot.q0)]
-    if config.accel == "filtered":
-        par.append([1 - math.exp(-2 * math.pi * config.accel_cutoff * config.T)])
-    if config.quantization is not None:
-        par.append([2 * math.pi / config.quantization])
-    return np.concatenate(par)
-
-
-def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(t, X_d, refs (N, width), par, x0): what the compiled loop is fed for one run."""
-    t = np.arange(config.samples) * config.T
-    Xd, refs = references(config, t)
-    return t, Xd, refs, parameters(config), _initial_state(config)
-
-
-def check_reachable(config: SimConfig) -> None:
-    """Refuse ``config`` (ValueError naming the path) if its path leaves the workspace or nears the singular set;
-    a robot's path always, the paper's arm's when a trajectory is given (its default circle is Table 1's)."""
-    if config.robot is not None or config.trajectory is not None:
-        _checked_path(config.plant, config.task, config.path)
-
-
-@lru_cache(maxsize=64)
-def _checked_path(robot: Robot, task: str, path) -> None:
-    """The path is reachable and away from the singular set (``trajectory.check_path``, 201 points)."""
-    config = SimConfig(robot=robot, task=task, trajectory=path)
-    t = np.linspace(0.0, config.duration, 201)
-    Xd = trajectory(config, t)[0]
-    num = numeric(robot, task)
-    check_path(num, np.asarray(robot.q0), Xd, _orientation_target(config) if task == "pose" else None, t,
-               np.array([j.lower for j in robot.joints]), np.array([j.upper for j in robot.joints]),
-               f"SimConfig.trajectory ({robot.name}, {task} task)")
 
 
 def _loop_only(config: SimConfig, feed: tuple) -> np.ndarray:

@@ -11,8 +11,10 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from .config import SimConfig
-from .loop import _inputs, _loop_only, _runner, check_reachable, structure_of
+from .inputs import _inputs, check_reachable
+from .loop import _loop_only, _runner
 from .result import SimResult, _result
+from .structure import structure_of
 
 
 def _run(config: SimConfig) -> SimResult:

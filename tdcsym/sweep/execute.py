@@ -12,8 +12,8 @@ from pathlib import Path
 from .. import stability
 from ..simulator import precompile, simulate_batch
 from ..simulator.lanes import LANES, lane_runner, simulate_lanes
-from ..simulator.loop import structure_of
 from ..simulator.run import _progress
+from ..simulator.structure import structure_of
 from ..stability import sampled_stability
 from .plan import Chunk, plan
 from .plot import heat_map

@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass
 
 from ..robot import Robot
-from ..simulator.loop import _CODE_HASH, structure_of
+from ..simulator.structure import _CODE_HASH, structure_of
 from .spec import MAX_HOURS, MAX_RUNS, SweepSpec, config
 
 # Measured on the 2-core development machine (benchmarks/sweep.py, the 480-run example spec): the lanes spend

@@ -1,0 +1,68 @@
+"""The seam between the simulator, the lanes, the stability test and the sweeps: a configuration's ``Structure``
+(what its compiled code depends on), its layouts and the key of everything generated from it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from tdcsym import derivations as _derivations
+
+from .. import cache
+from ..control import MODEL_BASED
+from ..robot import Robot
+from .config import SimConfig
+from .layout import NO_EXTRAS, LoopExtras, _layouts
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What the compiled code depends on (hashable: the key of the compiled objects, and the seam between the
+    loop, the lanes, the stability test and the sweeps). T, the sub-step count, the run length, gains, α*, k_T,
+    the trajectory, the disturbances' and the noise's samples are runtime inputs."""
+
+    controller: str
+    """The law (``SimConfig.controller``)."""
+    accel: str
+    """How Ẍ(t−T) is estimated (``SimConfig.accel``)."""
+    memory: str
+    """The F(t−T) the law remembers (``SimConfig.memory``)."""
+    plant: Robot
+    """The plant (``SimConfig.plant``: the paper's arm is ``Robot.from_params``)."""
+    model: Robot | None
+    """The model-based laws' nominal model (the plant with every mass scaled by 1 + the mass error), or None."""
+    kT_on: str
+    """Where k_T acts (``SimConfig.kT_on``)."""
+    task: str
+    """``"position"`` or ``"pose"``."""
+    bound: bool
+    """Whether the loop computes the bound (41) along the run."""
+    extras: LoopExtras = NO_EXTRAS
+    """The disturbances, noise, payload, delay and filter the loop carries."""
+
+
+def structure_of(config: SimConfig) -> Structure:
+    """The ``Structure`` of ``config``: the laws, the options that change the graph, the plant, the controller's
+    model, the task and the loop's extras."""
+    plant = config.plant
+    model = plant.scaled(1 + config.mass_error) if config.controller in MODEL_BASED else None
+    return Structure(config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task,
+                     config.bound, config.extras)
+
+
+# the generator's own code is part of the key: an edited law or loop never meets a stale object
+_CODE_HASH = cache.source_hash(*Path(__file__).parent.parent.rglob("*.py"),
+                               *Path(_derivations.__file__).parent.glob("*.py"))
+
+
+def layouts(structure: Structure) -> dict:
+    """The state, outputs, parameters and references of the loop of ``structure`` (``layout._layouts``)."""
+    return _layouts(structure.plant.n, 3 if structure.task == "position" else 6, structure.bound,
+                    structure.extras)
+
+
+def structure_key(structure: Structure, *tags) -> str:
+    """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
+    s = structure
+    return "|".join(map(str, (*tags, _CODE_HASH, s.plant.digest(), (s.controller, s.accel, s.memory),
+                              (s.kT_on, s.task, s.bound, s.extras), s.model.digest() if s.model else "")))
