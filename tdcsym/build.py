@@ -99,20 +99,92 @@ def compile_shared(build, name: str, key: str, cc: str, extra_c: str | Callable[
             print(f"tdcsym: compiling {name} with {Path(cc).name} (once: cached in {folder} for next time)",
                   file=sys.stderr, flush=True)
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
-            c_file = Path(tmp, f"{name}.c")
             functions = build()
-            code = _source(functions, name)
-            c_file.write_text((code if transform is None else transform(code))
-                              + (extra_c(functions) if callable(extra_c) else extra_c))
+            extra_code = extra_c(functions) if callable(extra_c) else extra_c
+            groups = _groups(functions, _jobs()) if transform is None else [functions]
+            if len(groups) == 1:
+                code = _source(functions, name)
+                sources = [(code if transform is None else transform(code)) + extra_code]
+            else:  # one translation unit per group, compiled side by side, then linked
+                sources = [_source(group, f"{name}_{i}") for i, group in enumerate(groups)]
+                if extra_code:
+                    sources.append(_PRELUDE + "".join(_PROTOTYPE.format(f=k) for k in functions) + extra_code)
             out = Path(tmp, f"{name}.so")
-            proc = subprocess.run([cc, *CFLAGS, *flags, str(c_file), "-o", str(out), *libs], capture_output=True,
-                                  text=True)
-            if proc.returncode != 0:
-                raise CompileError(f"C compiler {cc} failed on the generated code:\n{proc.stderr[-2000:]}")
+            _compile(cc, sources, Path(tmp), name, flags, libs, out)
             digest = _sha256(out)
             os.replace(out, so)  # atomic: a builder without the lock still renames a complete file
             cache.atomic_write_bytes(manifest, digest.encode())
     return so
+
+
+SPLIT_AT = 4000
+"""Operations (CasADi instructions) from which an object's functions are compiled in parallel translation units:
+below it a second compiler process costs more than it saves."""
+
+_PRELUDE = """#include <math.h>
+#ifndef casadi_real
+#define casadi_real double
+#endif
+#ifndef casadi_int
+#define casadi_int long long int
+#endif
+#ifndef CASADI_SYMBOL_EXPORT
+#define CASADI_SYMBOL_EXPORT
+#endif
+"""
+_PROTOTYPE = ("int {f}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem);\n"
+              "int {f}_work(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw, casadi_int* sz_w);\n")
+
+
+def _jobs() -> int:
+    """The compiler processes to run at once: the cores this process may use (at most 4)."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        cores = os.cpu_count() or 1
+    return max(1, min(4, cores))
+
+
+def _groups(functions: dict[str, ca.Function], jobs: int) -> list[dict[str, ca.Function]]:
+    """``functions`` in at most ``jobs`` groups of about equal size (each largest function into the lightest
+    group): gcc's time grows faster than a function's size, so the largest decides the wall time."""
+    sizes = {k: f.n_instructions() for k, f in functions.items()}
+    if jobs < 2 or len(functions) < 2 or sum(sizes.values()) < SPLIT_AT:
+        return [functions]
+    groups: list[dict[str, ca.Function]] = [{} for _ in range(min(jobs, len(functions)))]
+    load = [0] * len(groups)
+    for k in sorted(functions, key=lambda k: -sizes[k]):
+        i = load.index(min(load))
+        groups[i][k] = functions[k]
+        load[i] += sizes[k]
+    return groups
+
+
+def _compile(cc: str, sources: list[str], tmp: Path, name: str, flags: tuple, libs: tuple, out: Path) -> None:
+    """``sources`` into the shared object ``out``: one compiler call for one source; for several, each compiled
+    to an object file at the same time, then linked."""
+
+    def failed(stderr: str) -> CompileError:
+        return CompileError(f"C compiler {cc} failed on the generated code:\n{stderr[-2000:]}")
+
+    files = [tmp / f"{name}_{i}.c" for i in range(len(sources))]
+    for f, code in zip(files, sources):
+        f.write_text(code)
+    if len(files) == 1:
+        proc = subprocess.run([cc, *CFLAGS, *flags, str(files[0]), "-o", str(out), *libs], capture_output=True,
+                              text=True)
+        if proc.returncode != 0:
+            raise failed(proc.stderr)
+        return
+    procs = [subprocess.Popen([cc, *CFLAGS, *flags, "-c", str(f), "-o", str(f.with_suffix(".o"))],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for f in files]
+    errors = [p.communicate()[1] for p in procs]  # every process waited for (and its stderr read: no blocking)
+    if any(p.returncode != 0 for p in procs):
+        raise failed(next(e for p, e in zip(procs, errors) if p.returncode != 0))
+    proc = subprocess.run([cc, *CFLAGS, *flags, *(str(f.with_suffix(".o")) for f in files), "-o", str(out), *libs],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise failed(proc.stderr)
 
 
 def _complete(so: Path, manifest: Path) -> bool:

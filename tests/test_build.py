@@ -1,0 +1,86 @@
+"""build.compile_shared's parallel translation units: the same object's numbers as one unit, code appended after
+them still sees the functions, and a failing unit is a CompileError."""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from tdcsym import build
+
+
+def _functions() -> dict[str, ca.Function]:
+    x, y = ca.SX.sym("x", 4), ca.SX.sym("y", 4)
+    big = ca.mtimes(ca.reshape(ca.sin(ca.vertcat(x, y, x * y, x - y)), 4, 4), ca.exp(x / 3))
+    return {"f": ca.Function("f", [x, y], [big, ca.dot(x, y)]), "g": ca.Function("g", [x], [ca.cos(x) * x]),
+            "h": ca.Function("h", [x, y], [ca.norm_2(x - y)])}
+
+
+EXTRA = """
+CASADI_SYMBOL_EXPORT int both(const double* x, double* out) {
+  casadi_int a, r, i, w;
+  g_work(&a, &r, &i, &w);
+  const double* arg[1] = {x};
+  double* res[1] = {out};
+  return g(arg, res, 0, 0, 0);
+}
+"""
+
+
+@pytest.fixture
+def split(monkeypatch):
+    monkeypatch.setattr(build, "_jobs", lambda: 2)
+    monkeypatch.setattr(build, "SPLIT_AT", 0)
+
+
+def test_groups_are_balanced_and_cover_every_function():
+    functions = _functions()
+    groups = build._groups(functions, 2)
+    assert len(groups) == 1  # below SPLIT_AT: one unit
+    saved = build.SPLIT_AT
+    build.SPLIT_AT = 0
+    try:
+        groups = build._groups(functions, 2)
+    finally:
+        build.SPLIT_AT = saved
+    assert len(groups) == 2 and sorted(k for g in groups for k in g) == sorted(functions)
+    assert "f" in groups[0] and len(groups[0]) == 1  # the largest alone; the rest beside it
+    assert build._groups(functions, 1) == [functions]
+
+
+def test_split_units_give_the_same_numbers(tmp_path, monkeypatch, split):
+    import ctypes
+
+    cc = build.compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "split"))
+    so_split = build.compile_shared(_functions, "t", "k", cc, extra_c=EXTRA, announce=False)
+    assert len(list((tmp_path / "split" / "codegen").glob("*.so"))) == 1
+    monkeypatch.setattr(build, "_jobs", lambda: 1)
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "one"))
+    so_one = build.compile_shared(_functions, "t", "k", cc, extra_c=EXTRA, announce=False)
+    rng = np.random.default_rng(1)
+    for name, f in _functions().items():
+        a, b = ca.external(name, str(so_split)), ca.external(name, str(so_one))
+        for _ in range(5):
+            args = [rng.uniform(-2, 2, f.size_in(i)) for i in range(f.n_in())]
+            for x, y in zip(a.call(args), b.call(args)):
+                np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+    x = np.array([0.1, -0.4, 0.7, 1.3])
+    out = np.zeros(4)
+    dp = ctypes.POINTER(ctypes.c_double)
+    lib = ctypes.CDLL(str(so_split))
+    assert lib.both(x.ctypes.data_as(dp), out.ctypes.data_as(dp)) == 0
+    np.testing.assert_array_equal(out, np.asarray(ca.external("g", str(so_one))(x)).ravel())  # the appended code ran g
+
+
+def test_a_failing_unit_is_a_compile_error(tmp_path, monkeypatch, split):
+    cc = build.compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path))
+    with pytest.raises(build.CompileError, match="failed on the generated code"):
+        build.compile_shared(_functions, "bad", "k", cc, extra_c="int broken( {", announce=False)
+    assert not list((tmp_path / "codegen").glob("*.so"))  # nothing half-built is left as an object
