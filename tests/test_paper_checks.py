@@ -6,9 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from tdcsym.paper_checks.analysis import consistency
 from tdcsym.paper_checks.assumptions import CANDIDATES, Assumptions
 from tdcsym.paper_checks.checks import PAPER, TABLES, cell_miss, cells
-from tdcsym.paper_checks.report import consistency, run
+from tdcsym.paper_checks.report import run
 
 
 def test_paper_values_typed_in_once():
