@@ -15,13 +15,20 @@ from pathlib import Path
 
 import casadi as ca
 
+from tdcsym import derivations as _derivations
+
 from . import cache
 
-__all__ = ["CFLAGS", "CompileError", "compile_shared", "compiler"]
+__all__ = ["CFLAGS", "CODE_HASH", "CompileError", "compile_shared", "compiler"]
 
 # -fno-semantic-interposition lets helpers inline; -march=native (with the CPU in the cache key) with
 # -ffp-contract=off, so that no FMA changes a result: the same numbers as plain -O3, ~1.4x faster
 CFLAGS = ("-O3", "-fPIC", "-shared", "-fno-semantic-interposition", "-march=native", "-ffp-contract=off")
+
+
+CODE_HASH = cache.source_hash(*Path(__file__).parent.rglob("*.py"), *Path(_derivations.__file__).parent.glob("*.py"))
+"""A hash of the generators' code (every module of the package, and the derivations the laws are evaluated from):
+part of every generated object's key, so that an edited term, law or loop never meets a stale object."""
 
 
 def compiler() -> str | None:

@@ -23,10 +23,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from tdcsym import derivations as _derivations
-
 from . import cache
-from .build import CFLAGS, CompileError, compile_shared, compiler
+from .build import CFLAGS, CODE_HASH, CompileError, compile_shared, compiler
 from .control import recursion_matrix
 from .eigen3 import spectral_radius3, sym_eig3
 from .errors import SingularConfigurationError
@@ -207,10 +205,10 @@ def numeric(params: ArmParameters | Robot | None = None, task: str = "position")
     Raises:
         ValueError: an unknown task, or ``"pose"`` for a robot with fewer than 6 joints.
     """
-    task_size(task)
+    m = task_size(task)
     robot = as_robot(params)
-    if robot.n < task_size(task):
-        raise ValueError(f"task={task!r} has {task_size(task)} dimensions but {robot.name} has {robot.n} joints"
+    if robot.n < m:
+        raise ValueError(f"task={task!r} has {m} dimensions but {robot.name} has {robot.n} joints"
                          + ("; the paper's arm has the position task only" if robot.params is not None else ""))
     return _numeric_robot(robot, task, compiler())
 
@@ -330,7 +328,7 @@ def _numeric_robot(robot: Robot, task: str, cc: str | None) -> NumericRobot:
         warnings.warn("no C compiler found: tdcsym.numeric() runs in the CasADi virtual machine (slower)",
                       RuntimeWarning, stacklevel=3)
         return NumericRobot(robot, task, build(), None)
-    key = cache.digest(robot.digest(), task, _ROBOT_CODE_HASH)
+    key = cache.digest(robot.digest(), task, CODE_HASH)
     label = f"arm_{robot.params.mass_model}" if robot.params is not None else "robot_" + robot.name
     name = "tdcsym_" + "".join(ch if ch.isalnum() else "_" for ch in label)[:46]
     so, funcs, ext = _load(build, name, key, cc, _robot_names(robot, task))
@@ -343,10 +341,3 @@ def _robot_names(robot: Robot, task: str) -> list[str]:
     return ["dynamics", "forward_dynamics", "manipulability", "friction", *(["det_J"] if robot.n == m else []),
             *(["stability"] if m == 3 else []),
             *(k for k in (*BASE, *OPERATIONAL, *(TERMS_CARTESIAN if robot.n == m else ())) if k != "friction")]
-
-
-_ROBOT_CODE_HASH = cache.source_hash(Path(__file__), *Path(_derivations.__file__).parent.glob("*.py"),
-                                     *(Path(__file__).with_name(f) for f in
-                                       ("kinematics.py", "terms.py", "robot.py", "_urdf.py", "casadi_backend.py",
-                                        "model.py", "ring.py", "control.py", "build.py", "extension.py",
-                                        "eigen3.py")))

@@ -23,6 +23,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
 from fractions import Fraction
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -131,16 +132,10 @@ class Robot:
 
     def scaled(self, factor: float) -> Robot:
         """The same chain with every link's mass and inertia times ``factor`` (a nominal model with a
-        relative mass error); its name says so."""
+        relative mass error); its name says so. Built once per robot and factor (every model-based run asks)."""
         if not factor > 0:
             raise ValueError(f"mass scale factor must be > 0, got {factor!r}")
-        joints = tuple(replace(j, body=Body(j.body.mass * factor, j.body.com,
-                                            np.asarray(j.body.inertia) * factor, j.body.name)) for j in self.joints)
-        name = f"{self.name}*{factor:g}"
-        if self.params is not None:  # the arm with scaled masses keeps its exact derivation
-            arm = Robot.from_params(replace(self.params, masses=tuple(m * factor for m in self.params.masses)))
-            return replace(arm, name=name, q0=self.q0)
-        return replace(self, name=name, joints=joints)
+        return _scaled(self, factor)
 
     # --- constructors -----------------------------------------------------------------------------------
 
@@ -331,10 +326,27 @@ def _rx(t: float) -> np.ndarray:
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
+@lru_cache(maxsize=64)
+def _scaled(robot: Robot, factor: float) -> Robot:
+    name = f"{robot.name}*{factor:g}"
+    if robot.params is not None:  # the arm with scaled masses keeps its exact derivation
+        arm = Robot.from_params(replace(robot.params, masses=tuple(m * factor for m in robot.params.masses)))
+        return replace(arm, name=name, q0=robot.q0)
+    joints = tuple(replace(j, body=Body(j.body.mass * factor, j.body.com, np.asarray(j.body.inertia) * factor,
+                                        j.body.name)) for j in robot.joints)
+    return replace(robot, name=name, joints=joints)
+
+
 def as_robot(plant: ArmParameters | Robot | None) -> Robot:
     """The plant as a ``Robot``: a robot as it is, the paper's arm's parameters (None: Table 1) as
-    ``Robot.from_params`` (what the functions that once took either accept)."""
-    return plant if isinstance(plant, Robot) else Robot.from_params(plant)
+    ``Robot.from_params``, built once per parameters (every run of the arm asks for it; what the functions that
+    once took either accept)."""
+    return plant if isinstance(plant, Robot) else _arm(plant if plant is not None else ArmParameters())
+
+
+@lru_cache(maxsize=16)
+def _arm(params: ArmParameters) -> Robot:
+    return Robot.from_params(params)
 
 
 def to_json(robot: Robot) -> dict:

@@ -31,7 +31,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from .build import compile_shared, compiler
+from .build import CODE_HASH, compile_shared, compiler
 from .compiled import numeric
 from .control import MODEL_BASED, NUMPY, recursion_matrix
 from .params import ArmParameters
@@ -40,7 +40,7 @@ from .simulator.config import SimConfig
 from .simulator.inputs import _orientation_target, parameters, references, trajectory
 from .simulator.loop import _parts
 from .simulator.plant import forward_dynamics, rk4_step
-from .simulator.structure import _CODE_HASH, Structure, layouts, structure_key, structure_of
+from .simulator.structure import Structure, layouts, structure_key, structure_of
 from .trajectory import follow_path
 
 __all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flow", "nominal_states", "lower_limit",
@@ -240,7 +240,7 @@ def _flow_runner(plant):
     if cc is None:
         return None
     n = plant.n
-    key = "|".join(("flow", _CODE_HASH, plant.digest()))
+    key = "|".join(("flow", CODE_HASH, plant.digest()))
     so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant)}, "tdcsym_flow", key, cc,
                         extra_c=_FLOW.format(n_q=n, work=_WORK.format(f="rk4_jac")), flags=_FLAGS)
     return _FlowRunner(str(so), n)

@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field
-from functools import lru_cache
 
 import numpy as np
 
@@ -13,7 +12,7 @@ from ..control import CONTROLLERS, KT_ON, torque_gain
 from ..disturbance import Disturbance
 from ..kinematics import TASKS
 from ..params import ArmParameters
-from ..robot import Robot
+from ..robot import Robot, as_robot
 from ..trajectory import Circle, Waypoints
 from .layout import LoopExtras, _layouts, _size
 
@@ -305,7 +304,7 @@ class SimConfig:
     def plant(self) -> Robot:
         """The plant, always a ``Robot``: ``robot``, or the paper's arm ``Robot.from_params(params)`` (its terms
         from the exact derivation). The one thing the simulator, the lanes and the stability test run."""
-        return self.robot if self.robot is not None else _arm(self.params)
+        return self.robot if self.robot is not None else as_robot(self.params)
 
     @property
     def m(self) -> int:
@@ -363,9 +362,3 @@ class SimConfig:
     @property
     def samples(self) -> int:
         return round(self.duration / self.T)
-
-
-@lru_cache(maxsize=16)
-def _arm(params: ArmParameters) -> Robot:
-    """``Robot.from_params(params)``, built once per parameters (every run of the arm asks for it)."""
-    return Robot.from_params(params)

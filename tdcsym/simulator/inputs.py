@@ -18,18 +18,14 @@ from .structure import structure_of
 
 def trajectory(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """X_d, Ẋ_d, Ẍ_d of ``config``'s path at the times ``t`` (arrays (N, 3)), as ``tdcsym.simulator`` defines them."""
-    X0, anchor = _start(config)
+    X0, anchor = _robot_start(config.plant)
     return config.path.sample(t, X0, anchor)
-
-
-def _start(config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
-    """The tool's position at q0 and the circle's reference point (the shoulder: joint 2's origin)."""
-    return _robot_start(config.plant)
 
 
 @lru_cache(maxsize=64)
 def _robot_start(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
-    """A robot's tool position at q0 and its joint 2's origin there (once per robot: every run starts there)."""
+    """A robot's tool position at q0 and the circle's reference point, its joint 2's origin there (the shoulder),
+    once per robot: every run starts there."""
     from ..kinematics import constants, terms
 
     q0 = np.asarray(robot.q0)
@@ -84,8 +80,7 @@ def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray
 def perturbations(config: SimConfig, t: np.ndarray) -> list[np.ndarray]:
     """The per-sample inputs after the reference at the times ``t``, in the layout's ``ref_extra`` order: τ_dis,
     F_dis, the noise of q and q̇ (Gaussian, seeded by ``config.seed``: the same seed, the same sequence), the
-    payload
-    mass.
+    payload mass.
     """
     from ..disturbance import sampled
 

@@ -13,9 +13,9 @@ from tdcsym.derivations import base as b
 from ..build import compile_shared, compiler
 from ..control import null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
-from ..terms import acceleration
+from ..terms import acceleration, task_size
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
-from .layout import _layouts, _size, _split
+from .layout import _size, _split
 from .plant import _model_terms, _plant_terms, plant_rk4
 from .structure import Structure, layouts, structure_key, structure_of
 
@@ -29,8 +29,8 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     extras = structure.extras
     inp, t = _plant_terms(plant, task)
     n = inp["q"].shape[0]
-    m = 3 if task == "position" else 6
-    lay = _layouts(n, m, with_bound, extras)
+    m = task_size(task)
+    lay = layouts(structure)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
     model = _model_terms(model_plant, task) if model_plant is not None else None
 

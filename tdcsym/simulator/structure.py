@@ -4,13 +4,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
-from tdcsym import derivations as _derivations
-
-from .. import cache
+from ..build import CODE_HASH
 from ..control import MODEL_BASED
 from ..robot import Robot
+from ..terms import task_size
 from .config import SimConfig
 from .layout import NO_EXTRAS, LoopExtras, _layouts
 
@@ -50,19 +48,13 @@ def structure_of(config: SimConfig) -> Structure:
                      config.bound, config.extras)
 
 
-# the generator's own code is part of the key: an edited law or loop never meets a stale object
-_CODE_HASH = cache.source_hash(*Path(__file__).parent.parent.rglob("*.py"),
-                               *Path(_derivations.__file__).parent.glob("*.py"))
-
-
 def layouts(structure: Structure) -> dict:
     """The state, outputs, parameters and references of the loop of ``structure`` (``layout._layouts``)."""
-    return _layouts(structure.plant.n, 3 if structure.task == "position" else 6, structure.bound,
-                    structure.extras)
+    return _layouts(structure.plant.n, task_size(structure.task), structure.bound, structure.extras)
 
 
 def structure_key(structure: Structure, *tags) -> str:
     """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
     s = structure
-    return "|".join(map(str, (*tags, _CODE_HASH, s.plant.digest(), (s.controller, s.accel, s.memory),
+    return "|".join(map(str, (*tags, CODE_HASH, s.plant.digest(), (s.controller, s.accel, s.memory),
                               (s.kT_on, s.task, s.bound, s.extras), s.model.digest() if s.model else "")))

@@ -7,8 +7,9 @@ import hashlib
 import math
 from dataclasses import dataclass
 
+from ..build import CODE_HASH
 from ..robot import Robot
-from ..simulator.structure import _CODE_HASH, structure_of
+from ..simulator.structure import structure_of
 from .spec import MAX_HOURS, MAX_RUNS, SweepSpec, config
 
 # Measured on the 2-core development machine (benchmarks/sweep.py, the 480-run example spec): the lanes spend
@@ -64,7 +65,7 @@ def plan(spec: SweepSpec) -> list[Chunk]:
         for i in range(0, len(runs), spec.chunk):
             part = tuple(runs[i:i + spec.chunk])
             what = (spec.predict, spec.points) if spec.stability else ()
-            digest = hashlib.sha256(repr((part, _CODE_HASH, digest_robot, *what)).encode()).hexdigest()[:24]
+            digest = hashlib.sha256(repr((part, CODE_HASH, digest_robot, *what)).encode()).hexdigest()[:24]
             chunks.append(Chunk(digest, part, robot, spec.predict, spec.points if spec.stability else 0))
     return chunks
 
