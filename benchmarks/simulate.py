@@ -1,9 +1,12 @@
-"""One 10 s TDC run at T = 0.001 s (10⁵ RK4 steps): tdcsym.simulate against a plain-C floor and Python loops.
+"""One 10 s TDC run at T = 0.001 s (10⁵ RK4 steps): tdcsym.simulate against plain-C floors and Python loops.
 
-1. ``simulate(cfg)`` end to end (Python included) against ``benchmarks/c/closed_loop.c``, the same closed
-   loop written in C over closed-form dynamics (SymPy-CSE'd C of the same derivation, no CasADi), built
-   here with the same compiler flags and called in this process: interleaved rounds, min and median,
-   the ratio ours / floor, and the floor's agreement with simulate() (X, τ, the bound).
+1. ``simulate(cfg)`` end to end (Python included) against two floors of the same closed loop in C, built here
+   with the same compiler flags and called in this process: ``benchmarks/c/arm_floor.c``, written by hand
+   (the dynamics and the bound's closed form derived from the arm's geometry: nothing generated), and
+   ``benchmarks/c/closed_loop.c`` over SymPy-CSE'd closed-form dynamics of the same derivation (no CasADi).
+   Interleaved rounds, min and median, the ratios ours / floor, each floor's agreement with simulate() (X, τ,
+   ‖A‖₂, ρ(A), λ_min(D*), det J) and the bound's cost per sample, ours and the hand floor's (the run with the
+   bound minus the run without it).
 2. First-call costs in fresh processes with a warm disk cache: a new T, a new duration, a new
    controller; and with an empty cache (compile).
 3. Linearity: a 100 s run against the 10 s run.
@@ -61,28 +64,64 @@ def closed_form_header(params: tdcsym.ArmParameters) -> str:
     return "\n\n".join(out) + "\n"
 
 
+_DP = ctypes.POINTER(ctypes.c_double)
+_GAINS = [ctypes.c_long, ctypes.c_long] + [ctypes.c_double] * 7  # n, n_sub, h, T, α*, k_T, K_P, K_D, τ_max
+
+
+def _floor_library(source: Path, folder: Path, name: str, include: Path | None = None) -> ctypes.CDLL:
+    so = folder / f"{name}.so"
+    subprocess.run([compiler(), *CFLAGS, *(["-I", str(include)] if include else []), str(source), "-o", str(so),
+                    "-lm"], check=True)
+    return ctypes.CDLL(str(so))
+
+
+def _gains(cfg: tdcsym.SimConfig) -> tuple:
+    return (cfg.samples, cfg.substeps, cfg.plant_dt, cfg.T, cfg.alpha, float(cfg.kT), cfg.Kp, cfg.Kd,
+            cfg.params.tau_max)
+
+
 def build_floor(params: tdcsym.ArmParameters, folder: Path):
+    """The floor over SymPy-CSE'd dynamics (``closed_loop.c``): ``run(cfg, refs, out)`` → out (samples, 20); refs
+    (samples, 9) row-major, as simulate() feeds its loop."""
     D = tdcsym.derive(params).cs["D"]
     assert D[0, 1] == D[0, 2] == 0, "the floor's block-diagonal solve needs D12 = D13 = 0"
     (folder / "arm_closed_form.h").write_text(closed_form_header(params))
-    so = folder / "floor.so"
-    subprocess.run([compiler(), *CFLAGS, "-I", str(folder), str(HERE / "c" / "closed_loop.c"), "-o", str(so), "-lm"],
-                   check=True)
-    lib = ctypes.CDLL(str(so))
-    dp = ctypes.POINTER(ctypes.c_double)
-    f = lib.floor_run
-    f.argtypes = [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double, ctypes.c_double, ctypes.c_double,
-                  ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, dp]
-    f.restype = ctypes.c_long
+    f = _floor_library(HERE / "c" / "closed_loop.c", folder, "floor", include=folder).floor_run
+    f.argtypes, f.restype = [_DP, _DP, *_GAINS, _DP], ctypes.c_long
 
     def run(cfg: tdcsym.SimConfig, refs: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """One run into ``out`` (samples, 20); refs (samples, 9) row-major, as simulate() feeds its loop."""
         q0 = np.asarray(cfg.params.q0, dtype=float)
-        f(q0.ctypes.data_as(dp), refs.ctypes.data_as(dp), cfg.samples, cfg.substeps, cfg.plant_dt, cfg.T,
-          cfg.alpha, float(cfg.kT), cfg.Kp, cfg.Kd, cfg.params.tau_max, out.ctypes.data_as(dp))
+        f(q0.ctypes.data_as(_DP), refs.ctypes.data_as(_DP), *_gains(cfg), out.ctypes.data_as(_DP))
         return out
 
     return run
+
+
+def build_hand_floor(params: tdcsym.ArmParameters, folder: Path):
+    """The hand-written floor (``arm_floor.c``, slender rods): ``run(cfg, refs, out, bound=True)`` → out (samples,
+    20); ``bound=False`` leaves the bound out (to measure its cost)."""
+    assert params.mass_model == "rod", "the hand-written floor is the rods' dynamics"
+    f = _floor_library(HERE / "c" / "arm_floor.c", folder, "hand_floor").floor_run
+    f.argtypes, f.restype = [_DP, _DP, _DP, *_GAINS, ctypes.c_int, _DP], ctypes.c_long
+    arm = np.array([params.masses[1], params.masses[2], *params.lengths, params.gravity, params.viscous,
+                    params.coulomb])
+
+    def run(cfg: tdcsym.SimConfig, refs: np.ndarray, out: np.ndarray, bound: bool = True) -> np.ndarray:
+        q0 = np.asarray(cfg.params.q0, dtype=float)
+        f(arm.ctypes.data_as(_DP), q0.ctypes.data_as(_DP), refs.ctypes.data_as(_DP), *_gains(cfg), int(bound),
+          out.ctypes.data_as(_DP))
+        return out
+
+    return run
+
+
+def agreement(out: np.ndarray, res) -> str:
+    """How a floor's outputs differ from simulate()'s: X, τ, ‖A‖₂, ρ(A), λ_min(D*), det J (max abs)."""
+    b = res.bound
+    pairs = (("X", out[:, 0:3], res.X), ("τ", out[:, 9:12], res.tau), ("‖A‖₂", out[:, 15], b["norm2"]),
+             ("ρ(A)", out[:, 16], b["spectral_radius"]), ("λ_min(D*)", out[:, 17], b["lambda_min_D_star"]),
+             ("det J", out[:, 18], b["det_J"]))
+    return ", ".join(f"{k} {np.abs(np.asarray(a) - np.asarray(r)).max():.1e}" for k, a, r in pairs)
 
 
 def interleaved(fns: dict, rounds: int) -> dict:
@@ -152,28 +191,29 @@ def main() -> None:
     steps = cfg.samples * cfg.substeps
 
     with tempfile.TemporaryDirectory() as tmp:
-        floor = build_floor(cfg.params, Path(tmp))
+        floor, hand = build_floor(cfg.params, Path(tmp)), build_hand_floor(cfg.params, Path(tmp))
         refs = np.ascontiguousarray(_inputs(cfg)[2])
         buf = np.empty((cfg.samples, 20))
-        out = floor(cfg, refs, buf)
-        dX = np.abs(out[:, 0:3] - res.X).max()
-        dtau = np.abs(out[:, 9:12] - res.tau).max()
-        dnorm = np.abs(out[:, 15] - res.bound["norm2"]).max()
-        print(f"floor agrees with simulate(): max |ΔX| = {dX:.1e} m, max |Δτ| = {dtau:.1e} Nm, "
-              f"max |Δ‖A‖₂| = {dnorm:.1e}")
+        print(f"hand-written floor vs simulate(), max |Δ|: {agreement(hand(cfg, refs, buf), res)}")
+        print(f"generated floor vs simulate(), max |Δ|:    {agreement(floor(cfg, refs, buf), res)}")
         no_bound = tdcsym.SimConfig(controller="tdc", T=0.001, alpha=1.1, kT=1.0, period=10.0, bound=False)
         tdcsym.simulate(no_bound)
-        t = interleaved({"simulate()": lambda: tdcsym.simulate(cfg), "floor (C loop only)":
-                         lambda: floor(cfg, refs, buf), "bound=False": lambda: tdcsym.simulate(no_bound)}, a.rounds)
-    ours, fl, nb = t["simulate()"], t["floor (C loop only)"], t["bound=False"]
+        t = interleaved({"simulate()": lambda: tdcsym.simulate(cfg), "hand": lambda: hand(cfg, refs, buf),
+                         "generated": lambda: floor(cfg, refs, buf), "bound=False": lambda: tdcsym.simulate(no_bound),
+                         "hand, no bound": lambda: hand(cfg, refs, buf, bound=False)}, a.rounds)
+    ours, nb = t["simulate()"], t["bound=False"]
     print(f"\n1. 10 s at T = 1 ms, {a.rounds} interleaved rounds (min / median):")
-    print(f"   simulate() end to end   {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
+    print(f"   simulate() end to end    {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
           f"({min(ours) / steps * 1e9:.0f} ns per RK4 step)")
-    print(f"   plain-C floor           {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms")
-    print(f"   ours / floor            {min(ours) / min(fl):6.2f}x (min) / "
-          f"{statistics.median(ours) / statistics.median(fl):.2f}x (median)")
-    print(f"   simulate(bound=False)   {min(nb) * 1e3:6.1f} / {statistics.median(nb) * 1e3:6.1f} ms "
-          f"({min(nb) / min(ours):.2f}x of the run with the bound; the floor computes the bound)")
+    for key, label in (("hand", "hand-written C floor"), ("generated", "generated C floor")):
+        fl = t[key]
+        print(f"   {label:24s} {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms; ours / it "
+              f"{min(ours) / min(fl):.2f}x (min) / {statistics.median(ours) / statistics.median(fl):.2f}x (median)")
+    print(f"   simulate(bound=False)    {min(nb) * 1e3:6.1f} / {statistics.median(nb) * 1e3:6.1f} ms")
+    for label, with_b, without in (("ours", ours, nb), ("the hand floor's", t["hand"], t["hand, no bound"])):
+        per = [(w - o) / cfg.samples * 1e6 for w, o in zip(with_b, without)]
+        print(f"   the bound, {label:16s} {(min(with_b) - min(without)) / cfg.samples * 1e6:.3f} µs per sample "
+              f"(min − min; median of the paired differences {statistics.median(per):.3f})")
 
     print("\n2. first calls (seconds; the run itself is in the times: 10 s of circle ≈ 30 ms):")
     for label, kw in (("new T (0.002 s), same process", dict(T=0.002)),

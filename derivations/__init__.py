@@ -2,8 +2,8 @@
 
 ``SECTIONS`` lists them in the paper's order; ``EQUATIONS`` maps a number ("13", "32a", "21≡27")
 to its entry; ``PAPER`` is the whole ``Derivation`` (with the 3-link arm as its instance model and the
-arm's checks, the lemmas and the findings as its extras). Proofs (``tdcsym.prove``), notebooks and
-reports are generated from these.
+arm's claims, the lemmas and the findings as its extras: data, each check named for ``tdcsym.prove``, which
+decides them). Proofs (``tdcsym.prove``), notebooks and reports are generated from these.
 """
 
 from __future__ import annotations
@@ -29,11 +29,12 @@ def _arm_values(rng: random.Random, free: dict) -> dict:
 
 @functools.cache
 def _extras() -> dict:
-    from .arm import ARM_EVIDENCE, CHECKS
+    from .arm import ARM_EVIDENCE, CLAIMS
     from .findings import FINDINGS
-    from .lemmas import LEMMA_EVIDENCE, LEMMAS
+    from .lemmas import CLAIMS as LEMMAS
+    from .lemmas import LEMMA_EVIDENCE
 
-    return {"checks": CHECKS, "check_evidence": ARM_EVIDENCE, "lemmas": LEMMAS, "lemma_evidence": LEMMA_EVIDENCE,
+    return {"checks": CLAIMS, "check_evidence": ARM_EVIDENCE, "lemmas": LEMMAS, "lemma_evidence": LEMMA_EVIDENCE,
             "findings": FINDINGS}
 
 

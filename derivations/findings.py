@@ -1,19 +1,16 @@
-"""What the mechanical reading of the paper found: typos, sign conventions, unstated assumptions.
+"""What the mechanical reading of the paper found: typos, sign conventions, unstated assumptions — as data.
 
-Each finding cites the text and, where it can be checked, carries the check that confirms it
-(a check that returns False marks the finding *not confirmed* and fails ``python -m tdcsym.prove``).
+Each finding cites the text and, where it can be decided, the claims that decide it (``tdcsym.derivation.Claim``:
+proved or refuted by ``python -m tdcsym.prove`` from the entries themselves, so that a wrong entry makes the finding
+*not confirmed* and fails the run).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
-
 import sympy as sp
 
-from tdcsym.algebra import Rule, prove
+from tdcsym.derivation import Claim, Finding, Side, StepOf
 
-from . import EQUATIONS
 from .base import (
     Assumption,
     D_bar,
@@ -22,7 +19,6 @@ from .base import (
     F,
     F_dis,
     F_eff_prev,
-    F_est,
     F_hat_ud,
     F_prev,
     F_tilde,
@@ -32,146 +28,78 @@ from .base import (
     H_hat,
     H_hat_prev,
     H_star,
+    Use,
     V,
     X_dd,
     k_T,
 )
 
 
-@dataclass(frozen=True)
-class Finding:
-    """What the mechanical reading found in the paper (a typo, a sign convention, a missing 1/N), with its check."""
-
-    id: str
-    """A short name."""
-    equation: str
-    """The paper's equation it is about."""
-    text: str
-    """The finding in one sentence."""
-    check: Callable[[dict], bool] | None = None
-    """Decides it from the entries (None: a reading only)."""
-    method: str = "reading"
-    """How it was checked."""
-    cites: tuple[str, ...] = ()
-    """The entries the check reads (so a wrong entry makes the finding fail)."""
-
-    def evaluate(self, eqs: dict | None = None) -> dict:
-        """The finding as a report row, with ``confirmed`` its check's answer on ``eqs`` (default the paper's
-        entries).
-        """
-        confirmed = True if self.check is None else bool(self.check(EQUATIONS if eqs is None else eqs))
-        return {"id": self.id, "equation": self.equation, "text": self.text, "confirmed": confirmed,
-                "method": self.method}
+def _step(number: str, *given, holds: bool = True, rhs=None, **drop) -> Claim:
+    """Entry ``number``'s statement (or its lhs = ``rhs``) from its own step's hypotheses (``drop``: some left out)
+    and ``given`` besides; ``holds=False``: it must be refuted."""
+    return Claim(Side(number, "lhs"), Side(number) if rhs is None else rhs, (StepOf(number, **drop), *given), holds)
 
 
-def _rules(eqs: dict, number: str):
-    from tdcsym.prove import rules_for
-
-    return rules_for(eqs[number], eqs)
-
-
-def _fhat_sign(eqs: dict) -> bool:
-    """With an exact model (D̂* = D*, Ĥ* = H*), (5), (10), (11) give F̂_ud = −F_ud, not F_ud."""
-    given = [Rule(F_hat_ud, eqs["10"].rhs), Rule(F_est, eqs["11"].rhs), Rule(D_hat, D_star), Rule(H_hat, H_star),
-             Rule.solve(eqs["5"].statement, F)]
-    return prove(F_hat_ud, -F_ud, given).holds is True and prove(F_hat_ud, F_ud, given).holds is False
-
-
-def _sign_of_9(eqs: dict) -> bool:
-    """With F̃ driving the rigid body (Fig. 1: D*Ẍ + H* = F̃), (5) and (9) force F_ud = 0; with
-    F_ud = F − F̃ instead they agree."""
-    plant = Rule(F_tilde, D_star * X_dd + H_star)
-    eq5, eq9 = Rule.solve(eqs["5"].statement, F), sp.Eq(eqs["9"].lhs, eqs["9"].rhs)
-    fixed = sp.Eq(F_ud, F - F_tilde)
-    return (prove(2 * F_ud, 0, [eq5, eq9, plant]).holds is True
-            and prove(F_ud, 0, [eq5, fixed, plant]).holds is False)
-
-
-def _fd_typo(eqs: dict) -> bool:
-    """(22) follows from (4) with H̄* = H* + F_u − F_dis and is refuted with + F_dis."""
-    eq22 = eqs["22"]
-    wrong = Assumption("H̄* := H* + F_u + F_dis", H_bar, H_star + F_u + F_dis)
-    rules = [r for r in _rules(eqs, "22") if r.atom != H_bar] + [wrong.rule()]
-    return prove(eq22.lhs, eq22.rhs, _rules(eqs, "22")).holds is True and \
-        prove(eq22.lhs, eq22.rhs, rules).holds is False
-
-
-def _dob_vs_tdc(eqs: dict) -> bool:
-    eq = eqs["14 vs 26"]
-    rules = _rules(eqs, "14 vs 26")
-    return prove(eq.lhs, eq.rhs, rules).holds is True and prove(eq.lhs, 0, rules).holds is False and \
-        prove(eq.lhs, 0, rules + [Rule(H_hat_prev, H_hat)]).holds is True
-
-
-def _kt_product(eqs: dict) -> bool:
-    """(37k) holds, and the recursion with D̄* alone (k_T dropped) is refuted for k_T ≠ 1; and the
-    product law fails if the law remembers J⁻ᵀτ(t−T) itself (no division by k_T)."""
-    eq = eqs["37k"]
-    rules = _rules(eqs, "37k")
-    wrong = eq.rhs.xreplace({k_T: 1})
-    stores_tau = [r for r in rules if "memory" not in r.label] + [Rule(F_prev, F_eff_prev)]
-    return (prove(eq.lhs, eq.rhs, rules).holds is True and prove(eq.lhs, wrong, rules).holds is False
-            and prove(eq.lhs, eq.rhs, stores_tau).holds is False)
-
-
-def _kt_on_command(eqs: dict) -> bool:
-    """(37c) holds, its recursion matrix has no k_T (the product-law form is refuted), and without
-    the forcing (k_T − 1)D*⁻¹D̄*V it is refuted."""
-    eq = eqs["37c"]
-    rules = _rules(eqs, "37c")
-    product = eq.rhs.xreplace({D_bar: k_T * D_bar}) - (k_T**2 - k_T) * sp.Pow(D_star, -1) * D_bar * V
-    no_bias = eq.rhs - (k_T - 1) * sp.Pow(D_star, -1) * D_bar * V
-    return (prove(eq.lhs, eq.rhs, rules).holds is True and prove(eq.lhs, product, rules).holds is False
-            and prove(eq.lhs, no_bias, rules).holds is False)
-
-
-def _estimate_exact_only_with_model(eqs: dict) -> bool:
-    eq = eqs["23"]
-    rules = [r for r in _rules(eqs, "23") if r.atom != D_hat]
-    return prove(eq.lhs, eq.rhs, rules).holds is False and \
-        prove(eq.lhs, eq.rhs, rules + [Rule(D_hat, D_star)]).holds is True
-
-
-def _model_dob_approx_needs_F(eqs: dict) -> bool:
-    """(16) from (14) needs F(t) ≈ F(t−T) of (15): without it the step is refuted."""
-    eq = eqs["16"]
-    rules = [r for r in _rules(eqs, "16") if "F(t)" not in r.label]
-    return prove(eq.lhs, eq.rhs, rules).holds is False
-
+# F̂_ud of (10) with an exact model: (5) solved for F, (10), (11), D̂* = D*, Ĥ* = H*
+_EXACT_MODEL = (Use("10"), Use("11"), Assumption("D̂* = D*", D_hat, D_star), Assumption("Ĥ* = H*", H_hat, H_star),
+                Use("5", solve_for=F))
+# Fig. 1: F̃ is the force that drives the rigid body
+_PLANT = Assumption("Fig. 1: D*Ẍ + H* = F̃", F_tilde, D_star * X_dd + H_star)
+_D_INV = sp.Pow(D_star, -1)
 
 FINDINGS = [
     Finding("sign-Fud", "9-10",
             "F̂_ud of (10) estimates −F_ud, not F_ud: with an exact model, (5), (10), (11) give F̂_ud = −F_ud "
             "(and (9) makes F̃ = F + F_ud, while by (5) the rigid body is driven by F − F_ud). The law (7) "
             "F = F̄ − F̂_ud(t−T) is nonetheless right: it adds F_ud(t−T), which cancels F_ud.",
-            _fhat_sign, "free-algebra proof + refutation", ("5", "10", "11")),
+            claims=(Claim(F_hat_ud, -F_ud, _EXACT_MODEL), Claim(F_hat_ud, F_ud, _EXACT_MODEL, holds=False)),
+            method="free-algebra proof + refutation", cites=("5", "10", "11")),
     Finding("sign-9", "9", "(9) F_ud = F̃ − F contradicts (5) if F̃ is the force that drives the rigid body "
             "(Fig. 1): together they force F_ud = 0. With F_ud = F − F̃ (the sign (5) implies) they agree.",
-            _sign_of_9, "free-algebra proof + refutation", ("5", "9")),
+            claims=(Claim(2 * F_ud, 0, (Use("5", solve_for=F), Use("9"), _PLANT)),
+                    Claim(F_ud, 0, (Use("5", solve_for=F), Assumption("F_ud = F − F̃", F_ud, F - F_tilde), _PLANT),
+                          holds=False)),
+            method="free-algebra proof + refutation", cites=("5", "9")),
     Finding("typo-Fd", "22", "(22) writes H̄* = H* + F_u − F_d; F_d is undefined: F_dis is meant "
-            "(the step from (4) is proved with F_dis and refuted with + F_dis).", _fd_typo,
-            "free-algebra proof + refutation", ("22",)),
+            "(the step from (4) is proved with F_dis and refuted with + F_dis).",
+            claims=(_step("22"), _step("22", Assumption("H̄* := H* + F_u + F_dis", H_bar, H_star + F_u + F_dis),
+                                        holds=False, drop=(H_bar,))),
+            method="free-algebra proof + refutation", cites=("22",)),
     Finding("dob-vs-tdc", "14 vs 26", "The model-based DOB (14) and the model-based TDC (26) are not the same "
             "law: (14) − (26) = Ĥ*(t) − Ĥ*(t−T) exactly, which vanishes only when Ĥ* does not change over a "
             "sample (Ĥ* ≡ 0, the nonmodel case). Only the nonmodel versions (21) and (27) coincide.",
-            _dob_vs_tdc, "free-algebra proof + refutation", ("14 vs 26",)),
+            claims=(_step("14 vs 26"), _step("14 vs 26", rhs=0, holds=False),
+                    _step("14 vs 26", Assumption("Ĥ*(t−T) = Ĥ*(t)", H_hat_prev, H_hat), rhs=0)),
+            method="free-algebra proof + refutation", cites=("14 vs 26",)),
     Finding("kT-product", "37k", "With τ = k_T JᵀF the recursion is (37) with D̄* replaced by k_T·D̄*: k_T and "
             "α* act only through the product k_T α* (saturation aside), provided the law remembers its own "
             "F(t−T), i.e. J⁻ᵀτ(t−T)/k_T; a law that stores J⁻ᵀτ(t−T) without dividing by k_T breaks the product "
             "law (refuted). Tables 4/6 (k_T = 10) and 3/5/8/9 (k_T = 1) can then be compared cell by cell at "
-            "equal k_T α* (paper_checks).", _kt_product, "free-algebra proof + refutation", ("37k",)),
+            "equal k_T α* (paper_checks).",
+            claims=(_step("37k"), _step("37k", rhs=Side("37k", subs=((k_T, 1),)), holds=False),
+                    _step("37k", Assumption("the law stores J⁻ᵀτ(t−T)", F_prev, F_eff_prev), holds=False,
+                          drop_labels=("memory",))),
+            method="free-algebra proof + refutation", cites=("37k",)),
     Finding("kT-command", "37c", "With k_T on the commanded acceleration instead (27k: F = F(t−T) + "
             "D̄*(k_T V − Ẍ(t−T)), τ = JᵀF), the recursion is ζ(t) = [I − D*⁻¹D̄*]ζ(t−T) + r(t) + (k_T − 1)D*⁻¹D̄*V(t): "
             "the matrix of (41) has no k_T (the bound and the chattering onset do not move with k_T), and k_T ≠ 1 "
-            "leaves a forcing ∝ (k_T − 1) that no α* removes.", _kt_on_command,
-            "free-algebra proof + refutation", ("37c", "27k")),
+            "leaves a forcing ∝ (k_T − 1) that no α* removes.",
+            claims=(_step("37c"),
+                    _step("37c", rhs=Side("37c", subs=((D_bar, k_T * D_bar),),
+                                          plus=-(k_T**2 - k_T) * _D_INV * D_bar * V), holds=False),
+                    _step("37c", rhs=Side("37c", plus=-(k_T - 1) * _D_INV * D_bar * V), holds=False)),
+            method="free-algebra proof + refutation", cites=("37c", "27k")),
     Finding("estimate-23", "23", "(23) 'H̄* = F − D̂*Ẍ' is exact only if D̂* = D*; otherwise it is off by "
             "(D* − D̂*)Ẍ. The TDC's estimate error enters the stability analysis through r(t), not here.",
-            _estimate_exact_only_with_model, "free-algebra proof + refutation", ("23",)),
+            claims=(_step("23", holds=False, drop=(D_hat,)),
+                    _step("23", Assumption("D̂* = D*", D_hat, D_star), drop=(D_hat,))),
+            method="free-algebra proof + refutation", cites=("23",)),
     Finding("assume-F", "15-16", "(16) needs F(t) ≈ F(t−T) from (15): without it the step is refuted; with it, "
             "(16) is (14) with every difference dropped (D̂*(V − Ẍ(t−T)) equals F − F(t−T) − (Ĥ* − Ĥ*(t−T)) "
             "− (D̂* − D̂*(t−T))Ẍ(t−T) exactly). (17) further needs Ẍ(t) ≈ Ẍ(t−T), stated after it.",
-            _model_dob_approx_needs_F, "free-algebra refutation", ("16",)),
+            claims=(_step("16"), _step("16", holds=False, drop_labels=("F(t)",))),
+            method="free-algebra proof + refutation", cites=("16",)),
     Finding("unstated-F", "3", "(3) needs F = J⁻ᵀτ, F_u = J⁻ᵀτ_u and F_dis = J⁻ᵀτ_dis, which the paper never "
             "states (only τ = JᵀF, (28), later)."),
     Finding("typo-38", "38", "The last term of (38) writes D*⁻¹ without its argument; it is D*⁻¹(t) (as in (36))."),

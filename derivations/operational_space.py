@@ -4,7 +4,7 @@ Not equations of the paper: they say what eq. (3) becomes for a robot with n ≥
 and that for n = m nothing changes. Λ = (J D⁻¹ Jᵀ)⁻¹ is the operational-space inertia, μ + p = Λ(J D⁻¹(C + G)
 − J̇q̇) the task-space bias, J̄ = D⁻¹JᵀΛ the dynamically consistent inverse. Each is proved here for every
 n×n J (generic); on each robot the same identities are checked exactly at rational states
-(``tdcsym.terms.exact_checks``; for the arm in ``derivations/arm.py``); the null-space identity for a wide J
+(``tdcsym.terms.exact_checks``; for the arm in ``tdcsym.prove.arm``); the null-space identity for a wide J
 (m < n) is a lemma (``lemmas.null_space``).
 """
 

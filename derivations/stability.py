@@ -114,7 +114,7 @@ add("37K", zeta, (I - inv(D_star) * M_KT * D_bar) * zeta_prev + R_M, "identity",
          "which vanishes only if M is constant (e.g. K_T = k_T I).")
 # Where TDC really loses the path at small α* (not in the paper): with D* and H̄* slow but V(t) ≠ V(t−T), the
 # recursion (37) is a first-order lag of the acceleration behind its command, whose time constant grows as α*
-# shrinks; inside the PD loop it gives the lower α* limit (the Routh lemma of derivations.lemmas, 41L).
+# shrinks; inside the PD loop it gives the lower α* limit (the Routh lemma of tdcsym.prove.lemmas, 41L).
 LAG = (
     Assumption("D*(t) ≈ D*(t−T)", D_star_prev, D_star, "slowly varying inertia (not V: the lag is V's change)"),
     Assumption("H̄*(t) ≈ H̄*(t−T)", H_bar_prev, H_bar, "slowly varying nonlinear force"),
@@ -128,5 +128,5 @@ add("41L", X_dd, inv(D_star) * D_bar * V + A * X_dd_prev, "approximation",
          "direction. An approximation: it neglects the change of D*, H̄* over a sample, saturation and friction's "
          "discontinuity, and replaces the discrete lag by its continuous equivalent.", instance=False)
 add("41", A, I, "condition", paper="‖I − D*⁻¹(k)D̄*‖ < 1",
-    note="Checked by the lemmas in derivations.lemmas: sufficient (with r bounded), not necessary.",
+    note="Checked by the lemmas in tdcsym.prove.lemmas: sufficient (with r bounded), not necessary.",
     instance=False)

@@ -40,8 +40,8 @@ import sympy as sp
 from .algebra import I, Rule, ShapeError, inv, matrices, scalars, shape, transpose, vectors
 from .algebra.symbols import check_equal_shapes, is_square
 
-__all__ = ["KINDS", "Assumption", "Derivation", "Equation", "I", "InstanceModel", "Section", "Symbols", "Use", "inv",
-           "load", "transpose"]
+__all__ = ["KINDS", "Assumption", "Claim", "Derivation", "Equation", "Finding", "I", "InstanceModel", "Section", "Side",
+           "StepOf", "Symbols", "Use", "inv", "load", "transpose"]
 
 KINDS = ("definition", "identity", "approximation", "condition")
 
@@ -208,6 +208,70 @@ class Assumption:
 
 
 @dataclass(frozen=True)
+class Side:
+    """A side of entry ``number`` as a term of a claim (so that a finding reads the entry, and a wrong entry makes it
+    fail): its ``lhs`` or ``rhs``, with the substitutions ``subs`` made and ``plus`` added."""
+
+    number: str
+    """The entry's number."""
+    side: str = "rhs"
+    """``"lhs"`` or ``"rhs"``."""
+    subs: tuple[tuple[sp.Expr, sp.Expr], ...] = ()
+    """(old, new) pairs substituted in it (e.g. ``((k_T, 1),)``: k_T dropped)."""
+    plus: sp.Expr = sp.S.Zero
+    """A term added to it."""
+
+
+@dataclass(frozen=True)
+class StepOf:
+    """The hypotheses the prover gives entry ``number``'s step (its citations, design choices and assumptions),
+    without those that eliminate a symbol in ``drop`` or whose label contains one of ``drop_labels``."""
+
+    number: str
+    """The entry's number."""
+    drop: tuple[sp.Symbol, ...] = ()
+    """Leave out the hypotheses that eliminate these symbols."""
+    drop_labels: tuple[str, ...] = ()
+    """Leave out the hypotheses whose label contains one of these (e.g. an assumption's name)."""
+
+
+@dataclass(frozen=True)
+class Claim:
+    r"""``lhs = rhs`` given ``given``, which the prover must prove (``holds=True``) or refute (``holds=False``).
+
+    Sides are expressions or ``Side``\ s of entries; hypotheses are ``Use`` (an entry, as a citation is used),
+    ``Assumption`` (a named ``atom = expr``; ``expr`` may be a ``Side``) and ``StepOf`` (an entry's whole step)."""
+
+    lhs: object
+    """The left side: an expression or a ``Side``."""
+    rhs: object
+    """The right side: an expression or a ``Side``."""
+    given: tuple = ()
+    """The hypotheses (``Use``, ``Assumption``, ``StepOf``)."""
+    holds: bool = True
+    """True: the claim must be proved; False: it must be refuted."""
+
+
+@dataclass(frozen=True)
+class Finding:
+    """What the mechanical reading found in the source (a typo, a sign convention, a missing 1/N), as data: its text
+    and the claims that decide it (``tdcsym.prove`` evaluates them; none: a reading only)."""
+
+    id: str
+    """A short name."""
+    equation: str
+    """The source's equation it is about."""
+    text: str
+    """The finding in one sentence."""
+    claims: tuple[Claim, ...] = ()
+    """What the prover must prove and refute for the finding to be confirmed (empty: a reading only)."""
+    method: str = "reading"
+    """How it is checked."""
+    cites: tuple[str, ...] = ()
+    """The entries its claims read (so that a wrong entry makes the finding fail)."""
+
+
+@dataclass(frozen=True)
 class Equation:
     """One numbered entry (or one line of one, e.g. ``"32a"``), as data.
 
@@ -309,11 +373,12 @@ class InstanceModel:
 
 @dataclass(frozen=True, eq=False)
 class Derivation:
-    """A whole derivation: ``sections`` of entries over the ``symbols`` table.
+    r"""A whole derivation: ``sections`` of entries over the ``symbols`` table.
 
     ``instance``: an optional ``InstanceModel`` (none: generic checks only). ``checks``, ``lemmas`` and
-    ``findings`` are extra rows a derivation may carry (the paper's arm checks, the lemmas behind (41), its
-    findings); each is a zero-argument callable returning them, so that heavy models load only when run."""
+    ``findings`` are extra rows a derivation may carry (the paper's arm claims, the lemmas behind (41), its
+    ``Finding``\ s); ``extras`` is a zero-argument callable returning them, so that they load only when run. A
+    check is a callable or the name of one of the prover's (``tdcsym.prove.arm``, ``tdcsym.prove.lemmas``)."""
 
     name: str
     """Its name, as reports show it."""

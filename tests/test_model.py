@@ -7,7 +7,7 @@ import sympy as sp
 import tdcsym
 from tdcsym import ArmParameters, SingularConfigurationError, derive
 from tdcsym import cache as cache_mod
-from tdcsym.derivations import arm as arm_checks
+from tdcsym.prove import arm as arm_checks
 
 MODELS = ["rod", "point"]
 

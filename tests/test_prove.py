@@ -1,18 +1,21 @@
 """Every step of the paper: proved, and every generated mutant refuted (the checks can fail)."""
 
+import dataclasses
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy as sp
 
+import tdcsym.derivations
 from tdcsym.algebra import random_value
 from tdcsym.derivations import EQUATIONS
 from tdcsym.derivations.findings import FINDINGS
-from tdcsym.derivations.lemmas import LEMMAS
-from tdcsym.prove import arm_points, check_generic, check_instance, main, mutants, refute_mutants, rules_for
+from tdcsym.prove import arm_points, check_generic, check_instance, findings, main, mutants, refute_mutants, rules_for
+from tdcsym.prove.lemmas import LEMMAS
 
 STEPS = [n for n, e in EQUATIONS.items() if e.kind in ("identity", "approximation") and e.uses]
 
@@ -78,7 +81,48 @@ def test_lemma_and_its_mutant(name):
 
 def test_findings_confirmed():
     for f in FINDINGS:
-        assert f.evaluate()["confirmed"], f.id
+        assert findings.evaluate(f)["confirmed"], f.id
+
+
+def test_every_decided_finding_fails_on_a_wrong_entry_it_cites():
+    """A finding is data; the prover decides its claims from the entries as given, so every mutant of an entry it
+    cites (sign, term, order, t ↔ t−T, a foreign term: ``mutants``) makes it not confirmed."""
+    decided = [f for f in FINDINGS if f.claims]
+    assert len(decided) >= 8
+    for f in decided:
+        for number in f.cites:
+            wrongs = mutants(EQUATIONS[number])
+            assert wrongs, number
+            for label, lhs, rhs in wrongs:
+                wrong = {**EQUATIONS, number: dataclasses.replace(EQUATIONS[number], lhs=lhs, rhs=rhs)}
+                try:
+                    confirmed = findings.evaluate(f, wrong)["confirmed"]
+                except ValueError:  # the claim cannot even be stated (e.g. nothing left to solve for): not confirmed
+                    confirmed = False
+                assert not confirmed, (f.id, number, label)
+
+
+def test_derivations_are_data():
+    """derivations/ runs no check: it never imports the prover or its engine's ``prove``; every check it names exists
+    in the prover, and a name the prover lacks is refused in one line."""
+    import ast
+
+    from tdcsym.derivations import PAPER
+    from tdcsym.prove import arm, lemmas
+    from tdcsym.prove.checks import _resolve
+
+    folder = Path(tdcsym.derivations.__file__).parent
+    for path in folder.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                names = {a.name for a in node.names}
+                assert not (node.module or "").startswith("tdcsym.prove"), path.name
+                assert not (node.module == "tdcsym.algebra" and "prove" in names), path.name
+    assert set(arm.CHECKS) == set(PAPER.extra("checks")) and set(lemmas.LEMMAS) == set(PAPER.extra("lemmas"))
+    for name, (_, check, _) in PAPER.extra("checks").items():
+        assert isinstance(check, str) and _resolve(check, "arm") is arm.CHECKS[name][1]
+    with pytest.raises(ValueError, match="'no_such_check'"):
+        _resolve("no_such_check", "lemmas")
 
 
 def test_citations_resolve():

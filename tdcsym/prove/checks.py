@@ -7,9 +7,24 @@ import re
 import time
 
 from ..derivation import Derivation
+from . import findings as _findings
 from .instance import ArmPoint, check_instance, instance_points
 from .report import Report, StepResult
 from .steps import _paper, check_generic
+
+
+def _resolve(check, library: str):
+    """A derivation's check: a callable (a user's), or the name of one in the prover's ``library`` module
+    (``arm``, ``lemmas``: the paper's derivation lists its checks by name, as data)."""
+    if callable(check):
+        return check
+    import importlib
+
+    module = importlib.import_module(f"{__package__}.{library}")
+    fn = getattr(module, check, None)
+    if not callable(fn):
+        raise ValueError(f"the derivation names the check {check!r}, which tdcsym.prove.{library} does not have")
+    return fn
 
 # --- the whole report ------------------------------------------------------------------------------
 
@@ -113,7 +128,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
         if not keep(number):
             continue
         t0 = time.perf_counter()
-        ok = fn()
+        ok = _resolve(fn, "arm")()
         report.results.append(StepResult(name.split(":", 1)[0], "robot dynamics (1)-(4)", "identity",
                                          check_evidence.get(name, "proved") if ok else "failed", "arm (Table 1, rods)",
                                          method, time.perf_counter() - t0, name.split(":", 1)[1].strip()))
@@ -147,7 +162,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
             continue
         t0 = time.perf_counter()
         try:
-            ok, method, detail = fn(equations)
+            ok, method, detail = _resolve(fn, "lemmas")(equations)
         except (ValueError, ZeroDivisionError, TypeError, KeyError, NotImplementedError) as exc:
             ok, method, detail = False, "lemma", f"{type(exc).__name__}: {exc}"  # cannot evaluate: not proved
         report.results.append(StepResult(number, "lemmas", "lemma", lemma_evidence.get(name, "proved") if ok
@@ -158,7 +173,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
     for f in d.extra("findings"):
         if keep_only(f.equation.split("-")[0]) and (select is None or set(f.cites) & select):
             try:
-                report.findings.append(f.evaluate(equations))
+                report.findings.append(_findings.evaluate(f, equations, d))
             except (ValueError, ZeroDivisionError, KeyError) as exc:
                 report.findings.append({"id": f.id, "equation": f.equation, "text": f"{f.text} ({exc})",
                                         "confirmed": False, "method": f.method})

@@ -8,7 +8,7 @@ import time
 import sympy as sp
 
 from ..algebra import Rule, Verdict, normal, prove, rewrite
-from ..derivation import Derivation
+from ..derivation import Derivation, Use
 from .report import StepResult
 
 
@@ -38,20 +38,31 @@ def rules_for(eq, equations: dict, derivation: Derivation | None = None) -> list
     for use in eq.uses:
         if use.number not in equations:
             raise ValueError(f"entry ({eq.number}) cites ({use.number}), which is not an entry of the derivation")
-        cited = equations[use.number]
-        lhs, rhs = cited.lhs, cited.rhs
-        if use.delayed:
-            lhs, rhs = delayed(lhs), delayed(rhs)
-        label = f"({use.number}){' delayed' if use.delayed else ''}"
-        if use.solve_for is not None:
-            rules.append(Rule.solve(sp.Eq(lhs, rhs, evaluate=False), use.solve_for, label))
-        elif isinstance(lhs, sp.Symbol):
-            rules.append(Rule(lhs, rhs, label))
-        else:
-            raise ValueError(f"equation {eq.number} cites ({use.number}) whose left side {lhs} is not a "
-                             "symbol: give Use(..., solve_for=atom)")
+        rules.append(rule_of_use(use, equations, delayed, f"equation {eq.number}"))
     rules += [a.rule() for a in eq.design + eq.assumptions]
     return rules
+
+
+def rule_of_use(use: Use, equations: dict, delayed, who: str = "a claim") -> Rule:
+    """The hypothesis a citation ``use`` stands for: the cited entry as the rule that eliminates its left side (or
+    ``use.solve_for``), at t − T if ``use.delayed``.
+
+    Args:
+        use: the citation.
+        equations: the entries by number.
+        delayed: the derivation's map t ↦ t − T.
+        who: who cites (named in the error).
+    """
+    cited = equations[use.number]
+    lhs, rhs = cited.lhs, cited.rhs
+    if use.delayed:
+        lhs, rhs = delayed(lhs), delayed(rhs)
+    label = f"({use.number}){' delayed' if use.delayed else ''}"
+    if use.solve_for is not None:
+        return Rule.solve(sp.Eq(lhs, rhs, evaluate=False), use.solve_for, label)
+    if isinstance(lhs, sp.Symbol):
+        return Rule(lhs, rhs, label)
+    raise ValueError(f"{who} cites ({use.number}) whose left side {lhs} is not a symbol: give Use(..., solve_for=atom)")
 
 
 def _inherited(eq, equations: dict) -> list[str]:

@@ -1,0 +1,66 @@
+"""A derivation's findings decided: each ``Claim`` of a ``Finding`` (data, ``tdcsym.derivation``) proved or refuted
+in the free algebra from the entries as given, so that a wrong entry makes its finding *not confirmed*."""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from ..algebra import Rule, prove
+from ..derivation import Assumption, Claim, Derivation, Finding, Side, StepOf, Use
+from .steps import _paper, rule_of_use, rules_for
+
+
+def _term(term, equations: dict) -> sp.Expr:
+    """A claim's side: an expression, or a ``Side`` of an entry read from ``equations``."""
+    if not isinstance(term, Side):
+        return sp.sympify(term)
+    if term.side not in ("lhs", "rhs"):
+        raise ValueError(f"Side({term.number!r}, {term.side!r}): the side is 'lhs' or 'rhs'")
+    expr = getattr(equations[term.number], term.side)
+    return expr.xreplace(dict(term.subs)) + term.plus
+
+
+def _hypotheses(given: tuple, equations: dict, derivation: Derivation) -> list[Rule]:
+    rules: list[Rule] = []
+    for g in given:
+        if isinstance(g, Use):
+            rules.append(rule_of_use(g, equations, derivation.delayed))
+        elif isinstance(g, Assumption):
+            rules.append(Rule(g.atom, _term(g.expr, equations), g.name))
+        elif isinstance(g, StepOf):
+            rules += [r for r in rules_for(equations[g.number], equations, derivation)
+                      if r.atom not in g.drop and not any(part in r.label for part in g.drop_labels)]
+        else:
+            raise TypeError(f"a claim's hypothesis is a Use, an Assumption or a StepOf, got {type(g).__name__}")
+    return rules
+
+
+def decide(claim: Claim, equations: dict, derivation: Derivation | None = None) -> bool:
+    """Whether ``claim`` comes out as it says: proved if ``claim.holds``, refuted (an exact counterexample) if not;
+    undecided is False either way.
+
+    Args:
+        claim: the claim.
+        equations: the entries by number (a mutated copy in the mutation tests).
+        derivation: the derivation (its map t ↦ t − T); default the paper.
+    """
+    d = derivation or _paper()
+    verdict = prove(_term(claim.lhs, equations), _term(claim.rhs, equations),
+                    _hypotheses(claim.given, equations, d))
+    return verdict.holds is claim.holds
+
+
+def evaluate(finding: Finding, equations: dict | None = None, derivation: Derivation | None = None) -> dict:
+    """The finding as a report row, ``confirmed`` when every claim comes out as it says (a reading, with no
+    claims, is confirmed by its citation of the text).
+
+    Args:
+        finding: the finding.
+        equations: the entries by number; default the derivation's.
+        derivation: its derivation; default the paper.
+    """
+    d = derivation or _paper()
+    equations = d.equations if equations is None else equations
+    confirmed = all(decide(c, equations, d) for c in finding.claims)
+    return {"id": finding.id, "equation": finding.equation, "text": finding.text, "confirmed": confirmed,
+            "method": finding.method}
