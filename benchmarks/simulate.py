@@ -124,6 +124,27 @@ def agreement(out: np.ndarray, res) -> str:
     return ", ".join(f"{k} {np.abs(np.asarray(a) - np.asarray(r)).max():.1e}" for k, a, r in pairs)
 
 
+def bound_cost(rounds: int) -> None:
+    """The bound's cost per sample, ours and the hand floor's: a 100 s run with one RK4 step per sample
+    (plant_dt = T = 1 ms, 10⁵ samples), where the bound is a larger share than in the 10 s run, with and without
+    it, interleaved; the difference of the minima over the samples (and the median of the paired differences)."""
+    base = dict(controller="tdc", T=0.001, plant_dt=0.001, alpha=1.1, kT=1.0, period=100.0)
+    cfg, off = tdcsym.SimConfig(**base), tdcsym.SimConfig(**base, bound=False)
+    tdcsym.simulate(cfg), tdcsym.simulate(off)
+    with tempfile.TemporaryDirectory() as tmp:
+        hand = build_hand_floor(cfg.params, Path(tmp))
+        refs, buf = np.ascontiguousarray(_inputs(cfg)[2]), np.empty((cfg.samples, 20))
+        t = interleaved({"ours": lambda: tdcsym.simulate(cfg), "ours, no bound": lambda: tdcsym.simulate(off),
+                         "hand": lambda: hand(cfg, refs, buf), "hand, no bound": lambda: hand(cfg, refs, buf, False)},
+                        rounds)
+    print(f"   the bound (41) per sample, from a 100 s run at one RK4 step per sample ({cfg.samples} samples):")
+    for label, key in (("simulate()", "ours"), ("hand-written floor", "hand")):
+        on, no = t[key], t[f"{key}, no bound"]
+        per = [(w - o) / cfg.samples * 1e6 for w, o in zip(on, no)]
+        print(f"     {label:20s} {(min(on) - min(no)) / cfg.samples * 1e6:.3f} µs (min − min; median of the paired "
+              f"differences {statistics.median(per):.3f}); runs {min(on) * 1e3:.1f} / {min(no) * 1e3:.1f} ms")
+
+
 def interleaved(fns: dict, rounds: int) -> dict:
     times = {k: [] for k in fns}
     for r in range(rounds):
@@ -210,10 +231,7 @@ def main() -> None:
         print(f"   {label:24s} {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms; ours / it "
               f"{min(ours) / min(fl):.2f}x (min) / {statistics.median(ours) / statistics.median(fl):.2f}x (median)")
     print(f"   simulate(bound=False)    {min(nb) * 1e3:6.1f} / {statistics.median(nb) * 1e3:6.1f} ms")
-    for label, with_b, without in (("ours", ours, nb), ("the hand floor's", t["hand"], t["hand, no bound"])):
-        per = [(w - o) / cfg.samples * 1e6 for w, o in zip(with_b, without)]
-        print(f"   the bound, {label:16s} {(min(with_b) - min(without)) / cfg.samples * 1e6:.3f} µs per sample "
-              f"(min − min; median of the paired differences {statistics.median(per):.3f})")
+    bound_cost(a.rounds)
 
     print("\n2. first calls (seconds; the run itself is in the times: 10 s of circle ≈ 30 ms):")
     for label, kw in (("new T (0.002 s), same process", dict(T=0.002)),

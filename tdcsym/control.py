@@ -72,6 +72,24 @@ def recursion_matrix(gain, D_bar, m: int, backend: Backend = SX):
     return evaluate(A, {G: gain, b.D_bar: D_bar}, m, backend)
 
 
+def isotropic_recursion(m: int = 3) -> bool:
+    """Whether entry 37K's matrix with D̄* = α*I and D*⁻¹M = k_T G (K_T = k_T I, G = J D⁻¹ Jᵀ symmetric) is
+    I − α*k_T G, checked at random values: then its eigenvalues are 1 − α*k_T μ over G's eigenvalues μ, and
+    ‖A‖₂ = ρ(A) = max |1 − α*k_T μ| over the smallest and largest μ (one symmetric eigenproblem for the bound).
+    A wrong entry fails the check, and the loop takes the general eigenvalues of the entry's A.
+
+    Args:
+        m: the task's dimension.
+    """
+    a, k, G = ca.SX.sym("a"), ca.SX.sym("k"), ca.SX.sym("G", m, m)
+    G_sym = (G + G.T) / 2
+    diff = recursion_matrix(k * G_sym, a * ca.SX.eye(m), m) - (ca.SX.eye(m) - a * k * G_sym)
+    rng = np.random.default_rng(37)
+    check = ca.Function("isotropic_recursion", [a, k, G], [diff])
+    return all(np.abs(np.asarray(check(rng.uniform(0.1, 3), rng.uniform(0.1, 3), rng.standard_normal((m, m))))).max()
+               < 1e-12 for _ in range(3))
+
+
 def _rhs(number: str, values: dict, m: int = 3) -> ca.SX:
     return evaluate(EQUATIONS[number].rhs, values, m, SX)
 

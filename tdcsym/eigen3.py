@@ -16,11 +16,15 @@ def sym_eig3(M: ca.SX) -> list[ca.SX]:
     p2 = (M[0, 0] - qm) ** 2 + (M[1, 1] - qm) ** 2 + (M[2, 2] - qm) ** 2 + 2 * p1
     p = ca.sqrt(p2 / 6)
     safe_p = ca.if_else(p > 0, p, 1)  # p = 0: M = qm·I, all eigenvalues qm
-    B = (M - qm * ca.SX.eye(3)) / safe_p
-    r = ca.fmin(1, ca.fmax(-1, ca.det(B) / 2))
+    # det B for B = (M − qm I)/p: the determinant of the shifted matrix over p³ (one division, not nine)
+    a, b, c = M[0, 0] - qm, M[1, 1] - qm, M[2, 2] - qm
+    det_shifted = a * b * c + 2 * M[0, 1] * M[1, 2] * M[0, 2] - a * M[1, 2] ** 2 - b * M[0, 2] ** 2 - c * M[0, 1] ** 2
+    r = ca.fmin(1, ca.fmax(-1, det_shifted / (2 * safe_p**3)))
     phi = ca.acos(r) / 3
-    big = ca.if_else(p > 0, qm + 2 * p * ca.cos(phi), qm)
-    small = ca.if_else(p > 0, qm + 2 * p * ca.cos(phi + 2 * np.pi / 3), qm)
+    # cos(φ + 2π/3) = −cos φ/2 − (√3/2) sin φ: sin and cos of one angle, which the C compiler fuses into sincos
+    cos_phi, sin_phi = ca.cos(phi), ca.sin(phi)
+    big = ca.if_else(p > 0, qm + 2 * p * cos_phi, qm)
+    small = ca.if_else(p > 0, qm - p * (cos_phi + np.sqrt(3) * sin_phi), qm)
     return [small, 3 * qm - big - small, big]
 
 

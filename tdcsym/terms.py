@@ -279,8 +279,8 @@ def _closed_form(robot: Robot, q: ca.SX, qd: ca.SX, square: bool) -> dict[str, c
 
 
 def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
-    """A⁻¹b for a symmetric positive definite SX matrix ``A`` and right-hand side ``b``, by A = L diag(d) Lᵀ
-    (unrolled; no pivoting needed).
+    """A⁻¹b for a symmetric positive definite SX matrix ``A`` and a right-hand side ``b`` (a vector or a matrix:
+    one factorisation for all its columns), by A = L diag(d) Lᵀ (unrolled; no pivoting needed).
     """
     n = A.shape[0]
     L = [[None] * n for _ in range(n)]
@@ -289,12 +289,13 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
         d[j] = A[j, j] - sum((L[j][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))
         for i in range(j + 1, n):
             L[i][j] = (A[i, j] - sum((L[i][k] * L[j][k] * d[k] for k in range(j)), ca.SX(0))) / d[j]
+    zero = ca.SX.zeros(1, b.shape[1])
     y = [None] * n
     for i in range(n):
-        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), ca.SX(0))
+        y[i] = b[i, :] - sum((L[i][k] * y[k] for k in range(i)), zero)
     x = [None] * n
     for i in range(n - 1, -1, -1):
-        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), ca.SX(0))
+        x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), zero)
     return ca.vertcat(*x)
 
 

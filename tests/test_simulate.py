@@ -5,6 +5,7 @@ import dataclasses
 import casadi as ca
 import numpy as np
 import pytest
+import sympy as sp
 
 from tdcsym import ArmParameters, SimConfig, numeric, simulate
 from tdcsym.simulator import plant_rk4, trajectory
@@ -100,6 +101,41 @@ def test_bound_matches_numeric_stability_function():
         assert res.bound["norm2"][k] == pytest.approx(n2, rel=1e-9)
         assert res.bound["spectral_radius"][k] == pytest.approx(rho, rel=1e-9)
         assert res.bound["lambda_min_D_star"][k] == pytest.approx(lam, rel=1e-9)
+
+
+def test_isotropic_bound_equals_numpy_to_1e_12(monkeypatch):
+    """D̄* = α*I, K_T = k_T I: the loop takes ‖A‖₂ = ρ(A) from the eigenvalues of J D⁻¹ Jᵀ, once the entry's A is
+    checked to be I − α*k_T J D⁻¹ Jᵀ; numpy on the same states (an independent evaluation) agrees to 1e-12, and a
+    wrong entry 37K (a flipped sign) fails the check, so the loop would take the general eigenvalues of its A."""
+    from dataclasses import replace
+
+    from tdcsym import control
+    from tdcsym.derivations import EQUATIONS
+    from tdcsym.derivations import base as b
+    from tdcsym.simulator.structure import structure_of
+
+    cfg = SimConfig(controller="tdc", T=0.01, alpha=1.3, kT=2.0, period=1.0)
+    assert structure_of(cfg).isotropic and not structure_of(replace(cfg, kT=(1.0, 2.0, 3.0))).isotropic
+    res = simulate(cfg)
+    arm = numeric()
+    for k in range(0, len(res.t), 7):
+        J, D = arm.J(res.q[k]), arm.D(res.q[k])
+        A = np.eye(3) - 1.3 * 2.0 * J @ np.linalg.solve(D, J.T)
+        assert abs(res.bound["norm2"][k] - np.linalg.norm(A, 2)) < 1e-12
+        assert abs(res.bound["spectral_radius"][k] - max(abs(np.linalg.eigvalsh(A)))) < 1e-12
+        D_star = np.linalg.inv(J @ np.linalg.solve(D, J.T))
+        assert abs(res.bound["lambda_min_D_star"][k] - np.linalg.eigvalsh(D_star)[0]) < 1e-12
+    assert control.isotropic_recursion(3)
+    entry = EQUATIONS["37K"]
+    term = (1 - sp.Pow(b.D_star, -1) * b.M_KT * b.D_bar) * b.zeta_prev
+    monkeypatch.setitem(EQUATIONS, "37K", replace(entry, rhs=entry.rhs - term + (1 + sp.Pow(b.D_star, -1) * b.M_KT
+                                                                                 * b.D_bar) * b.zeta_prev))
+    control._recursion.cache_clear()
+    try:
+        assert not control.isotropic_recursion(3)
+    finally:
+        monkeypatch.undo()
+        control._recursion.cache_clear()
 
 
 def test_per_joint_kT_bound_is_exact_2_norm():

@@ -11,9 +11,9 @@ import numpy as np
 from tdcsym.derivations import base as b
 
 from ..build import compile_shared, compiler
-from ..control import null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
+from ..control import isotropic_recursion, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
-from ..terms import acceleration, task_size
+from ..terms import acceleration, spd_solve, task_size
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
 from .layout import _size, _split
 from .plant import _model_terms, _plant_terms, plant_rk4
@@ -94,16 +94,26 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
         u_tau = u_tau + true["J"].T @ dist["F_dis"]
     mass = dist["payload"] if extras.payload else None
     u = u_tau if mass is None else ca.vertcat(u_tau, mass)
-    # the true acceleration the plant starts the sample with (the "exact" memory): the plant's own equation
-    qdd_now = acceleration(true, qd_true, u_tau, mass, plant.gravity)
-    Xdd_now = true["J"] @ qdd_now + true["Jdot"] @ qd_true
+    # the true acceleration the plant starts the sample with (the "exact" memory): the plant's own equation; the
+    # other estimates leave its slot of the memory at zero (one forward dynamics per sample saved)
+    if accel == "exact":
+        Xdd_now = true["J"] @ acceleration(true, qd_true, u_tau, mass, plant.gravity) + true["Jdot"] @ qd_true
+    else:
+        Xdd_now = ca.SX.zeros(m, 1)
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
     # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
     # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
-    mobility = J @ ca.solve(D, J.T)
-    gain = J @ ca.solve(D, KT @ J.T)
+    mobility = J @ spd_solve(D, J.T)
+    gain = kT_torque[0] * mobility if structure.isotropic else J @ spd_solve(D, KT @ J.T)
     if not with_bound:
         bound = []
+    elif m == 3 and structure.isotropic and isotropic_recursion(m):
+        # D̄* = α*I, K_T = k_T I and the entry's A checked to be I − α*k_T J D⁻¹ Jᵀ: symmetric, so ‖A‖₂ = ρ(A) =
+        # max |1 − α*k_T μ| over the extreme eigenvalues μ of J D⁻¹ Jᵀ, and λ_min(D*) = 1/μ_max
+        mu = sym_eig3((mobility + mobility.T) / 2)
+        c = p["alpha"][0] * kT_torque[0]
+        rho = ca.fmax(ca.fabs(1 - c * mu[0]), ca.fabs(1 - c * mu[2]))
+        bound = [rho, rho, 1 / mu[2]]
     elif m == 3:
         lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
         A = recursion_matrix(gain, ca.diag(p["alpha"]), m)

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..build import CODE_HASH
 from ..control import MODEL_BASED
 from ..robot import Robot
@@ -37,6 +39,9 @@ class Structure:
     """Whether the loop computes the bound (41) along the run."""
     extras: LoopExtras = NO_EXTRAS
     """The disturbances, noise, payload, delay and filter the loop carries."""
+    isotropic: bool = False
+    """D̄* = α*I and K_T = k_T I (the paper's case): the bound's matrix is then symmetric, and one symmetric
+    eigenproblem gives ‖A‖₂ = ρ(A)."""
 
 
 def structure_of(config: SimConfig) -> Structure:
@@ -44,8 +49,10 @@ def structure_of(config: SimConfig) -> Structure:
     model, the task and the loop's extras."""
     plant = config.plant
     model = plant.scaled(1 + config.mass_error) if config.controller in MODEL_BASED else None
+    alpha, kT = config.alpha_vector, config.kT_torque
+    isotropic = bool(np.all(alpha == alpha[0]) and np.all(kT == kT[0]))
     return Structure(config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task,
-                     config.bound, config.extras)
+                     config.bound, config.extras, isotropic)
 
 
 def layouts(structure: Structure) -> dict:
@@ -57,4 +64,4 @@ def structure_key(structure: Structure, *tags) -> str:
     """The cache key of code generated from ``structure`` (``tags`` name what is generated: lanes, Jacobians)."""
     s = structure
     return "|".join(map(str, (*tags, CODE_HASH, s.plant.digest(), (s.controller, s.accel, s.memory),
-                              (s.kT_on, s.task, s.bound, s.extras), s.model.digest() if s.model else "")))
+                              (s.kT_on, s.task, s.bound, s.extras, s.isotropic), s.model.digest() if s.model else "")))
