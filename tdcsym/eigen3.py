@@ -9,8 +9,24 @@ import numpy as np
 __all__ = ["sym_eig3", "spectral_radius3"]
 
 
+def _cross(u: list, v: list) -> list:
+    return [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+
+
+def _dot(u: list, v: list) -> ca.SX:
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
+
+
 def sym_eig3(M: ca.SX) -> list[ca.SX]:
-    """The eigenvalues of a symmetric 3×3 SX matrix ``M`` in closed form (trigonometric method), ascending."""
+    """The eigenvalues of a symmetric 3×3 SX matrix ``M`` in closed form, ascending, accurate to rounding also at a
+    repeated eigenvalue.
+
+    The trigonometric method alone loses √ε there (the cubic's roots are ill-conditioned at a double root: 6e-9 for
+    eigenvalues (1/3, 1/3, 1)). So it only locates the isolated eigenvalue (the largest if r ≥ 0, else the smallest),
+    whose eigenvector v comes from the cross product of two rows of M − λI; the isolated eigenvalue is then vᵀMv,
+    and the other two are those of the 2×2 that M leaves on v's orthogonal complement, whose discriminant is a sum
+    of squares (no cancellation).
+    """
     p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
     qm = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
     p2 = (M[0, 0] - qm) ** 2 + (M[1, 1] - qm) ** 2 + (M[2, 2] - qm) ** 2 + 2 * p1
@@ -23,9 +39,33 @@ def sym_eig3(M: ca.SX) -> list[ca.SX]:
     phi = ca.acos(r) / 3
     # cos(φ + 2π/3) = −cos φ/2 − (√3/2) sin φ: sin and cos of one angle, which the C compiler fuses into sincos
     cos_phi, sin_phi = ca.cos(phi), ca.sin(phi)
-    big = ca.if_else(p > 0, qm + 2 * p * cos_phi, qm)
-    small = ca.if_else(p > 0, qm - p * (cos_phi + np.sqrt(3) * sin_phi), qm)
-    return [small, 3 * qm - big - small, big]
+    isolated = ca.if_else(r >= 0, qm + 2 * p * cos_phi, qm - p * (cos_phi + np.sqrt(3) * sin_phi))
+    rows = [[M[i, j] - (isolated if i == j else 0) for j in range(3)] for i in range(3)]
+    cands = [_cross(rows[0], rows[1]), _cross(rows[0], rows[2]), _cross(rows[1], rows[2])]
+    norms = [_dot(x, x) for x in cands]
+    pick01 = norms[0] >= norms[1]
+    best = [ca.if_else(pick01, x, y) for x, y in zip(cands[0], cands[1])]
+    n_best = ca.fmax(norms[0], norms[1])
+    best = [ca.if_else(n_best >= norms[2], x, y) for x, y in zip(best, cands[2])]
+    n_best = ca.fmax(n_best, norms[2])
+    inv = 1 / ca.sqrt(ca.if_else(n_best > 0, n_best, 1))
+    v = [x * inv for x in best]
+    # u ⟂ v from the coordinate axis least aligned with v (|v0| < 0.7 or else |v1| ≤ 0.72), w = v × u
+    axis = ca.fabs(v[0]) < 0.7
+    u = _cross(v, [ca.if_else(axis, 1, 0), ca.if_else(axis, 0, 1), 0])
+    inv_u = 1 / ca.sqrt(_dot(u, u))
+    u = [x * inv_u for x in u]
+    w = _cross(v, u)
+
+    def quad(x, y):
+        return _dot(x, [_dot([M[i, 0], M[i, 1], M[i, 2]], y) for i in range(3)])
+
+    lam_v, a2, b2, d2 = quad(v, v), quad(u, u), quad(u, w), quad(w, w)
+    half, dev = (a2 + d2) / 2, ca.sqrt(((a2 - d2) / 2) ** 2 + b2**2)
+    lo, hi = ca.fmin(lam_v, half - dev), ca.fmax(lam_v, half + dev)
+    mid = lam_v + 2 * half - lo - hi
+    exact = ca.logic_and(p > 0, n_best > 0)
+    return [ca.if_else(exact, lo, qm), ca.if_else(exact, mid, qm), ca.if_else(exact, hi, qm)]
 
 
 def spectral_radius3(A: ca.SX) -> ca.SX:

@@ -179,6 +179,23 @@ def test_sym_eig3_against_numpy():
     assert np.allclose(np.asarray(f(2 * np.eye(3))).ravel(), [2, 2, 2])
 
 
+@pytest.mark.parametrize("eigenvalues", [(1 / 3, 1 / 3, 1.0), (0.25, 1 / 3, 1 / 3), (0.5, 0.5, 0.5 + 1e-9),
+                                         (1 / 3, 1 / 3 + 1e-7, 1.2), (2.0, 2.0, 2.0), (0.0, 0.0, 1.0),
+                                         (1e-3, 1.0, 1e3), (-1.0, 0.0, 1.0)])
+def test_sym_eig3_is_accurate_at_repeated_eigenvalues(eigenvalues):
+    """A repeated eigenvalue (the cubic's double root, where the trigonometric method alone loses √ε ≈ 6e-9) comes
+    out to rounding: matrices made with known eigenvalues by random rotations, against numpy's eigvalsh."""
+    S = ca.SX.sym("S", 3, 3)
+    f = ca.Function("eig", [S], [ca.vertcat(*num.sym_eig3(S))])
+    rng = np.random.default_rng(11)
+    scale = max(1.0, max(abs(x) for x in eigenvalues))
+    for _ in range(200):
+        Q = np.linalg.qr(rng.standard_normal((3, 3)))[0]
+        M = Q @ np.diag(eigenvalues) @ Q.T
+        M = (M + M.T) / 2
+        assert np.abs(np.asarray(f(M)).ravel() - np.linalg.eigvalsh(M)).max() < 1e-14 * scale
+
+
 def test_cartesian_terms_refuse_the_singular_set():
     """As SymbolicArm.evaluate: single calls raise; batches name the rows, or NaN them on request."""
     import numpy as np
