@@ -1,12 +1,10 @@
 """One 10 s TDC run at T = 0.001 s (10⁵ RK4 steps): tdcsym.simulate against plain-C floors and Python loops.
 
-1. ``simulate(cfg)`` end to end (Python included) against two floors of the same closed loop in C, built here
-   with the same compiler flags and called in this process: ``benchmarks/c/arm_floor.c``, written by hand
-   (the dynamics and the bound's closed form derived from the arm's geometry: nothing generated), and
-   ``benchmarks/c/closed_loop.c`` over SymPy-CSE'd closed-form dynamics of the same derivation (no CasADi).
-   Interleaved rounds, min and median, the ratios ours / floor, each floor's agreement with simulate() (X, τ,
-   ‖A‖₂, ρ(A), λ_min(D*), det J) and the bound's cost per sample, ours and the hand floor's (the run with the
-   bound minus the run without it).
+1. ``simulate(cfg)`` end to end (Python included) against the same closed loop written by hand in plain C,
+   ``benchmarks/c/arm_floor.c`` (the dynamics and the bound's closed form derived from the arm's geometry: nothing
+   generated), built here with the same compiler flags and called in this process: interleaved rounds, min and
+   median, the ratio ours / floor, the floor's agreement with simulate() (X, τ, ‖A‖₂, ρ(A), λ_min(D*), det J) and
+   the bound's cost per sample, ours and the floor's (the run with the bound minus the run without it).
 2. First-call costs in fresh processes with a warm disk cache: a new T, a new duration, a new
    controller; and with an empty cache (compile).
 3. Linearity: a 100 s run against the 10 s run.
@@ -36,9 +34,6 @@ import sympy as sp
 
 import tdcsym
 from tdcsym.compiled import CFLAGS, compiler
-from tdcsym.ring import c as C_SYM
-from tdcsym.ring import qd as QD_SYM
-from tdcsym.ring import s as S_SYM
 from tdcsym.simulator import trajectory
 from tdcsym.simulator.inputs import _inputs
 
@@ -46,55 +41,19 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 
 
-def closed_form_header(params: tdcsym.ArmParameters) -> str:
-    """D, C, G, fk, J of the arm as C functions of cs = (c1, c2, c3, s1, s2, s3) (and q̇), row-major."""
-    arm = tdcsym.derive(params)
-    subs = {C_SYM[i]: sp.Symbol(f"cs[{i}]") for i in range(3)} | {S_SYM[i]: sp.Symbol(f"cs[{3 + i}]") for i in range(3)}
-    subs |= {QD_SYM[i]: sp.Symbol(f"qd[{i}]") for i in range(3)}
-    out = ["#include <math.h>"]
-    for name, args in (("D", "const double* cs, double* out"), ("C", "const double* cs, const double* qd, double* out"),
-                       ("G", "const double* cs, double* out"), ("fk", "const double* cs, double* out"),
-                       ("J", "const double* cs, double* out")):
-        M = arm.cs[name]
-        entries = [M[i, j].xreplace(subs) for i in range(M.shape[0]) for j in range(M.shape[1])]
-        tmp, red = sp.cse(entries, symbols=sp.numbered_symbols("t"))
-        body = [f"    const double {s} = {sp.ccode(v)};" for s, v in tmp]
-        body += [f"    out[{k}] = {sp.ccode(e)};" for k, e in enumerate(red)]
-        out.append(f"static inline void arm_{name}({args}) {{\n" + "\n".join(body) + "\n}")
-    return "\n\n".join(out) + "\n"
-
-
 _DP = ctypes.POINTER(ctypes.c_double)
 _GAINS = [ctypes.c_long, ctypes.c_long] + [ctypes.c_double] * 7  # n, n_sub, h, T, α*, k_T, K_P, K_D, τ_max
 
 
-def _floor_library(source: Path, folder: Path, name: str, include: Path | None = None) -> ctypes.CDLL:
+def _floor_library(source: Path, folder: Path, name: str) -> ctypes.CDLL:
     so = folder / f"{name}.so"
-    subprocess.run([compiler(), *CFLAGS, *(["-I", str(include)] if include else []), str(source), "-o", str(so),
-                    "-lm"], check=True)
+    subprocess.run([compiler(), *CFLAGS, str(source), "-o", str(so), "-lm"], check=True)
     return ctypes.CDLL(str(so))
 
 
 def _gains(cfg: tdcsym.SimConfig) -> tuple:
     return (cfg.samples, cfg.substeps, cfg.plant_dt, cfg.T, cfg.alpha, float(cfg.kT), cfg.Kp, cfg.Kd,
             cfg.params.tau_max)
-
-
-def build_floor(params: tdcsym.ArmParameters, folder: Path):
-    """The floor over SymPy-CSE'd dynamics (``closed_loop.c``): ``run(cfg, refs, out)`` → out (samples, 20); refs
-    (samples, 9) row-major, as simulate() feeds its loop."""
-    D = tdcsym.derive(params).cs["D"]
-    assert D[0, 1] == D[0, 2] == 0, "the floor's block-diagonal solve needs D12 = D13 = 0"
-    (folder / "arm_closed_form.h").write_text(closed_form_header(params))
-    f = _floor_library(HERE / "c" / "closed_loop.c", folder, "floor", include=folder).floor_run
-    f.argtypes, f.restype = [_DP, _DP, *_GAINS, _DP], ctypes.c_long
-
-    def run(cfg: tdcsym.SimConfig, refs: np.ndarray, out: np.ndarray) -> np.ndarray:
-        q0 = np.asarray(cfg.params.q0, dtype=float)
-        f(q0.ctypes.data_as(_DP), refs.ctypes.data_as(_DP), *_gains(cfg), out.ctypes.data_as(_DP))
-        return out
-
-    return run
 
 
 def build_hand_floor(params: tdcsym.ArmParameters, folder: Path):
@@ -212,24 +171,22 @@ def main() -> None:
     steps = cfg.samples * cfg.substeps
 
     with tempfile.TemporaryDirectory() as tmp:
-        floor, hand = build_floor(cfg.params, Path(tmp)), build_hand_floor(cfg.params, Path(tmp))
+        hand = build_hand_floor(cfg.params, Path(tmp))
         refs = np.ascontiguousarray(_inputs(cfg)[2])
         buf = np.empty((cfg.samples, 20))
         print(f"hand-written floor vs simulate(), max |Δ|: {agreement(hand(cfg, refs, buf), res)}")
-        print(f"generated floor vs simulate(), max |Δ|:    {agreement(floor(cfg, refs, buf), res)}")
         no_bound = tdcsym.SimConfig(controller="tdc", T=0.001, alpha=1.1, kT=1.0, period=10.0, bound=False)
         tdcsym.simulate(no_bound)
         t = interleaved({"simulate()": lambda: tdcsym.simulate(cfg), "hand": lambda: hand(cfg, refs, buf),
-                         "generated": lambda: floor(cfg, refs, buf), "bound=False": lambda: tdcsym.simulate(no_bound),
+                         "bound=False": lambda: tdcsym.simulate(no_bound),
                          "hand, no bound": lambda: hand(cfg, refs, buf, bound=False)}, a.rounds)
     ours, nb = t["simulate()"], t["bound=False"]
     print(f"\n1. 10 s at T = 1 ms, {a.rounds} interleaved rounds (min / median):")
     print(f"   simulate() end to end    {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
           f"({min(ours) / steps * 1e9:.0f} ns per RK4 step)")
-    for key, label in (("hand", "hand-written C floor"), ("generated", "generated C floor")):
-        fl = t[key]
-        print(f"   {label:24s} {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms; ours / it "
-              f"{min(ours) / min(fl):.2f}x (min) / {statistics.median(ours) / statistics.median(fl):.2f}x (median)")
+    fl = t["hand"]
+    print(f"   hand-written C floor     {min(fl) * 1e3:6.1f} / {statistics.median(fl) * 1e3:6.1f} ms; ours / it "
+          f"{min(ours) / min(fl):.2f}x (min) / {statistics.median(ours) / statistics.median(fl):.2f}x (median)")
     print(f"   simulate(bound=False)    {min(nb) * 1e3:6.1f} / {statistics.median(nb) * 1e3:6.1f} ms")
     bound_cost(a.rounds)
 

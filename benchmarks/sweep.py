@@ -1,5 +1,5 @@
 """A 2,000-run (α*, k_T) map at T = 0.01 s: the sweep, simulate() per run, a process pool, threads,
-against the 2-core scalar floor (the plain-C closed loop of benchmarks/c/closed_loop.c, one run per core).
+against the 2-core scalar floor (the hand-written plain-C closed loop of benchmarks/c/arm_floor.c, one run per core).
 
 All in one process run, the same runs; printed as runs/second and ratios. The sweep is
 ``tdcsym.sweep.run_sweep`` (chunks, 2 processes, one thread each, LANES runs per SIMD lane group:
@@ -24,7 +24,7 @@ from tdcsym.simulator import LANES, simulate_batch, simulate_lanes
 from tdcsym.simulator.inputs import _inputs
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from simulate import build_floor  # noqa: E402  (the plain-C closed loop)
+from simulate import build_hand_floor  # noqa: E402  (the plain-C closed loop)
 
 
 def main() -> None:
@@ -60,7 +60,7 @@ def main() -> None:
     differ = sum(a.verdict != b.verdict for a, b in zip(lanes, scalar))
     rel = [abs(a.rms_paper - b.rms_paper) / b.rms_paper for a, b in zip(lanes, scalar) if b.verdict == "tracks"]
     with tempfile.TemporaryDirectory() as tmp:
-        floor = build_floor(configs[0].params, Path(tmp))
+        floor = build_hand_floor(configs[0].params, Path(tmp))
         sample = configs[:: max(1, len(configs) // 100)]
         feeds = [(c, np.ascontiguousarray(_inputs(c)[2]), np.empty((c.samples, 20))) for c in sample]
         t0 = time.perf_counter()
