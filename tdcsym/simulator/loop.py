@@ -101,8 +101,9 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     else:
         Xdd_now = ca.SX.zeros(m, 1)
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant
-    # robot); for m = 3 ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the characteristic cubic,
-    # λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); otherwise the two matrices go out and numpy takes the eigenvalues
+    # robot); for m = 3, the isotropic case below, else ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the
+    # characteristic cubic, λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); for m ≠ 3 the two matrices go out and numpy takes the
+    # eigenvalues
     mobility = J @ spd_solve(D, J.T)
     gain = kT_torque[0] * mobility if structure.isotropic else J @ spd_solve(D, KT @ J.T)
     if not with_bound:

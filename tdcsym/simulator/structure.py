@@ -50,7 +50,7 @@ def structure_of(config: SimConfig) -> Structure:
     plant = config.plant
     model = plant.scaled(1 + config.mass_error) if config.controller in MODEL_BASED else None
     alpha, kT = config.alpha_vector, config.kT_torque
-    isotropic = bool(np.all(alpha == alpha[0]) and np.all(kT == kT[0]))
+    isotropic = bool(config.bound and np.all(alpha == alpha[0]) and np.all(kT == kT[0]))  # only the bound reads it
     return Structure(config.controller, config.accel, config.memory, plant, model, config.kT_on, config.task,
                      config.bound, config.extras, isotropic)
 
