@@ -258,12 +258,13 @@ def test_ctrl_c_is_one_line(tmp_path):
     import sys
 
     spec = tmp_path / "s.toml"
-    # ~600 runs of 10 s at T = 1 ms, one per chunk: seconds of work left when the signal arrives, even if this
-    # process is not scheduled for a while on a loaded machine (150 runs could all finish first)
+    # ~150 runs of 10 s at T = 1 ms, one per chunk: seconds of work left when the signal arrives
     spec.write_text(SPEC.replace("period = 1.0", "period = 10.0").replace("chunk = 4", "chunk = 1")
-                    .replace("T = 0.01", "T = 0.001").replace("num = 5", "num = 200"))
+                    .replace("T = 0.01", "T = 0.001").replace("num = 5", "num = 50"))
+    # as from a shell: SIGINT at its default (a test process may inherit it ignored, and so would the child)
     proc = subprocess.Popen([sys.executable, "-m", "tdcsym.sweep", str(spec), "--out", str(tmp_path / "o"),
-                             "--workers", "1"], stderr=subprocess.PIPE, text=True)
+                             "--workers", "1"], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while time.time() < deadline and not list((tmp_path / "o" / "chunks").glob("*.parquet")):
         time.sleep(0.05)

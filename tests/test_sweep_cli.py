@@ -159,8 +159,10 @@ def test_signal_stops_within_seconds_and_leaves_no_process(tmp_path, sig, code):
     # ~300 runs of 10 s at T = 1 ms, two per chunk on two workers: minutes of work left when the signal arrives
     spec.write_text(SPEC.replace("period = 1.0", "period = 10.0").replace("chunk = 4", "chunk = 2")
                     .replace("T = 0.01", "T = 0.001").replace("num = 5", "num = 100"))
+    # as from a shell: SIGINT at its default (a test process may inherit it ignored, and so would the child)
     proc = subprocess.Popen([sys.executable, "-m", "tdcsym.sweep", str(spec), "--out", str(tmp_path / "o"),
-                             "--workers", "2"], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+                             "--workers", "2"], stderr=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.time() + 120
     while time.time() < deadline and not list((tmp_path / "o" / "chunks").glob("*.parquet")):
         time.sleep(0.05)
