@@ -191,26 +191,37 @@ class _Guarded:
         return out
 
 
-def numeric(params: ArmParameters | Robot | None = None, task: str = "position") -> NumericRobot:
+def numeric(params: ArmParameters | Robot | None = None, task: str = "position",
+            functions: tuple[str, ...] | None = None) -> NumericRobot:
     """Compile (or load from the cache) the numeric dynamics; loaded once per process.
 
     Args:
         params: any ``Robot``, or the paper's arm's ``ArmParameters`` (default Table 1), taken as
             ``Robot.from_params`` (its terms from the exact derivation).
         task: ``"position"`` or ``"pose"`` (the arm has the position task only).
+        functions: only these functions (a smaller object of their own, compiled in a fraction of the time: e.g.
+            the kinematics a path check needs, without C_mat, Λ, J̄); None: all of them.
 
     Returns:
         A ``NumericRobot``: compiled functions, numpy in and out, with (N, n) batches and singularity guards.
 
     Raises:
-        ValueError: an unknown task, or ``"pose"`` for a robot with fewer than 6 joints.
+        ValueError: an unknown task, ``"pose"`` for a robot with fewer than 6 joints, or a function it does not
+            have.
     """
     m = task_size(task)
     robot = as_robot(params)
     if robot.n < m:
         raise ValueError(f"task={task!r} has {m} dimensions but {robot.name} has {robot.n} joints"
                          + ("; the paper's arm has the position task only" if robot.params is not None else ""))
-    return _numeric_robot(robot, task, compiler())
+    if functions is not None:
+        names = _robot_names(robot, task)
+        unknown = [f for f in functions if f not in names]
+        if unknown:
+            raise ValueError(f"numeric(functions=...): {robot.name} has no function {unknown[0]!r} for the {task} "
+                             f"task (it has {', '.join(names)})")
+        functions = tuple(f for f in names if f in functions)  # one order, one cache entry
+    return _numeric_robot(robot, task, compiler(), functions)
 
 
 def _load(build, name: str, key: str, cc: str, names) -> tuple[Path, dict[str, ca.Function], object | None]:
@@ -319,19 +330,22 @@ class NumericRobot:
 NumericArm = NumericRobot  # the name numeric(ArmParameters) had when it returned a type of its own
 
 
-@lru_cache(maxsize=16)
-def _numeric_robot(robot: Robot, task: str, cc: str | None) -> NumericRobot:
+@lru_cache(maxsize=32)
+def _numeric_robot(robot: Robot, task: str, cc: str | None, only: tuple[str, ...] | None = None) -> NumericRobot:
+    names = _robot_names(robot, task) if only is None else list(only)
+
     def build() -> dict[str, ca.Function]:
-        return robot_functions(robot, task)
+        funcs = robot_functions(robot, task)
+        return {k: funcs[k] for k in names}
 
     if cc is None:
         warnings.warn("no C compiler found: tdcsym.numeric() runs in the CasADi virtual machine (slower)",
                       RuntimeWarning, stacklevel=3)
         return NumericRobot(robot, task, build(), None)
-    key = cache.digest(robot.digest(), task, CODE_HASH)
+    key = cache.digest(robot.digest(), task, CODE_HASH, only)
     label = f"arm_{robot.params.mass_model}" if robot.params is not None else "robot_" + robot.name
-    name = "tdcsym_" + "".join(ch if ch.isalnum() else "_" for ch in label)[:46]
-    so, funcs, ext = _load(build, name, key, cc, _robot_names(robot, task))
+    name = "tdcsym_" + "".join(ch if ch.isalnum() else "_" for ch in label)[:46] + ("" if only is None else "_part")
+    so, funcs, ext = _load(build, name, key, cc, names)
     return NumericRobot(robot, task, funcs, so, ext)
 
 

@@ -265,3 +265,38 @@ def test_a_cold_numeric_generates_and_compiles_one_object(tmp_path):
     assert p.stderr.count("tdcsym: compiling") == 1, p.stderr
     objects = sorted(x.name for x in (tmp_path / "codegen").glob("*.so"))
     assert len(objects) == 1 and objects[0].startswith("tdcsym_robot_three-"), objects
+
+
+FIRST_RUN = textwrap.dedent("""
+    import sys
+    from tdcsym import Robot, SimConfig, simulate
+    from tdcsym.trajectory import Circle
+    robot = Robot.from_urdf(sys.argv[1])
+    print(simulate(SimConfig(robot=robot, T=0.01, alpha=0.5, trajectory=Circle(radius=0.02, period=1.0))).verdict)
+""")
+
+
+def test_a_subset_of_functions_is_its_own_object_and_a_first_run_compiles_only_it(tmp_path):
+    """numeric(functions=...) compiles those alone (values bit-equal to the whole object's; an unknown name refused
+    in one line), and a robot's first simulate() builds the kinematic subset, not the whole object with C_mat, Λ,
+    J̄ (checked in a fresh process with an empty cache: which objects it wrote)."""
+    import os
+    from pathlib import Path
+
+    from tdcsym.simulator.inputs import KINEMATICS
+
+    arm = ArmParameters()
+    part, whole = num.numeric(arm, functions=("J", "fk")), num.numeric(arm)
+    assert set(part.functions) == {"fk", "J"} and not hasattr(part, "C_mat") and part.library != whole.library
+    q = np.random.default_rng(4).uniform(-1, 1, (20, 3))
+    assert np.array_equal(part.J(q), whole.J(q)) and np.array_equal(part.fk(q), whole.fk(q))
+    with pytest.raises(ValueError, match="has no function 'Jacobian'"):
+        num.numeric(arm, functions=("Jacobian",))
+    urdf = Path(__file__).parent / "data" / "rpr_arm.urdf"
+    proc = subprocess.run([sys.executable, "-c", FIRST_RUN, str(urdf)], capture_output=True, text=True,
+                          env={**os.environ, "TDCSYM_CACHE_DIR": str(tmp_path)})
+    assert proc.returncode == 0, proc.stderr
+    objects = sorted(p.name.split("-")[0] for p in (tmp_path / "codegen").glob("*.so"))
+    assert any(name.endswith("_part") for name in objects), objects
+    assert not [name for name in objects if name.startswith("tdcsym_robot_") and not name.endswith("_part")], objects
+    assert set(KINEMATICS) <= set(num._robot_names(num.as_robot(arm), "position"))

@@ -37,10 +37,15 @@ def _robot_start(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
     return start
 
 
+# what the inputs read of a robot's numerics (the path check, the start): an object of their own, so that a first
+# run compiles neither C_mat nor Λ nor J̄ (most of the whole object's compile)
+KINEMATICS = ("fk", "orientation", "J", "manipulability", "G")
+
+
 def _initial_state(config: SimConfig) -> np.ndarray:
     plant = config.plant
-    num = numeric(plant, config.task)
     n, m = config.n, config.m
+    num = numeric(plant, config.task, KINEMATICS + (("J_bar",) if n > m and config.start == "gravity" else ()))
     q0 = np.asarray(plant.q0, dtype=float)
     F0 = np.zeros(m)
     if config.start == "gravity":  # the force that holds the arm: J⁻ᵀ K_T⁻¹ G (J̄ᵀ for a redundant robot)
@@ -62,7 +67,7 @@ def _orientation_target(config: SimConfig) -> np.ndarray:
     traj = config.trajectory
     if isinstance(traj, Waypoints) and traj.R is not None:
         return np.asarray(traj.R, dtype=float)
-    return numeric(config.plant, config.task).orientation(np.asarray(config.plant.q0))
+    return numeric(config.plant, config.task, KINEMATICS).orientation(np.asarray(config.plant.q0))
 
 
 def references(config: SimConfig, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -134,7 +139,7 @@ def _checked_path(robot: Robot, task: str, path) -> None:
     config = SimConfig(robot=robot, task=task, trajectory=path)
     t = np.linspace(0.0, config.duration, 201)
     Xd = trajectory(config, t)[0]
-    num = numeric(robot, task)
+    num = numeric(robot, task, KINEMATICS)
     check_path(num, np.asarray(robot.q0), Xd, _orientation_target(config) if task == "pose" else None, t,
                np.array([j.lower for j in robot.joints]), np.array([j.upper for j in robot.joints]),
                f"SimConfig.trajectory ({robot.name}, {task} task)")
