@@ -3,6 +3,7 @@ levels, the lemmas and the findings; ``--only`` ranges; who cites whom."""
 
 from __future__ import annotations
 
+import importlib
 import re
 import time
 
@@ -18,8 +19,6 @@ def _resolve(check, library: str):
     (``arm``, ``lemmas``: the paper's derivation lists its checks by name, as data)."""
     if callable(check):
         return check
-    import importlib
-
     module = importlib.import_module(f"{__package__}.{library}")
     fn = getattr(module, check, None)
     if not callable(fn):

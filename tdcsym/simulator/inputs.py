@@ -45,7 +45,9 @@ KINEMATICS = ("fk", "orientation", "J", "manipulability", "G")
 def _initial_state(config: SimConfig) -> np.ndarray:
     plant = config.plant
     n, m = config.n, config.m
-    num = numeric(plant, config.task, KINEMATICS + (("J_bar",) if n > m and config.start == "gravity" else ()))
+    # a redundant robot's gravity start needs J̄ (Λ inside): the whole object, not a third one beside the subset
+    needs_J_bar = n > m and config.start == "gravity"
+    num = numeric(plant, config.task) if needs_J_bar else numeric(plant, config.task, KINEMATICS)
     q0 = np.asarray(plant.q0, dtype=float)
     F0 = np.zeros(m)
     if config.start == "gravity":  # the force that holds the arm: J⁻ᵀ K_T⁻¹ G (J̄ᵀ for a redundant robot)
