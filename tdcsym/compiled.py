@@ -32,7 +32,7 @@ from .extension import _ext_source, _extension_build, _import_extension
 from .model import SINGULAR_TOL
 from .params import ArmParameters
 from .robot import Robot, as_robot
-from .terms import BASE, OPERATIONAL, acceleration, derive_robot, task_size
+from .terms import BASE, OPERATIONAL, derive_robot, plant_acceleration, task_size
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
@@ -268,7 +268,7 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
     # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
     _, Rq = ca.qr(sx["J"].T)
     manip = ca.fabs(ca.mtimes([Rq[i, i] for i in range(sx["J"].shape[0])]))
-    qdd = acceleration(sx, qd, tau)
+    qdd = plant_acceleration(robot, sx, q, qd, tau)
     F = ca.Function
     out = {
         "dynamics": F("dynamics", [q, qd], [sx["D"], sx["C"], sx["G"]], ["q", "qd"], ["D", "C", "G"]),

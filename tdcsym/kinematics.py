@@ -30,7 +30,7 @@ import numpy as np
 
 from .robot import Robot
 
-__all__ = ["Constants", "constants", "terms", "Dual", "torus_point", "TASKS"]
+__all__ = ["Constants", "constants", "terms", "articulated_body", "Dual", "torus_point", "TASKS"]
 
 TASKS = ("position", "pose")
 
@@ -268,21 +268,115 @@ def _composite_inertia(K: Constants, bodies: list, z_axes: list, anchors: list, 
     M_l = [[I − m[x]×², m[x]×], [−m[x]×, m 1]] (twists (ω, v_O)), the subtree sums M^c_i = Σ_{l ≥ i} M_l, joint
     twists ξ_j = (z_j, a_j × z_j) (revolute) or (0, z_j) (prismatic), D_ij = ξ_iᵀ M^c_max(i,j) ξ_j (+ armature)."""
     n = len(bodies)
-    xi = [np.concatenate([z, _cross(a, z)]) if rev else np.concatenate([np.array([zero] * 3, dtype=object), z])
-          for z, a, rev in zip(z_axes, anchors, K.revolute)]
+    xi = [_twist(z, a, rev, zero) for z, a, rev in zip(z_axes, anchors, K.revolute)]
     D = np.full((n, n), zero, dtype=object)
     Mc = None
     for i in range(n - 1, -1, -1):
         x, _, I = bodies[i]
-        m = K.mass[i]
-        X = _skew(x)
-        M = np.block([[I - m * (X @ X), m * X], [-m * X, m * np.eye(3, dtype=int).astype(object)]])
+        M = _spatial_inertia(K.mass[i], x, I)
         Mc = M if Mc is None else Mc + M
         F = Mc @ xi[i]
         for j in range(i + 1):
             D[i, j] = D[j, i] = xi[j] @ F
         D[i, i] = D[i, i] + K.armature[i]
     return D
+
+
+def _twist(z, a, revolute: bool, zero) -> np.ndarray:
+    """A joint's unit twist (ω, v_O) in the world frame: (z, a × z) for a revolute joint with axis z through a,
+    (0, z) for a prismatic one."""
+    if revolute:
+        return np.concatenate([z, _cross(a, z)])
+    return np.concatenate([np.array([zero] * 3, dtype=object), z])
+
+
+def _spatial_inertia(m, x, I) -> np.ndarray:
+    """The spatial inertia at the world origin of a body of mass m, centre of mass x and world inertia I about it
+    (twists (ω, v_O), wrenches (n_O, f)): [[I − m[x]×², m[x]×], [−m[x]×, m 1]]."""
+    X = _skew(x)
+    return np.block([[I - m * (X @ X), m * X], [-m * X, m * np.eye(3, dtype=int).astype(object)]])
+
+
+def _symmetric(entry, size: int) -> np.ndarray:
+    """A symmetric size × size object array from ``entry(i, j)`` for i ≤ j: one expression per pair, so an
+    expression graph holds each once."""
+    A = np.empty((size, size), dtype=object)
+    for i in range(size):
+        for j in range(i, size):
+            A[i, j] = A[j, i] = entry(i, j)
+    return A
+
+
+def _motion_cross(v, u):
+    """v ×ₘ u of two twists (ω, v_O)."""
+    return np.concatenate([_cross(v[:3], u[:3]), _cross(v[:3], u[3:]) + _cross(v[3:], u[:3])])
+
+
+def _force_cross(v, f):
+    """v ×* f of a twist and a wrench (n_O, f)."""
+    return np.concatenate([_cross(v[:3], f[:3]) + _cross(v[3:], f[3:]), _cross(v[:3], f[3:])])
+
+
+def articulated_body(K: Constants, c, s, q, qd, tau, payload=None) -> np.ndarray:
+    """q̈ of eq. (1), D q̈ + C + G = τ, by the articulated-body algorithm (Featherstone's ABA, O(n)) with every
+    spatial quantity in the world frame at its origin: no transform between bodies, each joint's twist ξ_i,
+    ξ̇_i q̇_i = v_i ×ₘ ξ_i q̇_i, the articulated inertias I^A (symmetric: one expression per pair) and bias forces
+    p^A summed inwards, the base accelerating at −g. Any number type (``terms``' conventions); exactly the q̈ of
+    the linear solve over the rationals (tested).
+
+    Args:
+        K: the robot's numbers (``Constants``).
+        c: cos q_i.
+        s: sin q_i.
+        q: the joint values (prismatic joints).
+        qd: q̇.
+        tau: the joint torque, friction already subtracted.
+        payload: a point mass at the tool point (added to the last body), or None.
+    """
+    n = len(K.mass)
+    zero = qd[0] * 0
+    one = zero + 1
+    R = np.eye(3, dtype=object) * one
+    p = np.array([zero] * 3, dtype=object)
+    v = np.array([zero] * 6, dtype=object)
+    xis, bias_acc, IA, pA = [], [], [], []
+    for k in range(n):  # outwards: placements, twists, the bodies' inertias and bias forces
+        p = p + R @ K.p0[k]
+        R = R @ K.R0[k]
+        z = R @ K.axis[k]
+        xi = _twist(z, p, K.revolute[k], zero)
+        if K.revolute[k]:
+            R = R @ _axis_rotation(K.axis[k], c[k], s[k])
+        else:
+            p = p + z * q[k]
+        v_joint = xi * qd[k]
+        bias_acc.append(_motion_cross(v, v_joint))
+        v = v + v_joint
+        RI = R @ K.inertia[k]
+        M = _spatial_inertia(K.mass[k], p + R @ K.com[k], _symmetric(lambda i, j: RI[i] @ R[j], 3))
+        if k == n - 1 and payload is not None:
+            M = M + _spatial_inertia(payload, p + R @ K.tool_p, np.full((3, 3), zero, dtype=object))
+        M = _symmetric(lambda i, j: M[i, j], 6)
+        xis.append(xi)
+        IA.append(M)
+        pA.append(_force_cross(v, M @ v))
+    U, D_inv, u = [None] * n, [None] * n, [None] * n
+    for k in range(n - 1, -1, -1):  # inwards: the articulated inertias and bias forces
+        U[k] = IA[k] @ xis[k]
+        D_inv[k] = one / (xis[k] @ U[k] + K.armature[k])
+        u[k] = tau[k] - xis[k] @ pA[k]
+        if k > 0:
+            Ud = U[k] * D_inv[k]
+            Ia = _symmetric(lambda i, j: IA[k][i, j] - U[k][i] * Ud[j], 6)
+            IA[k - 1] = _symmetric(lambda i, j: IA[k - 1][i, j] + Ia[i, j], 6)
+            pA[k - 1] = pA[k - 1] + pA[k] + Ia @ bias_acc[k] + Ud * u[k]
+    a = np.concatenate([np.array([zero] * 3, dtype=object), -K.gravity])
+    qdd = np.empty(n, dtype=object)
+    for k in range(n):  # outwards: the accelerations
+        a = a + bias_acc[k]
+        qdd[k] = (u[k] - U[k] @ a) * D_inv[k]
+        a = a + xis[k] * qdd[k]
+    return qdd
 
 
 # --- exact evaluation: rational points of the torus, dual numbers for time derivatives ---------------------

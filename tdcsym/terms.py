@@ -31,7 +31,7 @@ from .casadi_backend import casadi_terms
 from .model import derive
 from .robot import Robot
 
-__all__ = ["RobotTerms", "derive_robot", "acceleration", "spd_solve", "exact", "exact_checks", "solve_exact",
+__all__ = ["RobotTerms", "derive_robot", "acceleration", "plant_acceleration", "ABA_FROM", "spd_solve", "exact", "exact_checks", "solve_exact",
            "OPERATIONAL", "CARTESIAN", "CLOSED_FORM"]
 
 OPERATIONAL = ("Lambda", "task_bias", "J_bar")
@@ -322,6 +322,36 @@ def acceleration(t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None,
         rhs = rhs - mass * (Jv.T @ (Jv_dot @ qd - g))
     # by LDLᵀ: D is symmetric positive definite (no pivoting, no square roots, n³/3 operations)
     return spd_solve(D, rhs)
+
+
+ABA_FROM = 8
+"""Joints from which the plant's forward dynamics is the articulated-body algorithm (``kinematics.articulated_body``,
+O(n)) rather than the linear solve of eq. (1) (CRBA's D and an LDLᵀ, O(n³) but fewer operations for a short chain):
+``benchmarks/forward_dynamics.py`` measures the two side by side; they cross between 6 and 9 joints."""
+
+
+def plant_acceleration(robot: Robot, t: dict, q: ca.SX, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None) -> ca.SX:
+    """The plant's q̈ of eq. (1) at (q, q̇): for a chain of ``ABA_FROM`` joints or more (the kinematics' term
+    source) by the articulated-body algorithm, otherwise ``acceleration`` of the terms ``t`` at that state (the
+    paper's arm: its exact derivation's D, C, G). The two are the same q̈ (exactly, over the rationals: tested).
+
+    Args:
+        robot: the plant.
+        t: its terms at (q, q̇) by name (``acceleration``'s; only friction is read by the ABA route).
+        q: q.
+        qd: q̇.
+        tau: the torque acting (τ + τ_dis + JᵀF_dis).
+        mass: the payload's mass at the tool point, or None.
+    """
+    if robot.params is not None or robot.n < ABA_FROM:
+        return acceleration(t, qd, tau, mass, robot.gravity)
+    n = robot.n
+    qs = [_S(q[i]) for i in range(n)]
+    rhs = tau - t["friction"]
+    qdd = kin.articulated_body(kin.constants(robot, False), [_S(ca.cos(x.x)) for x in qs],
+                               [_S(ca.sin(x.x)) for x in qs], qs, np.array([_S(qd[i]) for i in range(n)], dtype=object),
+                               [_S(rhs[i]) for i in range(n)], None if mass is None else _S(mass))
+    return _sx(qdd)
 
 
 # --- exact --------------------------------------------------------------------------------------------

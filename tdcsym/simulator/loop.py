@@ -13,7 +13,7 @@ from tdcsym.derivations import base as b
 from ..build import compile_shared, compiler
 from ..control import isotropic_recursion, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
-from ..terms import acceleration, spd_solve, task_size
+from ..terms import plant_acceleration, spd_solve, task_size
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
 from .layout import _size, _split
 from .plant import _model_terms, _plant_terms, plant_rk4
@@ -97,7 +97,7 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     # the true acceleration the plant starts the sample with (the "exact" memory): the plant's own equation; the
     # other estimates leave its slot of the memory at zero (one forward dynamics per sample saved)
     if accel == "exact":
-        Xdd_now = true["J"] @ acceleration(true, qd_true, u_tau, mass, plant.gravity) + true["Jdot"] @ qd_true
+        Xdd_now = true["J"] @ plant_acceleration(plant, true, q_true, qd_true, u_tau, mass) + true["Jdot"] @ qd_true
     else:
         Xdd_now = ca.SX.zeros(m, 1)
     # the bound (41): A = I − D*⁻¹ J⁻ᵀ K_T Jᵀ α = I − α J D⁻¹ K_T Jᵀ (no det J in it; Λ⁻¹ for a redundant

@@ -7,7 +7,7 @@ import casadi as ca
 
 from ..params import ArmParameters
 from ..robot import Robot, as_robot
-from ..terms import acceleration, derive_robot
+from ..terms import derive_robot, plant_acceleration
 
 PLANT_TERMS = ("fk", "J", "Jdot", "D", "C", "G", "friction")  # what the loop needs of the plant
 
@@ -28,7 +28,7 @@ def _model_terms(model: Robot, task: str) -> ca.Function:
 
 
 def forward_dynamics(params: Robot | ArmParameters, task: str = "position", payload: bool = False) -> ca.Function:
-    """``acceleration`` as a CasADi function of (q, q̇, u).
+    """The plant's q̈ (``terms.plant_acceleration``) as a CasADi function of (q, q̇, u).
 
     Args:
         params: the plant.
@@ -40,7 +40,7 @@ def forward_dynamics(params: Robot | ArmParameters, task: str = "position", payl
     q, qd, tau = inp["q"], inp["qd"], inp["tau"]
     mass = ca.SX.sym("m_p") if payload else None
     u = tau if mass is None else ca.vertcat(tau, mass)
-    qdd = acceleration(t, qd, tau, mass, params.gravity)
+    qdd = plant_acceleration(params, t, q, qd, tau, mass)
     return ca.Function("plant", [q, qd, u], [qdd], ["q", "qd", "u"], ["qdd"])
 
 

@@ -1,0 +1,143 @@
+"""The plant's forward dynamics: the articulated-body algorithm (``kinematics.articulated_body``, the route of a
+chain of ``ABA_FROM`` joints or more) against the linear solve of eq. (1) exactly over the rationals, and against
+Pinocchio's ``aba`` (an independent implementation) through the compiled function and the loop's RK4 step."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from oracle import pinocchio_chain, robots_dir
+
+import tdcsym
+from tdcsym import DHLink, Robot
+from tdcsym import kinematics as kin
+from tdcsym.simulator import plant_rk4
+from tdcsym.terms import ABA_FROM, exact, solve_exact
+
+
+def _chain(n: int, armature: float = 0.0, prismatic: int | None = None) -> Robot:
+    """A DH chain of n joints (alternating twists, offset centres of mass, full inertias), joint ``prismatic``
+    sliding, every joint with ``armature``, Coulomb and viscous friction."""
+    rows = []
+    for i in range(n):
+        slide = i == prismatic
+        rows.append(DHLink(a=0.15 + 0.01 * i, d=0.0 if slide else 0.04 * (i % 3), alpha=(math.pi / 2) * (-1) ** i,
+                           type="prismatic" if slide else "revolute", offset=0.1 if slide else 0.0,
+                           mass=1.0 + 0.1 * i, com=(-0.07, 0.01 * i, 0.02),
+                           inertia=np.array([[0.002, 1e-4, 0], [1e-4, 0.004, 2e-4], [0, 2e-4, 0.003]]),
+                           armature=armature, coulomb=0.3, viscous=0.1))
+    return Robot.from_dh(rows, name=f"chain{n}")
+
+
+def _pinocchio(robot: Robot):
+    """Pinocchio's model of ``robot`` built from its joints' numbers (placements, axes, inertias, armature)."""
+    model = pin.Model()
+    model.gravity.linear = np.array(robot.gravity, dtype=float)
+    parent = 0
+    for j in robot.joints:
+        axis = np.array(j.axis, dtype=float)
+        joint = (pin.JointModelRevoluteUnaligned(axis) if j.type == "revolute" else
+                 pin.JointModelPrismaticUnaligned(axis))
+        place = pin.SE3(np.array(j.origin_rotation, dtype=float), np.array(j.origin_translation, dtype=float))
+        parent = model.addJoint(parent, joint, place, j.name)
+        b = j.body
+        model.appendBodyToJoint(parent, pin.Inertia(b.mass, np.array(b.com, dtype=float),
+                                                    np.array(b.inertia, dtype=float)), pin.SE3.Identity())
+    model.armature = np.array([j.armature for j in robot.joints], dtype=float)
+    return model, model.createData()
+
+
+def _friction(robot: Robot, qd: np.ndarray) -> np.ndarray:
+    return np.array([j.coulomb * np.sign(v) + j.viscous * v for j, v in zip(robot.joints, qd)])
+
+
+def _exact_pair(robot: Robot, seed: int, payload: Fraction | None):
+    """(the ABA's q̈, the linear solve's q̈) at one random rational state, both exact."""
+    rng = np.random.default_rng(seed)
+    n = robot.n
+    t = [Fraction(int(rng.integers(-9, 10)), int(rng.integers(1, 10))) for _ in range(n)]
+    q = [Fraction(int(rng.integers(-5, 6)), 20) for _ in range(n)]
+    qd = np.array([Fraction(int(rng.integers(-9, 10)), 7) for _ in range(n)], dtype=object)
+    tau = np.array([Fraction(int(rng.integers(-9, 10)), 3) for _ in range(n)], dtype=object)
+    e = exact(robot, "position", t, list(qd), q)
+    K = kin.constants(robot, True)
+    c, s = kin.torus_point(t)
+    aba = kin.articulated_body(K, c, s, q, qd, list(tau), payload)
+    D, rhs = e["D"], tau - e["C"] - e["G"]
+    if payload is not None:  # a point mass at the tool: m Jvᵀ(Jv q̈ + J̇v q̇ − g) on the left of eq. (1)
+        Jv, Jv_dot = e["J"][:3], e["Jdot"][:3]
+        D = D + payload * (Jv.T @ Jv)
+        rhs = rhs - payload * (Jv.T @ (Jv_dot @ qd - np.array(K.gravity, dtype=object)))
+    return aba, solve_exact(D, rhs)
+
+
+@pytest.mark.parametrize("name", ["chain", "ur5", "panda"])
+@pytest.mark.parametrize("payload", [None, Fraction(3, 2)])
+def test_articulated_body_is_the_linear_solve_exactly(name, payload):
+    robot = {"chain": lambda: _chain(9, armature=0.05, prismatic=4),
+             "ur5": lambda: Robot.from_urdf(robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"),
+             "panda": lambda: Robot.from_urdf(robots_dir() / "panda_description" / "urdf" / "panda.urdf",
+                                              tip="panda_hand_tcp")}[name]()
+    aba, solve = _exact_pair(robot, 0, payload)
+    assert all(isinstance(x, Fraction) for x in aba)
+    assert list(aba) == list(solve)
+
+
+def test_the_exact_comparison_can_fail():
+    """The check tells robots apart: the ABA of a chain without its armature is not the solve with it."""
+    robot, bare = _chain(9, armature=0.05, prismatic=4), _chain(9, armature=0.0, prismatic=4)
+    aba, _ = _exact_pair(bare, 0, None)
+    _, solve = _exact_pair(robot, 0, None)
+    assert list(aba) != list(solve)
+
+
+@pytest.mark.parametrize("n", [ABA_FROM, 12])
+def test_compiled_forward_dynamics_against_pinocchio_aba(n):
+    """The compiled ``forward_dynamics`` of a chain on the ABA route (friction subtracted) against Pinocchio's
+    ``aba`` at random states, to 1e-12 relative."""
+    robot = _chain(n, armature=0.02, prismatic=n // 2)
+    num = tdcsym.numeric(robot, functions=("forward_dynamics",))
+    model, data = _pinocchio(robot)
+    rng = np.random.default_rng(n)
+    for _ in range(20):
+        q, qd, tau = rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(-5, 5, n)
+        ours = num.forward_dynamics(q, qd, tau)
+        theirs = pin.aba(model, data, q, qd, tau - _friction(robot, qd))
+        assert np.abs(ours - theirs).max() <= 1e-12 * max(1.0, np.abs(theirs).max())
+
+
+def test_the_loops_rk4_step_against_pinocchio_aba():
+    """The loop's plant step (``plant_rk4``, ABA route at 10 joints) against RK4 of Pinocchio's ``aba``."""
+    robot = _chain(10, armature=0.01)
+    step = plant_rk4(robot, 1e-3)
+    model, data = _pinocchio(robot)
+    rng = np.random.default_rng(3)
+    x, tau = rng.uniform(-1, 1, 20), rng.uniform(-3, 3, 10)
+
+    def f(x):
+        return np.concatenate([x[10:], pin.aba(model, data, x[:10], x[10:], tau - _friction(robot, x[10:]))])
+
+    h = 1e-3
+    k1 = f(x)
+    k2 = f(x + h / 2 * k1)
+    k3 = f(x + h / 2 * k2)
+    k4 = f(x + h * k3)
+    ref = x + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    assert np.abs(np.asarray(step(x, tau)).ravel() - ref).max() < 1e-13
+
+
+def test_the_chain_model_is_pinocchios_own_parse():
+    """The hand-built Pinocchio model of a URDF robot is Pinocchio's own parse of it (so the chains' models above
+    are built the way the URDF parser builds them)."""
+    urdf = robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf"
+    robot = Robot.from_urdf(urdf)
+    parsed, parsed_data, _ = pinocchio_chain(urdf, robot)
+    built, built_data = _pinocchio(robot)
+    rng = np.random.default_rng(0)
+    q, qd, tau = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, 6), rng.uniform(-5, 5, 6)
+    a = pin.aba(parsed, parsed_data, q, qd, tau)
+    assert np.abs(pin.aba(built, built_data, q, qd, tau) - a).max() < 1e-12 * np.abs(a).max()
