@@ -25,6 +25,7 @@ from tdcsym.derivations import base as b
 from tdcsym.derivations.base import delayed
 
 from .algebra import Backend, evaluate
+from .terms import spd_solve
 
 __all__ = ["CONTROLLERS", "KT_ON", "MODEL_BASED", "SX", "NUMPY", "law", "null_space_torque", "pose_errors",
            "recursion_matrix", "sample", "torque_gain"]
@@ -214,7 +215,9 @@ def null_space_torque(J: ca.SX, D: ca.SX, q: ca.SX, qd: ca.SX, q0: ca.SX, K_null
         K_null: the damping gain.
         k_q: the stiffness (1/s).
     """
-    DJ = ca.solve(D, J.T)
-    Jbar_T = ca.solve(J @ DJ, DJ.T)
+    # D and J D⁻¹ Jᵀ are symmetric positive definite: LDLᵀ (no square roots, a third of QR's operations, and so a
+    # smaller derivative for the stability test)
+    DJ = spd_solve(D, J.T)
+    Jbar_T = spd_solve(J @ DJ, DJ.T)
     tau0 = -K_null * (qd + k_q * (q - q0))
     return tau0 - J.T @ (Jbar_T @ tau0), Jbar_T

@@ -297,13 +297,13 @@ def _spatial_inertia(m, x, I) -> np.ndarray:
     return np.block([[I - m * (X @ X), m * X], [-m * X, m * np.eye(3, dtype=int).astype(object)]])
 
 
-def _symmetric(entry, size: int) -> np.ndarray:
-    """A symmetric size × size object array from ``entry(i, j)`` for i ≤ j: one expression per pair, so an
-    expression graph holds each once."""
-    A = np.empty((size, size), dtype=object)
-    for i in range(size):
-        for j in range(i, size):
-            A[i, j] = A[j, i] = entry(i, j)
+def _upper(M: np.ndarray) -> np.ndarray:
+    """M's upper triangle, mirrored: a symmetric matrix with one expression per pair of entries (the lower ones of
+    M are left unused, so an expression graph drops them)."""
+    A = M.copy()
+    for i in range(M.shape[0]):
+        for j in range(i + 1, M.shape[0]):
+            A[j, i] = A[i, j]
     return A
 
 
@@ -352,11 +352,10 @@ def articulated_body(K: Constants, c, s, q, qd, tau, payload=None) -> np.ndarray
         v_joint = xi * qd[k]
         bias_acc.append(_motion_cross(v, v_joint))
         v = v + v_joint
-        RI = R @ K.inertia[k]
-        M = _spatial_inertia(K.mass[k], p + R @ K.com[k], _symmetric(lambda i, j: RI[i] @ R[j], 3))
+        M = _spatial_inertia(K.mass[k], p + R @ K.com[k], _upper(R @ K.inertia[k] @ R.T))
         if k == n - 1 and payload is not None:
             M = M + _spatial_inertia(payload, p + R @ K.tool_p, np.full((3, 3), zero, dtype=object))
-        M = _symmetric(lambda i, j: M[i, j], 6)
+        M = _upper(M)
         xis.append(xi)
         IA.append(M)
         pA.append(_force_cross(v, M @ v))
@@ -367,8 +366,8 @@ def articulated_body(K: Constants, c, s, q, qd, tau, payload=None) -> np.ndarray
         u[k] = tau[k] - xis[k] @ pA[k]
         if k > 0:
             Ud = U[k] * D_inv[k]
-            Ia = _symmetric(lambda i, j: IA[k][i, j] - U[k][i] * Ud[j], 6)
-            IA[k - 1] = _symmetric(lambda i, j: IA[k - 1][i, j] + Ia[i, j], 6)
+            Ia = _upper(IA[k] - np.outer(U[k], Ud))
+            IA[k - 1] = _upper(IA[k - 1] + Ia)
             pA[k - 1] = pA[k - 1] + pA[k] + Ia @ bias_acc[k] + Ud * u[k]
     a = np.concatenate([np.array([zero] * 3, dtype=object), -K.gravity])
     qdd = np.empty(n, dtype=object)

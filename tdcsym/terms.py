@@ -13,8 +13,8 @@ From ``tdcsym.kinematics`` (one core over any number type) this module builds
 * exactly, as rationals, at rational points of the torus (c = (1−t²)/(1+t²), s = 2t/(1+t²)) with the robot's
   numbers read as the decimals written (``exact``), so identities are decided with no rounding.
 
-Where J⁻¹ or (J D⁻¹ Jᵀ)⁻¹ appears, the SX expressions solve by QR (``casadi.solve``): no symbolic inverse, so
-expression size grows as n³, not n!.
+Where D⁻¹ or (J D⁻¹ Jᵀ)⁻¹ appears, the SX expressions solve by LDLᵀ (both are symmetric positive definite), J⁻¹
+by QR (``casadi.solve``): no symbolic inverse, so expression size grows as n³, not n!.
 """
 
 from __future__ import annotations
@@ -31,8 +31,8 @@ from .casadi_backend import casadi_terms
 from .model import derive
 from .robot import Robot
 
-__all__ = ["RobotTerms", "derive_robot", "acceleration", "plant_acceleration", "ABA_FROM", "spd_solve", "exact", "exact_checks", "solve_exact",
-           "OPERATIONAL", "CARTESIAN", "CLOSED_FORM"]
+__all__ = ["RobotTerms", "derive_robot", "acceleration", "plant_acceleration", "ABA_FROM", "spd_solve", "exact",
+           "exact_checks", "solve_exact", "OPERATIONAL", "CARTESIAN", "CLOSED_FORM"]
 
 OPERATIONAL = ("Lambda", "task_bias", "J_bar")
 CARTESIAN = ("D_star", "C_star", "G_star", "H_star")
@@ -108,9 +108,10 @@ def _wrap(X: ca.SX) -> np.ndarray:
     return np.array([[_S(X[i, j]) for j in range(X.shape[1])] for i in range(X.shape[0])], dtype=object)
 
 
-def operational(D, C, G, J, Jdot, qd, solve, square: bool) -> dict:
+def operational(D, C, G, J, Jdot, qd, solve, square: bool, solve_spd=None) -> dict:
     """The operational-space terms (and, if ``square``, eqs. (3)–(4)) from D, C, G, J, J̇ — written once for
-    every backend: ``solve(A, B)`` = A⁻¹B in that backend.
+    every backend: ``solve(A, B)`` = A⁻¹B in that backend; ``solve_spd`` the same for the symmetric positive
+    definite D and J D⁻¹ Jᵀ (default ``solve``).
 
     Args:
         D: the inertia matrix.
@@ -121,11 +122,13 @@ def operational(D, C, G, J, Jdot, qd, solve, square: bool) -> dict:
         qd: q̇.
         solve: ``solve(A, B)`` = A⁻¹B in the backend.
         square: J is square: also D*, C*, G*, H*.
+        solve_spd: ``solve`` for symmetric positive definite A, or None.
     """
     eye = np.eye(J.shape[0], dtype=int).astype(object)  # exact 1 and 0 in every backend
-    Dinv_JT = solve(D, J.T)
-    Lambda = solve(J @ Dinv_JT, eye)
-    out = {"Lambda": Lambda, "task_bias": Lambda @ (J @ solve(D, C + G) - Jdot @ qd), "J_bar": Dinv_JT @ Lambda}
+    spd = solve if solve_spd is None else solve_spd
+    Dinv_JT = spd(D, J.T)
+    Lambda = spd(J @ Dinv_JT, eye)
+    out = {"Lambda": Lambda, "task_bias": Lambda @ (J @ spd(D, C + G) - Jdot @ qd), "J_bar": Dinv_JT @ Lambda}
     if square:
         J_inv = solve(J, eye)
         D_star = J_inv.T @ D @ J_inv
@@ -231,6 +234,14 @@ def _sx_solve(A, B):
     return out.reshape(-1) if np.asarray(B).ndim == 1 else out
 
 
+def _sx_spd_solve(A, B):
+    """A⁻¹ B for a symmetric positive definite A (object arrays of SX scalars), by ``spd_solve``'s LDLᵀ: a third of
+    QR's operations, no square roots."""
+    vector = np.asarray(B).ndim == 1
+    out = _wrap(spd_solve(_sx(A), _sx(B)))
+    return out.reshape(-1) if vector else out
+
+
 CLOSED_FORM = ("fk", "J", "Jdot", "D", "C", "G", "potential", "friction")
 """The terms the paper's arm takes from its exact derivation (``tdcsym.model``; with D*, H* where J is square)."""
 
@@ -262,7 +273,7 @@ def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
     square = robot.n == m
     exact_form = _closed_form(robot, q, qd, square) if robot.params is not None else {}
     t |= {k: np.reshape(_wrap(v), np.shape(t[k])) for k, v in exact_form.items() if k in CLOSED_FORM}
-    t |= operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], qds, _sx_solve, square)
+    t |= operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], qds, _sx_solve, square, _sx_spd_solve)
     sx = {name: _sx(t[name]) for name in (*BASE, *OPERATIONAL, *(CARTESIAN if square else ()))}
     if square and exact_form:
         sx |= {"D_star": exact_form["D_star"], "H_star": exact_form["H_star"], "Lambda": exact_form["D_star"],

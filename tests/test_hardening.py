@@ -167,7 +167,8 @@ def test_truncated_urdf_is_one_line(tmp_path):
 
 def test_cold_compile_says_so_once(tmp_path):
     env = {**__import__("os").environ, "TDCSYM_CACHE_DIR": str(tmp_path / "cache")}
-    code = "import numpy as np, tdcsym; print(tdcsym.numeric().D(np.zeros(3))[0, 0])"
+    # a one-function object (the message is the same for any object; the whole arm takes seconds to compile)
+    code = "import numpy as np, tdcsym; print(tdcsym.numeric(functions=('D',)).D(np.zeros(3))[0, 0])"
     cold = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
     assert cold.returncode == 0, cold.stderr
     lines = [line for line in cold.stderr.splitlines() if line.startswith("tdcsym: compiling")]

@@ -109,9 +109,11 @@ def test_translator_names_unsupported():
     assert float(f(4.0)) == pytest.approx(2 + 64 + 1 + 2)
 
 
+# a one-function object: the cache's mechanics are the same for any object, and this one compiles in a fraction of
+# a second, not the whole arm's seconds
 LOAD_AND_EVAL = textwrap.dedent("""
     import numpy as np, tdcsym.compiled as n
-    a = n.numeric()
+    a = n.numeric(functions=("D",))
     print(a.library, repr(a.D(np.array([0.3, 0.5, -1.0])).tolist()))
 """)
 

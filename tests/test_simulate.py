@@ -13,7 +13,7 @@ from tdcsym.simulator import plant_rk4, trajectory
 
 def test_energy_conserved_without_friction_and_torque():
     p = ArmParameters(coulomb=0.0, viscous=0.0)
-    arm = numeric(p)
+    arm = numeric(p, functions=("D", "potential"))
     h, steps = 1e-4, 20000  # 2 s
     run = plant_rk4(p, h).mapaccum(steps)
     x0 = np.array([0.3, 0.9, -1.2, 0.5, -0.4, 0.8])
