@@ -90,6 +90,8 @@ def test_every_decided_finding_fails_on_a_wrong_entry_it_cites():
     decided = [f for f in FINDINGS if f.claims]
     assert len(decided) >= 8
     for f in decided:
+        # confirmed as given (so its cites are among what it reads: a mutant's ValueError below is the mutant's)
+        assert findings.evaluate(f)["confirmed"], f.id
         for number in f.cites:
             wrongs = mutants(EQUATIONS[number])
             assert wrongs, number
@@ -100,6 +102,22 @@ def test_every_decided_finding_fails_on_a_wrong_entry_it_cites():
                 except ValueError:  # the claim cannot even be stated (e.g. nothing left to solve for): not confirmed
                     confirmed = False
                 assert not confirmed, (f.id, number, label)
+
+
+def test_a_finding_cites_only_what_it_reads_and_a_selection_runs_every_reader():
+    """``cites`` is checked against what the claims read (a citation nothing reads is refused: a wrong entry there
+    could not fail the finding); a selection of an entry that a finding reads through a step it takes whole (typo-Fd
+    takes (22)'s step, which cites (4)) runs that finding."""
+    typo = next(f for f in FINDINGS if f.id == "typo-Fd")
+    assert findings.reads(typo, EQUATIONS) == {"22", "4"} and set(typo.cites) <= {"22", "4"}
+    bogus = dataclasses.replace(typo, cites=(*typo.cites, "9"))
+    with pytest.raises(ValueError, match="cites entries none of its claims reads: 9"):
+        findings.evaluate(bogus)
+    from tdcsym.prove import run
+
+    report = run(select={"4"}, instance=False)
+    assert "typo-Fd" in {row["id"] for row in report.findings}
+    assert all(row["confirmed"] for row in report.findings)
 
 
 def test_derivations_are_data():

@@ -170,10 +170,13 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
         if first_failure and not ok:
             return report
     for f in d.extra("findings"):
-        if keep_only(f.equation.split("-")[0]) and (select is None or set(f.cites) & select):
-            try:
+        if not keep_only(f.equation.split("-")[0]):
+            continue
+        try:
+            # a selection runs every finding that reads a selected entry, also through a step it takes whole
+            if select is None or _findings.reads(f, equations, d) & select:
                 report.findings.append(_findings.evaluate(f, equations, d))
-            except (ValueError, ZeroDivisionError, KeyError) as exc:
-                report.findings.append({"id": f.id, "equation": f.equation, "text": f"{f.text} ({exc})",
-                                        "confirmed": False, "method": f.method})
+        except (ValueError, ZeroDivisionError, KeyError) as exc:
+            report.findings.append({"id": f.id, "equation": f.equation, "text": f"{f.text} ({exc})",
+                                    "confirmed": False, "method": f.method})
     return report

@@ -35,6 +35,34 @@ def _hypotheses(given: tuple, equations: dict, derivation: Derivation) -> list[R
     return rules
 
 
+def reads(finding: Finding, equations: dict, derivation: Derivation | None = None) -> set[str]:
+    """The entries ``finding``'s claims read: the entries of their ``Side``s and ``Use``s, each ``StepOf``'s
+    entry and the citations of its step that the claim keeps. ``cites`` must be among them; a ``--only`` selection
+    runs every finding that reads a selected entry.
+
+    Args:
+        finding: the finding.
+        equations: the entries by number.
+        derivation: its derivation (its map t ↦ t − T); default the paper.
+    """
+    d = derivation or _paper()
+    out: set[str] = set()
+    for claim in finding.claims:
+        for term in (claim.lhs, claim.rhs, *(g.expr for g in claim.given if isinstance(g, Assumption))):
+            if isinstance(term, Side):
+                out.add(term.number)
+        for g in claim.given:
+            if isinstance(g, Use):
+                out.add(g.number)
+            elif isinstance(g, StepOf):
+                out.add(g.number)
+                for use in equations[g.number].uses:
+                    r = rule_of_use(use, equations, d.delayed)
+                    if r.atom not in g.drop and not any(part in r.label for part in g.drop_labels):
+                        out.add(use.number)
+    return out
+
+
 def decide(claim: Claim, equations: dict, derivation: Derivation | None = None) -> bool:
     """Whether ``claim`` comes out as it says: proved if ``claim.holds``, refuted (an exact counterexample) if not;
     undecided is False either way.
@@ -61,6 +89,9 @@ def evaluate(finding: Finding, equations: dict | None = None, derivation: Deriva
     """
     d = derivation or _paper()
     equations = d.equations if equations is None else equations
+    unread = set(finding.cites) - reads(finding, equations, d)
+    if unread:  # a citation no claim reads: a wrong entry there could not fail the finding, whatever cites says
+        raise ValueError(f"finding {finding.id!r} cites entries none of its claims reads: {', '.join(sorted(unread))}")
     confirmed = all(decide(c, equations, d) for c in finding.claims)
     return {"id": finding.id, "equation": finding.equation, "text": finding.text, "confirmed": confirmed,
             "method": finding.method}
