@@ -141,3 +141,21 @@ def test_the_chain_model_is_pinocchios_own_parse():
     q, qd, tau = rng.uniform(-2, 2, 6), rng.uniform(-2, 2, 6), rng.uniform(-5, 5, 6)
     a = pin.aba(parsed, parsed_data, q, qd, tau)
     assert np.abs(pin.aba(built, built_data, q, qd, tau) - a).max() < 1e-12 * np.abs(a).max()
+
+
+def test_the_compiled_loop_calls_a_large_plant_with_the_same_arithmetic():
+    """The C driver's RK4 calls the plant at its four stages (an MX graph) for a plant of ``CALL_PLANT_FROM``
+    instructions or more, and inlines the paper's arm; the called step is the inline one bit for bit."""
+    from tdcsym import SimConfig
+    from tdcsym.simulator.loop import _compiled_parts, _parts
+    from tdcsym.simulator.structure import structure_of
+
+    robot = Robot.from_urdf(robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf")
+    structure = structure_of(SimConfig(robot=robot, T=0.001, alpha=0.5))
+    assert _compiled_parts(structure)["rk4"].is_a("MXFunction") and _parts(structure)["rk4"].is_a("SXFunction")
+    assert _compiled_parts(structure_of(SimConfig()))["rk4"].is_a("SXFunction")  # the arm: inline
+    inline, called = plant_rk4(robot), plant_rk4(robot, calls=True)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        x, tau, h = rng.uniform(-2, 2, 12), rng.uniform(-5, 5, 6), 10 ** rng.uniform(-5, -3)
+        assert np.array_equal(np.asarray(inline(x, tau, h)), np.asarray(called(x, tau, h)))

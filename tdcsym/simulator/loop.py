@@ -16,7 +16,7 @@ from ..eigen3 import spectral_radius3, sym_eig3
 from ..terms import plant_acceleration, spd_solve, task_size
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
 from .layout import _size, _split
-from .plant import _model_terms, _plant_terms, plant_rk4
+from .plant import _model_terms, _plant_terms, forward_dynamics, plant_rk4
 from .structure import Structure, layouts, structure_key, structure_of
 
 
@@ -169,32 +169,52 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
   casadi_int zc[4], zr[4];
   tdcsym_work(ctrl_work, zc);
   tdcsym_work(rk4_work, zr);
+  /* arg and res as long as each function asks (an MX step passes the rest on to the plant it calls) */
+  const double** ra = (const double**)malloc(sizeof(double*) * (size_t)(3 + zr[0]));
+  double** rr = (double**)malloc(sizeof(double*) * (size_t)(1 + zr[1]));
+  const double** ca_ = (const double**)malloc(sizeof(double*) * (size_t)(3 + zc[0]));
+  double** cr = (double**)malloc(sizeof(double*) * (size_t)(4 + zc[1]));
   casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + (zc[2] > zr[2] ? zc[2] : zr[2])));
   double* w = (double*)malloc(sizeof(double) * (size_t)(1 + (zc[3] > zr[3] ? zc[3] : zr[3])));
-  if (!iw || !w) {{ free(iw); free(w); return 1; }}
+#define FREE_ALL free(ra); free(rr); free(ca_); free(cr); free(iw); free(w)
+  if (!ra || !rr || !ca_ || !cr || !iw || !w) {{ FREE_ALL; return 1; }}
   double state[N_STATE], tau[N_U], mem[N_STATE - 2 * N_Q - 1], halted, x[2 * N_Q], xn[2 * N_Q];
   memcpy(state, x0, sizeof(state));
   for (long k = 0; k < n; ++k) {{
-    const double* ca_[3] = {{state, refs + N_REF * k, par}};
-    double* cr[4] = {{tau, mem, &halted, outs + N_OUT * k}};
-    if (ctrl(ca_, cr, iw, w, 0)) {{ free(iw); free(w); return 2; }}
+    ca_[0] = state; ca_[1] = refs + N_REF * k; ca_[2] = par;
+    cr[0] = tau; cr[1] = mem; cr[2] = &halted; cr[3] = outs + N_OUT * k;
+    if (ctrl(ca_, cr, iw, w, 0)) {{ FREE_ALL; return 2; }}
     if (halted != 0) {{ state[N_STATE - 1] = 1; continue; }}
     memcpy(x, state, sizeof(x));
     for (long i = 0; i < n_sub; ++i) {{
-      const double* ra[3] = {{x, tau, &h}};
-      double* rr[1] = {{xn}};
-      if (rk4(ra, rr, iw, w, 0)) {{ free(iw); free(w); return 3; }}
+      ra[0] = x; ra[1] = tau; ra[2] = &h;
+      rr[0] = xn;
+      if (rk4(ra, rr, iw, w, 0)) {{ FREE_ALL; return 3; }}
       memcpy(x, xn, sizeof(x));
     }}
     memcpy(state, x, sizeof(x));
     memcpy(state + 2 * N_Q, mem, sizeof(mem));
     state[N_STATE - 1] = 0;
   }}
-  free(iw);
-  free(w);
+  FREE_ALL;
   return 0;
 }}
 """
+
+
+CALL_PLANT_FROM = 1000
+"""Plant instructions from which the compiled loop's RK4 calls the plant's function at its four stages instead of
+inlining it four times: a quarter of the plant's C for gcc (the robots' plants are 1800 (UR5) to ~10⁴ (n = 24)
+instructions), at the cost of a call per stage; the paper's arm's few hundred stay inline."""
+
+
+def _compiled_parts(structure: Structure) -> dict[str, ca.Function]:
+    """The functions the C driver compiles: ``_parts``, with an RK4 that calls a large plant (``CALL_PLANT_FROM``)."""
+    parts = dict(_parts(structure))  # a copy: the lanes and the VM read _parts' SX step
+    plant = forward_dynamics(structure.plant, structure.task, structure.extras.payload)
+    if plant.n_instructions() >= CALL_PLANT_FROM:
+        parts["rk4"] = plant_rk4(structure.plant, task=structure.task, payload=structure.extras.payload, calls=True)
+    return parts
 
 
 @lru_cache(maxsize=64)
@@ -209,7 +229,8 @@ def _runner(structure: Structure):
     driver = _DRIVER.format(n_state=_size(lay["state"]), n_out=_size(lay["output"]), n_ref=lay["ref"],
                             n_q=structure.plant.n, n_u=lay["u"])
     # the CasADi graph is built only when the object is not in the cache yet
-    so = compile_shared(lambda: _parts(structure), f"tdcsym_sim_{structure.controller}", key, cc, extra_c=driver)
+    so = compile_shared(lambda: _compiled_parts(structure), f"tdcsym_sim_{structure.controller}", key, cc,
+                        extra_c=driver)
     return _CRunner(str(so), _size(lay["output"]))
 
 

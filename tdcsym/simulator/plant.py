@@ -61,7 +61,7 @@ def rk4_step(deriv, x, h):
 
 
 def plant_rk4(params: Robot | ArmParameters, h: float | None = None, task: str = "position",
-              payload: bool = False) -> ca.Function:
+              payload: bool = False, calls: bool = False) -> ca.Function:
     """One RK4 step of the plant x = (q, q̇) under the input u held over the step (``forward_dynamics``).
 
     Args:
@@ -69,12 +69,15 @@ def plant_rk4(params: Robot | ArmParameters, h: float | None = None, task: str =
         h: the step (s); None: the step length is the function's third input.
         task: as ``forward_dynamics``.
         payload: as ``forward_dynamics``.
+        calls: the four stages call the plant's function (an MX graph: its generated C holds the plant once, not
+            four times; the same arithmetic, bit for bit) instead of inlining it (SX, what the SIMD lanes read).
     """
     f_dyn = forward_dynamics(params, task, payload)
     n = f_dyn.size1_in(0)
-    tau = ca.SX.sym("u", f_dyn.size1_in(2))
-    x = ca.SX.sym("x", 2 * n)
-    hs = ca.SX.sym("h") if h is None else h
+    sym = ca.MX.sym if calls else ca.SX.sym
+    tau = sym("u", f_dyn.size1_in(2))
+    x = sym("x", 2 * n)
+    hs = sym("h") if h is None else h
 
     x_next = rk4_step(lambda xx: ca.vertcat(xx[n:], f_dyn(xx[:n], xx[n:], tau)), x, hs)
     if h is None:
