@@ -32,7 +32,7 @@ from .extension import _ext_source, _extension_build, _import_extension
 from .model import SINGULAR_TOL
 from .params import ArmParameters
 from .robot import Robot, as_robot
-from .terms import BASE, OPERATIONAL, derive_robot, plant_acceleration, task_size
+from .terms import BASE, OPERATIONAL, derive_robot, plant_acceleration, spd_solve, task_size
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
@@ -54,7 +54,7 @@ def _stability(q: ca.SX, J: ca.SX, D: ca.SX) -> ca.Function:
     det J = 0; its eigenvalues μ give λ(D*) = 1/μ; A from its entry (``recursion_matrix``) with D*⁻¹M = k_T J D⁻¹ Jᵀ
     and D̄* = α*I is symmetric, so ‖A‖₂ = ρ(A)."""
     alpha, kT = ca.SX.sym("alpha"), ca.SX.sym("kT")
-    mobility = J @ ca.solve(D, J.T)
+    mobility = J @ spd_solve(D, J.T)  # D is symmetric positive definite: LDLᵀ
     mu = sym_eig3((mobility + mobility.T) / 2)
     A = recursion_matrix(kT * mobility, alpha * ca.SX.eye(3), 3)
     eig = sym_eig3((A + A.T) / 2)

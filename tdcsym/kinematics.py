@@ -11,8 +11,11 @@ z_j, 0 for a prismatic one):
 
     D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k  (+ the armature on the diagonal), computed as the
             composite-rigid-body algorithm does (subtree spatial inertias; ``_composite_inertia``)
-    C     = by the recursive Newton–Euler passes at q̈ = 0, g = 0 (O(n): what the simulator's plant uses)
-    C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ (I_k J̇w_k + [ω_k]× I_k Jw_k)      (Ḋ − 2 C_mat is skew; C = C_mat q̇)
+    C     = by the recursive Newton–Euler passes at q̈ = 0, g = 0 (O(n))
+    q̈     = D⁻¹(τ − C − G) by the articulated-body algorithm (``articulated_body``, O(n): the plant of a chain
+            of ``terms.ABA_FROM`` joints or more; a shorter one solves with CRBA's D)
+    C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ (I_k J̇w_k + [ω_k]× I_k Jw_k)      (Ḋ − 2 C_mat is skew; C = C_mat q̇),
+            formed in O(n²) by composites as D is (``_coriolis_matrix``)
     G     = −Σ_k m_k Jv_kᵀ g,    V = −Σ_k m_k gᵀ x_k
 
 J̇ is formed from ż_j = ω × z_j and the point velocities, so nothing is differentiated symbolically. This C_mat
@@ -244,17 +247,13 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         moment = moment + n_k + _cross(x - anchors[k], f_k)
         C[k] = z_axes[k] @ (moment if K.revolute[k] else force)
     D = _composite_inertia(K, bodies, z_axes, anchors, zero)
-    C_mat = np.full((n, n), zero, dtype=object)
+    C_mat = _coriolis_matrix(K, bodies, z_axes, anchors, anchor_vel, omegas, zero)
     G = np.full(n, zero, dtype=object)
     V = zero
-    for k, (x, xdot, I) in enumerate(bodies):
-        Jv, Jvd = point_jacobian(k, x, xdot)
-        Jw, Jwd = angular_jacobian(k)
-        m = K.mass[k]
-        IJw = I @ Jw
-        C_mat = C_mat + m * (Jv.T @ Jvd) + Jw.T @ (I @ Jwd + _skew(omegas[k]) @ IJw)
-        G = G - m * (Jv.T @ K.gravity)
-        V = V - m * (K.gravity @ x)
+    for k, (x, xdot, _) in enumerate(bodies):
+        Jv, _ = point_jacobian(k, x, xdot)
+        G = G - K.mass[k] * (Jv.T @ K.gravity)
+        V = V - K.mass[k] * (K.gravity @ x)
     Jt, Jtd = point_jacobian(n - 1, tip, tip_vel)
     if task == "pose":
         Jw, Jwd = angular_jacobian(n - 1)
@@ -280,6 +279,39 @@ def _composite_inertia(K: Constants, bodies: list, z_axes: list, anchors: list, 
             D[i, j] = D[j, i] = xi[j] @ F
         D[i, i] = D[i, i] + K.armature[i]
     return D
+
+
+def _coriolis_matrix(K: Constants, bodies: list, z_axes: list, anchors: list, anchor_vel: list, omegas: list,
+                     zero) -> np.ndarray:
+    """C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ(I_k J̇w_k + [ω_k]× I_k Jw_k) (the Jacobian factorisation) in O(n²), by
+    composites as the CRBA forms D: with the world twists ξ_j (``_twist``), their rates ξ̇_j and, per body, its
+    spatial inertia M_k at the origin and B_k = [[[ω_k]× I_k − m_k [x_k]×[ẋ_k]×, 0], [−m_k [ẋ_k]×, 0]] (so that
+    body k's term is J_kᵀ(M_k J̇_k + B_k J_k)), C_ij = ξ_iᵀ(M^c_l ξ̇_j + B^c_l ξ_j) with l = max(i, j) and M^c_l, B^c_l
+    the sums over the bodies l and beyond. The same matrix as the sum over bodies (exactly, over the rationals)."""
+    n = len(bodies)
+    xi, xi_dot = [], []
+    for z, a, a_dot, w, rev in zip(z_axes, anchors, anchor_vel, omegas, K.revolute):
+        z_dot = _cross(w, z)  # z is fixed in the parent, which turns at ω (ω × z: the joint's own spin adds 0)
+        xi.append(_twist(z, a, rev, zero))
+        xi_dot.append(np.concatenate([z_dot, _cross(a_dot, z) + _cross(a, z_dot)]) if rev else
+                      np.concatenate([np.array([zero] * 3, dtype=object), z_dot]))
+    C = np.full((n, n), zero, dtype=object)
+    Mc = Bc = None
+    for l in range(n - 1, -1, -1):
+        x, x_dot, I = bodies[l]
+        m = K.mass[l]
+        X, Xd = _skew(x), _skew(x_dot)
+        Z = np.full((3, 3), zero, dtype=object)
+        B = np.block([[_skew(omegas[l]) @ I - m * (X @ Xd), Z], [-m * Xd, Z]])
+        M = _spatial_inertia(m, x, I)
+        Mc, Bc = (M, B) if Mc is None else (Mc + M, Bc + B)
+        F = Mc @ xi_dot[l] + Bc @ xi[l]
+        for i in range(l + 1):  # column l, rows i ≤ l
+            C[i, l] = xi[i] @ F
+        a, b = Mc.T @ xi[l], Bc.T @ xi[l]
+        for j in range(l):  # row l, columns j < l
+            C[l, j] = a @ xi_dot[j] + b @ xi[j]
+    return C
 
 
 def _twist(z, a, revolute: bool, zero) -> np.ndarray:
