@@ -27,8 +27,7 @@ import casadi as ca
 import numpy as np
 
 from tdcsym import Robot, build
-from tdcsym import kinematics as kin
-from tdcsym.terms import _S, ABA_FROM, _sx, acceleration, derive_robot
+from tdcsym.terms import ABA_FROM, acceleration, articulated_body_sx, derive_robot
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
@@ -77,11 +76,7 @@ def _functions(robot: Robot) -> dict[str, tuple[ca.Function, float]]:
     n = robot.n
     t0 = time.perf_counter()
     q, qd, tau = (ca.SX.sym(k, n) for k in ("q", "qd", "tau"))
-    qs = [_S(q[i]) for i in range(n)]
-    aba = kin.articulated_body(kin.constants(robot, False), [_S(ca.cos(x.x)) for x in qs],
-                               [_S(ca.sin(x.x)) for x in qs], qs, np.array([_S(qd[i]) for i in range(n)]),
-                               [_S(tau[i]) for i in range(n)])
-    f_aba = ca.Function("fd_aba", [q, qd, tau], [_sx(aba)])
+    f_aba = ca.Function("fd_aba", [q, qd, tau], [articulated_body_sx(robot, q, qd, tau)])
     t1 = time.perf_counter()
     derive_robot.cache_clear()
     terms = derive_robot(robot)

@@ -246,8 +246,11 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
         force = force + f_k
         moment = moment + n_k + _cross(x - anchors[k], f_k)
         C[k] = z_axes[k] @ (moment if K.revolute[k] else force)
-    D = _composite_inertia(K, bodies, z_axes, anchors, zero)
-    C_mat = _coriolis_matrix(K, bodies, z_axes, anchors, anchor_vel, omegas, zero)
+    # the joints' world twists and the subtree inertias, once for D and C_mat
+    xi = [_twist(z, a, rev, zero) for z, a, rev in zip(z_axes, anchors, K.revolute)]
+    composites = _composite_inertias(K, bodies)
+    D = _composite_inertia(K, composites, xi, zero)
+    C_mat = _coriolis_matrix(K, bodies, composites, xi, anchors, anchor_vel, omegas, z_axes, zero)
     G = np.full(n, zero, dtype=object)
     V = zero
     for k, (x, xdot, _) in enumerate(bodies):
@@ -262,49 +265,55 @@ def terms(K: Constants, c, s, q, qd, task: str = "position") -> dict[str, np.nda
             "fk": tip, "orientation": R @ K.tool_R, "J": Jt, "Jdot": Jtd, "anchors": anchors}
 
 
-def _composite_inertia(K: Constants, bodies: list, z_axes: list, anchors: list, zero) -> np.ndarray:
-    """D by the composite-rigid-body algorithm, in the world frame at its origin: body l's spatial inertia
-    M_l = [[I − m[x]×², m[x]×], [−m[x]×, m 1]] (twists (ω, v_O)), the subtree sums M^c_i = Σ_{l ≥ i} M_l, joint
-    twists ξ_j = (z_j, a_j × z_j) (revolute) or (0, z_j) (prismatic), D_ij = ξ_iᵀ M^c_max(i,j) ξ_j (+ armature)."""
-    n = len(bodies)
-    xi = [_twist(z, a, rev, zero) for z, a, rev in zip(z_axes, anchors, K.revolute)]
-    D = np.full((n, n), zero, dtype=object)
-    Mc = None
-    for i in range(n - 1, -1, -1):
+def _composite_inertias(K: Constants, bodies: list) -> list:
+    """The subtree sums M^c_i = Σ_{l ≥ i} M_l of the bodies' spatial inertias at the world origin
+    (``_spatial_inertia``), which the CRBA's D and the composite C_mat both read."""
+    out, Mc = [None] * len(bodies), None
+    for i in range(len(bodies) - 1, -1, -1):
         x, _, I = bodies[i]
         M = _spatial_inertia(K.mass[i], x, I)
-        Mc = M if Mc is None else Mc + M
-        F = Mc @ xi[i]
+        Mc = out[i] = M if Mc is None else Mc + M
+    return out
+
+
+def _composite_inertia(K: Constants, composites: list, xi: list, zero) -> np.ndarray:
+    """D by the composite-rigid-body algorithm, in the world frame at its origin: body l's spatial inertia
+    M_l = [[I − m[x]×², m[x]×], [−m[x]×, m 1]] (twists (ω, v_O)), the subtree sums M^c_i = Σ_{l ≥ i} M_l
+    (``composites``), joint twists ξ_j = (z_j, a_j × z_j) (revolute) or (0, z_j) (prismatic),
+    D_ij = ξ_iᵀ M^c_max(i,j) ξ_j (+ armature)."""
+    n = len(xi)
+    D = np.full((n, n), zero, dtype=object)
+    for i in range(n - 1, -1, -1):
+        F = composites[i] @ xi[i]
         for j in range(i + 1):
             D[i, j] = D[j, i] = xi[j] @ F
         D[i, i] = D[i, i] + K.armature[i]
     return D
 
 
-def _coriolis_matrix(K: Constants, bodies: list, z_axes: list, anchors: list, anchor_vel: list, omegas: list,
-                     zero) -> np.ndarray:
+def _coriolis_matrix(K: Constants, bodies: list, composites: list, xi: list, anchors: list, anchor_vel: list,
+                     omegas: list, z_axes: list, zero) -> np.ndarray:
     """C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ(I_k J̇w_k + [ω_k]× I_k Jw_k) (the Jacobian factorisation) in O(n²), by
     composites as the CRBA forms D: with the world twists ξ_j (``_twist``), their rates ξ̇_j and, per body, its
     spatial inertia M_k at the origin and B_k = [[[ω_k]× I_k − m_k [x_k]×[ẋ_k]×, 0], [−m_k [ẋ_k]×, 0]] (so that
-    body k's term is J_kᵀ(M_k J̇_k + B_k J_k)), C_ij = ξ_iᵀ(M^c_l ξ̇_j + B^c_l ξ_j) with l = max(i, j) and M^c_l, B^c_l
-    the sums over the bodies l and beyond. The same matrix as the sum over bodies (exactly, over the rationals)."""
+    body k's term is J_kᵀ(M_k J̇_k + B_k J_k)), C_ij = ξ_iᵀ(M^c_l ξ̇_j + B^c_l ξ_j) with l = max(i, j) and M^c_l
+    (``composites``), B^c_l the sums over the bodies l and beyond. The same matrix as the sum over bodies (exactly,
+    over the rationals)."""
     n = len(bodies)
-    xi, xi_dot = [], []
+    xi_dot = []
     for z, a, a_dot, w, rev in zip(z_axes, anchors, anchor_vel, omegas, K.revolute):
         z_dot = _cross(w, z)  # z is fixed in the parent, which turns at ω (ω × z: the joint's own spin adds 0)
-        xi.append(_twist(z, a, rev, zero))
         xi_dot.append(np.concatenate([z_dot, _cross(a_dot, z) + _cross(a, z_dot)]) if rev else
                       np.concatenate([np.array([zero] * 3, dtype=object), z_dot]))
     C = np.full((n, n), zero, dtype=object)
-    Mc = Bc = None
+    Bc = None
     for l in range(n - 1, -1, -1):
         x, x_dot, I = bodies[l]
         m = K.mass[l]
         X, Xd = _skew(x), _skew(x_dot)
         Z = np.full((3, 3), zero, dtype=object)
         B = np.block([[_skew(omegas[l]) @ I - m * (X @ Xd), Z], [-m * Xd, Z]])
-        M = _spatial_inertia(m, x, I)
-        Mc, Bc = (M, B) if Mc is None else (Mc + M, Bc + B)
+        Bc, Mc = B if Bc is None else Bc + B, composites[l]
         F = Mc @ xi_dot[l] + Bc @ xi[l]
         for i in range(l + 1):  # column l, rows i ≤ l
             C[i, l] = xi[i] @ F

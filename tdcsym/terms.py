@@ -31,8 +31,8 @@ from .casadi_backend import casadi_terms
 from .model import derive
 from .robot import Robot
 
-__all__ = ["RobotTerms", "derive_robot", "acceleration", "plant_acceleration", "ABA_FROM", "spd_solve", "exact",
-           "exact_checks", "solve_exact", "OPERATIONAL", "CARTESIAN", "CLOSED_FORM"]
+__all__ = ["RobotTerms", "derive_robot", "acceleration", "plant_acceleration", "articulated_body_sx", "ABA_FROM",
+           "spd_solve", "exact", "exact_checks", "solve_exact", "OPERATIONAL", "CARTESIAN", "CLOSED_FORM"]
 
 OPERATIONAL = ("Lambda", "task_bias", "J_bar")
 CARTESIAN = ("D_star", "C_star", "G_star", "H_star")
@@ -228,6 +228,13 @@ def _state(v, n: int, label: str) -> np.ndarray:
     return a
 
 
+def _chain_state(q: ca.SX, qd: ca.SX) -> tuple[list, list, list, np.ndarray]:
+    """(cos q_i, sin q_i, q_i, q̇_i) as the kinematics core's scalars (``_S``)."""
+    qs = [_S(q[i]) for i in range(q.shape[0])]
+    return ([_S(ca.cos(x.x)) for x in qs], [_S(ca.sin(x.x)) for x in qs], qs,
+            np.array([_S(qd[i]) for i in range(qd.shape[0])], dtype=object))
+
+
 def _sx_solve(A, B):
     """A⁻¹ B for object arrays of SX scalars, by CasADi's symbolic QR."""
     out = _wrap(ca.solve(_sx(A), _sx(B)))
@@ -263,10 +270,8 @@ def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
     m = task_size(task)
     q = ca.SX.sym("q", robot.n)
     qd = ca.SX.sym("qd", robot.n)
-    qs = [_S(q[i]) for i in range(robot.n)]
-    qds = np.array([_S(qd[i]) for i in range(robot.n)], dtype=object)
-    t = kin.terms(kin.constants(robot, False), [_S(ca.cos(x.x)) for x in qs], [_S(ca.sin(x.x)) for x in qs], qs, qds,
-                  task)
+    c, s, qs, qds = _chain_state(q, qd)
+    t = kin.terms(kin.constants(robot, False), c, s, qs, qds, task)
     friction = np.array([_S(j.coulomb * ca.sign(v.x) + j.viscous * v.x) for j, v in zip(robot.joints, qds)],
                         dtype=object)
     t["friction"] = friction
@@ -356,12 +361,23 @@ def plant_acceleration(robot: Robot, t: dict, q: ca.SX, qd: ca.SX, tau: ca.SX, m
     """
     if robot.params is not None or robot.n < ABA_FROM:
         return acceleration(t, qd, tau, mass, robot.gravity)
-    n = robot.n
-    qs = [_S(q[i]) for i in range(n)]
-    rhs = tau - t["friction"]
-    qdd = kin.articulated_body(kin.constants(robot, False), [_S(ca.cos(x.x)) for x in qs],
-                               [_S(ca.sin(x.x)) for x in qs], qs, np.array([_S(qd[i]) for i in range(n)], dtype=object),
-                               [_S(rhs[i]) for i in range(n)], None if mass is None else _S(mass))
+    return articulated_body_sx(robot, q, qd, tau - t["friction"], mass)
+
+
+def articulated_body_sx(robot: Robot, q: ca.SX, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None) -> ca.SX:
+    """``kinematics.articulated_body`` of ``robot`` in SX: q̈ at (q, q̇) under ``tau`` (friction already subtracted),
+    a payload ``mass`` at the tool point or None.
+
+    Args:
+        robot: the robot.
+        q: q.
+        qd: q̇.
+        tau: the joint torque, friction subtracted.
+        mass: the payload's mass, or None.
+    """
+    c, s, qs, qds = _chain_state(q, qd)
+    qdd = kin.articulated_body(kin.constants(robot, False), c, s, qs, qds, [_S(tau[i]) for i in range(tau.shape[0])],
+                               None if mass is None else _S(mass))
     return _sx(qdd)
 
 

@@ -20,6 +20,11 @@ def _term(term, equations: dict) -> sp.Expr:
     return expr.xreplace(dict(term.subs)) + term.plus
 
 
+def _kept(step: StepOf, rule: Rule) -> bool:
+    """Whether a claim that takes ``step`` keeps ``rule`` of that step (neither its atom nor its label dropped)."""
+    return rule.atom not in step.drop and not any(part in rule.label for part in step.drop_labels)
+
+
 def _hypotheses(given: tuple, equations: dict, derivation: Derivation) -> list[Rule]:
     rules: list[Rule] = []
     for g in given:
@@ -28,8 +33,7 @@ def _hypotheses(given: tuple, equations: dict, derivation: Derivation) -> list[R
         elif isinstance(g, Assumption):
             rules.append(Rule(g.atom, _term(g.expr, equations), g.name))
         elif isinstance(g, StepOf):
-            rules += [r for r in rules_for(equations[g.number], equations, derivation)
-                      if r.atom not in g.drop and not any(part in r.label for part in g.drop_labels)]
+            rules += [r for r in rules_for(equations[g.number], equations, derivation) if _kept(g, r)]
         else:
             raise TypeError(f"a claim's hypothesis is a Use, an Assumption or a StepOf, got {type(g).__name__}")
     return rules
@@ -37,8 +41,8 @@ def _hypotheses(given: tuple, equations: dict, derivation: Derivation) -> list[R
 
 def reads(finding: Finding, equations: dict, derivation: Derivation | None = None) -> set[str]:
     """The entries ``finding``'s claims read: the entries of their ``Side``s and ``Use``s, each ``StepOf``'s
-    entry and the citations of its step that the claim keeps. ``cites`` must be among them; a ``--only`` selection
-    runs every finding that reads a selected entry.
+    entry and the citations of its step that the claim keeps. ``cites`` must be among them; a run with ``select``
+    (the mutation runner's: the dependents of the mutated entry) runs every finding that reads a selected entry.
 
     Args:
         finding: the finding.
@@ -56,10 +60,8 @@ def reads(finding: Finding, equations: dict, derivation: Derivation | None = Non
                 out.add(g.number)
             elif isinstance(g, StepOf):
                 out.add(g.number)
-                for use in equations[g.number].uses:
-                    r = rule_of_use(use, equations, d.delayed)
-                    if r.atom not in g.drop and not any(part in r.label for part in g.drop_labels):
-                        out.add(use.number)
+                out |= {use.number for use in equations[g.number].uses
+                        if _kept(g, rule_of_use(use, equations, d.delayed))}
     return out
 
 

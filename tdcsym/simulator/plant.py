@@ -3,6 +3,8 @@ one RK4 step of it under a held input."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import casadi as ca
 
 from ..params import ArmParameters
@@ -27,8 +29,10 @@ def _model_terms(model: Robot, task: str) -> ca.Function:
     return ca.Function("model", [t.q, t.qd], [t.sx["Lambda"], t.sx["task_bias"]])
 
 
+@lru_cache(maxsize=32)
 def forward_dynamics(params: Robot | ArmParameters, task: str = "position", payload: bool = False) -> ca.Function:
-    """The plant's q̈ (``terms.plant_acceleration``) as a CasADi function of (q, q̇, u).
+    """The plant's q̈ (``terms.plant_acceleration``) as a CasADi function of (q, q̇, u); built once per process (the
+    loop's step, its call-based twin and the stability test's flow all read it).
 
     Args:
         params: the plant.
