@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from numpy.polynomial import Chebyshev, Polynomial
 
 __all__ = ["sym_eig3", "spectral_radius3"]
 
@@ -17,55 +18,66 @@ def _dot(u: list, v: list) -> ca.SX:
     return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
 
+# cos(arccos(s)/3) on 0 ≤ s ≤ 1: the largest root x of 4x³ − 3x = s (the Chebyshev cube), smooth there (its branch
+# point is at s = −1), so its interpolant of degree 10 is within 4e-11 — and sym_eig3 only takes an eigenvector
+# from it, whose error enters the eigenvalues squared (measured: degree 6 gives 2e-14, 8 and more rounding)
+_COS_THIRD = Chebyshev.interpolate(lambda s: np.cos(np.arccos(s) / 3), 10, domain=[0, 1]).convert(kind=Polynomial).coef
+
+
+def _estrin(coef, s):
+    """Σ coef_k s^k by Estrin's scheme: pairs at each power s, s², s⁴, … (a few levels, not one per degree)."""
+    terms, power = list(coef), s
+    while len(terms) > 1:
+        terms = [terms[i] + terms[i + 1] * power if i + 1 < len(terms) else terms[i] for i in range(0, len(terms), 2)]
+        power = power * power
+    return terms[0]
+
+
 def sym_eig3(M: ca.SX) -> list[ca.SX]:
     """The eigenvalues of a symmetric 3×3 SX matrix ``M`` in closed form, ascending, accurate to rounding also at a
-    repeated eigenvalue.
+    repeated eigenvalue; no transcendental function (the bound (41) takes it at every sample).
 
-    The trigonometric method alone loses √ε there (the cubic's roots are ill-conditioned at a double root: 6e-9 for
-    eigenvalues (1/3, 1/3, 1)). So it only locates the isolated eigenvalue (the largest if r ≥ 0, else the smallest),
-    whose eigenvector v comes from the cross product of two rows of M − λI; the isolated eigenvalue is then vᵀMv,
-    and the other two are those of the 2×2 that M leaves on v's orthogonal complement, whose discriminant is a sum
-    of squares (no cancellation).
+    With q = tr M/3 and p² = ‖M − qI‖²_F/6, B = (M − qI)/p has the eigenvalues 2cos(φ + 2πk/3), cos 3φ = det B/2
+    (the trigonometric method). That method alone loses √ε at a repeated eigenvalue (the cubic's roots are
+    ill-conditioned at a double root: 6e-9 for eigenvalues (1/3, 1/3, 1)). So it only locates the isolated
+    eigenvalue β of B (the largest if det B ≥ 0, else the smallest: β = ±2x with 4x³ − 3x = |det B|/2, x ≥ √3/2,
+    well conditioned, by a polynomial); its eigenvector v is the largest cross product of two rows of B − βI, the
+    eigenvalue itself the Rayleigh quotient vᵀBv/vᵀv, and the other two are those of the 2×2 that B leaves on v's
+    orthogonal complement (spanned by u = v × e and w = v × u, |w|² = |v|²|u|²), whose discriminant is a sum of
+    squares (no cancellation). B's entries are of order one, so nothing over- or underflows.
     """
-    p1 = M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2
     qm = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
-    p2 = (M[0, 0] - qm) ** 2 + (M[1, 1] - qm) ** 2 + (M[2, 2] - qm) ** 2 + 2 * p1
-    p = ca.sqrt(p2 / 6)
-    safe_p = ca.if_else(p > 0, p, 1)  # p = 0: M = qm·I, all eigenvalues qm
-    # det B for B = (M − qm I)/p: the determinant of the shifted matrix over p³ (one division, not nine)
     a, b, c = M[0, 0] - qm, M[1, 1] - qm, M[2, 2] - qm
-    det_shifted = a * b * c + 2 * M[0, 1] * M[1, 2] * M[0, 2] - a * M[1, 2] ** 2 - b * M[0, 2] ** 2 - c * M[0, 1] ** 2
-    r = ca.fmin(1, ca.fmax(-1, det_shifted / (2 * safe_p**3)))
-    phi = ca.acos(r) / 3
-    # cos(φ + 2π/3) = −cos φ/2 − (√3/2) sin φ: sin and cos of one angle, which the C compiler fuses into sincos
-    cos_phi, sin_phi = ca.cos(phi), ca.sin(phi)
-    isolated = ca.if_else(r >= 0, qm + 2 * p * cos_phi, qm - p * (cos_phi + np.sqrt(3) * sin_phi))
-    rows = [[M[i, j] - (isolated if i == j else 0) for j in range(3)] for i in range(3)]
+    p = ca.sqrt((a**2 + b**2 + c**2 + 2 * (M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2)) * (1 / 6))
+    ip = 1 / ca.if_else(p > 0, p, 1)  # p = 0: M = qI, all eigenvalues q
+    shifted = [[a, M[0, 1], M[0, 2]], [M[0, 1], b, M[1, 2]], [M[0, 2], M[1, 2], c]]
+    B = [[x * ip for x in row] for row in shifted]
+    # det B from B's entries, of order one (det(M − qI)/p³ would overflow where M's entries reach 1e103)
+    det_B = (B[0][0] * B[1][1] * B[2][2] + 2 * B[0][1] * B[1][2] * B[0][2]
+             - B[0][0] * B[1][2] ** 2 - B[1][1] * B[0][2] ** 2 - B[2][2] * B[0][1] ** 2)
+    r = ca.fmin(1, ca.fmax(-1, det_B / 2))
+    beta = ca.if_else(r >= 0, 2, -2) * _estrin(_COS_THIRD, ca.fabs(r))
+    rows = [[B[i][j] - (beta if i == j else 0) for j in range(3)] for i in range(3)]
     cands = [_cross(rows[0], rows[1]), _cross(rows[0], rows[2]), _cross(rows[1], rows[2])]
     norms = [_dot(x, x) for x in cands]
     pick01 = norms[0] >= norms[1]
     best = [ca.if_else(pick01, x, y) for x, y in zip(cands[0], cands[1])]
-    n_best = ca.fmax(norms[0], norms[1])
-    best = [ca.if_else(n_best >= norms[2], x, y) for x, y in zip(best, cands[2])]
-    n_best = ca.fmax(n_best, norms[2])
-    inv = 1 / ca.sqrt(ca.if_else(n_best > 0, n_best, 1))
-    v = [x * inv for x in best]
-    # u ⟂ v from the coordinate axis least aligned with v (|v0| < 0.7 or else |v1| ≤ 0.72), w = v × u
-    axis = ca.fabs(v[0]) < 0.7
+    n01 = ca.fmax(norms[0], norms[1])
+    v = [ca.if_else(n01 >= norms[2], x, y) for x, y in zip(best, cands[2])]
+    nv = ca.fmax(n01, norms[2])
+    # u ⟂ v from the coordinate axis least aligned with v (v0² < 0.49|v|², or else v1² ≤ 0.51|v|²), w = v × u
+    axis = v[0] ** 2 < 0.49 * nv
     u = _cross(v, [ca.if_else(axis, 1, 0), ca.if_else(axis, 0, 1), 0])
-    inv_u = 1 / ca.sqrt(_dot(u, u))
-    u = [x * inv_u for x in u]
     w = _cross(v, u)
-
-    def quad(x, y):
-        return _dot(x, [_dot([M[i, 0], M[i, 1], M[i, 2]], y) for i in range(3)])
-
-    lam_v, a2, b2, d2 = quad(v, v), quad(u, u), quad(u, w), quad(w, w)
-    half, dev = (a2 + d2) / 2, ca.sqrt(((a2 - d2) / 2) ** 2 + b2**2)
+    inv_v, inv_u = 1 / ca.if_else(nv > 0, nv, 1), 1 / _dot(u, u)
+    Bv, Bu, Bw = ([_dot(B[i], x) for i in range(3)] for x in (v, u, w))
+    lam_v, a2, d2 = _dot(v, Bv) * inv_v, _dot(u, Bu) * inv_u, _dot(w, Bw) * (inv_u * inv_v)
+    b2_sq = _dot(u, Bw) ** 2 * (inv_u * inv_u * inv_v)
+    half, dev = (a2 + d2) / 2, ca.sqrt(((a2 - d2) / 2) ** 2 + b2_sq)
     lo, hi = ca.fmin(lam_v, half - dev), ca.fmax(lam_v, half + dev)
     mid = lam_v + 2 * half - lo - hi
-    exact = ca.logic_and(p > 0, n_best > 0)
-    return [ca.if_else(exact, lo, qm), ca.if_else(exact, mid, qm), ca.if_else(exact, hi, qm)]
+    exact = ca.logic_and(p > 0, nv > 0)
+    return [ca.if_else(exact, qm + p * x, qm) for x in (lo, mid, hi)]
 
 
 def spectral_radius3(A: ca.SX) -> ca.SX:

@@ -179,6 +179,12 @@ def test_sym_eig3_against_numpy():
         M = M + M.T
         assert np.allclose(np.asarray(f(M)).ravel(), np.linalg.eigvalsh(M), rtol=1e-8, atol=1e-9)
     assert np.allclose(np.asarray(f(2 * np.eye(3))).ravel(), [2, 2, 2])
+    # far from unit scale: nothing in it over- or underflows (its work is on (M − qI)/p, of order one)
+    for scale in (1e-150, 1e150):
+        M = rng.normal(size=(3, 3)) * scale
+        M = M + M.T
+        ref = np.linalg.eigvalsh(M)
+        assert np.abs(np.asarray(f(M)).ravel() - ref).max() < 1e-14 * np.abs(ref).max()
 
 
 @pytest.mark.parametrize("eigenvalues", [(1 / 3, 1 / 3, 1.0), (0.25, 1 / 3, 1 / 3), (0.5, 0.5, 0.5 + 1e-9),
