@@ -152,19 +152,33 @@ def _jobs() -> int:
     return max(1, min(4, cores))
 
 
+def _weights(f: ca.Function) -> dict[str, int]:
+    """The instructions ``f`` brings into a translation unit, by function: its own and, for a function that calls
+    others (an MX composition), those of each function it calls — generated once per unit."""
+    own = {f.name(): f.n_instructions()}
+    return own if f.is_a("SXFunction") else own | {g.name(): g.n_instructions() for g in f.find_functions()}
+
+
 def _groups(functions: dict[str, ca.Function], jobs: int) -> list[dict[str, ca.Function]]:
-    """``functions`` in at most ``jobs`` groups of about equal size (each largest function into the lightest
-    group): gcc's time grows faster than a function's size, so the largest decides the wall time."""
-    sizes = {k: f.n_instructions() for k, f in functions.items()}
-    if jobs < 2 or len(functions) < 2 or sum(sizes.values()) < SPLIT_AT:
+    """``functions`` in at most ``jobs`` groups of about equal size, each largest function first into the group
+    that keeps the largest load smallest (of equals, the one it adds least to: a unit holds a called function once,
+    so a composition goes where its callees are): gcc's time grows faster than a function's size, so the largest
+    unit decides the wall time."""
+    weights = {k: _weights(f) for k, f in functions.items()}
+    total = sum(dict(kv for w in weights.values() for kv in w.items()).values())
+    if jobs < 2 or len(functions) < 2 or total < SPLIT_AT:
         return [functions]
     groups: list[dict[str, ca.Function]] = [{} for _ in range(min(jobs, len(functions)))]
+    held: list[set[str]] = [set() for _ in groups]
     load = [0] * len(groups)
-    for k in sorted(functions, key=lambda k: -sizes[k]):
-        i = load.index(min(load))
+    for k in sorted(functions, key=lambda k: -sum(weights[k].values())):
+        adds = [sum(v for name, v in weights[k].items() if name not in h) for h in held]
+        # the unit that leaves the largest load smallest; of equals, the one it adds least to (no second copy)
+        i = min(range(len(groups)), key=lambda i: (max(load[i] + adds[i], *load), adds[i]))
         groups[i][k] = functions[k]
-        load[i] += sizes[k]
-    return groups
+        load[i] += adds[i]
+        held[i] |= weights[k].keys()
+    return [g for g in groups if g]
 
 
 def _compile(cc: str, sources: list[str], tmp: Path, name: str, flags: tuple, libs: tuple, out: Path) -> None:

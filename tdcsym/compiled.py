@@ -32,7 +32,7 @@ from .extension import _ext_source, _extension_build, _import_extension
 from .model import SINGULAR_TOL
 from .params import ArmParameters
 from .robot import Robot, as_robot
-from .terms import BASE, OPERATIONAL, derive_robot, plant_acceleration, spd_solve, task_size
+from .terms import BASE, OPERATIONAL, derive_robot, operational, plant_acceleration, spd_solve, task_size
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
@@ -49,18 +49,73 @@ def casadi_functions(params: ArmParameters | None = None) -> dict[str, ca.Functi
     return robot_functions(Robot.from_params(params))
 
 
-def _stability(q: ca.SX, J: ca.SX, D: ca.SX) -> ca.Function:
-    """(‖A‖₂, ρ(A), λ_min(D*)) of (41) at q for a scalar α* and k_T (m = 3). D*⁻¹ = J D⁻¹ Jᵀ is smooth where
-    det J = 0; its eigenvalues μ give λ(D*) = 1/μ; A from its entry (``recursion_matrix``) with D*⁻¹M = k_T J D⁻¹ Jᵀ
-    and D̄* = α*I is symmetric, so ‖A‖₂ = ρ(A)."""
-    alpha, kT = ca.SX.sym("alpha"), ca.SX.sym("kT")
-    mobility = J @ spd_solve(D, J.T)  # D is symmetric positive definite: LDLᵀ
+def _bound_of(mobility: ca.SX, alpha: ca.SX, kT: ca.SX) -> list[ca.SX]:
+    """(‖A‖₂, ρ(A), λ_min(D*)) of (41) from the mobility J D⁻¹ Jᵀ = D*⁻¹ (m = 3), smooth where det J = 0: its
+    eigenvalues μ give λ(D*) = 1/μ; A from its entry (``recursion_matrix``) with D*⁻¹M = k_T J D⁻¹ Jᵀ and D̄* = α*I
+    is symmetric, so ‖A‖₂ = ρ(A)."""
     mu = sym_eig3((mobility + mobility.T) / 2)
     A = recursion_matrix(kT * mobility, alpha * ca.SX.eye(3), 3)
     eig = sym_eig3((A + A.T) / 2)
     rho = ca.fmax(ca.fabs(eig[0]), ca.fabs(eig[2]))
-    return ca.Function("stability", [q, alpha, kT], [rho, rho, 1 / mu[2]], ["q", "alpha", "kT"],
-                       ["norm2", "spectral_radius", "lambda_min_D_star"])
+    return [rho, rho, 1 / mu[2]]
+
+
+_STABILITY_NAMES = (["q", "alpha", "kT"], ["norm2", "spectral_radius", "lambda_min_D_star"])
+
+
+def _stability(q: ca.SX, J: ca.SX, D: ca.SX) -> ca.Function:
+    """(‖A‖₂, ρ(A), λ_min(D*)) of (41) at q for a scalar α* and k_T (m = 3): ``_bound_of`` J D⁻¹ Jᵀ."""
+    alpha, kT = ca.SX.sym("alpha"), ca.SX.sym("kT")
+    mobility = J @ spd_solve(D, J.T)  # D is symmetric positive definite: LDLᵀ
+    return ca.Function("stability", [q, alpha, kT], _bound_of(mobility, alpha, kT), *_STABILITY_NAMES)
+
+
+COMPOSE_FROM = 3000
+"""D's instructions from which the operational-space functions (Λ, μ + p, J̄, and D*, C*, G*, H* for a square J)
+and ``stability`` call the object's own D, J, J̇, ``dynamics`` and a numeric LDLᵀ (``_composed``) instead of holding
+them inlined: each inlined copy refactors a symbolic D, and gcc's time grows faster than a function's size (a DH
+chain of 24 joints: Λ, μ + p and J̄ took 79 s of gcc inlined, 22 s composed, deps included; each call 1.2–1.5×
+slower — ``benchmarks/operational.py``). The simulator calls none of them."""
+
+
+@lru_cache(maxsize=None)  # noqa: UP033 (`cache` is the cache module here)
+def _kernel(kind: str, n: int, k: int) -> ca.Function:
+    """A⁻¹B for numbers (A n × n, B n × k): ``spd`` by ``spd_solve``'s LDLᵀ, ``qr`` by CasADi's symbolic QR."""
+    A, B = ca.SX.sym("A", n, n), ca.SX.sym("B", n, k)
+    return ca.Function(f"solve_{kind}_{n}x{k}", [A, B], [spd_solve(A, B) if kind == "spd" else ca.solve(A, B)])
+
+
+def _mx_solver(kind: str):
+    def solve(A: ca.MX, B) -> ca.MX:
+        B = B if isinstance(B, ca.MX) else ca.DM(np.asarray(B, dtype=float))  # operational's exact identity
+        return _kernel(kind, A.shape[0], B.shape[1])(A, B)
+    return solve
+
+
+def _composed(out: dict[str, ca.Function], n: int, m: int) -> dict[str, ca.Function]:
+    """``out``'s operational-space functions and ``stability`` as calls of its D, J, J̇ and ``dynamics`` (MX):
+    ``terms.operational`` (each equation once) on the called matrices, the solves by numeric kernels. The terms
+    of q alone take D(q); those of q̇ too the D, C, G of one ``dynamics`` call (which share their kinematics)."""
+    q, qd = ca.MX.sym("q", n), ca.MX.sym("qd", n)
+    J, Jdot = out["J"](q), out["Jdot"](q, qd)
+    solve, solve_spd = _mx_solver("qr"), _mx_solver("spd")
+    D = out["D"](q)
+    D_, C, G = out["dynamics"](q, qd)
+    of_q = operational(D, C, G, J, Jdot, qd, solve, n == m, solve_spd)
+    of_qd = operational(D_, C, G, J, Jdot, qd, solve, n == m, solve_spd)
+    new = {}
+    for name, f in out.items():
+        if name in of_q:
+            ins = [q] if f.n_in() == 1 else [q, qd]
+            new[name] = ca.Function(name, ins, [(of_q if f.n_in() == 1 else of_qd)[name]], f.name_in(),
+                                    f.name_out())
+    if "stability" in out:
+        M, alpha, kT = ca.SX.sym("mobility", 3, 3), ca.SX.sym("alpha"), ca.SX.sym("kT")
+        bound = ca.Function("bound_of_mobility", [M, alpha, kT], _bound_of(M, alpha, kT))
+        a, k = ca.MX.sym("alpha"), ca.MX.sym("kT")
+        new["stability"] = ca.Function("stability", [q, a, k], bound(J @ solve_spd(D, J.T), a, k),
+                                       *_STABILITY_NAMES)
+    return out | new
 
 
 # --- the numpy-facing wrapper -------------------------------------------------------------------------
@@ -288,7 +343,7 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
             out[name] = F(name, [q, qd], [expr], ["q", "qd"], [name])
         else:
             out[name] = F(name, [q], [expr], ["q"], [name])
-    return out
+    return _composed(out, robot.n, m) if out["D"].n_instructions() >= COMPOSE_FROM else out
 
 
 @dataclass(frozen=True, eq=False)

@@ -49,6 +49,24 @@ def test_groups_are_balanced_and_cover_every_function():
     assert build._groups(functions, 1) == [functions]
 
 
+def test_a_composition_goes_where_its_callee_is(tmp_path, monkeypatch, split):
+    """An MX function calling ``f`` weighs what it adds to a unit: in ``f``'s unit only its own instructions, so
+    it goes there rather than pulling a second copy of ``f`` into the other unit; the object gives the numbers of
+    its functions called alone."""
+    functions = _functions()
+    X, Y = ca.MX.sym("x", 4), ca.MX.sym("y", 4)
+    big, _ = functions["f"](X, Y)
+    functions["uses_f"] = ca.Function("uses_f", [X, Y], [ca.sum1(big) + 1])
+    assert build._weights(functions["uses_f"])["f"] == functions["f"].n_instructions()
+    groups = build._groups(functions, 2)
+    assert sorted(k for g in groups for k in g) == sorted(functions)
+    assert next(g for g in groups if "f" in g).keys() >= {"f", "uses_f"}
+    so = build.compile_shared(lambda: functions, "composed", "composed-test", build.compiler(), announce=False)
+    x, y = np.linspace(0.1, 0.4, 4), np.linspace(-1, 1, 4)
+    loaded = ca.external("uses_f", str(so))
+    assert float(loaded(x, y)) == pytest.approx(float(ca.sum1(functions["f"](x, y)[0])) + 1, rel=1e-14)
+
+
 def test_split_units_give_the_same_numbers(tmp_path, monkeypatch, split):
     import ctypes
 

@@ -159,3 +159,35 @@ def test_the_compiled_loop_calls_a_large_plant_with_the_same_arithmetic():
     for _ in range(20):
         x, tau, h = rng.uniform(-2, 2, 12), rng.uniform(-5, 5, 6), 10 ** rng.uniform(-5, -3)
         assert np.array_equal(np.asarray(inline(x, tau, h)), np.asarray(called(x, tau, h)))
+
+
+def test_composed_operational_terms_against_pinocchio():
+    """A chain past ``COMPOSE_FROM``: Λ, μ + p, J̄ and the bound (41) as calls of the chain's D, J, J̇, dynamics
+    and numeric LDLᵀ (``compiled._composed``), against the same formulas on Pinocchio's D (CRBA), C + G (RNEA) and
+    frame Jacobian, and numpy's eigenvalues, at random states (CasADi's virtual machine: nothing compiled)."""
+    from oracle import pinocchio_state
+
+    from tdcsym.compiled import COMPOSE_FROM, robot_functions
+
+    robot = _chain(12, armature=0.02, prismatic=5)
+    f = robot_functions(robot, "position")
+    assert f["D"].n_instructions() >= COMPOSE_FROM
+    assert not any(f[k].is_a("SXFunction") for k in ("Lambda", "task_bias", "J_bar", "stability"))
+    model, data = _pinocchio(robot)
+    tool = pin.SE3(np.array(robot.tool_rotation, dtype=float), np.array(robot.tool_translation, dtype=float))
+    model.addFrame(pin.Frame("tool", model.njoints - 1, 0, tool, pin.FrameType.OP_FRAME))
+    data = model.createData()
+    rng = np.random.default_rng(12)
+    for _ in range(10):
+        q, qd = rng.uniform(-2, 2, 12), rng.uniform(-2, 2, 12)
+        ref = pinocchio_state(model, data, model.getFrameId("tool"), q, qd, "position")
+        assert np.abs(np.asarray(f["J"](q)) - ref["J"]).max() < 1e-12  # the same tool point
+        for name, args in (("Lambda", (q,)), ("task_bias", (q, qd)), ("J_bar", (q,))):
+            ours, theirs = np.asarray(f[name](*args)).reshape(np.shape(ref[name])), ref[name]
+            assert np.abs(ours - theirs).max() <= 1e-10 * np.abs(theirs).max(), name
+        mu = np.linalg.eigvalsh(ref["J"] @ np.linalg.solve(ref["D"], ref["J"].T))
+        alpha, kT = 0.7, 1.3
+        rho = max(abs(1 - alpha * kT * mu[0]), abs(1 - alpha * kT * mu[-1]))
+        norm2, rho2, lam = (float(x) for x in f["stability"](q, alpha, kT))
+        assert norm2 == pytest.approx(rho, rel=1e-12) and rho2 == pytest.approx(rho, rel=1e-12)
+        assert lam == pytest.approx(1 / mu[-1], rel=1e-12)
