@@ -86,13 +86,15 @@ def _functions(robot: Robot) -> dict[str, tuple[ca.Function, float]]:
     return {"aba": (f_aba, t1 - t0), "crba": (f_crba, t2 - t1)}
 
 
-def _compile(f: ca.Function, folder: Path) -> tuple[Path, float]:
-    cg = ca.CodeGenerator(f"{f.name()}.c")
-    cg.add(f)
+def compile_timed(functions: list[ca.Function], folder: Path, tag: str) -> tuple[Path, float]:
+    """``functions`` generated into one C file ``tag.c`` and compiled as the package compiles: (object, gcc s)."""
+    cg = ca.CodeGenerator(f"{tag}.c")
+    for f in functions:
+        cg.add(f)
     cg.generate(str(folder) + "/")
-    so = folder / f"{f.name()}.so"
+    so = folder / f"{tag}.so"
     t0 = time.perf_counter()
-    subprocess.run([build.compiler(), *build.CFLAGS, str(folder / f"{f.name()}.c"), "-o", str(so), "-lm"], check=True)
+    subprocess.run([build.compiler(), *build.CFLAGS, str(folder / f"{tag}.c"), "-o", str(so), "-lm"], check=True)
     return so, time.perf_counter() - t0
 
 
@@ -147,7 +149,7 @@ def main() -> None:
         model.write_text(_model_text(robot))
         cmds[label, "pinocchio"] = [str(pin_exe), str(model), reps]
         for route, (f, t_graph) in _functions(robot).items():
-            so, t_gcc = _compile(f, folder)
+            so, t_gcc = compile_timed([f], folder, f.name())
             so = so.rename(folder / f"{label.replace(' ', '_')}_{route}.so")
             cmds[label, route] = [str(loop), str(so), f.name(), str(n), reps]
             cold[label, route] = (t_graph, t_gcc)

@@ -13,15 +13,14 @@ import argparse
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from tdcsym import build, compiled
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from forward_dynamics import compile_timed  # noqa: E402
 from growth import chain  # noqa: E402
 
 NAMES = ("Lambda", "task_bias", "J_bar")
@@ -61,17 +60,6 @@ int main(int argc, char** argv) {
 """
 
 
-def _compile(functions: dict, folder: Path, tag: str) -> tuple[Path, float]:
-    cg = ca.CodeGenerator(f"{tag}.c")
-    for f in functions.values():
-        cg.add(f)
-    cg.generate(str(folder) + "/")
-    so = folder / f"{tag}.so"
-    t0 = time.perf_counter()
-    subprocess.run([build.compiler(), *build.CFLAGS, str(folder / f"{tag}.c"), "-o", str(so), "-lm"], check=True)
-    return so, time.perf_counter() - t0
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--joints", type=int, nargs="+", default=[12, 24])
@@ -87,8 +75,8 @@ def main() -> None:
         compiled.COMPOSE_FROM = 0
         composed = {k: compiled.robot_functions(robot)[k] for k in NAMES}
         compiled.COMPOSE_FROM = threshold
-        so_i, t_i = _compile(inline, folder, f"inline{n}")
-        so_c, t_c = _compile(composed, folder, f"composed{n}")
+        so_i, t_i = compile_timed(list(inline.values()), folder, f"inline{n}")
+        so_c, t_c = compile_timed(list(composed.values()), folder, f"composed{n}")
         print(f"n = {n}: gcc for the three inlined {t_i:.1f} s, composed {t_c:.1f} s (callees included)")
         q, qd = np.linspace(-1, 1, n), np.linspace(0.5, -0.3, n)
         for k in NAMES:
