@@ -153,10 +153,9 @@ def _jobs() -> int:
 
 
 def _weights(f: ca.Function) -> dict[str, int]:
-    """The instructions ``f`` brings into a translation unit, by function: its own and, for a function that calls
-    others (an MX composition), those of each function it calls — generated once per unit."""
-    own = {f.name(): f.n_instructions()}
-    return own if f.is_a("SXFunction") else own | {g.name(): g.n_instructions() for g in f.find_functions()}
+    """The instructions ``f`` brings into a translation unit, by function: its own and those of each function it
+    calls (an MX composition, an SX call node) — generated once per unit."""
+    return {f.name(): f.n_instructions()} | {g.name(): g.n_instructions() for g in f.find_functions()}
 
 
 def _groups(functions: dict[str, ca.Function], jobs: int) -> list[dict[str, ca.Function]]:

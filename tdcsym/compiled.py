@@ -79,16 +79,25 @@ slower — ``benchmarks/operational.py``). The simulator calls none of them."""
 
 
 @lru_cache(maxsize=None)  # noqa: UP033 (`cache` is the cache module here)
-def _kernel(kind: str, n: int, k: int) -> ca.Function:
-    """A⁻¹B for numbers (A n × n, B n × k): ``spd`` by ``spd_solve``'s LDLᵀ, ``qr`` by CasADi's symbolic QR."""
-    A, B = ca.SX.sym("A", n, n), ca.SX.sym("B", n, k)
-    return ca.Function(f"solve_{kind}_{n}x{k}", [A, B], [spd_solve(A, B) if kind == "spd" else ca.solve(A, B)])
+def solve_kernel(kind: str, n: int, k: int) -> ca.Function:
+    """A⁻¹B as a function of its own (A n × n, B n × k; called, never inlined, also from SX): ``spd`` by CasADi's
+    LDLᵀ (its ``ldl`` linear solver: loops over the numbers, not an unrolled factorisation — a 24 × 24 solve is 0.3 s
+    of gcc, against ~10 s for ``spd_solve``'s 11 k straight-line instructions), ``qr`` by CasADi's symbolic QR."""
+    if kind == "spd":
+        A, B = ca.MX.sym("A", n, n), ca.MX.sym("B", n, k)
+        x = ca.solve(A, B, "ldl")
+    else:
+        A, B = ca.SX.sym("A", n, n), ca.SX.sym("B", n, k)
+        x = ca.solve(A, B)
+    return ca.Function(f"solve_{kind}_{n}x{k}", [A, B], [x], {"never_inline": True})
 
 
-def _mx_solver(kind: str):
-    def solve(A: ca.MX, B) -> ca.MX:
-        B = B if isinstance(B, ca.MX) else ca.DM(np.asarray(B, dtype=float))  # operational's exact identity
-        return _kernel(kind, A.shape[0], B.shape[1])(A, B)
+def called_solver(kind: str):
+    """``solve(A, B)`` through ``solve_kernel`` (a numeric B — operational's exact identity — as a constant)."""
+    def solve(A, B):
+        if not isinstance(B, (ca.MX, ca.SX)):
+            B = ca.DM(np.asarray(B, dtype=float))
+        return solve_kernel(kind, A.shape[0], B.shape[1])(A, B)
     return solve
 
 
@@ -98,7 +107,7 @@ def _composed(out: dict[str, ca.Function], n: int, m: int) -> dict[str, ca.Funct
     of q alone take D(q); those of q̇ too the D, C, G of one ``dynamics`` call (which share their kinematics)."""
     q, qd = ca.MX.sym("q", n), ca.MX.sym("qd", n)
     J, Jdot = out["J"](q), out["Jdot"](q, qd)
-    solve, solve_spd = _mx_solver("qr"), _mx_solver("spd")
+    solve, solve_spd = called_solver("qr"), called_solver("spd")
     D = out["D"](q)
     D_, C, G = out["dynamics"](q, qd)
     of_q = operational(D, C, G, J, Jdot, qd, solve, n == m, solve_spd)

@@ -200,7 +200,8 @@ def pose_errors(X: ca.SX, R: ca.SX, Xdot: ca.SX, ref: ca.SX) -> tuple[tuple, ca.
     return (ca.vertcat(ref[0:3] - X, e_o), ref[12:18] - Xdot, ref[18:24]), e_o
 
 
-def null_space_torque(J: ca.SX, D: ca.SX, q: ca.SX, qd: ca.SX, q0: ca.SX, K_null: ca.SX, k_q: ca.SX):
+def null_space_torque(J: ca.SX, D: ca.SX, q: ca.SX, qd: ca.SX, q0: ca.SX, K_null: ca.SX, k_q: ca.SX,
+                      solve_spd=spd_solve):
     """A redundant robot's posture torque through the dynamically consistent null space, and J̄ᵀ.
 
     τ_null = (I − JᵀJ̄ᵀ) τ₀, τ₀ = −K_null (q̇ + k_q (q − q0)), J̄ᵀ = Λ J D⁻¹ (Λ = (J D⁻¹ Jᵀ)⁻¹), so that
@@ -214,10 +215,11 @@ def null_space_torque(J: ca.SX, D: ca.SX, q: ca.SX, qd: ca.SX, q0: ca.SX, K_null
         q0: the posture the null space pulls toward.
         K_null: the damping gain.
         k_q: the stiffness (1/s).
+        solve_spd: A⁻¹B for the symmetric positive definite D and J D⁻¹ Jᵀ (default ``spd_solve``, unrolled).
     """
     # D and J D⁻¹ Jᵀ are symmetric positive definite: LDLᵀ (no square roots, a third of QR's operations, and so a
     # smaller derivative for the stability test)
-    DJ = spd_solve(D, J.T)
-    Jbar_T = spd_solve(J @ DJ, DJ.T)
+    DJ = solve_spd(D, J.T)
+    Jbar_T = solve_spd(J @ DJ, DJ.T)
     tau0 = -K_null * (qd + k_q * (q - q0))
     return tau0 - J.T @ (Jbar_T @ tau0), Jbar_T

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -16,7 +17,7 @@ import tdcsym
 from tdcsym import DHLink, Robot
 from tdcsym import kinematics as kin
 from tdcsym.simulator import plant_rk4
-from tdcsym.terms import ABA_FROM, exact, solve_exact
+from tdcsym.terms import ABA_FROM, derive_robot, exact, solve_exact
 
 
 def _chain(n: int, armature: float = 0.0, prismatic: int | None = None) -> Robot:
@@ -191,3 +192,33 @@ def test_composed_operational_terms_against_pinocchio():
         norm2, rho2, lam = (float(x) for x in f["stability"](q, alpha, kT))
         assert norm2 == pytest.approx(rho, rel=1e-12) and rho2 == pytest.approx(rho, rel=1e-12)
         assert lam == pytest.approx(1 / mu[-1], rel=1e-12)
+
+
+def test_a_large_robots_compiled_controller_calls_a_numeric_factorisation():
+    """From ``COMPOSE_FROM`` instructions of D the C driver's controller calls a numeric LDLᵀ (an SX call node)
+    instead of unrolling it; the compiled run (that controller) against the same run in CasADi's virtual machine
+    on the unrolled controller: to rounding (the two factorisations order their sums differently)."""
+    from dataclasses import replace
+
+    from tdcsym import SimConfig
+    from tdcsym.compiled import COMPOSE_FROM
+    from tdcsym.simulator.inputs import _inputs
+    from tdcsym.simulator.loop import _compiled_parts, _loop_only, _parts, _VMRunner
+    from tdcsym.simulator.structure import structure_of
+    from tdcsym.trajectory import Circle
+
+    robot = _chain(12, armature=0.02)
+    robot = replace(robot, joints=tuple(replace(j, effort=200.0) for j in robot.joints))
+    config = SimConfig(robot=robot, T=0.001, alpha=0.5, trajectory=Circle(radius=0.02, period=2.0), t_end=0.1)
+    structure = structure_of(config)
+    t = derive_robot(robot)
+    assert ca.Function("D", [t.q, t.qd], [t.sx["D"]]).n_instructions() >= COMPOSE_FROM
+    called = _compiled_parts(structure)["ctrl"]
+    assert {f.name() for f in called.find_functions()} == {"solve_spd_12x3", "solve_spd_3x12"}
+    assert not _parts(structure)["ctrl"].find_functions()  # the lanes', the VM's and the stability test's: inline
+    feed = _inputs(config)
+    _, _, refs, par, x0 = feed
+    ours = _loop_only(config, feed)
+    vm = _VMRunner(_parts(structure))(x0, refs, par, config.substeps, config.plant_dt)
+    assert ours.shape == vm.shape and np.all(np.isfinite(ours))
+    assert np.abs(ours - vm).max() <= 1e-10 * np.abs(vm).max()

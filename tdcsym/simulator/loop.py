@@ -11,6 +11,7 @@ import numpy as np
 from tdcsym.derivations import base as b
 
 from ..build import compile_shared, compiler
+from ..compiled import COMPOSE_FROM, called_solver
 from ..control import isotropic_recursion, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
 from ..terms import plant_acceleration, spd_solve, task_size
@@ -20,10 +21,26 @@ from .plant import _model_terms, _plant_terms, forward_dynamics, plant_rk4
 from .structure import Structure, layouts, structure_key, structure_of
 
 
+def _solved_once(solve):
+    """``solve`` that returns the first result again for the same operands (the null space and the bound both
+    take D⁻¹Jᵀ: one factorisation, also where it is a call that nothing would merge)."""
+    done: list = []
+
+    def once(A, B):
+        for A0, B0, x in done:
+            if A0.shape == A.shape and B0.shape == B.shape and ca.is_equal(A0, A, 1) and ca.is_equal(B0, B, 1):
+                return x
+        x = solve(A, B)
+        done.append((A, B, x))
+        return x
+    return once
+
+
 @lru_cache(maxsize=16)
-def _parts(structure: Structure) -> dict[str, ca.Function]:
+def _parts(structure: Structure, outline: bool = False) -> dict[str, ca.Function]:
     """The closed loop's two compiled pieces: ``ctrl`` (one controller sample: τ, the memory for the next
-    sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h)."""
+    sample, the halt flag and the outputs) and ``rk4`` (one plant step of runtime length h). With ``outline``
+    the controller calls its linear solves (``compiled.solve_kernel``: SX call nodes) instead of unrolling them."""
     controller, accel, memory, plant = structure.controller, structure.accel, structure.memory, structure.plant
     model_plant, kT_on, task, with_bound = structure.model, structure.kT_on, structure.task, structure.bound
     extras = structure.extras
@@ -32,6 +49,7 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     m = task_size(task)
     lay = layouts(structure)
     fun = {k: ca.Function(k, [inp["q"], inp["qd"]], [v]) for k, v in t.items()}
+    solve_spd = _solved_once(called_solver("spd") if outline else spd_solve)
     model = _model_terms(model_plant, task) if model_plant is not None else None
 
     xs = ca.SX.sym("state", _size(lay["state"]))
@@ -66,7 +84,8 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
         errors, e_o = pose_errors(X, fun["orientation"](s["q"], s["qd"]), Xdot, ref)
     tau_null, Jbar_T = None, None
     if n > m:  # redundant: a posture torque through the dynamically consistent null space
-        tau_null, Jbar_T = null_space_torque(J, D, s["q"], s["qd"], p["q0"], p["K_null"], p["k_q"])
+        tau_null, Jbar_T = null_space_torque(J, D, s["q"], s["qd"], p["q0"], p["K_null"], p["k_q"],
+                                             solve_spd)
     tau_k, F, e = sample(controller, J, X, Xdot, ref, Xdd_prev, s["F_prev"], p["alpha"], p["kT"], p["Kp"],
                          p["Kd"], p["tau_max"], models, kT_on, errors, tau_null)
     on_torque = torque_gain(controller, kT_on)
@@ -104,8 +123,8 @@ def _parts(structure: Structure) -> dict[str, ca.Function]:
     # robot); for m = 3, the isotropic case below, else ‖A‖₂ from the eigenvalues of AᵀA, ρ(A) from the
     # characteristic cubic, λ_min(D*) = 1/λ_max(J D⁻¹ Jᵀ); for m ≠ 3 the two matrices go out and numpy takes the
     # eigenvalues
-    mobility = J @ spd_solve(D, J.T)
-    gain = kT_torque[0] * mobility if structure.isotropic else J @ spd_solve(D, KT @ J.T)
+    mobility = J @ solve_spd(D, J.T)
+    gain = kT_torque[0] * mobility if structure.isotropic else J @ solve_spd(D, KT @ J.T)
     if not with_bound:
         bound = []
     elif m == 3 and structure.isotropic and isotropic_recursion(m):
@@ -209,8 +228,13 @@ instructions), at the cost of a call per stage; the paper's arm's few hundred st
 
 
 def _compiled_parts(structure: Structure) -> dict[str, ca.Function]:
-    """The functions the C driver compiles: ``_parts``, with an RK4 that calls a large plant (``CALL_PLANT_FROM``)."""
-    parts = dict(_parts(structure))  # a copy: the lanes and the VM read _parts' SX step
+    """The functions the C driver compiles: ``_parts``, with an RK4 that calls a large plant (``CALL_PLANT_FROM``)
+    and, for a robot whose D has ``COMPOSE_FROM`` instructions or more, a controller that calls a numeric LDLᵀ
+    (gcc's time grows faster than a function's size: a 24-joint chain's controller is 13 k instructions so, 21 k
+    with the factorisation unrolled; measured, its gcc 20 → 13 s and its call 9.3 → 13.7 µs of a 210 µs sample)."""
+    inp, terms = _plant_terms(structure.plant, structure.task)
+    outline = ca.Function("D", [inp["q"], inp["qd"]], [terms["D"]]).n_instructions() >= COMPOSE_FROM
+    parts = dict(_parts(structure, outline))  # a copy: the lanes and the VM read _parts' SX step
     plant = forward_dynamics(structure.plant, structure.task, structure.extras.payload)
     if plant.n_instructions() >= CALL_PLANT_FROM:
         parts["rk4"] = plant_rk4(structure.plant, task=structure.task, payload=structure.extras.payload, calls=True)
