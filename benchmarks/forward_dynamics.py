@@ -98,7 +98,7 @@ def compile_timed(functions: list[ca.Function], folder: Path, tag: str) -> tuple
     return so, time.perf_counter() - t0
 
 
-def _model_text(robot: Robot) -> str:
+def model_text(robot: Robot) -> str:
     """``robot`` in the format ``pinocchio_aba.cpp`` reads."""
     lines = [repr(float(robot.gravity[2]))]
     for j in robot.joints:
@@ -107,6 +107,19 @@ def _model_text(robot: Robot) -> str:
                 j.armature]
         lines.append(" ".join([str(int(j.type == "revolute")), *(repr(float(x)) for x in nums)]))
     return "\n".join(lines) + "\n"
+
+
+def build_pinocchio(source: Path, exe: Path) -> Path:
+    """A C++ baseline on Pinocchio's headers (the installed wheel's, Eigen from CasADi's), -O3 -march=native."""
+    prefix = Path(sys.prefix) / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "site-packages"
+    cmeel, eigen = prefix / "cmeel.prefix", prefix / "casadi" / "include" / "eigen3"
+    print(f"compiling {source.name} (about three minutes of g++) ...", flush=True)
+    # Pinocchio's joint variant needs Boost.MPL lists longer than the preprocessed default (as its CMake sets)
+    subprocess.run(["g++", "-O3", "-march=native", "-DNDEBUG", "-std=c++17", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
+                    "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", str(source),
+                    "-o", str(exe), f"-I{cmeel / 'include'}", f"-I{eigen}", f"-L{cmeel / 'lib'}",
+                    "-lpinocchio_default", f"-Wl,-rpath,{cmeel / 'lib'}"], check=True)
+    return exe
 
 
 def _run(cmd: list[str]) -> tuple[float, np.ndarray]:
@@ -123,16 +136,7 @@ def main() -> None:
     loop = folder / "loop"
     subprocess.run([build.compiler(), "-O2", "-x", "c", "-", "-o", str(loop), "-ldl"], input=_C_LOOP, text=True,
                    check=True)
-    prefix = Path(sys.prefix) / "lib" / f"python{sys.version_info[0]}.{sys.version_info[1]}" / "site-packages"
-    cmeel, eigen = prefix / "cmeel.prefix", prefix / "casadi" / "include" / "eigen3"
-    print("compiling the Pinocchio baseline (about three minutes of g++) ...", flush=True)
-    pin_exe = folder / "pinocchio_aba"
-    # Pinocchio's joint variant needs Boost.MPL lists longer than the preprocessed default (as its CMake sets)
-    subprocess.run(["g++", "-O3", "-march=native", "-DNDEBUG", "-std=c++17", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
-                    "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
-                    str(HERE / "c" / "pinocchio_aba.cpp"),
-                    "-o", str(pin_exe), f"-I{cmeel / 'include'}", f"-I{eigen}", f"-L{cmeel / 'lib'}",
-                    "-lpinocchio_default", f"-Wl,-rpath,{cmeel / 'lib'}"], check=True)
+    pin_exe = build_pinocchio(HERE / "c" / "pinocchio_aba.cpp", folder / "pinocchio_aba")
 
     robots = {f"chain {n}": chain(n) for n in a.joints}
     robots["UR5"] = Robot.from_urdf(robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf")
@@ -146,7 +150,7 @@ def main() -> None:
         n = robot.n
         reps = str(max(2000, 400000 // n))
         model = folder / f"{label.replace(' ', '_')}.txt"
-        model.write_text(_model_text(robot))
+        model.write_text(model_text(robot))
         cmds[label, "pinocchio"] = [str(pin_exe), str(model), reps]
         for route, (f, t_graph) in _functions(robot).items():
             so, t_gcc = compile_timed([f], folder, f.name())

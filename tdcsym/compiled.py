@@ -82,7 +82,13 @@ slower — ``benchmarks/operational.py``). The simulator calls none of them."""
 def solve_kernel(kind: str, n: int, k: int) -> ca.Function:
     """A⁻¹B as a function of its own (A n × n, B n × k; called, never inlined, also from SX): ``spd`` by CasADi's
     LDLᵀ (its ``ldl`` linear solver: loops over the numbers, not an unrolled factorisation — a 24 × 24 solve is 0.3 s
-    of gcc, against ~10 s for ``spd_solve``'s 11 k straight-line instructions), ``qr`` by CasADi's symbolic QR."""
+    of gcc, against ~10 s for ``spd_solve``'s 11 k straight-line instructions), ``qr`` by CasADi's symbolic QR.
+
+    Args:
+        kind: ``"spd"`` (A symmetric positive definite) or ``"qr"`` (any invertible A).
+        n: A's size.
+        k: B's columns.
+    """
     if kind == "spd":
         A, B = ca.MX.sym("A", n, n), ca.MX.sym("B", n, k)
         x = ca.solve(A, B, "ldl")
@@ -93,7 +99,11 @@ def solve_kernel(kind: str, n: int, k: int) -> ca.Function:
 
 
 def called_solver(kind: str):
-    """``solve(A, B)`` through ``solve_kernel`` (a numeric B — operational's exact identity — as a constant)."""
+    """``solve(A, B)`` through ``solve_kernel`` (a numeric B — operational's exact identity — as a constant).
+
+    Args:
+        kind: the kernel's ``kind``.
+    """
     def solve(A, B):
         if not isinstance(B, (ca.MX, ca.SX)):
             B = ca.DM(np.asarray(B, dtype=float))
