@@ -39,20 +39,22 @@ def run_text(cfg: tdcsym.SimConfig) -> str:
     n, m = robot.n, 6 if cfg.task == "pose" else 3
     t = np.arange(cfg.samples) * cfg.T
     refs = np.hstack(trajectory(cfg, t))
-    head = [n, m, cfg.samples, cfg.substeps, cfg.T, cfg.plant_dt, cfg.Kp, cfg.Kd, cfg.K_null, cfg.k_q]
-    rows = [head, cfg.alpha_vector, cfg.kT_vector, cfg.tau_max_vector, [j.coulomb for j in robot.joints],
+    head = f"{n} {m} {cfg.samples} {cfg.substeps} " + " ".join(
+        repr(float(x)) for x in (cfg.T, cfg.plant_dt, cfg.Kp, cfg.Kd, cfg.K_null, cfg.k_q))
+    rows = [cfg.alpha_vector, cfg.kT_vector, cfg.tau_max_vector, [j.coulomb for j in robot.joints],
             [j.viscous for j in robot.joints], robot.q0, np.ravel(robot.tool_rotation), robot.tool_translation,
             *refs]
-    return "\n".join(" ".join(repr(float(x)) for x in row) for row in rows) + "\n"
+    return "\n".join([head, *(" ".join(repr(float(x)) for x in row) for row in rows)]) + "\n"
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--exe", type=Path, help="a pinocchio_loop built before (skips the three minutes of g++)")
     a = ap.parse_args()
     folder = Path(tempfile.mkdtemp(prefix="tdcsym_loop_"))
-    exe = build_pinocchio(HERE / "c" / "pinocchio_loop.cpp", folder / "pinocchio_loop")
+    exe = a.exe or build_pinocchio(HERE / "c" / "pinocchio_loop.cpp", folder / "pinocchio_loop")
     erd = robots_dir()
     ur5 = tdcsym.Robot.from_urdf(erd / "ur_description/urdf/ur5_robot.urdf")
     panda = tdcsym.Robot.from_urdf(erd / "panda_description/urdf/panda.urdf", tip="panda_hand_tcp")

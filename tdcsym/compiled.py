@@ -128,7 +128,7 @@ def _composed(out: dict[str, ca.Function], n: int, m: int) -> dict[str, ca.Funct
             ins = [q] if f.n_in() == 1 else [q, qd]
             new[name] = ca.Function(name, ins, [(of_q if f.n_in() == 1 else of_qd)[name]], f.name_in(),
                                     f.name_out())
-    if "stability" in out:
+    if m == 3:
         M, alpha, kT = ca.SX.sym("mobility", 3, 3), ca.SX.sym("alpha"), ca.SX.sym("kT")
         bound = ca.Function("bound_of_mobility", [M, alpha, kT], _bound_of(M, alpha, kT))
         a, k = ca.MX.sym("alpha"), ca.MX.sym("kT")
@@ -351,9 +351,10 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
         "friction": F("friction", [qd], [sx["friction"]], ["qd"], ["friction"]),
     }
     m = sx["J"].shape[0]
+    compose = F("D", [q], [sx["D"]]).n_instructions() >= COMPOSE_FROM
     if robot.n == m:
         out["det_J"] = F("det_J", [q], [ca.det(sx["J"])], ["q"], ["det_J"])
-    if m == 3:
+    if m == 3 and not compose:
         out["stability"] = _stability(q, sx["J"], sx["D"])
     for name, expr in sx.items():
         if name in out:
@@ -362,7 +363,7 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
             out[name] = F(name, [q, qd], [expr], ["q", "qd"], [name])
         else:
             out[name] = F(name, [q], [expr], ["q"], [name])
-    return _composed(out, robot.n, m) if out["D"].n_instructions() >= COMPOSE_FROM else out
+    return _composed(out, robot.n, m) if compose else out
 
 
 @dataclass(frozen=True, eq=False)
