@@ -99,7 +99,7 @@ def compile_timed(functions: list[ca.Function], folder: Path, tag: str) -> tuple
 
 
 def model_text(robot: Robot) -> str:
-    """``robot`` in the format ``pinocchio_aba.cpp`` reads."""
+    """``robot`` in the format ``c/pinocchio_model.hpp`` reads."""
     lines = [repr(float(robot.gravity[2]))]
     for j in robot.joints:
         b = j.body
@@ -117,7 +117,7 @@ def build_pinocchio(source: Path, exe: Path) -> Path:
     # Pinocchio's joint variant needs Boost.MPL lists longer than the preprocessed default (as its CMake sets)
     subprocess.run(["g++", "-O3", "-march=native", "-DNDEBUG", "-std=c++17", "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS",
                     "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", str(source),
-                    "-o", str(exe), f"-I{cmeel / 'include'}", f"-I{eigen}", f"-L{cmeel / 'lib'}",
+                    "-o", str(exe), f"-I{source.parent}", f"-I{cmeel / 'include'}", f"-I{eigen}", f"-L{cmeel / 'lib'}",
                     "-lpinocchio_default", f"-Wl,-rpath,{cmeel / 'lib'}"], check=True)
     return exe
 

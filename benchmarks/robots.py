@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 import tdcsym
+from tdcsym.compiled import robot_functions
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -89,49 +90,28 @@ class SerialBatch:
         self.run()
 
 
-_C_LOOP = r"""
-#include <dlfcn.h>
-#include <stdio.h>
-#include <stdlib.h>
-#include <time.h>
-typedef long long casadi_int;
-typedef int (*fn_t)(const double**, double**, casadi_int*, double*, int);
-typedef int (*work_t)(casadi_int*, casadi_int*, casadi_int*, casadi_int*);
-int main(int argc, char** argv) {
-  void* h = dlopen(argv[1], RTLD_NOW);
-  if (!h) { fprintf(stderr, "%s\n", dlerror()); return 1; }
-  fn_t f = (fn_t)dlsym(h, "dynamics");
-  work_t wk = (work_t)dlsym(h, "dynamics_work");
-  int n = atoi(argv[2]), reps = atoi(argv[3]);
-  casadi_int a, r, iw_n, w_n; wk(&a, &r, &iw_n, &w_n);
-  casadi_int* iw = malloc(sizeof(casadi_int) * (iw_n + 1)); double* w = malloc(sizeof(double) * (w_n + 1));
-  double q[16], qd[16], D[256], C[16], G[16], sink = 0;
-  const double* arg[2] = {q, qd}; double* res[3] = {D, C, G};
-  double best = 1e30;
-  for (int round = 0; round < 7; ++round) {
-    struct timespec t0, t1; clock_gettime(CLOCK_MONOTONIC, &t0);
-    for (int k = 0; k < reps; ++k) {
-      for (int i = 0; i < n; ++i) { q[i] = 0.1 * i + 1e-6 * k; qd[i] = 0.2 - 0.05 * i; }
-      f(arg, res, iw, w, 0); sink += D[0] + C[0] + G[0];
-    }
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    double ns = ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / reps;
-    if (ns < best) best = ns;
-  }
-  printf("%.3f %g\n", best, sink);
-  return 0;
-}
-"""
+def build_call_loop(folder: Path) -> Path:
+    """``benchmarks/c/call_loop.c`` built into ``folder``."""
+    exe = folder / "call_loop"
+    subprocess.run(["cc", "-O2", str(Path(__file__).resolve().parent / "c" / "call_loop.c"), "-o", str(exe), "-ldl"],
+                   check=True)
+    return exe
 
 
-def c_loop_ns(so: Path, dof: int) -> float:
-    """ns per call of the compiled ``dynamics`` (D, C, G) from a plain C loop, best of 7 rounds."""
+def call_ns(loop: Path, so: Path, name: str, n: int, reps: int) -> float:
+    """ns per call of ``name`` in ``so`` from the C loop, best of 7 rounds."""
+    out = subprocess.run([str(loop), str(so), name, str(n), str(reps)], capture_output=True, text=True, check=True)
+    return float(out.stdout.split()[0])
+
+
+def c_loop_ns(robot: tdcsym.Robot, task: str) -> float:
+    """ns per call of ``dynamics`` (D, C, G) from a plain C loop, best of 7 rounds: generated and compiled alone as
+    ``numeric`` compiles it (numeric's object also holds CPython wrappers, which a plain C program cannot load)."""
+    from forward_dynamics import compile_timed
+
     with tempfile.TemporaryDirectory() as tmp:
-        src, exe = Path(tmp, "loop.c"), Path(tmp, "loop")
-        src.write_text(_C_LOOP)
-        subprocess.run(["cc", "-O2", str(src), "-o", str(exe), "-ldl"], check=True)
-        out = subprocess.run([str(exe), str(so), str(dof), "200000"], capture_output=True, text=True, check=True)
-        return float(out.stdout.split()[0])
+        so, _ = compile_timed([robot_functions(robot, task)["dynamics"]], Path(tmp), "dynamics")
+        return call_ns(build_call_loop(Path(tmp)), so, "dynamics", robot.n, 200000)
 
 
 def main() -> None:
@@ -190,7 +170,7 @@ def bench(name: str, path: Path, tip: str | None, task: str) -> None:
     print(f"batch of 10⁵ (µs per state): ours serial map {t_serial:.3f}, ours 2-thread map {t_thread:.3f}, "
           f"Pinocchio Python loop {t_pin:.3f} → serial {ratio(t_serial, t_pin)}, threads {ratio(t_thread, t_pin)}")
 
-    c_ns = c_loop_ns(num.library, n)
+    c_ns = c_loop_ns(robot, task)
     pin_cpp = (per["pin crba+rnea"][0] - 2 * per["pin overhead"][0]) * 1e3
     print(f"compiled D + C + G from C: {c_ns:.0f} ns; Pinocchio C++ estimate (crba + rnea per-call min minus "
           f"2 × binding overhead): {pin_cpp:.0f} ns → {ratio(c_ns, pin_cpp)}")

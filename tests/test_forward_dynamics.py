@@ -194,7 +194,7 @@ def test_composed_operational_terms_against_pinocchio():
         assert lam == pytest.approx(1 / mu[-1], rel=1e-12)
 
 
-def test_a_large_robots_compiled_controller_calls_a_numeric_factorisation():
+def test_a_large_robots_compiled_controller_calls_a_numeric_factorisation(tmp_path, monkeypatch):
     """From ``COMPOSE_FROM`` instructions of D the C driver's controller calls a numeric LDLᵀ (an SX call node)
     instead of unrolling it; the compiled run (that controller) against the same run in CasADi's virtual machine
     on the unrolled controller: to rounding (the two factorisations order their sums differently)."""
@@ -208,13 +208,17 @@ def test_a_large_robots_compiled_controller_calls_a_numeric_factorisation():
     from tdcsym.trajectory import Circle
 
     robot = _chain(12, armature=0.02)
+    t = derive_robot(robot)
+    assert ca.Function("D", [t.q, t.qd], [t.sx["D"]]).n_instructions() >= COMPOSE_FROM  # 12 joints: past it
+    # the same route on 9 joints (a third of the compile), the threshold lowered, in a cache of its own
+    monkeypatch.setattr("tdcsym.simulator.loop.COMPOSE_FROM", 1000)
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path))
+    robot = _chain(9, armature=0.02)
     robot = replace(robot, joints=tuple(replace(j, effort=200.0) for j in robot.joints))
     config = SimConfig(robot=robot, T=0.001, alpha=0.5, trajectory=Circle(radius=0.02, period=2.0), t_end=0.1)
     structure = structure_of(config)
-    t = derive_robot(robot)
-    assert ca.Function("D", [t.q, t.qd], [t.sx["D"]]).n_instructions() >= COMPOSE_FROM
     called = _compiled_parts(structure)["ctrl"]
-    assert {f.name() for f in called.find_functions()} == {"solve_spd_12x3", "solve_spd_3x12"}
+    assert {f.name() for f in called.find_functions()} == {"solve_spd_9x3", "solve_spd_3x9"}
     assert not _parts(structure)["ctrl"].find_functions()  # the lanes', the VM's and the stability test's: inline
     feed = _inputs(config)
     _, _, refs, par, x0 = feed

@@ -6,11 +6,11 @@
 // J D⁻¹ K_T Jᵀ kept per sample, as the compiled loop outputs them), the manipulability (QR of Jᵀ), the halt checks,
 // and n_sub RK4 steps of Pinocchio's aba (friction subtracted) per sample with τ held.
 //
-// argv: model file (pinocchio_aba.cpp's format), run file, rounds, output file. The run file: n m N n_sub T h Kp Kd
+// argv: model file (pinocchio_model.hpp's format), run file, rounds, output file. The run file: n m N n_sub T h Kp Kd
 // K_null k_q, then α (m), k_T (n), τ_max (n), Coulomb (n), viscous (n), q0 (n), the tool's R (9, row-major) and
 // p (3) in the last joint's frame, then N rows of X_d Ẋ_d Ẍ_d (9 each). Prints the best and the median ms of the
 // rounds; writes q and τ per sample of the last round (N rows of 2n numbers).
-#include <pinocchio/multibody.hpp>
+#include "pinocchio_model.hpp"
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/frames.hpp>
@@ -27,38 +27,6 @@
 
 using Eigen::MatrixXd;
 using Eigen::VectorXd;
-
-static pinocchio::Model read_model(const char* path) {
-  pinocchio::Model model;
-  std::ifstream in(path);
-  double gz;
-  in >> gz;
-  model.gravity.linear(Eigen::Vector3d(0, 0, gz));
-  int revolute;
-  pinocchio::JointIndex parent = 0;
-  std::vector<double> armature;
-  while (in >> revolute) {
-    Eigen::Vector3d axis, p, com;
-    Eigen::Matrix3d R, I;
-    double m, arm;
-    in >> axis[0] >> axis[1] >> axis[2];
-    for (int i = 0; i < 9; ++i) in >> R(i / 3, i % 3);
-    in >> p[0] >> p[1] >> p[2] >> m >> com[0] >> com[1] >> com[2];
-    for (int i = 0; i < 9; ++i) in >> I(i / 3, i % 3);
-    in >> arm;
-    armature.push_back(arm);
-    pinocchio::SE3 place(R, p);
-    std::string name = "j" + std::to_string(parent);
-    if (!revolute) parent = model.addJoint(parent, pinocchio::JointModelPrismaticUnaligned(axis), place, name);
-    else if (axis == Eigen::Vector3d::UnitX()) parent = model.addJoint(parent, pinocchio::JointModelRX(), place, name);
-    else if (axis == Eigen::Vector3d::UnitY()) parent = model.addJoint(parent, pinocchio::JointModelRY(), place, name);
-    else if (axis == Eigen::Vector3d::UnitZ()) parent = model.addJoint(parent, pinocchio::JointModelRZ(), place, name);
-    else parent = model.addJoint(parent, pinocchio::JointModelRevoluteUnaligned(axis), place, name);
-    model.appendBodyToJoint(parent, pinocchio::Inertia(m, com, I), pinocchio::SE3::Identity());
-  }
-  for (int i = 0; i < model.nv; ++i) model.armature[i] = armature[i];
-  return model;
-}
 
 struct Run {
   int n, m;
