@@ -73,16 +73,29 @@ def _stability(q: ca.SX, J: ca.SX, D: ca.SX) -> ca.Function:
 COMPOSE_FROM = 3000
 """D's instructions from which the operational-space functions (Λ, μ + p, J̄, and D*, C*, G*, H* for a square J)
 and ``stability`` call the object's own D, J, J̇, ``dynamics`` and a numeric LDLᵀ (``_composed``) instead of holding
-them inlined: each inlined copy refactors a symbolic D, and gcc's time grows faster than a function's size (a DH
-chain of 24 joints: Λ, μ + p and J̄ took 79 s of gcc inlined, 22 s composed, deps included; each call 1.2–1.5×
-slower — ``benchmarks/operational.py``). The simulator calls none of them."""
+them inlined, and the simulator's controller calls that LDLᵀ (``composes``): each inlined copy refactors a symbolic
+D, and gcc's time grows faster than a function's size (a DH chain of 24 joints: Λ, μ + p and J̄ took 115 s of gcc
+inlined, 36 s composed, callees included; each call 1.2–2.2× slower — ``benchmarks/operational.py``). The simulator
+calls none of the composed functions."""
+
+
+def composes(robot: Robot, task: str = "position") -> bool:
+    """Whether ``robot``'s compiled code calls its terms and a numeric LDLᵀ (``COMPOSE_FROM``): its D has that many
+    instructions or more (DH chains of 12 joints and more; the UR5 and the Panda do not).
+
+    Args:
+        robot: the robot.
+        task: ``"position"`` or ``"pose"``.
+    """
+    t = derive_robot(robot, task)
+    return ca.Function("D", [t.q], [t.sx["D"]]).n_instructions() >= COMPOSE_FROM
 
 
 @lru_cache(maxsize=None)  # noqa: UP033 (`cache` is the cache module here)
 def solve_kernel(kind: str, n: int, k: int) -> ca.Function:
     """A⁻¹B as a function of its own (A n × n, B n × k; called, never inlined, also from SX): ``spd`` by CasADi's
-    LDLᵀ (its ``ldl`` linear solver: loops over the numbers, not an unrolled factorisation — a 24 × 24 solve is 0.3 s
-    of gcc, against ~10 s for ``spd_solve``'s 11 k straight-line instructions), ``qr`` by CasADi's symbolic QR.
+    LDLᵀ (its ``ldl`` linear solver: loops over the numbers, not an unrolled factorisation — a 24 × 24 solve with 3
+    right sides is 0.3 s of gcc; ``spd_solve`` unrolls it into 11 004 instructions), ``qr`` by CasADi's symbolic QR.
 
     Args:
         kind: ``"spd"`` (A symmetric positive definite) or ``"qr"`` (any invertible A).
@@ -351,7 +364,7 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
         "friction": F("friction", [qd], [sx["friction"]], ["qd"], ["friction"]),
     }
     m = sx["J"].shape[0]
-    compose = F("D", [q], [sx["D"]]).n_instructions() >= COMPOSE_FROM
+    compose = composes(robot, task)
     if robot.n == m:
         out["det_J"] = F("det_J", [q], [ca.det(sx["J"])], ["q"], ["det_J"])
     if m == 3 and not compose:

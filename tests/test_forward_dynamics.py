@@ -168,11 +168,11 @@ def test_composed_operational_terms_against_pinocchio():
     frame Jacobian, and numpy's eigenvalues, at random states (CasADi's virtual machine: nothing compiled)."""
     from oracle import pinocchio_state
 
-    from tdcsym.compiled import COMPOSE_FROM, robot_functions
+    from tdcsym.compiled import COMPOSE_FROM, composes, robot_functions
 
     robot = _chain(12, armature=0.02, prismatic=5)
     f = robot_functions(robot, "position")
-    assert f["D"].n_instructions() >= COMPOSE_FROM
+    assert f["D"].n_instructions() >= COMPOSE_FROM and composes(robot)
     assert not any(f[k].is_a("SXFunction") for k in ("Lambda", "task_bias", "J_bar", "stability"))
     model, data = _pinocchio(robot)
     tool = pin.SE3(np.array(robot.tool_rotation, dtype=float), np.array(robot.tool_translation, dtype=float))
@@ -211,7 +211,7 @@ def test_a_large_robots_compiled_controller_calls_a_numeric_factorisation(tmp_pa
     t = derive_robot(robot)
     assert ca.Function("D", [t.q, t.qd], [t.sx["D"]]).n_instructions() >= COMPOSE_FROM  # 12 joints: past it
     # the same route on 9 joints (a third of the compile), the threshold lowered, in a cache of its own
-    monkeypatch.setattr("tdcsym.simulator.loop.COMPOSE_FROM", 1000)
+    monkeypatch.setattr("tdcsym.compiled.COMPOSE_FROM", 1000)
     monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path))
     robot = _chain(9, armature=0.02)
     robot = replace(robot, joints=tuple(replace(j, effort=200.0) for j in robot.joints))

@@ -11,7 +11,7 @@ import numpy as np
 from tdcsym.derivations import base as b
 
 from ..build import compile_shared, compiler
-from ..compiled import COMPOSE_FROM, called_solver
+from ..compiled import called_solver, composes
 from ..control import isotropic_recursion, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
 from ..terms import plant_acceleration, spd_solve, task_size
@@ -229,12 +229,11 @@ instructions), at the cost of a call per stage; the paper's arm's few hundred st
 
 def _compiled_parts(structure: Structure) -> dict[str, ca.Function]:
     """The functions the C driver compiles: ``_parts``, with an RK4 that calls a large plant (``CALL_PLANT_FROM``)
-    and, for a robot whose D has ``COMPOSE_FROM`` instructions or more, a controller that calls a numeric LDLᵀ
+    and, for a robot that ``compiled.composes``, a controller that calls a numeric LDLᵀ
     (gcc's time grows faster than a function's size: a 24-joint chain's controller is 13 k instructions so, 21 k
     with the factorisation unrolled; measured, its gcc 20 → 13 s and its call 9.3 → 13.7 µs of a 210 µs sample)."""
-    inp, terms = _plant_terms(structure.plant, structure.task)
-    outline = ca.Function("D", [inp["q"], inp["qd"]], [terms["D"]]).n_instructions() >= COMPOSE_FROM
-    parts = dict(_parts(structure, outline))  # a copy: the lanes and the VM read _parts' SX step
+    # a copy: the lanes and the VM read _parts' SX step
+    parts = dict(_parts(structure, composes(structure.plant, structure.task)))
     plant = forward_dynamics(structure.plant, structure.task, structure.extras.payload)
     if plant.n_instructions() >= CALL_PLANT_FROM:
         parts["rk4"] = plant_rk4(structure.plant, task=structure.task, payload=structure.extras.payload, calls=True)
