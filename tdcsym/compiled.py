@@ -32,7 +32,16 @@ from .extension import _ext_source, _extension_build, _import_extension
 from .model import SINGULAR_TOL
 from .params import ArmParameters
 from .robot import Robot, as_robot
-from .terms import BASE, OPERATIONAL, derive_robot, operational, plant_acceleration, spd_solve, task_size
+from .terms import (
+    BASE,
+    OPERATIONAL,
+    derive_robot,
+    operational,
+    plant_acceleration,
+    spd_solve,
+    task_size,
+    turned_mobility,
+)
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
@@ -64,9 +73,11 @@ _STABILITY_NAMES = (["q", "alpha", "kT"], ["norm2", "spectral_radius", "lambda_m
 
 
 def _stability(q: ca.SX, J: ca.SX, D: ca.SX) -> ca.Function:
-    """(‖A‖₂, ρ(A), λ_min(D*)) of (41) at q for a scalar α* and k_T (m = 3): ``_bound_of`` J D⁻¹ Jᵀ."""
+    """(‖A‖₂, ρ(A), λ_min(D*)) of (41) at q for a scalar α* and k_T (m = 3): ``_bound_of`` J D⁻¹ Jᵀ (in the first
+    joint's frame where that exposes a block: ``terms.turned_mobility``)."""
     alpha, kT = ca.SX.sym("alpha"), ca.SX.sym("kT")
-    mobility = J @ spd_solve(D, J.T)  # D is symmetric positive definite: LDLᵀ
+    turned = turned_mobility(lambda q_at: ca.substitute(J, q, q_at), q, D)
+    mobility = J @ spd_solve(D, J.T) if turned is None else turned[0]  # D is symmetric positive definite: LDLᵀ
     return ca.Function("stability", [q, alpha, kT], _bound_of(mobility, alpha, kT), *_STABILITY_NAMES)
 
 

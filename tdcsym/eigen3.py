@@ -7,7 +7,7 @@ import casadi as ca
 import numpy as np
 from numpy.polynomial import Chebyshev, Polynomial
 
-__all__ = ["sym_eig3", "spectral_radius3"]
+__all__ = ["sym_eig3", "spectral_radius3", "has_block"]
 
 
 def _cross(u: list, v: list) -> list:
@@ -33,6 +33,33 @@ def _estrin(coef, s):
     return terms[0]
 
 
+def _isolated(M: ca.SX) -> int | None:
+    """The first index of a 3×3 SX matrix whose two off-diagonal entries in its row are structural zeros, or None."""
+    return next((i for i in range(3) if all(M[i, j].is_zero() for j in range(3) if j != i)), None)
+
+
+def has_block(M: ca.SX) -> bool:
+    """Whether the symmetric 3×3 SX matrix ``M`` is 1 + 2×2 block diagonal by structural zeros, so that
+    ``sym_eig3`` takes its eigenvalues with one square root and no cubic.
+
+    Args:
+        M: the matrix.
+    """
+    return _isolated(M) is not None
+
+
+def _block(M: ca.SX) -> list[ca.SX] | None:
+    """The ascending eigenvalues of a symmetric 3×3 ``M`` that is 1 + 2×2 block diagonal by structural zeros (the
+    isolated entry and (a + d)/2 ± √(((a − d)/2)² + b²) of the block), or None."""
+    i = _isolated(M)
+    if i is not None:
+        j, k = (x for x in range(3) if x != i)
+        half, dev = (M[j, j] + M[k, k]) / 2, ca.sqrt(((M[j, j] - M[k, k]) / 2) ** 2 + M[j, k] ** 2)
+        lo, hi = ca.fmin(M[i, i], half - dev), ca.fmax(M[i, i], half + dev)
+        return [lo, M[i, i] + 2 * half - lo - hi, hi]
+    return None
+
+
 def sym_eig3(M: ca.SX) -> list[ca.SX]:
     """The eigenvalues of a symmetric 3×3 SX matrix ``M`` in closed form, ascending, accurate to rounding also at a
     repeated eigenvalue; no transcendental function (the bound (41) takes it at every sample).
@@ -45,7 +72,14 @@ def sym_eig3(M: ca.SX) -> list[ca.SX]:
     eigenvalue itself the Rayleigh quotient vᵀBv/vᵀv, and the other two are those of the 2×2 that B leaves on v's
     orthogonal complement (spanned by u = v × e and w = v × u, |w|² = |v|²|u|²), whose discriminant is a sum of
     squares (no cancellation). B's entries are of order one, so nothing over- or underflows.
+
+    Where an index's two off-diagonal entries are structural zeros (``is_zero``: the paper's arm's mobility in its
+    first joint's frame, ``terms.turned_mobility``), M is a 1 + 2×2 block matrix and its eigenvalues are the
+    isolated diagonal entry and the 2×2 block's closed form: one square root, no cubic.
     """
+    block = _block(M)
+    if block is not None:
+        return block
     qm = (M[0, 0] + M[1, 1] + M[2, 2]) / 3
     a, b, c = M[0, 0] - qm, M[1, 1] - qm, M[2, 2] - qm
     p = ca.sqrt((a**2 + b**2 + c**2 + 2 * (M[0, 1] ** 2 + M[0, 2] ** 2 + M[1, 2] ** 2)) * (1 / 6))

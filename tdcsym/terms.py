@@ -19,6 +19,7 @@ by QR (``casadi.solve``): no symbolic inverse, so expression size grows as n³, 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import cached_property, lru_cache
@@ -28,6 +29,7 @@ import numpy as np
 
 from . import kinematics as kin
 from .casadi_backend import casadi_terms
+from .eigen3 import has_block
 from .model import derive
 from .robot import Robot
 
@@ -313,6 +315,33 @@ def spd_solve(A: ca.SX, b: ca.SX) -> ca.SX:
     for i in range(n - 1, -1, -1):
         x[i] = y[i] / d[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), zero)
     return ca.vertcat(*x)
+
+
+def turned_mobility(J_at: Callable[[ca.SX], ca.SX], q: ca.SX, D: ca.SX,
+                    solve: Callable[[ca.SX, ca.SX], ca.SX] = spd_solve,
+                    require_block: bool = True) -> tuple[ca.SX, ca.SX] | None:
+    """The mobility J D⁻¹ Jᵀ (eq. (41)'s D*⁻¹ for a square J) in the first joint's frame, symmetrised, and that
+    frame's Jacobian J₀, where the frame makes the mobility 1 + 2×2 block diagonal by structural zeros
+    (``eigen3.has_block``; with ``require_block=False`` always); else None.
+
+    For a fixed-base chain J(q) = R J(0, q₂, …, q_n) — R the rotation by q₁ about the first joint's axis, the
+    identity for a prismatic joint — and D does not depend on q₁ (nothing before the first joint moves), so
+    J D⁻¹ Jᵀ = R M₀ Rᵀ with M₀ = J₀ D⁻¹ J₀ᵀ, J₀ = J(0, q₂, …, q_n): the same eigenvalues, and det J = det J₀ (the
+    manipulability too). For the paper's arm (a yaw joint, then two pitch joints) M₀ splits into the azimuthal
+    1 × 1 and the vertical plane's 2 × 2, which ``sym_eig3`` solves with one square root.
+
+    Args:
+        J_at: the task Jacobian as a function of q.
+        q: the joint positions (SX).
+        D: the joint-space inertia at q.
+        solve: A⁻¹B for a symmetric positive definite A.
+        require_block: None unless the mobility there is block diagonal (what the bound gains from the frame).
+    """
+    J0 = J_at(ca.vertcat(ca.SX(0), q[1:]))
+    M0 = J0 @ solve(D, J0.T)
+    M0 = (M0 + M0.T) / 2
+    block = M0.shape == (3, 3) and has_block(M0)
+    return (M0, J0) if block or not require_block else None
 
 
 def acceleration(t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None,

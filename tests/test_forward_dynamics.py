@@ -226,3 +226,57 @@ def test_a_large_robots_compiled_controller_calls_a_numeric_factorisation(tmp_pa
     vm = _VMRunner(_parts(structure))(x0, refs, par, config.substeps, config.plant_dt)
     assert ours.shape == vm.shape and np.all(np.isfinite(ours))
     assert np.abs(ours - vm).max() <= 1e-10 * np.abs(vm).max()
+
+
+@pytest.mark.parametrize("case", ["revolute", "prismatic", "tilted"])
+def test_turned_mobility_keeps_the_eigenvalues(case):
+    """``terms.turned_mobility``'s claim, J(q) = R J(0, q₂, …) with D free of q₁: the mobility J D⁻¹ Jᵀ at q and
+    J₀ D⁻¹ J₀ᵀ have the same eigenvalues and J J₀ᵀ's manipulability is J's — on chains whose first joint is a
+    revolute about the base z axis, a prismatic one, and a revolute tilted and offset from the base origin;
+    against J and D from Pinocchio (frame Jacobian, CRBA) at random q. Zeroing the second joint instead (a wrong
+    frame) fails the same comparison."""
+    from dataclasses import replace
+
+    from tdcsym.terms import turned_mobility
+
+    robot = _chain(5, prismatic=0 if case == "prismatic" else None)
+    if case == "tilted":
+        tilt = pin.rpy.rpyToMatrix(0.4, -0.7, 1.1)
+        first = replace(robot.joints[0], origin_rotation=tuple(map(tuple, tilt)), origin_translation=(0.1, -0.2, 0.3))
+        robot = replace(robot, joints=(first, *robot.joints[1:]))
+    t = derive_robot(robot, "position")
+    J_at = lambda q_at: ca.substitute(t.sx["J"], t.q, q_at)  # noqa: E731
+    assert turned_mobility(J_at, t.q, t.sx["D"]) is None  # no block here: the loop keeps the base frame
+    M0, J0 = turned_mobility(J_at, t.q, t.sx["D"], require_block=False)
+    wrong = ca.vertcat(t.q[0], 0, t.q[2:])
+    turned = ca.Function("turned", [t.q], [M0, J0, ca.substitute(M0, t.q, wrong)])
+    model, data = _pinocchio(robot)
+    tool = pin.SE3(np.array(robot.tool_rotation, dtype=float), np.array(robot.tool_translation, dtype=float))
+    frame = model.addFrame(pin.Frame("tool", model.njoints - 1, 0, tool, pin.FrameType.OP_FRAME))
+    data = model.createData()
+    rng = np.random.default_rng(5)
+    worst_wrong = 0.0
+    for _ in range(20):
+        q = rng.uniform(-2, 2, robot.n)
+        D = pin.crba(model, data, q)
+        D = np.triu(D) + np.triu(D, 1).T
+        pin.computeJointJacobians(model, data, q)
+        pin.framesForwardKinematics(model, data, q)
+        J = pin.getFrameJacobian(model, data, frame, pin.LOCAL_WORLD_ALIGNED)[:3]
+        ref = np.linalg.eigvalsh(J @ np.linalg.solve(D, J.T))
+        m0, j0, m_wrong = (np.asarray(x) for x in turned(q))
+        assert np.abs(np.linalg.eigvalsh(m0) - ref).max() < 1e-12 * ref.max()
+        assert np.linalg.det(j0 @ j0.T) == pytest.approx(np.linalg.det(J @ J.T), rel=1e-10)
+        worst_wrong = max(worst_wrong, np.abs(np.linalg.eigvalsh(m_wrong) - ref).max() / ref.max())
+    assert worst_wrong > 1e-3
+
+
+def test_turned_mobility_splits_the_papers_arm():
+    """The paper's arm (a yaw joint, then two pitch joints): in its first joint's frame the mobility is the
+    azimuthal 1 × 1 beside the vertical plane's 2 × 2, by structure."""
+    from tdcsym.robot import as_robot
+    from tdcsym.terms import turned_mobility
+
+    t = derive_robot(as_robot(tdcsym.ArmParameters()), "position")
+    turned = turned_mobility(lambda q_at: ca.substitute(t.sx["J"], t.q, q_at), t.q, t.sx["D"])
+    assert turned is not None and turned[0][0, 1].is_zero() and turned[0][1, 2].is_zero()

@@ -308,3 +308,30 @@ def test_a_subset_of_functions_is_its_own_object_and_a_first_run_compiles_only_i
     assert any(name.endswith("_part") for name in objects), objects
     assert not [name for name in objects if name.startswith("tdcsym_robot_") and not name.endswith("_part")], objects
     assert set(KINEMATICS) <= set(num._robot_names(num.as_robot(arm), "position"))
+
+
+@pytest.mark.parametrize("isolated", [0, 1, 2])
+def test_sym_eig3_block_path_against_numpy(isolated):
+    """A symmetric matrix whose row ``isolated`` is zero off the diagonal by structure (SX zeros, as the arm's
+    mobility in its first joint's frame): ``sym_eig3`` takes the 1 + 2×2 closed form (a third of the dense path's
+    instructions), and its eigenvalues are numpy's to rounding — random entries, a double eigenvalue shared by the
+    isolated entry and the block, a diagonal matrix, and entries of 1e±150."""
+    from tdcsym.eigen3 import has_block, sym_eig3
+
+    x = ca.SX.sym("x", 4)  # the isolated diagonal entry, then the block's (a, b, d)
+    j, k = (i for i in range(3) if i != isolated)
+    M = ca.SX.zeros(3, 3)
+    M[isolated, isolated], M[j, j], M[j, k], M[k, j], M[k, k] = x[0], x[1], x[2], x[2], x[3]
+    assert has_block(M) and not has_block(ca.SX.sym("S", 3, 3))
+    f = ca.Function("eig", [x], [ca.vertcat(*sym_eig3(M))])
+    dense = ca.Function("eig", [S := ca.SX.sym("S", 3, 3)], [ca.vertcat(*sym_eig3(S))])
+    assert f.n_instructions() < dense.n_instructions() / 3
+    rng = np.random.default_rng(12 + isolated)
+    cases = [rng.normal(size=4) for _ in range(300)] + [np.array([0.5, 0.5, 0.0, 0.5]), np.array([1.0, 2.0, 0.0, 3.0]),
+                                                        np.array([1.0, 1.0, 1e-9, 1.0])]
+    cases += [rng.normal(size=4) * scale for scale in (1e-150, 1e150) for _ in range(20)]
+    for v in cases:
+        A = np.zeros((3, 3))
+        A[isolated, isolated], A[j, j], A[j, k], A[k, j], A[k, k] = v[0], v[1], v[2], v[2], v[3]
+        ref = np.linalg.eigvalsh(A)
+        assert np.abs(np.asarray(f(v)).ravel() - ref).max() <= 1e-15 * np.abs(ref).max()

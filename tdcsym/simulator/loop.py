@@ -14,7 +14,7 @@ from ..build import compile_shared, compiler
 from ..compiled import called_solver, composes
 from ..control import isotropic_recursion, null_space_torque, pose_errors, recursion_matrix, sample, torque_gain
 from ..eigen3 import spectral_radius3, sym_eig3
-from ..terms import plant_acceleration, spd_solve, task_size
+from ..terms import plant_acceleration, spd_solve, task_size, turned_mobility
 from .config import MAX_ERROR, MAX_QD, MIN_DET, SimConfig
 from .layout import _size, _split
 from .plant import _model_terms, _plant_terms, forward_dynamics, plant_rk4
@@ -125,17 +125,20 @@ def _parts(structure: Structure, outline: bool = False) -> dict[str, ca.Function
     # eigenvalues
     mobility = J @ solve_spd(D, J.T)
     gain = kT_torque[0] * mobility if structure.isotropic else J @ solve_spd(D, KT @ J.T)
+    # the mobility's eigenvalues (and det J) in the first joint's frame where that frame exposes a block
+    turned = turned_mobility(lambda q_at: fun["J"](q_at, s["qd"]), s["q"], D, solve_spd) if with_bound else None
+    mobility_sym, J_det = turned if turned is not None else ((mobility + mobility.T) / 2, J)
     if not with_bound:
         bound = []
     elif m == 3 and structure.isotropic and isotropic_recursion(m):
         # D̄* = α*I, K_T = k_T I and the entry's A checked to be I − α*k_T J D⁻¹ Jᵀ: symmetric, so ‖A‖₂ = ρ(A) =
         # max |1 − α*k_T μ| over the extreme eigenvalues μ of J D⁻¹ Jᵀ, and λ_min(D*) = 1/μ_max
-        mu = sym_eig3((mobility + mobility.T) / 2)
+        mu = sym_eig3(mobility_sym)
         c = p["alpha"][0] * kT_torque[0]
         rho = ca.fmax(ca.fabs(1 - c * mu[0]), ca.fabs(1 - c * mu[2]))
         bound = [rho, rho, 1 / mu[2]]
     elif m == 3:
-        lam_min = 1 / sym_eig3((mobility + mobility.T) / 2)[2]
+        lam_min = 1 / sym_eig3(mobility_sym)[2]
         A = recursion_matrix(gain, ca.diag(p["alpha"]), m)
         rho = spectral_radius3(A)
         ATA = A.T @ A
@@ -144,9 +147,9 @@ def _parts(structure: Structure, outline: bool = False) -> dict[str, ca.Function
     else:
         bound = [ca.reshape(mobility, m * m, 1), ca.reshape(gain, m * m, 1)]
     if n == m and m == 3:
-        det_J = ca.det(J)
+        det_J = ca.det(J_det)
     else:  # the manipulability √det(J Jᵀ) = |Π R_ii| of Jᵀ = QR
-        _, Rq = ca.qr(J.T)
+        _, Rq = ca.qr(J_det.T)
         det_J = ca.fabs(ca.mtimes([Rq[i, i] for i in range(m)]))
     # instability, checked on the state at t_k (before the new torque acts)
     x_abs = ca.sum1(ca.fabs(xs[:2 * n]))
@@ -161,7 +164,7 @@ def _parts(structure: Structure, outline: bool = False) -> dict[str, ca.Function
     X_out = fun["fk"](q_true, qd_true) if sensed else X
     out = ca.vertcat(X_out, *([e_o] if e_o is not None else []), q_true, qd_true, tau_k, F, *bound, det_J,
                      ca.if_else(s["halted"] > 0, 9, flag))
-    ctrl = ca.Function("ctrl", [xs, ref_all, par], [u, memory_next, halted, out])
+    ctrl = ca.Function("ctrl", [xs, ref_all, par], ca.cse([u, memory_next, halted, out]))
     return {"ctrl": ctrl, "rk4": plant_rk4(plant, task=task, payload=extras.payload)}
 
 
