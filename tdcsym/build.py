@@ -33,9 +33,15 @@ part of every generated object's key, so that an edited term, law or loop never 
 
 def compiler() -> str | None:
     """The C compiler: $CC if set, else cc/gcc/clang on PATH, else None."""
-    for cand in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cand and shutil.which(cand):
-            return shutil.which(cand)
+    return _compiler(os.environ.get("CC"), os.environ.get("PATH"))
+
+
+@lru_cache(maxsize=8)
+def _compiler(cc: str | None, path: str | None) -> str | None:
+    # per ($CC, $PATH): every run asks (numeric's key), and a PATH search is ~0.25 ms
+    for cand in (cc, "cc", "gcc", "clang"):
+        if cand and shutil.which(cand, path=path):
+            return shutil.which(cand, path=path)
     return None
 
 

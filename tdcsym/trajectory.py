@@ -84,11 +84,16 @@ class Circle:
             thdd = np.where(in_ramp, a, 0.0)
         else:
             th, thd, thdd = omega * t, np.full_like(t, omega), np.zeros_like(t)
-        cs, sn = np.cos(th)[:, None], np.sin(th)[:, None]
-        Xd = c + rho * (cs * u + sn * w)
-        Xd_d = rho * thd[:, None] * (-sn * u + cs * w)
-        Xd_dd = rho * thdd[:, None] * (-sn * u + cs * w) - rho * (thd**2)[:, None] * (cs * u + sn * w)
-        return Xd, Xd_d, Xd_dd
+        # on (3, N) arrays, returned as (N, 3) views: numpy's loops then run along N, not along an axis of 3
+        cs, sn = np.cos(th), np.sin(th)
+        radial = np.multiply.outer(u, cs)
+        radial += np.multiply.outer(w, sn)  # cos θ u + sin θ w
+        tangent = np.multiply.outer(w, cs)
+        tangent -= np.multiply.outer(u, sn)  # −sin θ u + cos θ w
+        Xd = c[:, None] + rho * radial
+        Xd_d = (rho * thd) * tangent
+        Xd_dd = (rho * thdd) * tangent - (rho * thd**2) * radial
+        return Xd.T, Xd_d.T, Xd_dd.T
 
 
 @dataclass(frozen=True)
