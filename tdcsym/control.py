@@ -82,13 +82,35 @@ def isotropic_recursion(m: int = 3) -> bool:
     Args:
         m: the task's dimension.
     """
-    a, k, G = ca.SX.sym("a"), ca.SX.sym("k"), ca.SX.sym("G", m, m)
-    G_sym = (G + G.T) / 2
-    diff = recursion_matrix(k * G_sym, a * ca.SX.eye(m), m) - (ca.SX.eye(m) - a * k * G_sym)
+    return _recursion_is(_recursion()[0], m, "isotropic")
+
+
+def diagonal_recursion(m: int = 3) -> bool:
+    """Whether entry 37K's matrix with a diagonal D̄* is I − G D̄* for any G = D*⁻¹M, checked at random values: then
+    for a symmetric G (K_T = k_T I) and D̄* = diag(α*), α* > 0, A's eigenvalues are 1 − those of the symmetric
+    D̄*^½ G D̄*^½ (similar to G D̄*), one symmetric eigenproblem for ρ(A). A wrong entry fails the check, and the
+    bound takes the general eigenvalues of the entry's A.
+
+    Args:
+        m: the task's dimension.
+    """
+    return _recursion_is(_recursion()[0], m, "diagonal")
+
+
+@lru_cache(maxsize=8)
+def _recursion_is(A: sp.Expr, m: int, form: str) -> bool:
+    """Entry 37K's matrix ``A`` against I − α*k_T G (``form`` "isotropic", G symmetric) or I − G D̄* ("diagonal")
+    at three random points; once per matrix (every run's bound asks) and m."""
+    a, k, G, d = ca.SX.sym("a"), ca.SX.sym("k"), ca.SX.sym("G", m, m), ca.SX.sym("d", m)
+    if form == "isotropic":
+        G_sym = (G + G.T) / 2
+        diff = recursion_matrix(k * G_sym, a * ca.SX.eye(m), m) - (ca.SX.eye(m) - a * k * G_sym)
+    else:
+        diff = recursion_matrix(G, ca.diag(d), m) - (ca.SX.eye(m) - G @ ca.diag(d))
     rng = np.random.default_rng(37)
-    check = ca.Function("isotropic_recursion", [a, k, G], [diff])
-    return all(np.abs(np.asarray(check(rng.uniform(0.1, 3), rng.uniform(0.1, 3), rng.standard_normal((m, m))))).max()
-               < 1e-12 for _ in range(3))
+    check = ca.Function(f"{form}_recursion", [a, k, G, d], [diff])
+    return all(np.abs(np.asarray(check(rng.uniform(0.1, 3), rng.uniform(0.1, 3), rng.standard_normal((m, m)),
+                                       rng.uniform(0.1, 3, m)))).max() < 1e-12 for _ in range(3))
 
 
 def _rhs(number: str, values: dict, m: int = 3) -> ca.SX:

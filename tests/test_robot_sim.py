@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import sympy as sp
 from oracle import pinocchio_tdc_loop, robots_dir
 
 import tdcsym
@@ -217,3 +218,43 @@ def test_changing_only_q0_recompiles_nothing(ur5, capfd):
                              trajectory=Circle(radius=0.1, period=2.0)))
     assert res.stable and np.allclose(res.q[0], moved.q0)
     assert "compiling" not in capfd.readouterr().err
+
+
+@pytest.mark.parametrize("gains", ["isotropic", "diagonal", "general"])
+def test_pose_bound_equals_numpy(ur5, gains, monkeypatch):
+    """The pose task's bound (41) per sample, from the loop's J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by the result's shortcuts
+    — isotropic (one symmetric eigenproblem), a diagonal D̄* with K_T = k_T I (ρ(A) from D̄*^½ G D̄*^½, ‖A‖₂ from
+    AᵀA), an anisotropic K_T (the general eigenvalues) — against numpy's ‖A‖₂ (SVD), eigenvalues and λ_min(Λ) of
+    A = I − J D⁻¹ K_T Jᵀ D̄* formed from the robot's own J and D at the run's states (an independent evaluation).
+    A wrong entry 37K fails the shortcuts' checks."""
+    from dataclasses import replace
+
+    from tdcsym import control
+    from tdcsym.derivations import EQUATIONS
+    from tdcsym.derivations import base as b
+
+    alpha = 0.5 if gains == "isotropic" else POSE_ALPHA
+    kT = (1.0, 1.5, 0.8, 1.2, 1.0, 2.0) if gains == "general" else 1.3
+    cfg = SimConfig(robot=ur5, task="pose", controller="tdc", T=0.002, alpha=alpha, kT=kT,
+                    trajectory=Circle(radius=0.1, period=1.0), t_end=0.3)
+    res = simulate(cfg)
+    num = tdcsym.numeric(ur5, "pose")
+    Dbar, KT = np.diag(cfg.alpha_vector), np.diag(cfg.kT_torque)
+    for k in range(0, len(res.t), 10):
+        J, D = num.J(res.q[k]), num.D(res.q[k])
+        A = np.eye(6) - J @ np.linalg.solve(D, KT @ J.T) @ Dbar
+        assert res.bound["norm2"][k] == pytest.approx(np.linalg.norm(A, 2), rel=1e-12)
+        assert res.bound["spectral_radius"][k] == pytest.approx(np.abs(np.linalg.eigvals(A)).max(), rel=1e-12)
+        Lam = np.linalg.inv(J @ np.linalg.solve(D, J.T))
+        assert res.bound["lambda_min_D_star"][k] == pytest.approx(np.linalg.eigvalsh(Lam)[0], rel=1e-10)
+    assert control.isotropic_recursion(6) and control.diagonal_recursion(6)
+    entry = EQUATIONS["37K"]
+    term = (1 - sp.Pow(b.D_star, -1) * b.M_KT * b.D_bar) * b.zeta_prev
+    monkeypatch.setitem(EQUATIONS, "37K", replace(entry, rhs=entry.rhs - term + (1 - b.D_bar * sp.Pow(b.D_star, -1)
+                                                                                 * b.M_KT) * b.zeta_prev))
+    control._recursion.cache_clear()
+    try:  # D̄* on the wrong side: isotropic still (α*I commutes), no longer I − G D̄*
+        assert control.isotropic_recursion(6) and not control.diagonal_recursion(6)
+    finally:
+        monkeypatch.undo()
+        control._recursion.cache_clear()

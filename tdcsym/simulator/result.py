@@ -9,9 +9,10 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..control import NUMPY, recursion_matrix
+from ..control import NUMPY, diagonal_recursion, isotropic_recursion, recursion_matrix
 from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
 from .layout import OUTPUT, _layouts, _split
+from .structure import structure_of
 
 REJECTION_WINDOW = 1.0  # s after a disturbance starts over which its rejection is measured
 
@@ -297,10 +298,26 @@ def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
         B = y["gain"].reshape(-1, m, m).transpose(0, 2, 1)
         ok = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(B).all(axis=(1, 2))
         lam, norm2, rho = (np.full(len(M), np.nan) for _ in range(3))
-        A = recursion_matrix(B[ok], np.diag(config.alpha_vector), m, NUMPY)  # I − B D̄*, D̄* = diag(α)
-        lam[ok] = 1 / np.linalg.eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)[:, -1]
-        norm2[ok] = np.linalg.norm(A, 2, axis=(1, 2))
-        rho[ok] = np.abs(np.linalg.eigvals(A)).max(axis=1)
+        mu = np.linalg.eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)
+        lam[ok] = 1 / mu[:, -1]
+        alpha = config.alpha_vector
+        if structure_of(config).isotropic and isotropic_recursion(m):
+            # as the loop's m = 3: A = I − α*k_T J D⁻¹ Jᵀ is symmetric, ‖A‖₂ = ρ(A) = max |1 − α*k_T μ| (one
+            # symmetric eigenproblem per sample instead of three general ones)
+            c = alpha[0] * kT[0]
+            norm2[ok] = rho[ok] = np.maximum(np.abs(1 - c * mu[:, 0]), np.abs(1 - c * mu[:, -1]))
+        else:
+            A = recursion_matrix(B[ok], np.diag(alpha), m, NUMPY)  # I − B D̄*, D̄* = diag(α)
+            # ‖A‖₂ = √λ_max(AᵀA) (σ_max to rounding: its square's error is ε relative); for a symmetric B and
+            # A = I − B D̄* (checked on the entry), ρ(A) from the symmetric D̄*^½ B D̄*^½
+            norm2[ok] = np.sqrt(np.maximum(np.linalg.eigvalsh(A.transpose(0, 2, 1) @ A)[:, -1], 0))
+            if np.all(kT == kT[0]) and diagonal_recursion(m):
+                root = np.sqrt(alpha)
+                S = root[:, None] * (B[ok] + B[ok].transpose(0, 2, 1)) / 2 * root[None, :]
+                lam_S = np.linalg.eigvalsh(S)
+                rho[ok] = np.maximum(np.abs(1 - lam_S[:, 0]), np.abs(1 - lam_S[:, -1]))
+            else:
+                rho[ok] = np.abs(np.linalg.eigvals(A)).max(axis=1)
     return {"norm2": norm2, "spectral_radius": rho, "lambda_min_D_star": lam, "alpha_max": 2 * lam / kT.max(),
             "det_J": y["det_J"][:, 0]}
 
