@@ -318,6 +318,8 @@ def numeric(params: ArmParameters | Robot | None = None, task: str = "position",
         if unknown:
             raise ValueError(f"numeric(functions=...): {robot.name} has no function {unknown[0]!r} for the {task} "
                              f"task (it has {', '.join(names)})")
+        if any(f in GUARDED for f in functions):  # a guarded term refuses the singular set by its guard's value
+            functions = (*functions, "det_J" if robot.params is not None else "manipulability")
         functions = tuple(f for f in names if f in functions)  # one order, one cache entry
     return _numeric_robot(robot, task, compiler(), functions)
 

@@ -24,7 +24,9 @@ the test, never used to decide it. ``python -m tdcsym.stability`` takes the simu
 from __future__ import annotations
 
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -37,7 +39,7 @@ from .control import MODEL_BASED, NUMPY, recursion_matrix
 from .params import ArmParameters
 from .robot import Robot, as_robot
 from .simulator.config import SimConfig
-from .simulator.inputs import _orientation_target, parameters, references, trajectory
+from .simulator.inputs import KINEMATICS, _orientation_target, parameters, references, trajectory
 from .simulator.loop import _parts
 from .simulator.plant import forward_dynamics, rk4_step
 from .simulator.structure import Structure, layouts, structure_key, structure_of
@@ -470,6 +472,11 @@ def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = N
     return states, refs, taus, float(path["lam_max"][now].max()), bound41, evaluated
 
 
+# what the nominal path reads of a robot's numerics: an object of its own (as the simulator's start has), without
+# C_mat, μ + p, J̄ — most of the whole object's compile
+PATH_TERMS = (*KINEMATICS, "Jdot", "dynamics", "Lambda", "friction")
+
+
 @lru_cache(maxsize=32)
 def _joint_path(plant, task: str, path, T: float, duration: float, samples: tuple, R_d: tuple | None) -> dict:
     """The desired path at the sample indices ``samples`` (sorted): arrays, one row per sample, of q, q̇, q̈ (inverse
@@ -477,7 +484,7 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
     Ẋ_d, Ẍ_d (with ω_d = ω̇_d = 0 for the pose task), τ = D q̈ + C + G + friction (the inverse dynamics), λ_max of
     D* (Λ for a robot) and J D⁻¹; ``index`` maps a sample to its row. Once per plant, path and timing: an α* or
     k_T sweep reuses it."""
-    num = numeric(plant, task)
+    num = numeric(plant, task, PATH_TERMS)
     config = SimConfig(robot=plant, task=task, trajectory=path, T=T)
     ks = np.asarray(samples)
     grid = np.unique(np.concatenate([np.linspace(0.0, duration, 51), ks * T]))
@@ -503,11 +510,22 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
 
 def precompile(configs) -> None:
     """Compile (or load) the test's code for the structure and plant of each of ``configs``, e.g. before a process
-    pool forks.
+    pool forks: the controller's Jacobians, the plants' flows and the path's numerics, side by side (each is one
+    compiler call of its own, so on two cores the wall time is the largest of them, not their sum).
+
+    Args:
+        configs: the configurations.
     """
+    configs = list(configs)
+    # the graphs first, here (CasADi's own work, one thread at a time anyway), then the compilers side by side
     for c in configs:
-        _ctrl_runner(structure_of(c))
-        _flow_runner(c.plant)
+        _ctrl_jacobian(structure_of(c)), _rk4_jacobian(c.plant)
+    jobs = {("ctrl", structure_of(c)): (_ctrl_runner, structure_of(c)) for c in configs}
+    jobs |= {("flow", c.plant): (_flow_runner, c.plant) for c in configs}
+    jobs |= {("path", c.plant, c.task): (lambda p, t: numeric(p, t, PATH_TERMS), c.plant, c.task) for c in configs}
+    with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1) or 1) as pool:
+        for done in [pool.submit(f, *args) for f, *args in jobs.values()]:
+            done.result()
 
 
 def lower_limit(config: SimConfig, lam_max: float) -> float | None:
@@ -565,6 +583,7 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
         raise ValueError("the sampled-data test does not model a payload or encoder quantization: test the "
                          "configuration without them")
     t0 = time.perf_counter()
+    precompile([config])
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
     par = parameters(config)

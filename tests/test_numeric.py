@@ -335,3 +335,15 @@ def test_sym_eig3_block_path_against_numpy(isolated):
         A[isolated, isolated], A[j, j], A[j, k], A[k, j], A[k, k] = v[0], v[1], v[2], v[2], v[3]
         ref = np.linalg.eigvalsh(A)
         assert np.abs(np.asarray(f(v)).ravel() - ref).max() <= 1e-15 * np.abs(ref).max()
+
+
+def test_a_subset_with_a_guarded_term_brings_its_guard():
+    """``numeric(functions=...)`` with a term that has (J D⁻¹ Jᵀ)⁻¹ inside compiles its guard beside it (det J for
+    the arm), so the subset refuses the singular set as the whole object does (it failed to build before)."""
+    from tdcsym import SingularConfigurationError, numeric
+
+    sub = numeric(None, "position", ("Lambda",))
+    assert set(sub.functions) == {"Lambda", "det_J"}
+    assert np.allclose(sub.Lambda([0.7, 0.7, -1.5]), numeric().Lambda([0.7, 0.7, -1.5]), rtol=1e-14, atol=0)
+    with pytest.raises(SingularConfigurationError, match="det J"):
+        sub.Lambda([0.7, 0.7, 0.0])
