@@ -508,6 +508,9 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
             "JDinv": np.transpose(np.linalg.solve(D, np.transpose(J, (0, 2, 1))), (0, 2, 1))}
 
 
+_READY: set = set()  # (structure, task) whose code precompile has compiled or loaded in this process
+
+
 def precompile(configs) -> None:
     """Compile (or load) the test's code for the structure and plant of each of ``configs``, e.g. before a process
     pool forks: the controller's Jacobians, the plants' flows and the path's numerics, side by side (each is one
@@ -583,7 +586,10 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
         raise ValueError("the sampled-data test does not model a payload or encoder quantization: test the "
                          "configuration without them")
     t0 = time.perf_counter()
-    precompile([config])
+    ready = (structure_of(config), config.task)
+    if ready not in _READY:  # once per structure: the pool's start is ~2 ms, a warm test ~10 ms
+        precompile([config])
+        _READY.add(ready)
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
     par = parameters(config)
