@@ -24,9 +24,7 @@ the test, never used to decide it. ``python -m tdcsym.stability`` takes the simu
 from __future__ import annotations
 
 import math
-import os
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -299,12 +297,19 @@ def _ctrl_runner(structure: Structure):
     cc = compiler()
     if cc is None:
         return None
-    f = _ctrl_jacobian(structure)
-    n_state, n, n_mem = f.size1_in(0), f.size1_out(0), f.size1_out(1)
-    so = compile_shared(lambda: {"ctrl_jac": _ctrl_jacobian(structure)}, f"tdcsym_ctrljac_{structure.controller}",
-                        structure_key(structure, "ctrl_jac"), cc, flags=_FLAGS,
-                        extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=f.size1_in(1), n_q=n,
-                                             work=_WORK.format(f="ctrl_jac")))
+    # the sizes from the layout, so that a cached object is loaded without differentiating the controller (~2 s)
+    lay = layouts(structure)
+    n_state, n = sum(size for _, size in lay["state"]), lay["u"]
+    n_mem = n_state - 2 * structure.plant.n - 1  # the state without q, q̇ and the halt flag
+
+    def build() -> dict[str, ca.Function]:
+        f = _ctrl_jacobian(structure)
+        assert (f.size1_in(0), f.size1_in(1), f.size1_out(0), f.size1_out(1)) == (n_state, lay["ref"], n, n_mem)
+        return {"ctrl_jac": f}
+
+    so = compile_shared(build, f"tdcsym_ctrljac_{structure.controller}", structure_key(structure, "ctrl_jac"), cc,
+                        flags=_FLAGS, extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=lay["ref"], n_q=n,
+                                                           work=_WORK.format(f="ctrl_jac")))
     return _CtrlRunner(str(so), n_state, n + n_mem, n)
 
 
@@ -508,27 +513,17 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
             "JDinv": np.transpose(np.linalg.solve(D, np.transpose(J, (0, 2, 1))), (0, 2, 1))}
 
 
-_READY: set = set()  # (structure, task) whose code precompile has compiled or loaded in this process
-
-
 def precompile(configs) -> None:
     """Compile (or load) the test's code for the structure and plant of each of ``configs``, e.g. before a process
-    pool forks: the controller's Jacobians, the plants' flows and the path's numerics, side by side (each is one
-    compiler call of its own, so on two cores the wall time is the largest of them, not their sum).
+    pool forks: the controller's Jacobian, the plant's flow and the path's numerics.
 
     Args:
         configs: the configurations.
     """
-    configs = list(configs)
-    # the graphs first, here (CasADi's own work, one thread at a time anyway), then the compilers side by side
     for c in configs:
-        _ctrl_jacobian(structure_of(c)), _rk4_jacobian(c.plant)
-    jobs = {("ctrl", structure_of(c)): (_ctrl_runner, structure_of(c)) for c in configs}
-    jobs |= {("flow", c.plant): (_flow_runner, c.plant) for c in configs}
-    jobs |= {("path", c.plant, c.task): (lambda p, t: numeric(p, t, PATH_TERMS), c.plant, c.task) for c in configs}
-    with ThreadPoolExecutor(max_workers=min(len(jobs), os.cpu_count() or 1) or 1) as pool:
-        for done in [pool.submit(f, *args) for f, *args in jobs.values()]:
-            done.result()
+        _ctrl_runner(structure_of(c))
+        _flow_runner(c.plant)
+        numeric(c.plant, c.task, PATH_TERMS)
 
 
 def lower_limit(config: SimConfig, lam_max: float) -> float | None:
@@ -586,10 +581,6 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
         raise ValueError("the sampled-data test does not model a payload or encoder quantization: test the "
                          "configuration without them")
     t0 = time.perf_counter()
-    ready = (structure_of(config), config.task)
-    if ready not in _READY:  # once per structure: the pool's start is ~2 ms, a warm test ~10 ms
-        precompile([config])
-        _READY.add(ready)
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
     par = parameters(config)
