@@ -245,7 +245,10 @@ def test_turned_mobility_keeps_the_eigenvalues(case):
         first = replace(robot.joints[0], origin_rotation=tuple(map(tuple, tilt)), origin_translation=(0.1, -0.2, 0.3))
         robot = replace(robot, joints=(first, *robot.joints[1:]))
     t = derive_robot(robot, "position")
-    J_at = lambda q_at: ca.substitute(t.sx["J"], t.q, q_at)  # noqa: E731
+
+    def J_at(q_at):
+        return ca.substitute(t.sx["J"], t.q, q_at)
+
     assert turned_mobility(J_at, t.q, t.sx["D"]) is None  # no block here: the loop keeps the base frame
     M0, J0 = turned_mobility(J_at, t.q, t.sx["D"], require_block=False)
     wrong = ca.vertcat(t.q[0], 0, t.q[2:])
