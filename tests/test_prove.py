@@ -326,13 +326,20 @@ def test_cli_open_range(capsys):
 
 
 def test_cli_closed_pipe():
-    proc = subprocess.Popen([sys.executable, "-m", "tdcsym.prove", "--no-instance"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE)
-    proc.stdout.readline()
-    proc.stdout.close()  # the reader goes away, as with `| head -1`
-    err = proc.stderr.read().decode()
-    proc.wait()
-    assert "Traceback" not in err and "BrokenPipe" not in err
+    """The reader gone (as with `| head -1` of the table): no traceback, exit 1 from the handler. The pipe's read
+    end is closed before anything is written, so the write meets it every time (reading a line and then closing
+    raced the writer: the whole table fits in a pipe's buffer)."""
+    import os
+
+    read, write = os.pipe()
+    os.close(read)
+    try:
+        proc = subprocess.run([sys.executable, "-m", "tdcsym.prove", "--only", "29-41", "--no-instance"],
+                              stdout=write, stderr=subprocess.PIPE, text=True)
+    finally:
+        os.close(write)
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and "BrokenPipe" not in proc.stderr
 
 
 def test_cli_markdown_into_directory(tmp_path):
