@@ -38,6 +38,7 @@ from .params import ArmParameters
 from .robot import Robot, as_robot
 from .simulator.config import SimConfig
 from .simulator.inputs import KINEMATICS, _orientation_target, parameters, references, trajectory
+from .simulator.layout import _size
 from .simulator.loop import _parts
 from .simulator.plant import forward_dynamics, rk4_step
 from .simulator.structure import Structure, layouts, structure_key, structure_of
@@ -299,7 +300,7 @@ def _ctrl_runner(structure: Structure):
         return None
     # the sizes from the layout, so that a cached object is loaded without differentiating the controller (~2 s)
     lay = layouts(structure)
-    n_state, n = sum(size for _, size in lay["state"]), lay["u"]
+    n_state, n = _size(lay["state"]), lay["u"]
     n_mem = n_state - 2 * structure.plant.n - 1  # the state without q, q̇ and the halt flag
 
     def build() -> dict[str, ca.Function]:

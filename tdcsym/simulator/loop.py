@@ -125,8 +125,10 @@ def _parts(structure: Structure, outline: bool = False) -> dict[str, ca.Function
     # eigenvalues
     mobility = J @ solve_spd(D, J.T)
     gain = kT_torque[0] * mobility if structure.isotropic else J @ solve_spd(D, KT @ J.T)
-    # the mobility's eigenvalues (and det J) in the first joint's frame where that frame exposes a block
-    turned = turned_mobility(lambda q_at: fun["J"](q_at, s["qd"]), s["q"], D, solve_spd) if with_bound else None
+    # the mobility's eigenvalues (and det J) in the first joint's frame where that frame exposes a block (m = 3: the
+    # closed forms below; m = 6 goes out as matrices)
+    turned = (turned_mobility(lambda q_at: fun["J"](q_at, s["qd"]), s["q"], D, solve_spd)
+              if with_bound and m == 3 else None)
     mobility_sym, J_det = turned if turned is not None else ((mobility + mobility.T) / 2, J)
     if not with_bound:
         bound = []
