@@ -178,6 +178,26 @@ def test_signal_stops_within_seconds_and_leaves_no_process(tmp_path, sig, code):
     assert not [p for p in workers if _alive(p)]
 
 
+_IDLE_POOL = """
+import os, signal, time
+from concurrent.futures import ProcessPoolExecutor
+from tdcsym.cli import _terminate
+from tdcsym.sweep.execute import _stop, _worker_start
+signal.signal(signal.SIGTERM, _terminate)  # what guard() installs before a sweep starts its pool
+pool = ProcessPoolExecutor(2, initializer=_worker_start, initargs=(os.getpid(),))
+assert list(pool.map(abs, [-1, -2])) == [1, 2]
+time.sleep(0.5)  # both workers now wait in the pool's queue read
+_stop(pool)
+"""
+
+
+def test_stopping_idle_workers_prints_no_traceback():
+    # the stopping parent terminates its workers; a worker waiting for its next chunk inherited the parent's
+    # SIGTERM handler and raised in the queue's lock (a flaky CI failure of the test above, made certain here)
+    out = subprocess.run([sys.executable, "-c", _IDLE_POOL], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and "Traceback" not in out.stderr, out.stderr[-2000:]
+
+
 def test_rows_keep_vectors_as_lists_and_the_map_legend_counts_tracks(tmp_path):
     text = SPEC.split("[axes]")[0].replace('map = { x = "alpha", y = "kT", metric = "rms" }', "")
     spec = sw.load_spec(text + "[axes]\nkT = [[1, 1, 1], [2, 2, 2]]\nalpha = [0.5, 1.0]")

@@ -107,8 +107,11 @@ def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers:
 
 def _worker_start(parent: int) -> None:
     """In each local worker: Ctrl-C is the parent's to handle (a terminal sends it to the whole group), and the
-    worker dies with the parent, however the parent ends (Linux: PR_SET_PDEATHSIG)."""
+    worker dies with the parent, however the parent ends (Linux: PR_SET_PDEATHSIG). SIGTERM ends a worker at
+    once: a forked worker inherits the parent's handler, which raises ``Terminated`` wherever the worker is — in
+    the pool's queue read it printed a traceback when the stopping parent terminated its workers."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     try:
         import ctypes
 
@@ -156,6 +159,9 @@ def _stop(pool: ProcessPoolExecutor) -> None:
         p.terminate()
     for p in processes:
         p.join(timeout=5)
+        if p.is_alive():  # e.g. a worker forked with the parent's handler, before its initializer ran
+            p.kill()
+            p.join(timeout=5)
 
 
 def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
