@@ -12,8 +12,8 @@ z_j, 0 for a prismatic one):
     D     = Σ_k m_k Jv_kᵀ Jv_k + Jw_kᵀ I_k Jw_k  (+ the armature on the diagonal), computed as the
             composite-rigid-body algorithm does (subtree spatial inertias; ``_composite_inertia``)
     C     = by the recursive Newton–Euler passes at q̈ = 0, g = 0 (O(n))
-    q̈     = D⁻¹(τ − C − G) by the articulated-body algorithm (``articulated_body``, O(n): the plant of a chain
-            of ``terms.ABA_FROM`` joints or more; a shorter one solves with CRBA's D)
+    q̈     = D⁻¹(τ − C − G) by the articulated-body algorithm (``articulated_body``, O(n), in the bodies' own
+            frames: the plant of every chain, ``terms.ABA_FROM``)
     C_mat = Σ_k m_k Jv_kᵀ J̇v_k + Jw_kᵀ (I_k J̇w_k + [ω_k]× I_k Jw_k)      (Ḋ − 2 C_mat is skew; C = C_mat q̇),
             formed in O(n²) by composites as D is (``_coriolis_matrix``)
     G     = −Σ_k m_k Jv_kᵀ g,    V = −Σ_k m_k gᵀ x_k
@@ -114,14 +114,21 @@ def _rational_unit(u: np.ndarray) -> np.ndarray:
 
 
 @lru_cache(maxsize=64)
+def _float_rotation(R) -> np.ndarray:
+    """R as floats, entries below one rounding unit of 1 (2⁻⁵³) made 0: cos(π/2) in floating point is 6.1e-17, not
+    0, and a zero that stays a number costs a multiplication wherever the rotation is applied (the bodies'
+    rotations are then products of constants and sparse joint rotations that fold)."""
+    A = np.asarray(R, dtype=float)
+    return np.where(np.abs(A) < 2.0 ** -53, 0.0, A).astype(object)
+
+
 def constants(robot: Robot, exact: bool) -> Constants:
     """The robot's numbers as floats, or (``exact``) as rationals with exactly orthogonal rotations and exactly
     unit axes (so the exact checks hold without rounding residue)."""
     if exact:
         num, rot, unit = _rational, _rational_rotation, _rational_unit
     else:
-        num, rot, unit = float, (lambda R: np.asarray(R, dtype=float).astype(object)), (
-            lambda u: np.asarray(u, dtype=float).astype(object))
+        num, rot, unit = float, _float_rotation, (lambda u: np.asarray(u, dtype=float).astype(object))
 
     def vec(v):
         return np.array([num(x) for x in v], dtype=object)
@@ -358,12 +365,67 @@ def _force_cross(v, f):
     return np.concatenate([_cross(v[:3], f[:3]) + _cross(v[3:], f[3:]), _cross(v[:3], f[3:])])
 
 
+def _is_signed_permutation(R) -> bool:
+    """Every row of R one ±1 and zeros (a rotation that only permutes axes and flips signs: free to apply)."""
+    return all(sorted(abs(x) for x in row) == [0, 0, 1] for row in R)
+
+
+def _joint_rotation(K: Constants, k: int, c, s) -> tuple:
+    """Body k's orientation in its parent's frame, R0_k·Rot(axis_k, q_k), as the pair (F, E) applied E first: F
+    = R0_k where it is a signed permutation (a product then costs nothing) and E the joint's own rotation, else
+    (None, the product)."""
+    E = _axis_rotation(K.axis[k], c[k], s[k]) if K.revolute[k] else None
+    if _is_signed_permutation(K.R0[k]):
+        return K.R0[k], E
+    return None, K.R0[k] if E is None else K.R0[k] @ E
+
+
+def _rotate(rot: tuple, x, inverse: bool = False):
+    """(F E) x, or (F E)ᵀ x with ``inverse``, for a vector or a matrix x (``_joint_rotation``'s pair)."""
+    mats = [m for m in rot if m is not None]
+    for m in (reversed(mats) if not inverse else mats):
+        x = (m.T if inverse else m) @ x
+    return x
+
+
+def _rotate_congruent(rot: tuple, A):
+    """(F E) A (F E)ᵀ of a 3×3 A."""
+    for m in reversed([m for m in rot if m is not None]):
+        A = m @ A @ m.T
+    return A
+
+
+def _motion_to_child(rot: tuple, r, v):
+    """A twist (ω, v_O) in the parent's frame at its origin, in the child's frame at the child's origin r (in the
+    parent's frame) and orientation ``rot``: (Eᵀω, Eᵀ(v_O − r × ω))."""
+    w = v[:3]
+    return np.concatenate([_rotate(rot, w, True), _rotate(rot, v[3:] - _cross(r, w), True)])
+
+
+def _force_to_parent(rot: tuple, r, f):
+    """A wrench (n, f) in the child's frame, in the parent's frame at its origin: (E n + r × E f, E f)."""
+    force = _rotate(rot, f[3:])
+    return np.concatenate([_rotate(rot, f[:3]) + _cross(r, force), force])
+
+
+def _inertia_to_parent(rot: tuple, r, M):
+    """Xᵀ M X of a symmetric spatial inertia M in the child's frame (X the twists' parent → child map): rotated
+    blockwise, then moved by r: [[A, B], [Bᵀ, C]] → [[A + [r]×Bᵀ − T[r]×, T], [Tᵀ, C]], T = B + [r]×C."""
+    A, B, C = (_upper(_rotate_congruent(rot, M[:3, :3])), _rotate_congruent(rot, M[:3, 3:]),
+               _upper(_rotate_congruent(rot, M[3:, 3:])))
+    rx = _skew(r)
+    T = B + rx @ C
+    return _upper(np.block([[_upper(A + rx @ B.T - T @ rx), T], [T.T, C]]))
+
+
 def articulated_body(K: Constants, c, s, q, qd, tau, payload=None) -> np.ndarray:
-    """q̈ of eq. (1), D q̈ + C + G = τ, by the articulated-body algorithm (Featherstone's ABA, O(n)) with every
-    spatial quantity in the world frame at its origin: no transform between bodies, each joint's twist ξ_i,
-    ξ̇_i q̇_i = v_i ×ₘ ξ_i q̇_i, the articulated inertias I^A (symmetric: one expression per pair) and bias forces
-    p^A summed inwards, the base accelerating at −g. Any number type (``terms``' conventions); exactly the q̈ of
-    the linear solve over the rationals (tested).
+    """q̈ of eq. (1), D q̈ + C + G = τ, by the articulated-body algorithm (Featherstone's ABA, O(n)) in the bodies'
+    own frames (Pinocchio's convention): each body's spatial inertia a constant, each joint's motion subspace the
+    constant S_i = (axis_i, 0) (revolute) or (0, axis_i) (prismatic), the articulated inertias I^A (symmetric: one
+    expression per pair) and bias forces p^A carried inwards through the joint placements, the base accelerating
+    at −g. Constants fold: a placement that only permutes axes costs nothing, and the joint's rotation is applied
+    on its own (for a z axis four nonzero entries). Any number type (``terms``' conventions); exactly the q̈ of the
+    linear solve over the rationals (tested).
 
     Args:
         K: the robot's numbers (``Constants``).
@@ -377,45 +439,43 @@ def articulated_body(K: Constants, c, s, q, qd, tau, payload=None) -> np.ndarray
     n = len(K.mass)
     zero = qd[0] * 0
     one = zero + 1
-    R = np.eye(3, dtype=object) * one
-    p = np.array([zero] * 3, dtype=object)
-    v = np.array([zero] * 6, dtype=object)
-    xis, bias_acc, IA, pA = [], [], [], []
-    for k in range(n):  # outwards: placements, twists, the bodies' inertias and bias forces
-        p = p + R @ K.p0[k]
-        R = R @ K.R0[k]
-        z = R @ K.axis[k]
-        xi = _twist(z, p, K.revolute[k], zero)
-        if K.revolute[k]:
-            R = R @ _axis_rotation(K.axis[k], c[k], s[k])
+    none = np.array([zero] * 3, dtype=object)
+    rots, places, S, bias_acc, IA, pA = [], [], [], [], [], []
+    v = None
+    for k in range(n):  # outwards: placements, twists, the bodies' bias accelerations and forces
+        rot = _joint_rotation(K, k, c, s)
+        r = K.p0[k] if K.revolute[k] else K.p0[k] + (K.R0[k] @ K.axis[k]) * q[k]
+        S.append(np.concatenate([K.axis[k], none] if K.revolute[k] else [none, K.axis[k]]))
+        v_joint = S[k] * qd[k]
+        if v is None:  # the base is fixed: the first body's twist is its joint's, with no bias acceleration
+            v = v_joint
+            bias_acc.append(np.concatenate([none, none]))
         else:
-            p = p + z * q[k]
-        v_joint = xi * qd[k]
-        bias_acc.append(_motion_cross(v, v_joint))
-        v = v + v_joint
-        M = _spatial_inertia(K.mass[k], p + R @ K.com[k], _upper(R @ K.inertia[k] @ R.T))
+            v = _motion_to_child(rot, r, v) + v_joint
+            bias_acc.append(_motion_cross(v, v_joint))
+        M = _spatial_inertia(K.mass[k], K.com[k], np.asarray(K.inertia[k], dtype=object))
         if k == n - 1 and payload is not None:
-            M = M + _spatial_inertia(payload, p + R @ K.tool_p, np.full((3, 3), zero, dtype=object))
-        M = _upper(M)
-        xis.append(xi)
-        IA.append(M)
-        pA.append(_force_cross(v, M @ v))
+            M = M + _spatial_inertia(payload, K.tool_p, np.full((3, 3), zero, dtype=object))
+        rots.append(rot)
+        places.append(r)
+        IA.append(_upper(M))
+        pA.append(_force_cross(v, IA[k] @ v))
     U, D_inv, u = [None] * n, [None] * n, [None] * n
     for k in range(n - 1, -1, -1):  # inwards: the articulated inertias and bias forces
-        U[k] = IA[k] @ xis[k]
-        D_inv[k] = one / (xis[k] @ U[k] + K.armature[k])
-        u[k] = tau[k] - xis[k] @ pA[k]
+        U[k] = IA[k] @ S[k]
+        D_inv[k] = one / (S[k] @ U[k] + K.armature[k])
+        u[k] = tau[k] - S[k] @ pA[k]
         if k > 0:
             Ud = U[k] * D_inv[k]
             Ia = _upper(IA[k] - np.outer(U[k], Ud))
-            IA[k - 1] = _upper(IA[k - 1] + Ia)
-            pA[k - 1] = pA[k - 1] + pA[k] + Ia @ bias_acc[k] + Ud * u[k]
-    a = np.concatenate([np.array([zero] * 3, dtype=object), -K.gravity])
+            IA[k - 1] = _upper(IA[k - 1] + _inertia_to_parent(rots[k], places[k], Ia))
+            pA[k - 1] = pA[k - 1] + _force_to_parent(rots[k], places[k], pA[k] + Ia @ bias_acc[k] + Ud * u[k])
+    a = np.concatenate([none, -K.gravity * one])
     qdd = np.empty(n, dtype=object)
     for k in range(n):  # outwards: the accelerations
-        a = a + bias_acc[k]
+        a = _motion_to_child(rots[k], places[k], a) + bias_acc[k]
         qdd[k] = (u[k] - U[k] @ a) * D_inv[k]
-        a = a + xis[k] * qdd[k]
+        a = a + S[k] * qdd[k]
     return qdd
 
 

@@ -369,10 +369,12 @@ def acceleration(t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None,
     return spd_solve(D, rhs)
 
 
-ABA_FROM = 8
+ABA_FROM = 1
 """Joints from which the plant's forward dynamics is the articulated-body algorithm (``kinematics.articulated_body``,
-O(n)) rather than the linear solve of eq. (1) (CRBA's D and an LDLᵀ, O(n³) but fewer operations for a short chain):
-``benchmarks/forward_dynamics.py`` measures the two side by side; they cross between 6 and 9 joints."""
+O(n)) rather than the linear solve of eq. (1) (CRBA's D and an LDLᵀ, O(n³)): every chain. In the bodies' own
+frames the ABA has fewer operations from one joint on (4 against 23, 382 against 652 at three, 1231 against 1938 for
+the UR5) and is faster per call at every size ``benchmarks/forward_dynamics.py`` measures (3 to 30 joints, the UR5,
+the Panda); only the paper's arm keeps the solve, on its exact derivation."""
 
 
 def plant_acceleration(robot: Robot, t: dict, q: ca.SX, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None) -> ca.SX:

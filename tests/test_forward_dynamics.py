@@ -96,7 +96,7 @@ def test_the_exact_comparison_can_fail():
     assert list(aba) != list(solve)
 
 
-@pytest.mark.parametrize("n", [ABA_FROM, 12])
+@pytest.mark.parametrize("n", [max(ABA_FROM, 3), 12])
 def test_compiled_forward_dynamics_against_pinocchio_aba(n):
     """The compiled ``forward_dynamics`` of a chain on the ABA route (friction subtracted) against Pinocchio's
     ``aba`` at random states, to 1e-12 relative."""
@@ -283,3 +283,21 @@ def test_turned_mobility_splits_the_papers_arm():
     t = derive_robot(as_robot(tdcsym.ArmParameters()), "position")
     turned = turned_mobility(lambda q_at: ca.substitute(t.sx["J"], t.q, q_at), t.q, t.sx["D"])
     assert turned is not None and turned[0][0, 1].is_zero() and turned[0][1, 2].is_zero()
+
+
+def test_float_constants_drop_only_sub_rounding_residue():
+    """``kinematics.constants`` in floats makes a rotation's entries below 2⁻⁵³ zero (the Panda's Rx(π/2) carries
+    cos(fl(π/2)) = 6.1e-17) and keeps every larger one (the UR5's origin rotations carry 4.9e-12, a real part of
+    its model): the placements then only permute axes and flip signs, which the ABA applies for nothing."""
+    panda = Robot.from_urdf(robots_dir() / "panda_description" / "urdf" / "panda.urdf", tip="panda_hand_tcp")
+    ur5 = Robot.from_urdf(robots_dir() / "ur_description" / "urdf" / "ur5_robot.urdf")
+    for robot in (panda, ur5):
+        K = kin.constants(robot, False)
+        for j, R in zip(robot.joints, K.R0):
+            given = np.asarray(j.origin_rotation)
+            expected = np.where(np.abs(given) < 2.0 ** -53, 0.0, given)
+            assert np.array_equal(np.asarray(R, dtype=float), expected)
+    tiny = [abs(x) for j in panda.joints for x in np.ravel(j.origin_rotation) if 0 < abs(x) < 1e-15]
+    assert tiny and all(kin._is_signed_permutation(R) for R in kin.constants(panda, False).R0)
+    kept = [x for R in kin.constants(ur5, False).R0 for x in R.ravel() if 0 < abs(x) < 1e-9]
+    assert kept and not all(kin._is_signed_permutation(R) for R in kin.constants(ur5, False).R0)
