@@ -18,6 +18,7 @@ import casadi as ca
 from tdcsym import derivations as _derivations
 
 from . import cache
+from .libm import own_trig
 
 __all__ = ["CFLAGS", "CODE_HASH", "CompileError", "compile_shared", "compiler"]
 
@@ -46,12 +47,13 @@ def _compiler(cc: str | None, path: str | None) -> str | None:
 
 
 def _source(functions: dict[str, ca.Function], name: str) -> str:
+    """CasADi's C of ``functions``, calling the inline sin and cos of ``libm`` (within one ulp; not libm's)."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for f in functions.values():
             cg.add(f)
         cg.generate(tmp + os.sep)
-        return Path(tmp, f"{name}.c").read_text()
+        return own_trig(Path(tmp, f"{name}.c").read_text())
 
 
 def _sha256(path: Path) -> str:

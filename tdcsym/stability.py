@@ -336,7 +336,7 @@ def plant_flow(plant: Robot | ArmParameters, task: str, x0: np.ndarray, taus: np
     runner = _flow_runner(plant)
     if runner is not None:
         out = runner(x0, taus, n_sub, h)
-    else:  # CasADi's VM: slow, the same numbers
+    else:  # CasADi's VM: slow, the same numbers to rounding (libm's sin and cos, not libm.own_trig's)
         f = _rk4_jacobian(plant)
         n = taus.shape[1]
         parts = []
@@ -359,7 +359,7 @@ def _ctrl(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarr
     runner = _ctrl_runner(structure)
     if runner is not None:
         return runner(states, refs, par)
-    f = _ctrl_jacobian(structure)  # CasADi's VM: slow, the same numbers
+    f = _ctrl_jacobian(structure)  # CasADi's VM: slow, the same numbers to rounding
     out = [tuple(np.asarray(v) for v in f(x, r, par)) for x, r in zip(states, refs)]
     return (np.array([o[0].ravel() for o in out]), np.array([o[1].ravel() for o in out]),
             np.array([o[2] for o in out]))

@@ -8,7 +8,8 @@ sample by sample exactly as the scalar driver does, with a per-lane halt flag (a
 the others go on). CasADi's ``map`` cannot do this: it loops the scalar function.
 
 What differs from the scalar loop: libmvec's sin, cos, acos and pow are accurate to a few ulps but are not the
-scalar libm's, so runs agree with ``simulate()`` to rounding, not to the bit — 1e-9 relative on non-chaotic runs;
+scalar loop's (``tdcsym.libm``'s sin and cos, libm's acos and pow), so runs agree with ``simulate()`` to rounding,
+not to the bit — 1e-9 relative on non-chaotic runs;
 a chattering or saturated run amplifies any rounding, so those are compared by verdict (test).
 """
 

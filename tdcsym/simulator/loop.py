@@ -291,7 +291,8 @@ class _CRunner:
 
 
 class _VMRunner:
-    """The same loop in Python over CasADi's virtual machine (no C compiler: slow, but the same numbers)."""
+    """The same loop in Python over CasADi's virtual machine (no C compiler: slow, but the same numbers to rounding:
+    its sin and cos are libm's, the compiled loop's ``tdcsym.libm``'s, within one ulp)."""
 
     def __init__(self, parts: dict):
         self.ctrl, self.rk4 = parts["ctrl"], parts["rk4"]
