@@ -18,6 +18,17 @@ import re
 __all__ = ["PRELUDE", "own_trig"]
 
 PRELUDE = r"""
+/* tdcsym_sin, tdcsym_cos: the kernels and the argument reduction of FreeBSD msun (k_sin.c, k_cos.c, e_rem_pio2.c),
+ * from fdlibm, whose notice follows:
+ * ====================================================
+ * Copyright (C) 1993 by Sun Microsystems, Inc. All rights reserved.
+ *
+ * Developed at SunPro, a Sun Microsystems, Inc. business.
+ * Permission to use, copy, modify, and distribute this
+ * software is freely granted, provided that this notice
+ * is preserved.
+ * ====================================================
+ */
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
