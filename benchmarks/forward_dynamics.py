@@ -27,6 +27,7 @@ import casadi as ca
 import numpy as np
 
 from tdcsym import Robot, build
+from tdcsym.libm import own_trig
 from tdcsym.terms import ABA_FROM, acceleration, articulated_body_sx, derive_robot
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -92,6 +93,8 @@ def compile_timed(functions: list[ca.Function], folder: Path, tag: str) -> tuple
     for f in functions:
         cg.add(f)
     cg.generate(str(folder) + "/")
+    source = folder / f"{tag}.c"
+    source.write_text(own_trig(source.read_text()))  # the package's own sin and cos, as compile_shared's sources
     so = folder / f"{tag}.so"
     t0 = time.perf_counter()
     subprocess.run([build.compiler(), *build.CFLAGS, str(folder / f"{tag}.c"), "-o", str(so), "-lm"], check=True)

@@ -113,7 +113,6 @@ def _rational_unit(u: np.ndarray) -> np.ndarray:
     return np.array([2 * X / (1 + r), 2 * Y / (1 + r), sign * (1 - r) / (1 + r)], dtype=object)
 
 
-@lru_cache(maxsize=64)
 def _float_rotation(R) -> np.ndarray:
     """R as floats, entries below one rounding unit of 1 (2⁻⁵³) made 0: cos(π/2) in floating point is 6.1e-17, not
     0, and a zero that stays a number costs a multiplication wherever the rotation is applied (the bodies'
@@ -122,6 +121,7 @@ def _float_rotation(R) -> np.ndarray:
     return np.where(np.abs(A) < 2.0 ** -53, 0.0, A).astype(object)
 
 
+@lru_cache(maxsize=64)
 def constants(robot: Robot, exact: bool) -> Constants:
     """The robot's numbers as floats, or (``exact``) as rationals with exactly orthogonal rotations and exactly
     unit axes (so the exact checks hold without rounding residue)."""
