@@ -27,7 +27,6 @@ import casadi as ca
 import numpy as np
 
 from tdcsym import Robot, build
-from tdcsym.libm import own_trig
 from tdcsym.terms import ABA_FROM, acceleration, articulated_body_sx, derive_robot
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -89,15 +88,11 @@ def _functions(robot: Robot) -> dict[str, tuple[ca.Function, float]]:
 
 def compile_timed(functions: list[ca.Function], folder: Path, tag: str) -> tuple[Path, float]:
     """``functions`` generated into one C file ``tag.c`` and compiled as the package compiles: (object, gcc s)."""
-    cg = ca.CodeGenerator(f"{tag}.c")
-    for f in functions:
-        cg.add(f)
-    cg.generate(str(folder) + "/")
     source = folder / f"{tag}.c"
-    source.write_text(own_trig(source.read_text()))  # the package's own sin and cos, as compile_shared's sources
+    source.write_text(build._source({f.name(): f for f in functions}, tag))  # the package's C (its sin and cos)
     so = folder / f"{tag}.so"
     t0 = time.perf_counter()
-    subprocess.run([build.compiler(), *build.CFLAGS, str(folder / f"{tag}.c"), "-o", str(so), "-lm"], check=True)
+    subprocess.run([build.compiler(), *build.CFLAGS, str(source), "-o", str(so), "-lm"], check=True)
     return so, time.perf_counter() - t0
 
 

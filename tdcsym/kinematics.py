@@ -371,26 +371,25 @@ def _is_signed_permutation(R) -> bool:
 
 
 def _joint_rotation(K: Constants, k: int, c, s) -> tuple:
-    """Body k's orientation in its parent's frame, R0_k·Rot(axis_k, q_k), as the pair (F, E) applied E first: F
-    = R0_k where it is a signed permutation (a product then costs nothing) and E the joint's own rotation, else
-    (None, the product)."""
+    """Body k's orientation in its parent's frame, R0_k·Rot(axis_k, q_k), as the factors to apply, the last first:
+    R0_k on its own where it is a signed permutation (a product with it then costs nothing), else multiplied into
+    the joint's rotation (a prismatic joint has none)."""
     E = _axis_rotation(K.axis[k], c[k], s[k]) if K.revolute[k] else None
     if _is_signed_permutation(K.R0[k]):
-        return K.R0[k], E
-    return None, K.R0[k] if E is None else K.R0[k] @ E
+        return (K.R0[k],) if E is None else (K.R0[k], E)
+    return (K.R0[k] if E is None else K.R0[k] @ E,)
 
 
 def _rotate(rot: tuple, x, inverse: bool = False):
-    """(F E) x, or (F E)ᵀ x with ``inverse``, for a vector or a matrix x (``_joint_rotation``'s pair)."""
-    mats = [m for m in rot if m is not None]
-    for m in (reversed(mats) if not inverse else mats):
+    """(Π rot) x, or (Π rot)ᵀ x with ``inverse``, for a vector or a matrix x (``_joint_rotation``'s factors)."""
+    for m in (rot if inverse else reversed(rot)):
         x = (m.T if inverse else m) @ x
     return x
 
 
 def _rotate_congruent(rot: tuple, A):
-    """(F E) A (F E)ᵀ of a 3×3 A."""
-    for m in reversed([m for m in rot if m is not None]):
+    """(Π rot) A (Π rot)ᵀ of a 3×3 A."""
+    for m in reversed(rot):
         A = m @ A @ m.T
     return A
 

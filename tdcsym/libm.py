@@ -1,14 +1,15 @@
-"""sin and cos for the generated C: inline, within one ulp of the true value, a third of glibc's cost in the plant.
+"""sin and cos for the generated C: inline, within one ulp of the true value, and cheaper than libm's calls.
 
-CasADi's C calls libm's ``sin`` and ``cos``; in a robot's forward dynamics they were a quarter to a half of the time
-per call (glibc's are correctly rounded nearly always, and a call each). ``own_trig`` rewrites a generated source to
-call the inline functions below instead: FreeBSD msun's polynomial kernels (``k_sin.c``, ``k_cos.c``, from Sun's
-fdlibm) after its medium-size argument reduction (``e_rem_pio2.c``: Cody–Waite with π/2 in three parts, to 151
-bits where x is close to a multiple of π/2), with libm itself for |x| ≥ 2²⁰·π/2, infinities and NaN. gcc merges the
-reduction of a sin and a cos of the same argument. Measured against 200-bit references (``tests/test_libm.py``):
-within 0.72 ulp (glibc: 0.51); they differ from glibc's in about 3 % of arguments, by one ulp — results agree with
-CasADi's virtual machine (libm) to rounding, not to the bit. Needs round-to-nearest and no -ffast-math (the
-package's flags; ``-ffp-contract=off``).
+CasADi's C calls libm's ``sin`` and ``cos``; in a robot's plant they were about a fifth of its time (perf of a UR5
+run; a quarter in a C loop over the plant alone), and the inline ones below cost about 0.4 of that (the same C
+loop: 785 → 650 ns per call, 570 with trivial stand-ins). ``own_trig`` rewrites a generated source to call them:
+FreeBSD msun's polynomial kernels (``k_sin.c``, ``k_cos.c``, from Sun's fdlibm) after its medium-size argument
+reduction (``e_rem_pio2.c``: Cody–Waite with π/2 in three parts, to 151 bits where x is close to a multiple of
+π/2), with libm itself for |x| ≥ 2²⁰·π/2, infinities and NaN. A sin and a cos of the same argument each reduce it
+(gcc does not merge the two). Measured against 200-bit references (``tests/test_libm.py``): within 0.72 ulp
+(glibc: 0.51); they differ from glibc's in about 3 % of arguments, by one ulp — results agree with CasADi's
+virtual machine (libm) to rounding, not to the bit. Needs round-to-nearest and no -ffast-math (the package's
+flags; ``-ffp-contract=off``).
 """
 
 from __future__ import annotations
