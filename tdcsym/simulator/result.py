@@ -10,6 +10,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..control import NUMPY, diagonal_recursion, isotropic_recursion, recursion_matrix
+from ..symeig import eigvalsh
 from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
 from .layout import OUTPUT, _layouts, _split
 from .structure import structure_of
@@ -284,7 +285,7 @@ def _run_metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, out: np.ndarr
 def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
     """The bound (41) per sample: ‖A‖₂, ρ(A), λ_min(D*) (λ_min(Λ) for any robot), α*'s upper limit
     2 λ_min / max k_T and det J (the manipulability for a robot) — from the loop's closed forms (m = 3), or
-    from its J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by numpy's eigenvalue routines (m = 6)."""
+    from its J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by ``symeig.eigvalsh`` (m = 6; numpy's ``eigvals`` for a general A)."""
     kT = config.kT_torque
     if not config.bound:  # not asked for: NaN, never a number that was not computed
         nan = np.full(len(y["det_J"]), np.nan)
@@ -298,7 +299,7 @@ def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
         B = y["gain"].reshape(-1, m, m).transpose(0, 2, 1)
         ok = np.isfinite(M).all(axis=(1, 2)) & np.isfinite(B).all(axis=(1, 2))
         lam, norm2, rho = (np.full(len(M), np.nan) for _ in range(3))
-        mu = np.linalg.eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)
+        mu = eigvalsh((M[ok] + M[ok].transpose(0, 2, 1)) / 2)
         lam[ok] = 1 / mu[:, -1]
         alpha = config.alpha_vector
         if structure_of(config).isotropic and isotropic_recursion(m):
@@ -310,11 +311,11 @@ def _bound(config: SimConfig, y: dict) -> dict[str, np.ndarray]:
             A = recursion_matrix(B[ok], np.diag(alpha), m, NUMPY)  # I − B D̄*, D̄* = diag(α)
             # ‖A‖₂ = √λ_max(AᵀA) (σ_max to rounding: its square's error is ε relative); for a symmetric B and
             # A = I − B D̄* (checked on the entry), ρ(A) from the symmetric D̄*^½ B D̄*^½
-            norm2[ok] = np.sqrt(np.maximum(np.linalg.eigvalsh(A.transpose(0, 2, 1) @ A)[:, -1], 0))
+            norm2[ok] = np.sqrt(np.maximum(eigvalsh(A.transpose(0, 2, 1) @ A)[:, -1], 0))
             if np.all(kT == kT[0]) and diagonal_recursion(m):
                 root = np.sqrt(alpha)
                 S = root[:, None] * (B[ok] + B[ok].transpose(0, 2, 1)) / 2 * root[None, :]
-                lam_S = np.linalg.eigvalsh(S)
+                lam_S = eigvalsh(S)
                 rho[ok] = np.maximum(np.abs(1 - lam_S[:, 0]), np.abs(1 - lam_S[:, -1]))
             else:
                 rho[ok] = np.abs(np.linalg.eigvals(A)).max(axis=1)
