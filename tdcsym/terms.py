@@ -372,7 +372,7 @@ def acceleration(t: dict, qd: ca.SX, tau: ca.SX, mass: ca.SX | None = None,
 ABA_FROM = 1
 """Joints from which the plant's forward dynamics is the articulated-body algorithm (``kinematics.articulated_body``,
 O(n)) rather than the linear solve of eq. (1) (CRBA's D and an LDLᵀ, O(n³)): every chain. In the bodies' own
-frames the ABA has fewer operations from one joint on (4 against 23, 382 against 652 at three, 1231 against 1938 for
+frames the ABA has fewer operations from one joint on (4 against 23, 385 against 652 at three, 1026 against 1938 for
 the UR5) and is faster per call at every size ``benchmarks/forward_dynamics.py`` measures (3 to 30 joints, the UR5,
 the Panda); only the paper's arm keeps the solve, on its exact derivation."""
 

@@ -96,6 +96,32 @@ def test_the_exact_comparison_can_fail():
     assert list(aba) != list(solve)
 
 
+@pytest.mark.parametrize("axis", [0, 1, 2])
+@pytest.mark.parametrize("sign", [1, -1])
+def test_plane_rotation_is_the_axis_rotation_exactly(axis, sign):
+    """The ABA's rotation about ±e_k (its products and its double-angle congruence) against the matrix
+    c I + s [u]× + (1 − c) u uᵀ, over the rationals at a point of the circle: vectors, the inverse, a general
+    and a symmetric 3 × 3."""
+    (c,), (s,) = kin.torus_point([Fraction(2, 7)])
+    u = np.array([Fraction(0)] * 3, dtype=object)
+    u[axis] = Fraction(sign)
+    R = kin._axis_rotation(u, c, s)
+    E = kin._joint_rotation(kin.Constants(R0=(np.eye(3, dtype=int).astype(object),), p0=(u,), axis=(u,), mass=(1,),
+                                          com=(u,), inertia=(np.eye(3),), tool_R=None, tool_p=u, gravity=u,
+                                          revolute=(True,), armature=(0,)), 0, [c], [s])[-1]
+    assert isinstance(E, kin._PlaneRotation)
+    rng = np.random.default_rng(axis + 3 * (sign + 1))
+    X = np.array([[Fraction(int(rng.integers(-9, 10)), int(rng.integers(1, 9))) for _ in range(3)] for _ in range(3)],
+                 dtype=object)
+    Y = kin._upper(X)
+    v = X[0]
+    assert list(E @ v) == list(R @ v) and list(E.T @ v) == list(R.T @ v)
+    assert (E @ X == R @ X).all()
+    assert (E.congruent(X, False) == R @ X @ R.T).all()
+    assert (E.congruent(Y, True) == R @ Y @ R.T).all()
+    assert (E.T.congruent(X, False) == R.T @ X @ R).all()
+
+
 @pytest.mark.parametrize("n", [max(ABA_FROM, 3), 12])
 def test_compiled_forward_dynamics_against_pinocchio_aba(n):
     """The compiled ``forward_dynamics`` of a chain on the ABA route (friction subtracted) against Pinocchio's
