@@ -479,8 +479,8 @@ def articulated_body(K: Constants, c, s, q, qd, tau, payload=None) -> np.ndarray
     expression per pair) and bias forces p^A carried inwards through the joint placements, the base accelerating
     at −g. Constants fold: a placement that only permutes axes costs nothing, and the joint's rotation is applied
     on its own — about a coordinate axis as a ``_PlaneRotation``, whose congruence carries an inertia in the
-    double angle's terms (UR5 1231 → 1026 operations, 0.82× the time per call). Any number type (``terms``' conventions); exactly the q̈ of the
-    linear solve over the rationals (tested).
+    double angle's terms (UR5 1231 → 1026 operations, 0.82× the time per call). Any number type (``terms``'
+    conventions); exactly the q̈ of the linear solve over the rationals (tested).
 
     Args:
         K: the robot's numbers (``Constants``).

@@ -8,9 +8,10 @@ of a sweep go in round-robin order, whose N/2 rotations per round are disjoint a
 changing once its off-diagonal Frobenius norm is below ε/2 of the matrix's (then, by Weyl's inequality, every
 diagonal entry is within ε/√2 ‖S‖_F of its eigenvalue); the loop ends when all four have. numpy's batched
 ``eigvalsh`` (LAPACK's tridiagonal QL) takes 2.2 µs a 6 × 6 of a UR5 run on this 2-core EPYC, this 0.8 µs
-(``benchmarks/symeig.py``: 0.37×); both are backward stable, and they agree to a few ε‖S‖ (tests). Each matrix is scaled by a power of
-two first (exact), so no square over- or underflows; a matrix with a non-finite entry gives NaN eigenvalues, and
-one not converged after 40 sweeps (quadratic convergence makes that ~5; never seen) is left to numpy.
+(``benchmarks/symeig.py``: 0.37×); both are backward stable, and they agree to a few ε‖S‖ (tests). Each matrix
+is scaled by a power of two first (exact), so no square over- or underflows; a matrix with a non-finite entry
+gives NaN eigenvalues, and one not converged after 40 sweeps (quadratic convergence makes that ~5; never seen) is
+left to numpy.
 """
 
 from __future__ import annotations
