@@ -47,7 +47,7 @@ def _compiler(cc: str | None, path: str | None) -> str | None:
 
 
 def _source(functions: dict[str, ca.Function], name: str) -> str:
-    """CasADi's C of ``functions``, calling the inline sin and cos of ``libm`` (within one ulp; not libm's)."""
+    """CasADi's C of ``functions``, calling the sin and cos of ``tdcsym.libm`` (within one ulp; not libm's)."""
     with tempfile.TemporaryDirectory() as tmp:
         cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
         for f in functions.values():

@@ -1,8 +1,8 @@
-"""sin and cos for the generated C: inline, within one ulp of the true value, and cheaper than libm's calls.
+"""sin and cos for the generated C: within one ulp of the true value, and cheaper than libm's calls.
 
 CasADi's C calls libm's ``sin`` and ``cos``; in a robot's plant they were about a fifth of its time (perf of a UR5
-run; a quarter in a C loop over the plant alone), and the inline ones below cost about 0.4 of that (the same C
-loop: 785 → 650 ns per call, 570 with trivial stand-ins). ``own_trig`` rewrites a generated source to call them:
+run; a quarter in a C loop over the plant alone), and the ones below cost about 0.4 of that (the same C loop: 785
+→ 650 ns per call, 570 with trivial stand-ins). ``own_trig`` rewrites a generated source to call them:
 FreeBSD msun's polynomial kernels (``k_sin.c``, ``k_cos.c``, from Sun's fdlibm) after its medium-size argument
 reduction (``e_rem_pio2.c``: Cody–Waite with π/2 in three parts, to 151 bits where x is close to a multiple of
 π/2), with libm itself for |x| ≥ 2²⁰·π/2, infinities and NaN. A sin and a cos of the same argument each reduce it
@@ -89,7 +89,7 @@ static inline int tdcsym_rem_pio2(double x, double* y0, double* y1) {
   return n;
 }
 
-static inline double tdcsym_sin(double x) {
+static __attribute__((noinline, unused)) double tdcsym_sin(double x) {
   uint32_t ix = tdcsym_high(x) & 0x7fffffff;
   if (ix < 0x3e500000) return x;                       /* |x| < 2^-26: sin x = x to rounding (and −0 stays −0) */
   if (ix <= 0x3fe921fb) return tdcsym_ksin(x, 0.0, 0); /* |x| ≤ π/4 */
@@ -103,7 +103,7 @@ static inline double tdcsym_sin(double x) {
   }
 }
 
-static inline double tdcsym_cos(double x) {
+static __attribute__((noinline, unused)) double tdcsym_cos(double x) {
   uint32_t ix = tdcsym_high(x) & 0x7fffffff;
   if (ix < 0x3e46a09e) return 1.0;                     /* |x| < 2^-27·√2: cos x = 1 to rounding */
   if (ix <= 0x3fe921fb) return tdcsym_kcos(x, 0.0);
@@ -117,7 +117,10 @@ static inline double tdcsym_cos(double x) {
   }
 }
 """
-"""The C functions ``tdcsym_sin`` and ``tdcsym_cos`` (static inline; one copy per translation unit)."""
+"""The C functions ``tdcsym_sin`` and ``tdcsym_cos``: one copy per translation unit, called, not inlined — inline,
+each call site carried the reduction and four polynomial copies, and the paper's arm's RK4 (its plant inlined at
+four stages) ran ~10 % slower than with libm's calls (``benchmarks/simulate.py``, alternating processes); the robots'
+plants take the same time either way."""
 
 _CALL = re.compile(r"(?<![\w.])(sin|cos)\(")
 
