@@ -7,11 +7,11 @@ Jacobi's control flow is the same for every matrix, so four run in lockstep in o
 of a sweep go in round-robin order, whose N/2 rotations per round are disjoint and independent. A lane stops
 changing once its off-diagonal Frobenius norm is below ε/2 of the matrix's (then, by Weyl's inequality, every
 diagonal entry is within ε/√2 ‖S‖_F of its eigenvalue); the loop ends when all four have. numpy's batched
-``eigvalsh`` (LAPACK's tridiagonal QL) takes 2.2 µs a 6 × 6 of a UR5 run on this 2-core EPYC, this 0.8 µs
-(``benchmarks/symeig.py``: 0.37×); both are backward stable, and they agree to a few ε‖S‖ (tests). Each matrix
-is scaled by a power of two first (exact), so no square over- or underflows; a matrix with a non-finite entry
-gives NaN eigenvalues, and one not converged after 40 sweeps (quadratic convergence makes that ~5; never seen) is
-left to numpy.
+``eigvalsh`` (LAPACK's tridiagonal QL) takes 2.2–3.2 µs a 6 × 6 of a UR5 run on this 2-core EPYC, this 0.8–1.4 µs
+(``benchmarks/symeig.py``, two runs: 0.37–0.44×); both are backward stable, and they agree to a few ε‖S‖
+(tests). Each matrix is scaled by a power of two first (exact), so no square over- or underflows; a matrix with a
+non-finite entry gives NaN eigenvalues, and one not converged after 40 sweeps (quadratic convergence makes that
+~5; never seen) is left to numpy.
 """
 
 from __future__ import annotations
@@ -159,7 +159,8 @@ def eigvalsh(S: np.ndarray) -> np.ndarray:
         S: an array (..., m, m) of symmetric matrices.
 
     Returns:
-        An array (..., m): each matrix's eigenvalues in ascending order (NaN for a matrix with a non-finite entry).
+        An array (..., m): each matrix's eigenvalues in ascending order (NaN for a matrix with a non-finite entry
+        in its lower triangle).
     """
     S = np.asarray(S, dtype=float)
     if S.ndim < 2 or S.shape[-1] != S.shape[-2]:
@@ -171,6 +172,6 @@ def eigvalsh(S: np.ndarray) -> np.ndarray:
     flat = np.ascontiguousarray(S.reshape(-1, m, m))
     w = np.empty((flat.shape[0], m))
     if f(flat.ctypes.data, flat.shape[0], m, w.ctypes.data):  # not converged (never seen): numpy for those
-        redo = np.isnan(w).any(axis=1) & np.isfinite(flat).all(axis=(1, 2))
+        redo = np.isnan(w).any(axis=1) & np.isfinite(np.tril(flat)).all(axis=(1, 2))  # what the loop reads
         w[redo] = np.linalg.eigvalsh(flat[redo])
     return w.reshape(S.shape[:-1])
