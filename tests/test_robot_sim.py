@@ -220,6 +220,19 @@ def test_changing_only_q0_recompiles_nothing(ur5, capfd):
     assert "compiling" not in capfd.readouterr().err
 
 
+def test_pose_bound_is_the_same_on_threads(ur5):
+    """The pose task's bound comes from ``symeig``'s C loop after each run, with the GIL released: runs on two
+    threads give every sample's bound bit for bit as one run at a time."""
+    configs = [SimConfig(robot=ur5, task="pose", controller="tdc", T=0.002, alpha=POSE_ALPHA, kT=k,
+                         trajectory=Circle(radius=0.1, period=1.0), t_end=0.3) for k in (0.8, 1.0, 1.3, 1.6)]
+    single = [simulate(c) for c in configs]
+    for got, ref in zip(simulate(configs, engine="threads", workers=2), single):
+        assert got.bound.keys() == ref.bound.keys()
+        for key, value in ref.bound.items():
+            assert np.array_equal(got.bound[key], value, equal_nan=True), key
+        assert np.isfinite(ref.bound["norm2"]).all()
+
+
 @pytest.mark.parametrize("gains", ["isotropic", "diagonal", "general"])
 def test_pose_bound_equals_numpy(ur5, gains, monkeypatch):
     """The pose task's bound (41) per sample, from the loop's J D⁻¹ Jᵀ and J D⁻¹ K_T Jᵀ by the result's shortcuts
