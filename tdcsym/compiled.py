@@ -44,6 +44,8 @@ from .terms import (
 )
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
+COMPOSED = (*OPERATIONAL, *TERMS_CARTESIAN)  # what ``_composed`` makes of a long chain's called terms
+
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
 __all__ = ["NumericArm", "NumericRobot", "robot_functions", "casadi_functions", "numeric", "spectral_radius3",
            "sym_eig3", "CFLAGS", "FUNCTION_NAMES", "GUARDED", "CompileError", "compile_shared", "compiler"]
@@ -147,11 +149,11 @@ def _composed(out: dict[str, ca.Function], n: int, m: int) -> dict[str, ca.Funct
     of_q = operational(D, C, G, J, Jdot, qd, solve, n == m, solve_spd)
     of_qd = operational(D_, C, G, J, Jdot, qd, solve, n == m, solve_spd)
     new = {}
-    for name, f in out.items():
-        if name in of_q:
-            ins = [q] if f.n_in() == 1 else [q, qd]
-            new[name] = ca.Function(name, ins, [(of_q if f.n_in() == 1 else of_qd)[name]], f.name_in(),
-                                    f.name_out())
+    for name, expr in of_q.items():
+        if ca.depends_on(expr, qd):  # C, G or J̇ in it: from the one dynamics call
+            new[name] = ca.Function(name, [q, qd], [of_qd[name]], ["q", "qd"], [name])
+        else:  # a term of q alone: from D(q)
+            new[name] = ca.Function(name, [q], [expr], ["q"], [name])
     if m == 3:
         M, alpha, kT = ca.SX.sym("mobility", 3, 3), ca.SX.sym("alpha"), ca.SX.sym("kT")
         bound = ca.Function("bound_of_mobility", [M, alpha, kT], _bound_of(M, alpha, kT))
@@ -382,9 +384,10 @@ def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Functi
         out["det_J"] = F("det_J", [q], [ca.det(sx["J"])], ["q"], ["det_J"])
     if m == 3 and not compose:
         out["stability"] = _stability(q, sx["J"], sx["D"])
-    for name, expr in sx.items():
-        if name in out:
+    for name in sx:
+        if name in out or (compose and name in COMPOSED):  # composed from the called terms below: not derived
             continue
+        expr = sx[name]
         if ca.depends_on(expr, qd):
             out[name] = F(name, [q, qd], [expr], ["q", "qd"], [name])
         else:

@@ -53,11 +53,13 @@ static PyObject* set_fallback(PyObject* self, PyObject* args) {
 
 def _ext_function(k: int, f: ca.Function) -> str:
     """The METH_FASTCALL wrapper of the generated function ``f`` (index k in the fallback table); its work
-    sizes are read from the generated ``name_work`` once, at import."""
+    sizes are read from the generated ``name_work`` once, at import: the integer and real work, and the lengths
+    of ``arg`` and ``res`` — an MX function that calls others uses the entries past its own inputs and outputs
+    for theirs, so arrays of n_in and n_out would be overrun."""
     name = f.name()
     ins = [(f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
     outs = [(f.size1_out(i), f.size2_out(i)) for i in range(f.n_out())]
-    lines = [f"static casadi_int iw_{name} = 1, w_{name} = 1;",
+    lines = [f"static casadi_int iw_{name} = 1, w_{name} = 1, arg_{name} = {len(ins)}, res_{name} = {len(outs)};",
              f"static PyObject* py_{name}(PyObject* self, PyObject* const* args, Py_ssize_t nargs) {{"]
     for i, (rows, cols) in enumerate(ins):
         lines.append(f"  double in{i}[{rows * cols}];")
@@ -67,8 +69,9 @@ def _ext_function(k: int, f: ca.Function) -> str:
     reads = " && ".join(f"read_in(args[{i}], in{i}, {rows * cols})" for i, (rows, cols) in enumerate(ins))
     lines.append(f"  if (nargs != {len(ins)} || !({reads}))")
     lines.append(f"    return PyObject_Vectorcall(fallbacks[{k}], args, (size_t)nargs, NULL);")
-    lines.append(f"  const double* arg[{len(ins)}] = {{{', '.join(f'in{i}' for i in range(len(ins)))}}};")
-    lines.append(f"  double* res[{len(outs)}] = {{{', '.join(f'out{i}' for i in range(len(outs)))}}};")
+    lines.append(f"  const double* arg[arg_{name}]; double* res[res_{name}];")
+    lines.append("  " + " ".join(f"arg[{i}] = in{i};" for i in range(len(ins))) + " "
+                 + " ".join(f"res[{i}] = out{i};" for i in range(len(outs))))
     lines.append(f"  if ({name}(arg, res, iw, w, 0)) {{ PyErr_SetString(PyExc_RuntimeError, \"{name} failed\"); "
                  "return NULL; }")
     if len(outs) == 1:
@@ -87,7 +90,8 @@ def _ext_source(functions: dict[str, ca.Function], module: str) -> str:
     names = list(functions)
     body = [_EXT_HEAD] + [_ext_function(k, functions[n]) for k, n in enumerate(names)]
     sizes = "\n".join(f"  {{ casadi_int a, r, i, w; {n}_work(&a, &r, &i, &w); iw_{n} = i > 0 ? i : 1; "
-                      f"w_{n} = w > 0 ? w : 1; }}" for n in names)
+                      f"w_{n} = w > 0 ? w : 1; if (a > arg_{n}) arg_{n} = a; if (r > res_{n}) res_{n} = r; }}"
+                      for n in names)
     table = ",\n".join(f'  {{"{n}", (PyCFunction)(void(*)(void))py_{n}, METH_FASTCALL, NULL}}' for n in names)
     body.append(f"""
 static PyMethodDef methods[] = {{

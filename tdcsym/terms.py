@@ -19,7 +19,8 @@ by QR (``casadi.solve``): no symbolic inverse, so expression size grows as n³, 
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import cached_property, lru_cache
@@ -139,6 +140,35 @@ def operational(D, C, G, J, Jdot, qd, solve, square: bool, solve_spd=None) -> di
     return out
 
 
+class _Lazy(Mapping):
+    """Terms by name, each group derived on first use of one of its names, the groups in order (a later group may
+    read the earlier ones): the chain's terms, then the operational-space terms from them — a simulation without
+    a model asks for the first group only."""
+
+    def __init__(self, groups: list[tuple[tuple[str, ...], Callable[[], dict]]]):
+        self._groups, self._built, self._values = groups, 0, {}
+        self._names = tuple(name for names, _ in groups for name in names)
+        self._lock = threading.Lock()
+
+    def __getitem__(self, name: str):
+        if name not in self._names:
+            raise KeyError(name)
+        with self._lock:
+            while name not in self._values:
+                self._values.update(self._groups[self._built][1]())
+                self._built += 1
+        return self._values[name]
+
+    def __iter__(self):
+        return iter(self._names)
+
+    def __len__(self) -> int:
+        return len(self._names)
+
+    def __contains__(self, name) -> bool:
+        return name in self._names
+
+
 @dataclass(frozen=True, eq=False)
 class RobotTerms:
     """The terms of ``robot`` for ``task`` ("position": the tool point, m = 3; "pose": point and orientation,
@@ -150,7 +180,8 @@ class RobotTerms:
     task: str
     q: ca.SX = field(repr=False)
     qd: ca.SX = field(repr=False)
-    sx: dict = field(repr=False)
+    sx: Mapping = field(repr=False)
+    """The terms by name (each group derived on first use)."""
 
     @property
     def n(self) -> int:
@@ -272,20 +303,29 @@ def derive_robot(robot: Robot, task: str = "position") -> RobotTerms:
     m = task_size(task)
     q = ca.SX.sym("q", robot.n)
     qd = ca.SX.sym("qd", robot.n)
-    c, s, qs, qds = _chain_state(q, qd)
-    t = kin.terms(kin.constants(robot, False), c, s, qs, qds, task)
-    friction = np.array([_S(j.coulomb * ca.sign(v.x) + j.viscous * v.x) for j, v in zip(robot.joints, qds)],
-                        dtype=object)
-    t["friction"] = friction
     square = robot.n == m
-    exact_form = _closed_form(robot, q, qd, square) if robot.params is not None else {}
-    t |= {k: np.reshape(_wrap(v), np.shape(t[k])) for k, v in exact_form.items() if k in CLOSED_FORM}
-    t |= operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], qds, _sx_solve, square, _sx_spd_solve)
-    sx = {name: _sx(t[name]) for name in (*BASE, *OPERATIONAL, *(CARTESIAN if square else ()))}
-    if square and exact_form:
-        sx |= {"D_star": exact_form["D_star"], "H_star": exact_form["H_star"], "Lambda": exact_form["D_star"],
-               "task_bias": exact_form["H_star"]}
-    return RobotTerms(robot, task, q, qd, sx)
+    t: dict = {}
+
+    def chain_terms() -> dict:
+        c, s, qs, qds = _chain_state(q, qd)
+        t.update(kin.terms(kin.constants(robot, False), c, s, qs, qds, task), qd=qds)
+        t["friction"] = np.array([_S(j.coulomb * ca.sign(v.x) + j.viscous * v.x) for j, v in zip(robot.joints, qds)],
+                                 dtype=object)
+        t["exact"] = _closed_form(robot, q, qd, square) if robot.params is not None else {}
+        t.update({k: np.reshape(_wrap(v), np.shape(t[k])) for k, v in t["exact"].items() if k in CLOSED_FORM})
+        return {name: _sx(t[name]) for name in BASE}
+
+    def operational_terms() -> dict:
+        op = operational(t["D"], t["C"], t["G"], t["J"], t["Jdot"], t["qd"], _sx_solve, square, _sx_spd_solve)
+        sx = {name: _sx(op[name]) for name in (*OPERATIONAL, *(CARTESIAN if square else ()))}
+        exact_form = t["exact"]
+        if square and exact_form:
+            sx |= {"D_star": exact_form["D_star"], "H_star": exact_form["H_star"], "Lambda": exact_form["D_star"],
+                   "task_bias": exact_form["H_star"]}
+        return sx
+
+    return RobotTerms(robot, task, q, qd, _Lazy([(BASE, chain_terms),
+                                                 ((*OPERATIONAL, *(CARTESIAN if square else ())), operational_terms)]))
 
 
 def _closed_form(robot: Robot, q: ca.SX, qd: ca.SX, square: bool) -> dict[str, ca.SX]:
