@@ -61,4 +61,5 @@ nav:
   - Your derivation: your-derivation.md
   - Where TDC goes unstable: where-tdc-goes-unstable.md
   - Disturbances, noise and delay: disturbances.md
+  - Performance: performance.md
   - Command line: cli.md
