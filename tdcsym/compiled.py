@@ -45,6 +45,7 @@ from .terms import (
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 COMPOSED = (*OPERATIONAL, *TERMS_CARTESIAN)  # what ``_composed`` makes of a long chain's called terms
+_CALLED = ("D", "J", "Jdot")  # what ``_composed`` calls (with ``dynamics``)
 
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
 __all__ = ["NumericArm", "NumericRobot", "robot_functions", "casadi_functions", "numeric", "spectral_radius3",
@@ -362,30 +363,42 @@ def _load(build, name: str, key: str, cc: str, names) -> tuple[Path, dict[str, c
 GUARDED = ("Lambda", "task_bias", "J_bar", "D_star", "H_star")  # need (J D⁻¹ Jᵀ)⁻¹ or J⁻¹
 
 
-def robot_functions(robot: Robot, task: str = "position") -> dict[str, ca.Function]:
-    """The numeric functions of ``robot`` for ``task`` as ``casadi.Function`` objects (see ``NumericRobot``)."""
+def robot_functions(robot: Robot, task: str = "position", only: tuple[str, ...] | None = None
+                    ) -> dict[str, ca.Function]:
+    """The numeric functions of ``robot`` for ``task`` as ``casadi.Function`` objects (see ``NumericRobot``).
+
+    Args:
+        robot: the robot.
+        task: ``"position"`` or ``"pose"``.
+        only: build these (and what they call) and no others; None: all (``derive_robot`` then derives a term
+            group only if one of its terms is asked for).
+    """
+    def wanted(name: str) -> bool:
+        return only is None or name in only or name in _CALLED
+
     t = derive_robot(robot, task)
     q, qd, tau = t.q, t.qd, ca.SX.sym("tau", robot.n)
     sx = t.sx
-    # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
-    _, Rq = ca.qr(sx["J"].T)
-    manip = ca.fabs(ca.mtimes([Rq[i, i] for i in range(sx["J"].shape[0])]))
-    qdd = plant_acceleration(robot, sx, q, qd, tau)
     F = ca.Function
     out = {
         "dynamics": F("dynamics", [q, qd], [sx["D"], sx["C"], sx["G"]], ["q", "qd"], ["D", "C", "G"]),
-        "forward_dynamics": F("forward_dynamics", [q, qd, tau], [qdd], ["q", "qd", "tau"], ["qdd"]),
-        "manipulability": F("manipulability", [q], [manip], ["q"], ["w"]),
         "friction": F("friction", [qd], [sx["friction"]], ["qd"], ["friction"]),
     }
+    if wanted("forward_dynamics"):
+        out["forward_dynamics"] = F("forward_dynamics", [q, qd, tau], [plant_acceleration(robot, sx, q, qd, tau)],
+                                    ["q", "qd", "tau"], ["qdd"])
+    # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
     m = sx["J"].shape[0]
+    _, Rq = ca.qr(sx["J"].T)
+    out["manipulability"] = F("manipulability", [q], [ca.fabs(ca.mtimes([Rq[i, i] for i in range(m)]))], ["q"],
+                              ["w"])
     compose = composes(robot, task)
     if robot.n == m:
         out["det_J"] = F("det_J", [q], [ca.det(sx["J"])], ["q"], ["det_J"])
-    if m == 3 and not compose:
+    if m == 3 and not compose and wanted("stability"):
         out["stability"] = _stability(q, sx["J"], sx["D"])
     for name in sx:
-        if name in out or (compose and name in COMPOSED):  # composed from the called terms below: not derived
+        if name in out or (compose and name in COMPOSED) or not wanted(name):  # composed below, or not asked for
             continue
         expr = sx[name]
         if ca.depends_on(expr, qd):
@@ -439,7 +452,7 @@ def _numeric_robot(robot: Robot, task: str, cc: str | None, only: tuple[str, ...
     names = _robot_names(robot, task) if only is None else list(only)
 
     def build() -> dict[str, ca.Function]:
-        funcs = robot_functions(robot, task)
+        funcs = robot_functions(robot, task, only)
         return {k: funcs[k] for k in names}
 
     if cc is None:

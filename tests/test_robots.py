@@ -489,3 +489,28 @@ def test_scaled_arm_keeps_its_exact_derivation():
         for name in ("D", "C", "G", "Lambda", "task_bias"):
             a, b = derive_robot(model).evaluate(name, q, qd), derive_robot(chain).evaluate(name, q, qd)
             np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(b).max()), err_msg=name)
+
+
+def test_operational_terms_are_derived_on_first_use():
+    """``derive_robot``'s terms come in two groups: a TDC simulation (no model) reads the chain's terms only, and
+    Λ, μ + p, J̄ are derived when first asked for — the same expressions as before, the names known up front."""
+    from tdcsym.simulator import simulate
+    from tdcsym.simulator.config import SimConfig
+    from tdcsym.terms import BASE, OPERATIONAL, derive_robot
+    from tdcsym.trajectory import Circle
+
+    robot = Robot.from_dh([tdcsym.DHLink(a=0.35 - 0.05 * i, alpha=(-1) ** i * 1.5707963267948966, mass=1.0 + i,
+                                         com=(-0.1, 0, 0), inertia=np.diag([0.01, 0.02, 0.02]), effort=50.0)
+                           for i in range(4)],
+                          name="lazy_probe")
+    res = simulate(SimConfig(robot=robot, task="position", controller="tdc", T=0.002, alpha=0.5,
+                             trajectory=Circle(radius=0.02, period=1.0), t_end=0.1))
+    assert res.stable
+    terms = derive_robot(robot, "position")
+    assert terms.sx._built == 1  # the run never built the operational group
+    assert terms.names == (*BASE, *OPERATIONAL) and "Lambda" in terms.sx and terms.sx._built == 1
+    num = tdcsym.numeric(robot)
+    q = np.array([0.3, -0.4, 0.5, 0.2])
+    J, D = num.J(q), num.D(q)
+    np.testing.assert_allclose(terms.evaluate("Lambda", q), np.linalg.inv(J @ np.linalg.solve(D, J.T)), rtol=1e-12)
+    assert terms.sx._built == 2
