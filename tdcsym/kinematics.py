@@ -398,15 +398,17 @@ class _PlaneRotation:
     def congruent(self, X, symmetric: bool):
         """R X Rᵀ of a 3×3 X (with ``symmetric``, X = Xᵀ read from its upper triangle, and the result one
         expression per pair)."""
-        i, j, c2h, s2h = self.i, self.j, self.c2h, self.s2h
+        i, j, c, s, c2h, s2h = self.i, self.j, self.c, self.s, self.c2h, self.s2h
+        k = 3 - i - j
         a, b, d, e = X[i, i], X[min(i, j), max(i, j)] if symmetric else X[i, j], X[j, i], X[j, j]
         diff, mean = a - e, (a + e) * self.half
-        Y = self @ X  # the third row and column: vectors turned once (the (i, j) block is formed anew below)
-        Y = (self @ Y.T).T
+        Y = np.array(X, dtype=object)  # X_kk stays; the third column and row turn as vectors
+        Y[i, k], Y[j, k] = c * X[i, k] - s * X[j, k], s * X[i, k] + c * X[j, k]
         if symmetric:
             m, n = diff * c2h - b * self.s2, diff * s2h + b * self.c2
-            Y[i, i], Y[j, j], Y[i, j], Y[j, i] = mean + m, mean - m, n, n
-            return _upper(Y)
+            Y[i, i], Y[j, j], Y[i, j], Y[j, i], Y[k, i], Y[k, j] = mean + m, mean - m, n, n, Y[i, k], Y[j, k]
+            return Y
+        Y[k, i], Y[k, j] = c * X[k, i] - s * X[k, j], s * X[k, i] + c * X[k, j]
         turn = b + d
         m, n, w = diff * c2h - turn * s2h, diff * s2h + turn * c2h, (b - d) * self.half
         Y[i, i], Y[j, j], Y[i, j], Y[j, i] = mean + m, mean - m, n + w, n - w

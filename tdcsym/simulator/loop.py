@@ -228,7 +228,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
 
 CALL_PLANT_FROM = 1000
 """Plant instructions from which the compiled loop's RK4 calls the plant's function at its four stages instead of
-inlining it four times: a quarter of the plant's C for gcc (the robots' plants are 1200 (UR5) to ~8000 (n = 24)
+inlining it four times: a quarter of the plant's C for gcc (the robots' plants are ~1000 (UR5) to ~7200 (n = 24)
 instructions), at the cost of a call per stage; the paper's arm's few hundred stay inline."""
 
 
