@@ -45,7 +45,7 @@ from .terms import (
 from .terms import CARTESIAN as TERMS_CARTESIAN
 
 COMPOSED = (*OPERATIONAL, *TERMS_CARTESIAN)  # what ``_composed`` makes of a long chain's called terms
-_CALLED = ("D", "J", "Jdot")  # what ``_composed`` calls (with ``dynamics``)
+_CALLED = ("D", "J", "Jdot", "dynamics")  # what ``_composed`` calls
 
 # compiler, compile_shared, CFLAGS, CompileError (build) and the 3 × 3 closed forms (eigen3) are re-exported
 __all__ = ["NumericArm", "NumericRobot", "robot_functions", "casadi_functions", "numeric", "spectral_radius3",
@@ -380,20 +380,22 @@ def robot_functions(robot: Robot, task: str = "position", only: tuple[str, ...] 
     q, qd, tau = t.q, t.qd, ca.SX.sym("tau", robot.n)
     sx = t.sx
     F = ca.Function
-    out = {
-        "dynamics": F("dynamics", [q, qd], [sx["D"], sx["C"], sx["G"]], ["q", "qd"], ["D", "C", "G"]),
-        "friction": F("friction", [qd], [sx["friction"]], ["qd"], ["friction"]),
-    }
+    out = {}
+    if wanted("dynamics"):
+        out["dynamics"] = F("dynamics", [q, qd], [sx["D"], sx["C"], sx["G"]], ["q", "qd"], ["D", "C", "G"])
+    if wanted("friction"):
+        out["friction"] = F("friction", [qd], [sx["friction"]], ["qd"], ["friction"])
     if wanted("forward_dynamics"):
         out["forward_dynamics"] = F("forward_dynamics", [q, qd, tau], [plant_acceleration(robot, sx, q, qd, tau)],
                                     ["q", "qd", "tau"], ["qdd"])
-    # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
     m = sx["J"].shape[0]
-    _, Rq = ca.qr(sx["J"].T)
-    out["manipulability"] = F("manipulability", [q], [ca.fabs(ca.mtimes([Rq[i, i] for i in range(m)]))], ["q"],
-                              ["w"])
+    if wanted("manipulability"):
+        # √det(J Jᵀ) = |Π R_ii| for Jᵀ = Q R: QR of Jᵀ itself, not of J Jᵀ (which would square its condition)
+        _, Rq = ca.qr(sx["J"].T)
+        out["manipulability"] = F("manipulability", [q], [ca.fabs(ca.mtimes([Rq[i, i] for i in range(m)]))], ["q"],
+                                  ["w"])
     compose = composes(robot, task)
-    if robot.n == m:
+    if robot.n == m and wanted("det_J"):
         out["det_J"] = F("det_J", [q], [ca.det(sx["J"])], ["q"], ["det_J"])
     if m == 3 and not compose and wanted("stability"):
         out["stability"] = _stability(q, sx["J"], sx["D"])

@@ -142,7 +142,7 @@ def _routine():
     try:
         so = compile_shared(dict, "tdcsym_symeig", "symeig", cc, extra_c=_C, flags=("-fno-math-errno",),
                             announce=False)
-    except CompileError as exc:  # numpy still gives the same numbers, only slower
+    except CompileError as exc:  # numpy gives the eigenvalues too (to rounding), only slower
         warnings.warn(f"tdcsym: the eigenvalue loop did not compile; numpy is used ({exc})", stacklevel=3)
         return None
     f = ctypes.CDLL(str(so)).tdcsym_eigvalsh
