@@ -92,7 +92,8 @@ def compile_timed(functions: list[ca.Function], folder: Path, tag: str) -> tuple
     source.write_text(build._source({f.name(): f for f in functions}, tag))  # the package's C (its sin and cos)
     so = folder / f"{tag}.so"
     t0 = time.perf_counter()
-    subprocess.run([build.compiler(), *build.CFLAGS, str(source), "-o", str(so), "-lm"], check=True)
+    subprocess.run([build.compiler(), *build.compile_flags(build.compiler()), str(source), "-o", str(so), "-lm"],
+                   check=True)
     return so, time.perf_counter() - t0
 
 

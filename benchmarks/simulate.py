@@ -33,7 +33,7 @@ import numpy as np
 import sympy as sp
 
 import tdcsym
-from tdcsym.compiled import CFLAGS, compiler
+from tdcsym.build import compile_flags, compiler
 from tdcsym.simulator import trajectory
 from tdcsym.simulator.inputs import _inputs
 
@@ -47,7 +47,7 @@ _GAINS = [ctypes.c_long, ctypes.c_long] + [ctypes.c_double] * 7  # n, n_sub, h, 
 
 def _floor_library(source: Path, folder: Path, name: str) -> ctypes.CDLL:
     so = folder / f"{name}.so"
-    subprocess.run([compiler(), *CFLAGS, str(source), "-o", str(so), "-lm"], check=True)
+    subprocess.run([compiler(), *compile_flags(compiler()), str(source), "-o", str(so), "-lm"], check=True)
     return ctypes.CDLL(str(so))
 
 

@@ -20,11 +20,15 @@ from tdcsym import derivations as _derivations
 from . import cache
 from .libm import own_trig
 
-__all__ = ["CFLAGS", "CODE_HASH", "CompileError", "compile_shared", "compiler"]
+__all__ = ["CFLAGS", "CODE_HASH", "TUNING", "CompileError", "compile_flags", "compile_shared", "compiler"]
 
 # -fno-semantic-interposition lets helpers inline; -march=native (with the CPU in the cache key) with
 # -ffp-contract=off, so that no FMA changes a result: the same numbers as plain -O3, ~1.4x faster
 CFLAGS = ("-O3", "-fPIC", "-shared", "-fno-semantic-interposition", "-march=native", "-ffp-contract=off")
+# gcc's priority-colouring register allocator: a plant's long straight-line code spills less than with the
+# default Chaitin-Briggs colouring (Panda plant 414 -> 386 ns per call, its run 0.95x; register allocation only,
+# so the same numbers bit for bit). Used where the compiler takes it (not clang).
+TUNING = ("-fira-algorithm=priority",)
 
 
 CODE_HASH = cache.source_hash(*Path(__file__).parent.rglob("*.py"), *Path(_derivations.__file__).parent.glob("*.py"))
@@ -44,6 +48,19 @@ def _compiler(cc: str | None, path: str | None) -> str | None:
         if cand and shutil.which(cand, path=path):
             return shutil.which(cand, path=path)
     return None
+
+
+def compile_flags(cc: str) -> tuple[str, ...]:
+    """The flags the generated code is compiled with by ``cc``: ``CFLAGS``, and ``TUNING`` where ``cc`` takes it
+    (asked once per compiler and process, and only for a build: an object's key holds ``TUNING`` and ``cc``)."""
+    return CFLAGS + _takes_tuning(cc)
+
+
+@lru_cache(maxsize=8)
+def _takes_tuning(cc: str) -> tuple[str, ...]:
+    proc = subprocess.run([cc, *TUNING, "-x", "c", "-c", "-o", os.devnull, "-"], input="", capture_output=True,
+                          text=True)
+    return TUNING if proc.returncode == 0 and not proc.stderr.strip() else ()
 
 
 def _source(functions: dict[str, ca.Function], name: str) -> str:
@@ -98,7 +115,7 @@ def compile_shared(build, name: str, key: str, cc: str, extra_c: str | Callable[
         announce: say a cold build in one line on stderr (it can take a while).
     """
     extra = f"{extra_c.__module__}.{extra_c.__qualname__}" if callable(extra_c) else extra_c
-    key = cache.digest(key, ca.__version__, CFLAGS, flags, cc, extra, _cpu(), libs,
+    key = cache.digest(key, ca.__version__, CFLAGS, TUNING, flags, cc, extra, _cpu(), libs,
                        None if transform is None else f"{transform.__module__}.{transform.__qualname__}")
     folder = cache.cache_dir() / "codegen"
     folder.mkdir(parents=True, exist_ok=True, mode=0o700)
@@ -196,20 +213,21 @@ def _compile(cc: str, sources: list[str], tmp: Path, name: str, flags: tuple, li
         return CompileError(f"C compiler {cc} failed on the generated code:\n{stderr[-2000:]}")
 
     files = [tmp / f"{name}_{i}.c" for i in range(len(sources))]
+    cflags = compile_flags(cc)
     for f, code in zip(files, sources):
         f.write_text(code)
     if len(files) == 1:
-        proc = subprocess.run([cc, *CFLAGS, *flags, str(files[0]), "-o", str(out), *libs], capture_output=True,
+        proc = subprocess.run([cc, *cflags, *flags, str(files[0]), "-o", str(out), *libs], capture_output=True,
                               text=True)
         if proc.returncode != 0:
             raise failed(proc.stderr)
         return
-    procs = [subprocess.Popen([cc, *CFLAGS, *flags, "-c", str(f), "-o", str(f.with_suffix(".o"))],
+    procs = [subprocess.Popen([cc, *cflags, *flags, "-c", str(f), "-o", str(f.with_suffix(".o"))],
                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True) for f in files]
     errors = [p.communicate()[1] for p in procs]  # every process waited for (and its stderr read: no blocking)
     if any(p.returncode != 0 for p in procs):
         raise failed(next(e for p, e in zip(procs, errors) if p.returncode != 0))
-    proc = subprocess.run([cc, *CFLAGS, *flags, *(str(f.with_suffix(".o")) for f in files), "-o", str(out), *libs],
+    proc = subprocess.run([cc, *cflags, *flags, *(str(f.with_suffix(".o")) for f in files), "-o", str(out), *libs],
                           capture_output=True, text=True)
     if proc.returncode != 0:
         raise failed(proc.stderr)

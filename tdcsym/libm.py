@@ -1,15 +1,16 @@
 """sin and cos for the generated C: within one ulp of the true value, and cheaper than libm's calls.
 
 CasADi's C calls libm's ``sin`` and ``cos``; in a robot's plant they were about a fifth of its time (perf of a UR5
-run; a quarter in a C loop over the plant alone), and the ones below cost about 0.4 of that (the same C loop: 785
-→ 650 ns per call, 570 with trivial stand-ins). ``own_trig`` rewrites a generated source to call them:
-FreeBSD msun's polynomial kernels (``k_sin.c``, ``k_cos.c``, from Sun's fdlibm) after its medium-size argument
-reduction (``e_rem_pio2.c``: Cody–Waite with π/2 in three parts, to 151 bits where x is close to a multiple of
-π/2), with libm itself for |x| ≥ 2²⁰·π/2, infinities and NaN. A sin and a cos of the same argument each reduce it
-(gcc does not merge the two). Measured against 200-bit references (``tests/test_libm.py``): within 0.72 ulp
-(glibc: 0.51); they differ from glibc's in about 3 % of arguments, by one ulp — results agree with CasADi's
-virtual machine (libm) to rounding, not to the bit. Needs round-to-nearest and no -ffast-math (the package's
-flags; ``-ffp-contract=off``).
+run; a quarter in a C loop over the plant alone), and the ones below cost about 0.4 of that (the same C loop: 785 →
+650 ns per call, 570 with trivial stand-ins). ``own_trig`` rewrites a generated source to call them: FreeBSD msun's
+polynomial kernels (``k_sin.c``, ``k_cos.c``, from Sun's fdlibm) after its medium-size argument reduction
+(``e_rem_pio2.c``: Cody–Waite with π/2 in three parts, to 151 bits where x is close to a multiple of π/2), with libm
+itself for |x| ≥ 2²⁰·π/2, infinities and NaN. A sin and a cos of the same value (a joint's) are one call,
+``tdcsym_sincos``, that reduces the argument once (gcc does not merge two calls), with the same bits as the two apart
+(Panda plant 385 → 367 ns per call). Measured against 200-bit references (``tests/test_libm.py``): within 0.72 ulp
+(glibc: 0.51); they differ from glibc's in about 3 % of arguments, by one ulp — results agree with CasADi's virtual
+machine (libm) to rounding, not to the bit. Needs round-to-nearest and no -ffast-math (the package's flags;
+``-ffp-contract=off``).
 """
 
 from __future__ import annotations
@@ -116,20 +117,77 @@ static __attribute__((noinline, unused)) double tdcsym_cos(double x) {
     default: return tdcsym_ksin(y0, y1, 1);
   }
 }
+
+typedef struct { double s, c; } tdcsym_sc;
+
+/* sin x and cos x as tdcsym_sin and tdcsym_cos compute them (the same branches, reduction and kernels: the same
+ * bits), the reduction done once */
+static __attribute__((noinline, unused)) tdcsym_sc tdcsym_sincos(double x) {
+  uint32_t ix = tdcsym_high(x) & 0x7fffffff;
+  if (ix <= 0x3fe921fb) {
+    tdcsym_sc r = {ix < 0x3e500000 ? x : tdcsym_ksin(x, 0.0, 0), ix < 0x3e46a09e ? 1.0 : tdcsym_kcos(x, 0.0)};
+    return r;
+  }
+  if (ix >= 0x413921fb) {
+    tdcsym_sc r = {sin(x), cos(x)};
+    return r;
+  }
+  double y0, y1;
+  int n = tdcsym_rem_pio2(x, &y0, &y1) & 3;
+  double s = n & 1 ? tdcsym_kcos(y0, y1) : tdcsym_ksin(y0, y1, 1);
+  double c = n & 1 ? tdcsym_ksin(y0, y1, 1) : tdcsym_kcos(y0, y1);
+  tdcsym_sc r = {n == 0 || n == 1 ? s : -s, n == 0 || n == 3 ? c : -c};
+  return r;
+}
 """
-"""The C functions ``tdcsym_sin`` and ``tdcsym_cos``: one copy per translation unit, called, not inlined — inline,
-each call site carried the reduction and four polynomial copies, and the paper's arm's RK4 (its plant inlined at
-four stages) ran ~10 % slower than with libm's calls (``benchmarks/simulate.py``, alternating processes); the robots'
-plants take the same time either way."""
+"""The C functions ``tdcsym_sin``, ``tdcsym_cos`` and ``tdcsym_sincos``: one copy per translation unit, called, not
+inlined — inline, each call site carried the reduction and four polynomial copies, and the paper's arm's RK4 (its
+plant inlined at four stages) ran ~10 % slower than with libm's calls (``benchmarks/simulate.py``, alternating
+processes); the robots' plants take the same time either way."""
 
 _CALL = re.compile(r"(?<![\w.])(sin|cos)\(")
+_ASSIGN = re.compile(r"^\s*(a\d+)=(.*);$")
+_TRIG = re.compile(r"tdcsym_(sin|cos)\((a\d+)\)")
+_STORE = re.compile(r"^\s*if \(res\[\d+\]!=0\) res\[\d+\]\[\d+\]=a\d+;$")  # an output: writes no aK
 
 
 def own_trig(code: str) -> str:
     """``code`` (CasADi-generated C) with its ``sin(`` and ``cos(`` calls made ``tdcsym_sin(`` and ``tdcsym_cos(``,
-    ``PRELUDE`` in front.
+    ``PRELUDE`` in front, and a sin and a cos of the same value made one ``tdcsym_sincos`` (``_paired``).
 
     Args:
         code: the C source.
     """
-    return PRELUDE + _CALL.sub(r"tdcsym_\1(", code)
+    return PRELUDE + _paired(_CALL.sub(r"tdcsym_\1(", code))
+
+
+def _paired(code: str) -> str:
+    """``code`` with each ``aI=tdcsym_sin(aX);`` and a later ``aJ=tdcsym_cos(aX);`` (either order) of the same aX
+    made one call of ``tdcsym_sincos`` where the first stood, the second reading its result. Only within a run of
+    plain assignments ``aK=…;`` and output stores (CasADi's straight-line code: one block, nothing else writes an
+    aK), with aX not assigned from the first up to the second, so both see the same value; a joint's sin and cos
+    reduce it once."""
+    lines = code.split("\n")
+    pending: dict[str, tuple[int, str]] = {}  # aX → (line, sin or cos) of an unpaired call
+    count = 0
+    for i, line in enumerate(lines):
+        m = _ASSIGN.match(line)
+        if m is None:
+            if not _STORE.match(line):
+                pending.clear()
+            continue
+        out, rhs = m.groups()
+        t = _TRIG.fullmatch(rhs)
+        if t is not None and t.group(2) in pending and pending[t.group(2)][1] != t.group(1):
+            first, kind = pending.pop(t.group(2))
+            name = f"tdcsym_sc{count}"
+            count += 1
+            f = _ASSIGN.match(lines[first])
+            indent = lines[first][:len(lines[first]) - len(lines[first].lstrip())]
+            lines[first] = f"{indent}tdcsym_sc {name}=tdcsym_sincos({t.group(2)}); {f.group(1)}={name}.{kind[0]};"
+            lines[i] = f"{indent}{out}={name}.{t.group(1)[0]};"
+            t = None
+        pending = {x: v for x, v in pending.items() if x != out}  # aX written: a later call sees another value
+        if t is not None and t.group(2) != out:
+            pending[t.group(2)] = (i, t.group(1))
+    return "\n".join(lines)

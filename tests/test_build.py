@@ -1,7 +1,10 @@
 """build.compile_shared's parallel translation units: the same object's numbers as one unit, code appended after
-them still sees the functions, and a failing unit is a CompileError."""
+them still sees the functions, a failing unit is a CompileError, and the tuning option goes only to a compiler that
+takes it."""
 
 from __future__ import annotations
+
+import subprocess
 
 import casadi as ca
 import numpy as np
@@ -102,3 +105,29 @@ def test_a_failing_unit_is_a_compile_error(tmp_path, monkeypatch, split):
     with pytest.raises(build.CompileError, match="failed on the generated code"):
         build.compile_shared(_functions, "bad", "k", cc, extra_c="int broken( {", announce=False)
     assert not list((tmp_path / "codegen").glob("*.so"))  # nothing half-built is left as an object
+
+
+def test_tuning_is_used_only_where_the_compiler_takes_it(tmp_path, monkeypatch):
+    """``TUNING`` (a gcc register-allocation option) reaches gcc; a compiler that rejects it (clang's "unknown
+    argument", made here by a wrapper around the real one) builds without it, to the same numbers."""
+    cc = build.compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    seen = tmp_path / "seen.txt"
+    strict = tmp_path / "strict-cc"
+    strict.write_text(f'#!/bin/sh\nfor a in "$@"; do case "$a" in -fira-*) echo "error: unknown argument: $a" >&2; '
+                      f'exit 1;; esac; done\necho "$@" >> {seen}\nexec {cc} "$@"\n')
+    strict.chmod(0o755)
+    if "gcc" in subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.lower():
+        assert build.compile_flags(cc) == build.CFLAGS + build.TUNING
+    assert build.compile_flags(str(strict)) == build.CFLAGS
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "strict"))
+    so_strict = build.compile_shared(_functions, "t", "k", str(strict), announce=False)
+    assert seen.read_text() and "-fira" not in seen.read_text()  # it compiled, and was never given the option
+    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "plain"))
+    so = build.compile_shared(_functions, "t", "k", cc, announce=False)
+    x, y = np.linspace(-1, 1, 4), np.linspace(0.3, 2, 4)
+    for name, f in _functions().items():
+        args = [x, y][:f.n_in()]
+        for a, b in zip(ca.external(name, str(so_strict)).call(args), ca.external(name, str(so)).call(args)):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from tdcsym import build
-from tdcsym.libm import PRELUDE, own_trig
+from tdcsym.libm import PRELUDE, _paired, own_trig
 
 
 @pytest.fixture(scope="module")
@@ -86,4 +86,43 @@ def test_every_generated_call_is_replaced():
     body = code[len(PRELUDE):]
     assert code.startswith(PRELUDE) and own_trig("") == PRELUDE
     assert not re.search(r"(?<![\w.])(sin|cos)\(", body) and "asin(" in body
-    assert "tdcsym_sin(" in body and "tdcsym_cos(" in body
+    assert "tdcsym_sincos(x" not in body and "tdcsym_cos(" in body  # cos x₁ alone; sin x₀ and cos x₀ paired:
+    assert body.count("tdcsym_sincos(") == 1 and "tdcsym_sin(" not in body
+
+
+def test_sincos_is_sin_and_cos_bit_for_bit(compiled_trig):
+    """The paired call (``tdcsym_sincos``) against sin and cos generated apart (functions of one of them: nothing to
+    pair), at arguments of every quadrant and size, the hard ones next to multiples of π/2, and special values."""
+    cc = build.compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    x = ca.SX.sym("x", 500)
+    functions = {"sin_only": ca.Function("sin_only", [x], [ca.sin(x)]),
+                 "cos_only": ca.Function("cos_only", [x], [ca.cos(x)])}
+    assert "tdcsym_sincos(a" not in build._source(functions, "apart")
+    both = ca.Function("trig", [x], [ca.sin(x), ca.cos(x)])  # compiled_trig's function
+    assert build._source({"trig": both}, "t").count("tdcsym_sincos(a") == 500
+    so = build.compile_shared(lambda: functions, "test_trig_apart", f"test_libm|{build.CODE_HASH}", cc, announce=False)
+    apart = [ca.external(k, str(so)) for k in functions]
+    v = np.concatenate([_arguments(2), [0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -1e-300, 1e300, -3e7, 1e-8,
+                                        -2e-8, np.pi / 4, -np.pi / 4, np.nextafter(np.pi / 4, 4), 3 * np.pi / 4]])
+    v = np.concatenate([v, np.zeros(-len(v) % 500)])
+    s, c = compiled_trig(v)
+    rows = v.reshape(-1, 500)
+    s_apart, c_apart = (np.concatenate([np.asarray(f(r), dtype=float).ravel() for r in rows]) for f in apart)
+    assert np.array_equal(s, s_apart, equal_nan=True) and np.array_equal(c, c_apart, equal_nan=True)
+    assert np.array_equal(np.signbit(s), np.signbit(s_apart))  # sin(−0) = −0 in both
+
+
+def test_pairing_only_where_the_argument_is_the_same_value():
+    code = "\n".join(["  a1=tdcsym_sin(a0);", "  if (res[0]!=0) res[0][0]=a1;",  # two pairs
+                      "  a2=tdcsym_cos(a3);", "  a3=tdcsym_sin(a3);",
+                      "  a4=(a1*a2);", "  a0=tdcsym_cos(a0);",
+                      "  a5=tdcsym_sin(a6);", "  a6=(a5+a4);", "  a7=tdcsym_cos(a6);",  # a6 rewritten: not a pair
+                      "  a8=tdcsym_sin(a8);", "  a9=tdcsym_cos(a8);",  # a8 overwritten by its own sin
+                      "  a10=tdcsym_sin(a11);", "  if (a10>0) a10=0;", "  a12=tdcsym_cos(a11);",  # not plain
+                      "  a13=tdcsym_sin(a14);", "  a15=tdcsym_sin(a14);"])  # not a sin and a cos
+    assert _paired(code).split("\n") == [
+        "  tdcsym_sc tdcsym_sc1=tdcsym_sincos(a0); a1=tdcsym_sc1.s;", "  if (res[0]!=0) res[0][0]=a1;",
+        "  tdcsym_sc tdcsym_sc0=tdcsym_sincos(a3); a2=tdcsym_sc0.c;", "  a3=tdcsym_sc0.s;",
+        "  a4=(a1*a2);", "  a0=tdcsym_sc1.c;", *code.split("\n")[6:]]
