@@ -273,8 +273,8 @@ def robots(rounds: int, baseline_seconds: float) -> None:
         print(f"   {label:22s} simulate() {min(ours) * 1e3:6.1f} / {statistics.median(ours) * 1e3:6.1f} ms "
               f"(first call {first:.2f} s; {res.verdict}); Python + Pinocchio aba {t_pin:6.1f} s → "
               f"{t_pin / min(ours):.0f}x; max |Δq| = {agree:.1e} rad")
-    print("   (no plain-C floor for these robots: the arm's floor is its hand-derived closed form; a URDF robot has "
-          "none, and Pinocchio's C++ cannot be built here without Eigen's headers)")
+    print("   (no hand-written floor for these robots: the arm's floor is its hand-derived closed form; their C++ "
+          "baseline is the same loop on Pinocchio's headers, benchmarks/robot_loop.py)")
 
 
 if __name__ == "__main__":
