@@ -5,6 +5,7 @@ takes it."""
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -113,21 +114,33 @@ def test_tuning_is_used_only_where_the_compiler_takes_it(tmp_path, monkeypatch):
     cc = build.compiler()
     if cc is None:
         pytest.skip("no C compiler")
-    seen = tmp_path / "seen.txt"
-    strict = tmp_path / "strict-cc"
-    strict.write_text(f'#!/bin/sh\nfor a in "$@"; do case "$a" in -fira-*) echo "error: unknown argument: $a" >&2; '
-                      f'exit 1;; esac; done\necho "$@" >> {seen}\nexec {cc} "$@"\n')
-    strict.chmod(0o755)
-    if "gcc" in subprocess.run([cc, "--version"], capture_output=True, text=True).stdout.lower():
-        assert build.compile_flags(cc) == build.CFLAGS + build.TUNING
-    assert build.compile_flags(str(strict)) == build.CFLAGS
-    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "strict"))
-    so_strict = build.compile_shared(_functions, "t", "k", str(strict), announce=False)
-    assert seen.read_text() and "-fira" not in seen.read_text()  # it compiled, and was never given the option
-    monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / "plain"))
-    so = build.compile_shared(_functions, "t", "k", cc, announce=False)
+
+    def wrapper(name: str, reject: bool) -> tuple[Path, Path]:
+        """A compiler that runs ``cc`` and keeps its arguments in a file (with ``reject``: refuses -fira-*)."""
+        seen, exe = tmp_path / f"{name}.args", tmp_path / name
+        refuse = ('for a in "$@"; do case "$a" in -fira-*) echo "error: unknown argument: $a" >&2; exit 1;; '
+                  'esac; done\n') if reject else ""
+        exe.write_text(f'#!/bin/sh\n{refuse}echo "$@" >> {seen}\nexec {cc} "$@"\n')
+        exe.chmod(0o755)
+        return exe, seen
+
+    macros = subprocess.run([cc, "-dM", "-E", "-x", "c", "-"], input="", capture_output=True, text=True).stdout
+    is_gcc = "__GNUC__" in macros and "__clang__" not in macros
+    objects = {}
+    for name, reject in (("plain-cc", False), ("strict-cc", True)):
+        exe, seen = wrapper(name, reject)
+        monkeypatch.setenv("TDCSYM_CACHE_DIR", str(tmp_path / name))
+        objects[name] = build.compile_shared(_functions, "t", "k", str(exe), announce=False)
+        args = [line.split() for line in seen.read_text().splitlines()]
+        builds = [a for a in args if "-shared" in a]  # the compiles, not the probe
+        assert builds, name
+        given = all("-fira-algorithm=priority" in a for a in builds)
+        assert given == (is_gcc and not reject), (name, builds[0])
+    assert build.compile_flags(str(tmp_path / "strict-cc")) == build.CFLAGS
     x, y = np.linspace(-1, 1, 4), np.linspace(0.3, 2, 4)
     for name, f in _functions().items():
         args = [x, y][:f.n_in()]
-        for a, b in zip(ca.external(name, str(so_strict)).call(args), ca.external(name, str(so)).call(args)):
+        a_out = ca.external(name, str(objects["strict-cc"])).call(args)
+        b_out = ca.external(name, str(objects["plain-cc"])).call(args)
+        for a, b in zip(a_out, b_out):
             np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
