@@ -106,6 +106,7 @@ def test_sincos_is_sin_and_cos_bit_for_bit(compiled_trig):
     apart = [ca.external(k, str(so)) for k in functions]
     v = np.concatenate([_arguments(2), [0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -1e-300, 1e300, -3e7, 1e-8,
                                         -2e-8, np.pi / 4, -np.pi / 4, np.nextafter(np.pi / 4, 4), 3 * np.pi / 4]])
+    v = np.concatenate([v, np.linspace(1e-8, 2e-8, 41), -np.linspace(1e-8, 2e-8, 41)])  # both tiny-x thresholds
     v = np.concatenate([v, np.zeros(-len(v) % 500)])
     s, c = compiled_trig(v)
     rows = v.reshape(-1, 500)
