@@ -214,7 +214,11 @@ def test_license_and_citation():
     assert {"cff-version", "message", "title", "authors"} <= set(cff) and cff["license"] == "BSD-3-Clause"
     import tomllib
 
-    assert tomllib.loads((top / "pyproject.toml").read_text())["project"]["version"] == cff["version"]
+    project = tomllib.loads((top / "pyproject.toml").read_text())["project"]
+    assert project["version"] == cff["version"] and project["license"] == cff["license"]
+    from importlib.metadata import metadata
+
+    assert metadata("tdcsym")["License-Expression"] == "BSD-3-Clause"  # what the installed package declares
 
 
 def test_drifts_is_not_tracks():

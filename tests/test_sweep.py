@@ -87,7 +87,8 @@ def test_failing_chunk_is_retried_then_recorded(tmp_path, monkeypatch):
 @pytest.fixture(scope="module")
 def cluster():
     distributed = pytest.importorskip("dask.distributed")
-    cl = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None)
+    # ":0": any free port (None still serves the scheduler's HTTP routes, on 8787, and warns when it is taken)
+    cl = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=":0")
     client = distributed.Client(cl)
     yield cl, client
     client.close()
@@ -241,7 +242,7 @@ def test_cli_out_is_a_file(tmp_path):
 
 def test_scheduler_without_workers_times_out(tmp_path):
     distributed = pytest.importorskip("dask.distributed")
-    cl = distributed.LocalCluster(n_workers=0, dashboard_address=None)
+    cl = distributed.LocalCluster(n_workers=0, dashboard_address=":0")
     try:
         spec = tmp_path / "s.toml"
         spec.write_text(SPEC)
