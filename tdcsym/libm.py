@@ -187,7 +187,7 @@ def _paired(code: str) -> str:
             lines[first] = f"{indent}tdcsym_sc {name}=tdcsym_sincos({t.group(2)}); {f.group(1)}={name}.{kind[0]};"
             lines[i] = f"{indent}{out}={name}.{t.group(1)[0]};"
             t = None
-        pending = {x: v for x, v in pending.items() if x != out}  # aX written: a later call sees another value
+        pending.pop(out, None)  # aX written: a later call sees another value
         if t is not None and t.group(2) != out:
             pending[t.group(2)] = (i, t.group(1))
     return "\n".join(lines)
