@@ -127,6 +127,7 @@ add("41L", X_dd, inv(D_star) * D_bar * V + A * X_dd_prev, "approximation",
          "iff α* > (K_P/K_D)·T·λ (Routh; lemma 41L); with k_T on the torque α*k_T, and λ_max(D*) the worst "
          "direction. An approximation: it neglects the change of D*, H̄* over a sample, saturation and friction's "
          "discontinuity, and replaces the discrete lag by its continuous equivalent.", instance=False)
-add("41", A, I, "condition", paper="‖I − D*⁻¹(k)D̄*‖ < 1",
-    note="Checked by the lemmas in tdcsym.prove.lemmas: sufficient (with r bounded), not necessary.",
+add("41", A, 1, "condition", uses=(Use("37"), Use("39a")), paper="‖I − D*⁻¹(k)D̄*‖ < 1",
+    note="r (38) holds −(I − D*⁻¹D*(t−T))ζ(t−T) through Ẍ(t−T): the matrix is I − D*⁻¹D̄* only where "
+         "D*(t) ≈ D*(t−T) (from (39a)). The lemmas in tdcsym.prove.lemmas: sufficient (with r bounded), not necessary.",
     instance=False)

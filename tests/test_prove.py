@@ -361,7 +361,8 @@ def test_status_words_never_overclaim(capsys):
             assert r.status != "proved", r
     tally = report.tally()
     assert tally["1"] == "checked numerically"  # D ≻ 0 is sampled
-    assert tally["3Λ"] == "checked exactly" and tally["41"] == "checked numerically"
+    # (41) holds only where D*(t) ≈ D*(t−T): its recursion's r carries the delayed state (issue 40)
+    assert tally["3Λ"] == "checked exactly" and tally["41"] == "under assumptions"
     assert tally["29"] == "definition" and tally["37"] == "proved" and tally["39"] == "under assumptions"
     assert "definitions; " in report.summary() and "checked exactly" in report.summary()
 

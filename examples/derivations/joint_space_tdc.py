@@ -61,9 +61,10 @@ SLOW = (Assumption("u(t−L) ≈ u(t)", u_prev, u, "fast sampling"),
         Assumption("N(t−L) ≈ N(t)", N_prev, N, "fast sampling"))
 error.add("10", r, 0, "approximation", uses=(Use("8"),), assumptions=SLOW,
           paper="r ≈ 0 when u, M and N change little over one delay L")
-error.add("11", A, 1, "condition", uses=(Use("9"),), paper="‖I − M⁻¹M̄‖ < 1",
-          note="With r bounded, ζ stays bounded; with M̄ = m̄I and M symmetric positive definite it reads "
-               "0 < m̄ < 2λ_min(M).")
+error.add("11", A, 1, "condition", uses=(Use("9"), Use("10")), paper="‖I − M⁻¹M̄‖ < 1",
+          note="r (8) holds −(I − M⁻¹M(t−L))ζ(t−L) through q̈(t−L): the loop's matrix is I − M⁻¹M̄ only where "
+               "M(t−L) ≈ M(t) (from (10)). With r bounded, ζ stays bounded; with M̄ = m̄I and M symmetric positive "
+               "definite it reads 0 < m̄ < 2λ_min(M).")
 
 
 def _arm_values(rng: random.Random, free: dict) -> dict:

@@ -95,7 +95,7 @@ def check_generic(eq, equations: dict, derivation: Derivation | None = None) -> 
     base = dict(number=eq.number, section=eq.section, kind=eq.kind, level="generic (any n)", latex=eq.latex())
     if eq.kind == "definition":
         return StepResult(status="definition", method="by definition", seconds=0.0, detail=eq.note, **base), None
-    if eq.kind == "condition" and any(name.split(":")[0] == eq.number for name in d.extra("lemmas")):
+    if eq.kind == "condition" and not eq.uses and any(name.split(":")[0] == eq.number for name in d.extra("lemmas")):
         return StepResult(status="condition checked", method=f"lemmas ({eq.number})", seconds=0.0, detail=eq.note,
                           **base), None
     if eq.kind == "condition":
@@ -153,17 +153,25 @@ def _cited(eq) -> str:
     return f"; from {', '.join(parts)}" if parts else "; the entry cites nothing"
 
 
+def _delayable(expr: sp.Expr, derivation: Derivation) -> bool:
+    """``expr`` holds no signal already at t − T (only one delay is modelled)."""
+    return not expr.free_symbols & set(derivation.symbols.shift.values())
+
+
 def check_condition(eq, equations: dict, derivation: Derivation, base: dict, t0: float) -> tuple[StepResult,
                                                                                                   Verdict | None]:
-    """A condition ‖A‖ < 1 (a derivation without its own lemmas): A must be the transition matrix of the
-    recursion it cites, x(t) = A x(t−T) + r(t) with r free of x(t−T) — proved in the free algebra. That
-    ‖A‖ ≤ γ < 1 and a bounded r bound x (‖x(k)‖ ≤ γᵏ‖x(0)‖ + sup‖r‖/(1 − γ)) is the geometric series.
+    """A condition ‖A‖ < 1: A must be the transition matrix of the recursion it cites, x(t) = A x(t−T) + r(t), and
+    r must be free of x(t−T) once every entry the recursion cites is resolved (r may hold x(t−T) through a
+    definition, e.g. q̈(t−T) = ζ(t−T) + u(t−T): then the loop's matrix is not A). A forcing that still holds the
+    delayed state must be dropped by the assumptions of an approximation the condition cites; the condition is
+    then decided only under those (each shown needed). That ‖A‖ ≤ γ < 1 and a bounded r bound x
+    (‖x(k)‖ ≤ γᵏ‖x(0)‖ + sup‖r‖/(1 − γ)) is the geometric series.
 
     Args:
         eq: the condition.
         equations: the entries by number.
         derivation: its derivation.
-        base: the cited recursion's verdict rows so far, by number.
+        base: the row's fixed fields (number, section, kind, level, latex).
         t0: when the step started (``time.perf_counter``).
     """
     def failed(why: str, verdict: Verdict | None = None) -> tuple[StepResult, Verdict | None]:
@@ -172,20 +180,95 @@ def check_condition(eq, equations: dict, derivation: Derivation, base: dict, t0:
 
     if eq.rhs != 1:
         return failed(f"the bound of a contraction condition ‖A‖ < 1 is 1, not {eq.rhs}")
-    if not eq.uses:
-        return failed("a condition must cite the recursion x(t) = A x(t−T) + r(t) whose matrix A it bounds")
-    for use in eq.uses:
+    shift = derivation.symbols.shift
+    recursions = [u for u in eq.uses if equations[u.number].lhs in shift and equations[u.number].kind != "definition"]
+    approximations = [u for u in eq.uses if u not in recursions]
+    if not recursions:
+        return failed("a condition must cite the recursion x(t) = A x(t−T) + r(t) whose matrix A it bounds (an entry "
+                      "whose left side is a declared signal x(t), Symbols.signal)")
+    for use in approximations:
+        if equations[use.number].kind != "approximation":
+            return failed(f"({use.number}) is neither a recursion x(t) = A x(t−T) + r(t) nor an approximation: a "
+                          "condition cites its recursion and the approximations that drop the forcing's delayed state")
+    pool = [a for u in approximations for a in equations[u.number].assumptions]
+    needed: list[str] = []
+    notes = []
+    verdict = None
+    for use in recursions:
         rec = equations[use.number]
-        x_prev = derivation.symbols.shift.get(rec.lhs)
-        if x_prev is None:
-            return failed(f"({use.number})'s left side {rec.lhs} is not a declared signal x(t) (Symbols.signal)")
+        x_prev = shift[rec.lhs]
         forcing = normal(rec.rhs).xreplace({x_prev: 0})
         verdict = prove(rec.rhs - forcing, eq.lhs * x_prev)
         if verdict.holds is not True:
             return failed(f"‖{eq.lhs}‖ is not the matrix of {x_prev} in ({use.number}): residual "
                           f"{verdict.residual}", verdict)
-    return StepResult(status="proved", method="transition matrix identified (free-algebra proof)",
-                      seconds=time.perf_counter() - t0,
-                      detail=f"A multiplies the delayed state in ({', '.join(u.number for u in eq.uses)}); ‖A‖ ≤ γ < 1 "
-                             "with r bounded ⇒ bounded (geometric series)" + (f" | {eq.note}" if eq.note else ""),
-                      **base), verdict
+        resolved = _resolved(rec, rec.rhs - eq.lhs * x_prev, x_prev, equations, derivation)
+        hidden = normal(resolved - resolved.xreplace({x_prev: 0}))
+        if hidden == 0:
+            notes.append(f"the forcing of ({use.number}), its definitions resolved, is free of {x_prev}")
+            continue
+        hyps = [*rec.assumptions, *pool]
+        if prove(hidden, 0, [a.rule() for a in hyps]).holds is not True:
+            return failed(f"the forcing of ({use.number}) still holds the delayed state {x_prev}: {hidden} (its "
+                          f"definitions resolved), so the loop's matrix is not {eq.lhs}; cite an approximation whose "
+                          "assumptions drop that term")
+        mine = [a.name for a in hyps  # each assumption kept only where the term needs it
+                if prove(hidden, 0, [b.rule() for b in hyps if b is not a]).holds is not True] or [a.name for a in hyps]
+        needed += [n for n in mine if n not in needed]
+        notes.append(f"the forcing's {x_prev} term {hidden} vanishes under: " + "; ".join(mine))
+    cited = ", ".join(u.number for u in recursions)
+    detail = " | ".join([f"A multiplies the delayed state in ({cited}); ‖A‖ ≤ γ < 1 with r bounded ⇒ bounded "
+                         "(geometric series)", *notes, *([eq.note] if eq.note else [])])
+    return StepResult(status="proved under assumptions" if needed else "proved",
+                      method="transition matrix identified (free-algebra proof)", seconds=time.perf_counter() - t0,
+                      detail=detail, **base), verdict
+
+
+def _solved_for(rec, equations: dict, state: set[str]) -> list[sp.Symbol]:
+    """The letters the derivation itself solves the state's delayed definition for, in ``rec``'s citations and
+    theirs (e.g. ``Use("29", solve_for=X_dd_prev, delayed=True)``)."""
+    out, stack, seen = [], [rec], set()
+    while stack:
+        e = stack.pop()
+        if e.number in seen:
+            continue
+        seen.add(e.number)
+        out += [u.solve_for for u in e.uses if u.number in state and u.delayed and u.solve_for is not None
+                and u.solve_for not in out]
+        stack += [equations[u.number] for u in e.uses]
+    return out
+
+
+def _resolved(rec, forcing: sp.Expr, x_prev, equations: dict, derivation: Derivation) -> sp.Expr:
+    """``forcing`` of recursion ``rec`` with every definition of a letter it holds substituted (r := …, at t and at
+    t − T), repeatedly; then the state's own definition x(t−T) = g(t−T) solved for the delayed letter of g that the
+    derivation solves it for (where it never does: each letter no definition names, the plant's q̈, never the
+    command u := …), so q̈(t−T) in r is read as ζ(t−T) + u(t−T) when ζ = q̈ − u. Substitution only, no ideal: the
+    plant's and the law's relations together would let the forcing take equal forms that show or hide the state."""
+    x, delayed = rec.lhs, derivation.delayed
+    named = {e.lhs for e in equations.values() if e.kind == "definition" and isinstance(e.lhs, sp.Symbol)}
+    subs = {}
+    for e in equations.values():
+        if e.kind == "definition" and e.lhs in named - {x, x_prev}:
+            subs[e.lhs] = e.rhs
+            if e.lhs in derivation.symbols.shift and _delayable(e.rhs, derivation):
+                subs[derivation.symbols.shift[e.lhs]] = delayed(e.rhs)
+    subs.pop(x_prev, None)
+    for _ in range(len(subs) + 1):  # definitions of definitions; a cycle stops at the bound
+        new = forcing.xreplace(subs)
+        if new == forcing:
+            break
+        forcing = new
+    state = [e for e in equations.values() if e.kind == "definition" and e.lhs == x and _delayable(e.rhs, derivation)]
+    solved = _solved_for(rec, equations, {e.number for e in state})
+    for e in state:
+        statement = sp.Eq(x_prev, delayed(e.rhs), evaluate=False)
+        back = {v: k for k, v in derivation.symbols.shift.items()}
+        letters = solved or sorted((s for s in statement.rhs.free_symbols & set(back) if back[s] not in named), key=str)
+        for letter in (s for s in letters if s in forcing.free_symbols):
+            try:
+                forcing = forcing.xreplace({letter: Rule.solve(statement, letter).expr})
+            except ValueError:  # not a right factor of every term: this letter cannot be read as the state
+                continue
+    return normal(forcing)
+
