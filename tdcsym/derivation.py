@@ -396,6 +396,10 @@ class Derivation:
     """A zero-argument callable returning extra rows (``checks``, ``lemmas``, ``findings``)."""
 
     def __post_init__(self) -> None:
+        sizes = set(self.n.values()) if isinstance(self.n, dict) else {self.n}
+        if self.instance is not None and self.instance.n not in sizes:
+            raise ValueError(f"{self.name}: the instance model {self.instance.name!r} has n = {self.instance.n} but "
+                             f"the derivation's matrices are {self.n}: give Derivation(..., n={self.instance.n})")
         seen: dict[str, str] = {}
         for s in self.sections:
             for eq in s.equations:

@@ -8,7 +8,7 @@ import textwrap
 from dataclasses import replace
 from pathlib import Path
 
-from tdcsym.derivation import Derivation, Section, Symbols, Use, load
+from tdcsym.derivation import Derivation, Section, Use, load
 from tdcsym.derivations import PAPER
 from tdcsym.prove import run
 
@@ -114,3 +114,133 @@ def test_a_forcing_free_of_the_state_is_proved_without_assumptions(tmp_path):
     path.write_text(snippet)
     (row,) = _rows(run(derivation=load(str(path)), instance=False), "5")
     assert row.status == "proved" and "free of zeta_prev" in row.detail
+
+
+CYCLE = """\
+import sympy as sp
+from tdcsym.derivation import Derivation, InstanceModel, Section, Symbols, Use, inv
+S = Symbols()
+M, = S.matrices("M")
+q_dd, q_dd_prev = S.signal("q_dd")
+tau, u, eps, H = S.vectors("tau u eps H")
+s = Section("cycle", S)
+s.add("1", M * q_dd + H, tau, "definition")
+s.add("2", eps, q_dd - u, "definition")
+# its citations form a cycle: eps -> q_dd (2), H -> q_dd (1), q_dd -> eps (2 solved for q_dd)
+s.add("3", eps, inv(M) * (tau SIGN H) - u, "identity",
+      uses=(Use("2"), Use("1", solve_for=H), Use("2", solve_for=q_dd)))
+def values(rng, free):
+    return {M: sp.Matrix(3, 3, lambda i, j: sp.Rational(rng.randint(1, 9), 7) + (3 if i == j else 0))}
+DERIVATION = Derivation("cycle", [s], S, instance=InstanceModel("a random M", N_MODEL, values))
+"""
+
+TWO = """\
+import sympy as sp
+from tdcsym.derivation import Assumption, Derivation, InstanceModel, Section, Symbols, Use
+S = Symbols()
+K_P, K_D = S.matrices("K_P K_D")
+e, e_d, e_dd, zeta = S.vectors("e e_d e_dd zeta")
+s_, = S.scalars("s")
+sec = Section("two", S)
+sec.add("1", e_dd + K_D * e_d + K_P * e, -zeta, "definition")
+# (1) solved for ë and the design ë := s²e: two hypotheses on one symbol
+sec.add("2", (s_**2 + K_D * s_ + K_P) * e, SIGNzeta, "identity", uses=(Use("1", solve_for=e_dd),),
+        design=(Assumption("ë := s²e", e_dd, s_**2 * e), Assumption("ė := s e", e_d, s_ * e)))
+DERIVATION = Derivation("two", [sec], S, instance=InstanceModel("gains", 3,
+                        lambda rng, free: {K_P: 100 * sp.eye(3), K_D: 20 * sp.eye(3)}))
+"""
+
+
+def _file(tmp_path, text: str, name: str = "mine.py") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_a_citation_cycle_is_checked_at_the_instance(tmp_path):
+    """ε → H → q̈ → ε: the true step is 'checked exactly' (it failed as 'generic … the rules do not resolve'); the
+    false one is refuted at both levels, the instance row labelled as the instance's."""
+    true = run(derivation=load(str(_file(tmp_path, CYCLE.replace("SIGN", "-").replace("N_MODEL", "3")))))
+    assert [r.status for r in _rows(true, "3")] == ["proved", "checked exactly"]
+    false = run(derivation=load(str(_file(tmp_path, CYCLE.replace("SIGN", "+").replace("N_MODEL", "3"), "f.py"))))
+    generic, inst = _rows(false, "3")
+    assert generic.status == inst.status == "failed" and generic.counterexample
+    assert inst.level == "instance (a random M)" and "max |lhs − rhs|" in inst.detail
+
+
+def test_two_hypotheses_on_one_symbol_are_both_used(tmp_path):
+    """A citation solved for ë and the design ë := s²e: the true step is decided at both levels (the instance used to
+    keep one rule and report 'failed … 744643/185196'), the false one refuted with a counterexample (it was
+    'undecided') that the independent evaluator re-checks."""
+    import sympy as sp
+
+    from tdcsym.algebra import evaluate
+    from tdcsym.prove.steps import check_generic
+
+    true = run(derivation=load(str(_file(tmp_path, TWO.replace("SIGN", "-")))))
+    assert [r.status for r in _rows(true, "2")] == ["proved", "checked exactly"]
+    d = load(str(_file(tmp_path, TWO.replace("SIGN", ""), "f.py")))
+    assert [r.status for r in _rows(run(derivation=d), "2")] == ["failed", "failed"]
+    eq = d.equations["2"]
+    _, verdict = check_generic(eq, d.equations, d)
+    v = {str(k): x for k, x in verdict.counterexample.items()}  # every hypothesis holds there, the sides differ
+    assert v["e_dd"] == v["s"] ** 2 * v["e"] and v["e_d"] == v["s"] * v["e"]
+    assert v["e_dd"] + v["K_D"] * v["e_d"] + v["K_P"] * v["e"] == -v["zeta"]
+    assert evaluate(eq.lhs - eq.rhs, verdict.counterexample, 3) != sp.zeros(3, 1)
+
+
+def test_an_instance_model_of_another_size_is_refused_in_one_line(tmp_path):
+    path = _file(tmp_path, CYCLE.replace("SIGN", "-").replace("N_MODEL", "2"))
+    proc = _prove("--derivation", str(path))
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert len(proc.stderr.strip().splitlines()) == 1 and "has n = 2" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_an_unneeded_assumption_is_reported_and_fails_the_mutants(tmp_path):
+    """N(t−L) ≈ N(t) where the step does not need it: a WARNING in the row and the tally, and under --mutants the
+    dropped assumption survives (exit 1). It used to pass both."""
+    text = JOINT.read_text().replace(
+        'error.add("10", r, 0, "approximation", uses=(Use("8"),), assumptions=SLOW,',
+        'error.add("10", r, 0, "approximation", uses=(Use("8"),), assumptions=SLOW + (Assumption("tau slow", '
+        'tau_prev, tau),),')
+    path = _file(tmp_path, text)
+    proc = _prove("--derivation", str(path))
+    assert proc.returncode == 0
+    assert "WARNING: not needed (the step follows without it): tau slow" in proc.stdout
+    assert proc.stdout.strip().endswith("; 1 warnings")
+    proc = _prove("--derivation", str(path), "--mutants")
+    assert proc.returncode == 1 and "survives: (10) assumption dropped: tau slow" in proc.stdout
+    assert "survives: (10) assumption dropped: M(t−L)" not in proc.stdout  # the needed ones are caught
+
+
+def test_mutants_slip_on_the_left_side_too():
+    """A sign slip and t ↔ t−T on a step's left side are made (only the right side was), and refuted."""
+    from tdcsym.prove import mutants, refute_mutants
+
+    joint = load(str(JOINT))
+    labels = [label for label, *_ in mutants(joint.equations["9"], joint)]
+    assert "lhs: sign of term 1 flipped" in labels and "lhs: t and t−T swapped" in labels
+    verdicts = dict(refute_mutants(joint.equations["9"], joint.equations, joint))
+    assert verdicts["lhs: sign of term 1 flipped"].holds is False
+    assert verdicts["lhs: t and t−T swapped"].holds is False
+
+
+def test_a_failed_row_shows_its_residual_citations_and_counterexample(tmp_path):
+    """The text table and --markdown give a failed row whole: the residual, 'from (…)' and the counterexample (they
+    were cut at 110 characters, the counterexample only in --json), the same under any PYTHONHASHSEED."""
+    import os
+
+    path = _file(tmp_path, TWO.replace("SIGN", ""))
+    outs = []
+    for seed in ("1", "2"):
+        env = {**os.environ, "PYTHONHASHSEED": seed}
+        proc = subprocess.run([sys.executable, "-m", "tdcsym.prove", "--derivation", str(path), "--markdown",
+                               str(tmp_path / f"r{seed}.md")], capture_output=True, text=True, env=env)
+        assert proc.returncode == 1
+        outs.append([line for line in proc.stdout.splitlines() if line.startswith("    ↳ ")])
+    assert outs[0] == outs[1]  # the rows' seconds differ, their evidence does not
+    evidence = outs[0]
+    assert any("residual lhs − rhs = -2*zeta" in line and "from (1), ë := s²e" in line for line in evidence)
+    assert any(line.startswith("    ↳ counterexample: K_D = [") for line in evidence)
+    md = (tmp_path / "r1.md").read_text()
+    assert "counterexample: K_D = [" in md and "residual lhs − rhs = -2*zeta" in md

@@ -20,7 +20,7 @@ import sympy as sp
 
 from .symbols import Letter, as_expr, shape_of, transpose
 
-__all__ = ["Backend", "EXACT", "evaluate", "random_value", "find_model", "Model"]
+__all__ = ["Backend", "EXACT", "evaluate", "random_value", "find_model", "Model", "solve_jointly"]
 
 
 @dataclass(frozen=True)
@@ -67,8 +67,8 @@ def evaluate(e: sp.Expr, values: dict, n: int, backend: Backend = EXACT):
             return backend.eye(n) * v if x.is_commutative else v
         if isinstance(x, sp.Add):
             parts = [ev(a) for a in x.args if not a.is_commutative]
-            if not parts:
-                return ev(sp.Add(*x.args))  # pragma: no cover - SymPy folds a scalar sum into one term
+            if not parts:  # a scalar sum: c·I
+                return backend.eye(n) * _scalar(x)
             k = backend.shape(parts[0])[0]
             scalar = sp.Add(*[a for a in x.args if a.is_commutative])
             if scalar != 0:  # c·I of the size of the terms it is added to (I₁ next to a 1×1 term)
@@ -221,6 +221,48 @@ def _solve_for(h: sp.Expr, x: sp.Symbol, values: dict, dims: dict):
     return None
 
 
+def solve_jointly(hypotheses: list[sp.Expr], unknowns: list[sp.Symbol], values: dict, dims: dict,
+                  rng: random.Random) -> dict | None:
+    """Exact values of ``unknowns`` at which every hypothesis (an expression = 0) holds, the other symbols at
+    ``values``: the hypotheses as one linear system in the unknowns' entries (a cycle of definitions, ε = q̈ − u with
+    q̈ = ε + u, or two hypotheses on one symbol). A free direction of the solution takes a random rational.
+
+    Args:
+        hypotheses: each an expression = 0.
+        unknowns: the symbols to solve for (matrices, vectors or scalars).
+        values: the other symbols' values.
+        dims: the sizes by dimension label.
+        rng: the random source for the free directions.
+
+    Returns:
+        {unknown: value}, or None where the system is not linear in the unknowns or has no solution.
+    """
+    n = max(dims.values(), default=3)
+    entries, stand = [], {}
+    for k, x in enumerate(unknowns):
+        if shape_of(x) == "scalar":
+            stand[x] = sp.Symbol(f"_u{k}")
+            entries.append(stand[x])
+        else:
+            M = sp.Matrix(_dim(x.rows, dims), _dim(x.cols, dims), lambda i, j, k=k: sp.Symbol(f"_u{k}_{i}_{j}"))
+            stand[x] = M
+            entries += list(M)
+    try:
+        residuals = [v for h in hypotheses for v in sp.Matrix(evaluate(h, {**values, **stand}, n))]
+        A, b = sp.linear_eq_to_matrix([sp.expand(v) for v in residuals], entries)
+    except (ValueError, ZeroDivisionError, KeyError, sp.polys.polyerrors.PolynomialError):
+        return None  # not linear in the unknowns (e.g. an unknown inverted or multiplied by another)
+    solutions = sp.linsolve((A, b), entries)
+    if not solutions:
+        return None
+    (sol,) = solutions
+    params = sorted(set().union(*(v.free_symbols for v in sol)), key=str)
+    pick = {p: sp.Rational(rng.randint(-9, 9), rng.randint(1, 4)) for p in params}
+    sol = [v.xreplace(pick) for v in sol]
+    by_entry = dict(zip(entries, sol))
+    return {x: by_entry[v] if isinstance(v, sp.Symbol) else v.xreplace(by_entry) for x, v in stand.items()}
+
+
 def _atoms(e: sp.Expr) -> set:
     """The symbols to give values to: a transposed letter counts as its letter."""
     return {_base(s) for s in e.free_symbols}
@@ -262,7 +304,8 @@ def find_model(goal: sp.Expr, hypotheses: list[sp.Expr], targets: list[list], tr
     for dims in configs:
         n = max(dims.values(), default=3)
         for _ in range(tries):
-            values = {x: random_value(x, dims, rng) for x in atoms - defined}
+            # drawn in a fixed order: the same counterexample under any PYTHONHASHSEED
+            values = {x: random_value(x, dims, rng) for x in sorted(atoms - defined, key=str)}
             values = _settle(hypotheses, chosen, values, dims, rng)
             if values is None:
                 continue
@@ -302,7 +345,15 @@ def _settle(hypotheses, chosen, values, dims, rng):
             values[x] = v
             del pending[k]
             progress = True
-        if not progress:
+        if not progress:  # a cycle: its hypotheses as one linear system, or one of its atoms sampled
+            cycle = [k for k, x in pending.items() if _atoms(hypotheses[k]) - set(pending.values()) <= set(values)]
+            joint = solve_jointly([hypotheses[k] for k in cycle], [pending[k] for k in cycle], values, dims, rng) \
+                if cycle else None
+            if joint is not None:
+                values.update(joint)
+                for k in cycle:
+                    del pending[k]
+                continue
             k, x = next(iter(pending.items()))
             del pending[k]
             values[x] = random_value(x, dims, rng)

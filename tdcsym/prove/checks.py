@@ -85,10 +85,9 @@ def dependents(number: str, equations: dict) -> set[str]:
     return out
 
 
-def _unresolved(eq, exc: Exception) -> StepResult:
-    """The row of an entry whose check could not be made (a citation that no longer resolves)."""
-    return StepResult(eq.number, eq.section, eq.kind, "failed", "generic (any n)", "citation", 0.0,
-                      f"{type(exc).__name__}: {exc}")
+def _unresolved(eq, exc: Exception, level: str = "generic (any n)") -> StepResult:
+    """The row of an entry whose check at ``level`` could not be made (a citation that no longer resolves)."""
+    return StepResult(eq.number, eq.section, eq.kind, "failed", level, "citation", 0.0, f"{type(exc).__name__}: {exc}")
 
 
 def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
@@ -148,7 +147,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
             try:
                 inst = check_instance(eq, equations, points, d)
             except (ValueError, ZeroDivisionError, KeyError) as exc:
-                inst = _unresolved(eq, exc)
+                inst = _unresolved(eq, exc, f"instance ({d.instance.name})")
             if inst is not None:
                 report.results.append(inst)
                 if first_failure and not inst.ok:

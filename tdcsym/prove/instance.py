@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..algebra import Letter, Rule, evaluate, normal, random_value
+from ..algebra.models import solve_jointly
 from ..derivation import Derivation
 from .report import StepResult
 from .steps import _cited, _paper, rules_for
@@ -63,28 +64,60 @@ def _random_value(x: sp.Symbol, rng: random.Random, derivation: Derivation):
 
 
 def _value_under(rules: list[Rule], values: dict, expr: sp.Expr, n: int | dict = 3) -> sp.Matrix:
-    """Exact value of ``expr`` where every rule holds: eliminated atoms are computed from their rules
-    (in dependency order) instead of taking their free values. ``n``: the size, or {dimension label: size}."""
+    """Exact value of ``expr`` where every rule holds: eliminated atoms are computed from their rules (in dependency
+    order) instead of taking their free values; the rules left over — a cycle of citations (ε → H → q̈ → ε), or a
+    second rule on an atom that another already defines — are solved as one linear system (``solve_jointly``), a
+    second rule on an atom freeing a letter of what the two rules equate. ``n``: the size, or {dimension label: size}.
+
+    Raises:
+        ValueError: the rules cannot all hold at these values (the message names them).
+    """
     dims = n if isinstance(n, dict) else {}
     size = n if isinstance(n, int) else max(n.values())  # of a lone scalar: any square size will do
 
     def known(x) -> bool:  # a transposed letter is known with its letter
         return x in vals or (isinstance(x, Letter) and x.transpose_of in vals)
 
-    vals = dict(values)
-    pending = {r.atom: r.expr for r in rules}
-    for atom in pending:
-        vals.pop(atom, None)
-    for _ in range(len(pending) + 1):  # rules are acyclic: each round settles at least one
+    first: dict = {}
+    for r in rules:
+        first.setdefault(r.atom, r)
+    again = [r for r in rules if first[r.atom] is not r]
+    freed = _freed(again, first)
+    vals = {k: v for k, v in values.items() if k not in first and k not in freed}
+    pending = {r.atom: r.expr for r in first.values()}
+    for _ in range(len(pending) + 1):  # each round settles at least one, until only a cycle is left
         for atom, rhs in list(pending.items()):
             if all(known(x) for x in normal(rhs).free_symbols):
                 rows, cols = ((dims.get(a, size) if not isinstance(a, int) else a) for a in atom.shape) \
                     if isinstance(atom, Letter) else (size, size)
                 vals[atom] = sp.zeros(rows, cols) if rhs == 0 else evaluate(normal(rhs), vals, size)
                 del pending[atom]
-    if pending:
-        raise ValueError(f"the rules do not resolve {sorted(map(str, pending))}")
+    if pending or again:
+        left = [normal(a - e) for a, e in pending.items()] + [normal(first[r.atom].expr - r.expr) for r in again]
+        unknowns = [*pending, *(x for x in freed if not known(x))]
+        joint = solve_jointly(left, unknowns, vals, dims or dict.fromkeys(_labels(left), size), random.Random(3))
+        if joint is None:
+            names = sorted({*map(str, pending), *(f"{first[r.atom].label} and {r.label} on {r.atom}" for r in again)})
+            raise ValueError(f"the rules do not resolve {names}")
+        vals.update(joint)
     return evaluate(expr, vals, size)
+
+
+def _freed(again: list[Rule], first: dict) -> list[sp.Symbol]:
+    """For each second rule on an atom, a letter of what it and the first rule equate that no rule defines (a vector
+    first: the signal the two rules constrain together, not a gain), to be solved for with them."""
+    out = []
+    for r in again:
+        letters = normal(first[r.atom].expr - r.expr).free_symbols - set(first) - set(out)
+        ranked = sorted(letters, key=lambda x: (not (isinstance(x, Letter) and x.cols == 1), str(x)))
+        if ranked:
+            out.append(ranked[0])
+    return out
+
+
+def _labels(exprs: list[sp.Expr]) -> set:
+    return {lab for e in exprs for x in e.free_symbols if isinstance(x, Letter) for lab in x.shape
+            if not isinstance(lab, int)}
 
 
 def _max_abs(M: sp.Matrix) -> sp.Rational:

@@ -66,6 +66,15 @@ def mutants(eq, derivation: Derivation | None = None) -> list[tuple[str, sp.Expr
         emit("foreign term added", target + foreign)
     if eq.kind == "condition":
         out.append(("bound changed", eq.lhs, 2 * eq.rhs))
+    if side_is_rhs and eq.kind in ("identity", "approximation"):  # a step's left side too: a slip there (its sign,
+        # its instant, a term) must be made as well; a definition's left side is the name it defines
+        left = normal(eq.lhs)
+        first = sp.Add.make_args(left)[0]
+        for label, new in (("lhs: sign of term 1 flipped", left - 2 * first), ("lhs: t and t−T swapped",
+                                                                                left.xreplace(swap_t)),
+                           *((("lhs: term 1 dropped", left - first),) if len(sp.Add.make_args(left)) > 1 else ())):
+            if normal(new - left) != 0:
+                out.append((label, new, eq.rhs))
     return out
 
 
@@ -137,9 +146,13 @@ def _mutate_entry(number: str) -> list[Mutant]:
     d, equations, points, instance = (_MUTATING[k] for k in ("derivation", "equations", "points", "instance"))
     eq = equations[number]
     out = []
-    for label, lhs, rhs in mutants(eq, d):
+    # an approximation's assumptions are mutated too: one dropped, the step must no longer follow
+    dropped = [(f"assumption dropped: {a.name}", replace(eq, assumptions=tuple(b for b in eq.assumptions if b != a)))
+               for a in (eq.assumptions if eq.kind == "approximation" and eq.uses else ())]
+    for label, new in [(label, replace(eq, lhs=lhs, rhs=rhs)) for label, lhs, rhs in mutants(eq, d)] + dropped:
+        lhs, rhs = new.lhs, new.rhs
         mutated = dict(equations)
-        mutated[number] = replace(eq, lhs=lhs, rhs=rhs)
+        mutated[number] = new
         try:
             report = run(equations=mutated, select=dependents(number, mutated), points=points, derivation=d,
                          instance=instance, first_failure=True)
@@ -148,6 +161,9 @@ def _mutate_entry(number: str) -> list[Mutant]:
             failed = [StepResult(number, eq.section, eq.kind, "failed", "", "", 0.0, f"{type(exc).__name__}")]
         if failed:
             out.append(Mutant(number, label, "caught", f"({failed[0].number}) {failed[0].level or 'check'}"))
+            continue
+        if new.assumptions != eq.assumptions:  # the step follows without that assumption: it is not needed
+            out.append(Mutant(number, label, "survives"))
             continue
         # an equivalent mutant is not a mutant, if an evaluation independent of the engine says so: the same
         # equation (sides swapped), or the same statement under the step's hypotheses

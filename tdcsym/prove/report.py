@@ -79,17 +79,19 @@ class Report:
         return out
 
     def summary(self) -> str:
-        """The last line of ``python -m tdcsym.prove``: ``E equations (rows: …): K definitions; P proved, …, F
-        failed``."""
+        """The last line of ``python -m tdcsym.prove``: ``E equations, each counted once by its overall status (rows,
+        one per check: …): K definitions; P proved, …, F failed`` (and ``; W warnings`` where a row warns)."""
         tally = list(self.tally().values())
         levels: dict[str, int] = {}
         for r in self.results:
             levels[r.level.split(" (")[0]] = levels.get(r.level.split(" (")[0], 0) + 1
         rows = ", ".join(f"{k} {v}" for k, v in levels.items())
-        return (f"{len(tally)} equations (rows: {rows}): {tally.count('definition')} definitions; "
+        warned = sum("WARNING" in r.detail for r in self.results)
+        return (f"{len(tally)} equations, each counted once by its overall status (rows, one per check: {rows}): "
+                f"{tally.count('definition')} definitions; "
                 f"{tally.count('proved')} proved, {tally.count('checked exactly')} checked exactly, "
                 f"{tally.count('checked numerically')} checked numerically, {tally.count('under assumptions')} under "
-                f"assumptions, {tally.count('failed')} failed")
+                f"assumptions, {tally.count('failed')} failed" + (f"; {warned} warnings" if warned else ""))
 
 
 def format_table(report: Report) -> str:
@@ -100,7 +102,20 @@ def format_table(report: Report) -> str:
     widths = [max(len(row[i]) for row in rows) for i in range(6)]
     lines = ["  ".join(v.ljust(w) for v, w in zip(row[:6], widths)) + "  " + row[6] for row in rows]
     lines.insert(1, "-" * min(160, sum(widths) + 20))
+    for k, r in reversed(list(enumerate(report.results, start=2))):
+        if not r.ok:  # a failure shows its evidence whole: the residual, what it rested on, the counterexample
+            lines[k + 1:k + 1] = [f"    ↳ {part}" for part in evidence(r)]
+        elif "WARNING" in r.detail:
+            lines[k + 1:k + 1] = [f"    ↳ {part}" for part in evidence(r) if part.startswith("WARNING")]
     return "\n".join(lines)
+
+
+def evidence(r: StepResult) -> list[str]:
+    """A failed row's detail in full, one part a line, and its counterexample (each symbol's exact value)."""
+    parts = [p.strip() for p in r.detail.split(" | ") if p.strip()]
+    if r.counterexample:
+        parts.append("counterexample: " + "; ".join(f"{k} = {_matrix(v)}" for k, v in r.counterexample.items()))
+    return parts
 
 
 def format_findings(report: Report) -> str:
@@ -112,6 +127,11 @@ def format_findings(report: Report) -> str:
     return "\n".join(out)
 
 
+def _matrix(v) -> str:
+    """An exact value as a person writes it: ``[1, 2; 3, 4]`` for a matrix (rows of rationals), or the scalar."""
+    return v if isinstance(v, str) else "[" + "; ".join(", ".join(row) for row in v) + "]"
+
+
 def markdown(report: Report) -> str:
     """``report`` as Markdown with each statement in LaTeX (``--markdown FILE``)."""
     lines = [f"# tdcsym proof report: {report.derivation}", "",
@@ -120,7 +140,7 @@ def markdown(report: Report) -> str:
              "|---|---|---|---|---|---|---|"]
     for r in report.results:
         stmt = f"${r.latex}$ " if r.latex else ""
-        detail = (stmt + r.detail).replace("|", "\\|")
+        detail = (stmt + (" · ".join(evidence(r)) if not r.ok else r.detail)).replace("|", "\\|")
         lines.append(f"| {r.number} | {r.kind} | {r.status} | {r.level} | {r.method} | {r.seconds:.2f} | {detail} |")
     lines += ["", "## Findings", ""]
     lines += [f"- **{f['id']}** ({f['equation']}): {f['text']} — *{'confirmed' if f['confirmed'] else 'not confirmed'}*"

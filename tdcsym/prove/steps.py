@@ -114,6 +114,10 @@ def check_generic(eq, equations: dict, derivation: Derivation | None = None) -> 
     if eq.kind == "approximation":
         exact = rewrite(eq.lhs - eq.rhs, [r for r in rules if r.label not in {a.name for a in eq.assumptions}])
         detail.append("assumptions: " + "; ".join(a.name for a in eq.assumptions))
+        if verdict.holds is True:  # each assumption shown needed: without it, the step must not follow
+            unneeded = [a.name for a in eq.assumptions if prove(eq.lhs, eq.rhs, [r for r in rules
+                                                                                  if r.label != a.name]).holds is True]
+            detail += [f"WARNING: not needed (the step follows without it): {name}" for name in unneeded]
         detail.append(f"exact residual without them: {exact}")
     inherited = _inherited(eq, equations)
     if inherited and eq.kind == "identity":
