@@ -50,17 +50,21 @@ class Symbols:
     """The typed symbols of one derivation, and which signal is which signal's value at t − T.
 
     ``delayed`` maps only the signals declared here with ``signal`` (never a symbol that merely shares a
-    name); ``latex`` names are used in reports. ``sample`` overrides the random exact value a symbol
-    takes in the numeric cross-checks (e.g. a diagonal positive gain)."""
+    name); ``latex`` names are used in reports, with the delay written as ``delay`` (``"T"``, or e.g. ``"L"``).
+    ``samplers`` maps a symbol to ``sampler(rng)``, the random exact value it takes in the cross-checks in place of
+    the default (e.g. ``S.samplers[K_P] = lambda rng: rng.randint(1, 9) * sympy.eye(3)``, a positive diagonal gain)."""
 
-    def __init__(self, latex: Mapping[str, str] | None = None) -> None:
+    def __init__(self, latex: Mapping[str, str] | None = None, delay: str = "T") -> None:
         """Args:
             latex: LaTeX names of symbols by name (e.g. ``{"D_bar": r"\\bar D^{*}"}``); ``signal(latex=…)`` adds more.
+            delay: the delay's name in the LaTeX names of delayed signals (``x(t-T)``, or ``x(t-L)`` with ``"L"``).
         """
         self.shift: dict[sp.Symbol, sp.Symbol] = {}
         self.declared: list[sp.Symbol] = []
         self.latex_names: dict[str, str] = dict(latex or {})
+        self.delay = delay
         self.samplers: dict[sp.Symbol, Callable[[random.Random], object]] = {}
+        """symbol → ``sampler(rng)``: its random exact value in the cross-checks (default: ``random_value``)."""
 
     def _keep(self, symbols: Sequence[sp.Symbol]) -> tuple:
         for x in symbols:
@@ -136,7 +140,7 @@ class Symbols:
         self.shift[now] = before
         if latex:
             self.latex_names[name] = rf"{latex}(t)"
-            self.latex_names[prev] = rf"{latex}(t-T)"
+            self.latex_names[prev] = rf"{latex}(t-{self.delay})"
         return now, before
 
     def signals(self, names: str, kind: str = "vector") -> tuple:
@@ -179,7 +183,12 @@ class Symbols:
 @dataclass(frozen=True)
 class Use:
     """A citation: entry ``number`` (its statement or, if ``delayed``, its value at t − T), used as the
-    rewrite rule that eliminates ``solve_for`` (default: its left-hand side, which must then be a symbol)."""
+    rewrite rule that eliminates ``solve_for`` (default: its left-hand side, which must then be a symbol).
+
+    In the free algebra the choice of ``solve_for`` changes nothing but the engine's elimination order (the cited
+    equation is one relation either way). At the instance the citation computes ``solve_for`` from the others, and
+    a condition reads the state's delayed definition solved for the letter a citation names here (the plant's
+    q̈(t−T) in ζ(t−T) = q̈(t−T) − u(t−T))."""
 
     number: str
     """The cited entry's number (of the same derivation)."""

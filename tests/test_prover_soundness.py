@@ -244,3 +244,35 @@ def test_a_failed_row_shows_its_residual_citations_and_counterexample(tmp_path):
     assert any(line.startswith("    ↳ counterexample: K_D = [") for line in evidence)
     md = (tmp_path / "r1.md").read_text()
     assert "counterexample: K_D = [" in md and "residual lhs − rhs = -2*zeta" in md
+
+
+def test_a_true_step_resting_on_a_failed_one_is_marked_so(tmp_path):
+    """(5) follows from (4), and (4) has a sign slip: (5) is 'rests on (4)' (it holds with (4) replaced by what (4)
+    cites), not failed itself; the tally counts it apart and the exit code is still 1."""
+    readme = (ROOT / "README.md").read_text()
+    snippet = next(s for s in readme.split("```python\n")[1:] if s.startswith("# mine.py")).split("```")[0]
+    text = snippet.replace("A * zeta_prev + A * (u_prev - u)", "A * zeta_prev - A * (u_prev - u)").replace(
+        'sec.add("5", A, 1, "condition", uses=(Use("4"),))',
+        'sec.add("5", M * zeta, M * A * zeta_prev + M * A * (u_prev - u) + N_prev - N, "identity", uses=(Use("4"),))')
+    assert text.count("- A * (u_prev - u)") == 1
+    report = run(derivation=load(str(_file(tmp_path, text))))
+    assert [r.status for r in _rows(report, "4")] == ["failed"]
+    (row,) = _rows(report, "5")
+    assert row.status == "rests on (4)" and not row.ok
+    assert report.tally()["5"] == "rests on a failed entry" and report.tally()["4"] == "failed"
+    assert report.summary().endswith("1 failed, 1 resting on a failed entry")
+    wrong = text.replace("+ N_prev - N, \"identity\"", "+ N - N_prev, \"identity\"")  # (5) wrong as well: failed
+    assert wrong != text
+    (row,) = _rows(run(derivation=load(str(_file(tmp_path, wrong, "w.py")))), "5")
+    assert row.status == "failed"
+
+
+def test_a_delay_named_l_is_written_l_and_list_reads_the_derivation():
+    joint = load(str(JOINT))
+    assert joint.symbols.latex(joint.equations["3"].rhs).count("(t-L)") == 2
+    assert "(t-T)" not in joint.equations["9"].latex()
+    proc = _prove("--list", "--derivation", str(JOINT))
+    lines = proc.stdout.splitlines()
+    assert proc.returncode == 0 and len(lines) == len(joint.equations)
+    assert {line.index(joint.equations[line.split()[0].strip("()")].section) for line in lines} == {
+        lines[0].index("plant")}  # one column for the sections, however long

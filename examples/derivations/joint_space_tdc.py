@@ -19,7 +19,7 @@ import sympy as sp
 
 from tdcsym.derivation import Assumption, Derivation, I, InstanceModel, Section, Symbols, Use, inv
 
-S = Symbols(latex={"M_bar": r"\bar M", "q_dd_d": r"\ddot q_d", "e_d": r"\dot e", "e_dd": r"\ddot e"})
+S = Symbols(latex={"M_bar": r"\bar M", "q_dd_d": r"\ddot q_d", "e_d": r"\dot e", "e_dd": r"\ddot e"}, delay="L")
 M, M_prev = S.signal("M", kind="matrix", latex="M")  # M(q(t)) and M(q(t − L))
 M_bar, K_P, K_D = S.matrices("M_bar K_P K_D")
 q_dd, q_dd_prev = S.signal("q_dd", latex=r"\ddot q")

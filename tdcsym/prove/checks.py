@@ -6,12 +6,14 @@ from __future__ import annotations
 import importlib
 import re
 import time
+from dataclasses import replace
 
+from ..algebra import prove
 from ..derivation import Derivation
 from . import findings as _findings
 from .instance import ArmPoint, check_instance, instance_points
 from .report import Report, StepResult
-from .steps import _paper, check_generic
+from .steps import _paper, check_generic, rule_of_use, rules_for
 
 
 def _resolve(check, library: str):
@@ -90,6 +92,28 @@ def _unresolved(eq, exc: Exception, level: str = "generic (any n)") -> StepResul
     return StepResult(eq.number, eq.section, eq.kind, "failed", level, "citation", 0.0, f"{type(exc).__name__}: {exc}")
 
 
+def _rests_on(res: StepResult, eq, equations: dict, d: Derivation, failed: set[str]) -> None:
+    """A failed step that cites a failed entry (F) is marked "rests on (F)" when it holds with (F) replaced by what
+    (F) itself cites: the step is right, the entry it leans on is not."""
+    bad = [u for u in eq.uses if u.number in failed and u.number != eq.number]
+    if not bad or eq.kind not in ("identity", "approximation"):
+        return
+    delayed = d.delayed
+    rules = [rule_of_use(u, equations, delayed, f"equation {eq.number}") for u in eq.uses if u not in bad]
+    for u in bad:
+        behind = rules_for(equations[u.number], equations, d)
+        rules += [replace(r, expr=delayed(r.expr), atom=delayed(r.atom)) for r in behind] if u.delayed else behind
+    rules += [a.rule() for a in eq.design + eq.assumptions]
+    try:
+        holds = prove(eq.lhs, eq.rhs, rules).holds is True
+    except (ValueError, ZeroDivisionError, KeyError):
+        return
+    if holds:
+        names = ", ".join(f"({u.number})" for u in bad)
+        res.status = f"rests on {names}"
+        res.detail = f"holds with {names} replaced by what {names} cites: fix {names}, not this step | " + res.detail
+
+
 def run(only: str | None = None, instance: bool = True, progress=None, equations: dict | None = None,
         select: set[str] | None = None, points: list[ArmPoint] | None = None,
         derivation: Derivation | None = None, first_failure: bool = False) -> Report:
@@ -131,6 +155,7 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
                                          check_evidence.get(name, "proved") if ok else "failed", "arm (Table 1, rods)",
                                          method, time.perf_counter() - t0, name.split(":", 1)[1].strip()))
     cited = citations(equations, d)
+    failed_generic: set[str] = set()
     for eq in equations.values():
         if not keep(eq.number):
             continue
@@ -138,6 +163,9 @@ def run(only: str | None = None, instance: bool = True, progress=None, equations
             res, _ = check_generic(eq, equations, d)
         except (ValueError, ZeroDivisionError, KeyError) as exc:
             res = _unresolved(eq, exc)
+        if res.status == "failed":
+            failed_generic.add(eq.number)
+            _rests_on(res, eq, equations, d, failed_generic)
         if eq.kind == "definition" and not cited.get(eq.number):
             res.status, res.detail = "failed", "a definition that nothing cites: no check can see it"
         report.results.append(res)

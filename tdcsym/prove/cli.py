@@ -81,9 +81,13 @@ def main(argv: list[str] | None = None) -> int:
         if os.path.isdir(args.markdown) or not os.path.isdir(folder) or not os.access(folder, os.W_OK):
             return _fail(f"--markdown {args.markdown!r}: not a writable file path")
     try:
-        if args.list:
-            for eq in EQUATIONS.values():
-                print(f"({eq.number})  {eq.kind:13s}  {eq.section:32s}  {eq.paper or eq.note}")
+        if args.list:  # the derivation checked (the paper's or --derivation's), columns as wide as their longest
+            entries = list(derivation.equations.values())
+            wide = [max(len(f"({e.number})") for e in entries), max(len(e.kind) for e in entries),
+                    max(len(e.section) for e in entries)]
+            for eq in entries:
+                cells = (f"({eq.number})", eq.kind, eq.section)
+                print("  ".join(c.ljust(w) for c, w in zip(cells, wide)) + f"  {eq.paper or eq.note}")
             return 0
         t0 = time.perf_counter()
         report = run(args.only, instance=not args.no_instance, derivation=derivation)

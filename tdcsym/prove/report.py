@@ -62,8 +62,10 @@ class Report:
             rows.setdefault(r.number, []).append(r)
         out: dict[str, str] = {}
         for number, rs in rows.items():
-            if any(not r.ok for r in rs):
+            if any(not r.ok and not r.status.startswith("rests on") for r in rs):
                 out[number] = "failed"
+            elif any(r.status.startswith("rests on") for r in rs):
+                out[number] = "rests on a failed entry"
             elif all(r.status == "definition" for r in rs):
                 out[number] = "definition"
             elif any(r.status in ("proved under assumptions", "assumed", "checked exactly under assumptions")
@@ -91,7 +93,9 @@ class Report:
                 f"{tally.count('definition')} definitions; "
                 f"{tally.count('proved')} proved, {tally.count('checked exactly')} checked exactly, "
                 f"{tally.count('checked numerically')} checked numerically, {tally.count('under assumptions')} under "
-                f"assumptions, {tally.count('failed')} failed" + (f"; {warned} warnings" if warned else ""))
+                f"assumptions, {tally.count('failed')} failed"
+                + (f", {tally.count('rests on a failed entry')} resting on a failed entry"
+                   if "rests on a failed entry" in tally else "") + (f"; {warned} warnings" if warned else ""))
 
 
 def format_table(report: Report) -> str:
@@ -111,7 +115,11 @@ def format_table(report: Report) -> str:
 
 
 def evidence(r: StepResult) -> list[str]:
-    """A failed row's detail in full, one part a line, and its counterexample (each symbol's exact value)."""
+    """A failed row's detail in full, one part a line, and its counterexample (each symbol's exact value).
+
+    Args:
+        r: the row.
+    """
     parts = [p.strip() for p in r.detail.split(" | ") if p.strip()]
     if r.counterexample:
         parts.append("counterexample: " + "; ".join(f"{k} = {_matrix(v)}" for k, v in r.counterexample.items()))
