@@ -122,6 +122,9 @@ _DRIVER = r"""
 #define N_PAR {n_par}
 #define N_MEM (N_STATE - 2 * N_Q - 1)
 
+/* set from Python on Ctrl-C (loop.interruptible): the run stops at its next check */
+CASADI_SYMBOL_EXPORT volatile int tdcsym_stop = 0;
+
 /* x0 (N_STATE, LANES), refs (n, N_REF) shared, par (N_PAR, LANES), outs (n, N_OUT, LANES): lane-minor */
 CASADI_SYMBOL_EXPORT int tdcsym_run_lanes(const double* x0, const double* refs, const double* par, long n,
                                           long n_sub, double h, double* outs) {{
@@ -130,6 +133,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_run_lanes(const double* x0, const double* refs, 
   memcpy(state, x0, sizeof(state));
   for (int l = 0; l < LANES; ++l) hv[l] = h;
   for (long k = 0; k < n; ++k) {{
+    if (k % 256 == 0 && tdcsym_stop) return 4;
     for (int e = 0; e < N_REF; ++e)
       for (int l = 0; l < LANES; ++l) ref[e * LANES + l] = refs[N_REF * k + e];
     const double* ca_[3] = {{state, ref, par}};

@@ -188,6 +188,10 @@ static int tdcsym_work(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi
   return work(sz, sz + 1, sz + 2, sz + 3);
 }}
 
+/* set from Python on Ctrl-C (another thread): every run of this object stops at its next check */
+CASADI_SYMBOL_EXPORT volatile int tdcsym_stop = 0;
+#define STOP_EVERY 256
+
 CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const double* par, long n,
                                     long n_sub, double h, double* outs) {{
   casadi_int zc[4], zr[4];
@@ -205,6 +209,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
   double state[N_STATE], tau[N_U], mem[N_STATE - 2 * N_Q - 1], halted, x[2 * N_Q], xn[2 * N_Q];
   memcpy(state, x0, sizeof(state));
   for (long k = 0; k < n; ++k) {{
+    if (k % STOP_EVERY == 0 && tdcsym_stop) {{ FREE_ALL; return 4; }}
     ca_[0] = state; ca_[1] = refs + N_REF * k; ca_[2] = par;
     cr[0] = tau; cr[1] = mem; cr[2] = &halted; cr[3] = outs + N_OUT * k;
     if (ctrl(ca_, cr, iw, w, 0)) {{ FREE_ALL; return 2; }}
@@ -262,6 +267,31 @@ def _runner(structure: Structure):
     return _CRunner(str(so), _size(lay["output"]))
 
 
+def interruptible(call, lib):
+    """``call()`` (a C run of ``lib``, the GIL released) so that Ctrl-C stops it: from the main thread the run goes
+    on a helper thread while this one waits, and on KeyboardInterrupt it sets ``lib``'s ``tdcsym_stop`` (checked every
+    ``STOP_EVERY`` samples), waits for the run to return and re-raises. Python delivers signals only to the main
+    thread, and not while it is inside a C call: the plain call finished a 25 s run before Ctrl-C was seen."""
+    import ctypes
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return call()  # a worker thread: the main thread is the one Ctrl-C reaches
+    box: list = []
+    worker = threading.Thread(target=lambda: box.append(call()), daemon=True)
+    worker.start()
+    try:
+        while worker.is_alive():
+            worker.join(0.05)
+    except KeyboardInterrupt:
+        stop = ctypes.c_int.in_dll(lib, "tdcsym_stop")
+        stop.value = 1
+        worker.join()
+        stop.value = 0
+        raise
+    return box[0]
+
+
 class _CRunner:
     """``tdcsym_run`` (or another driver of the same signature) through ctypes: one call per run, the GIL
     released while it runs."""
@@ -280,7 +310,9 @@ class _CRunner:
 
     def _call(self, args: list[np.ndarray], n_sub: int, h: float, out: np.ndarray) -> np.ndarray:
         n = args[1].shape[0]
-        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
+        call = (lambda: self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h,
+                                out.ctypes.data_as(self._dp)))
+        rc = interruptible(call, self._lib)
         if rc != 0:
             raise RuntimeError(f"the compiled loop failed (code {rc})")
         return out
