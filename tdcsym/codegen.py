@@ -29,6 +29,7 @@ import casadi as ca
 
 from .compiled import robot_functions
 from .control import null_space_torque, pose_errors, sample
+from .kinematics import DEFAULT_TASK, TASKS
 from .params import ArmParameters
 from .robot import Robot, as_robot
 from .terms import derive_robot
@@ -220,8 +221,8 @@ def build_parser():
                     help="the paper's arm: uniform rods or point masses at the link ends")
     ap.add_argument("--urdf", metavar="FILE", help="export this robot instead of the paper's arm")
     ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link")
-    ap.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task (default: pose for 6 "
-                    "joints, else position)")
+    ap.add_argument("--task", choices=TASKS, help=f"with --urdf: the task (default {DEFAULT_TASK}, as everywhere: "
+                    "simulate, stability, prove --urdf)")
     ap.add_argument("--prefix", help="the start of every exported C name (default: arm_ for the paper's arm, "
                                      "<robot name>_ for a robot; '' for bare names)")
     return ap
@@ -251,7 +252,7 @@ def main(argv: list[str] | None = None) -> int:
                 plant = Robot.from_urdf(a.urdf, tip=a.tip)
             except ValueError as err:
                 raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
-            task = a.task or ("pose" if plant.n == 6 else "position")
+            task = a.task or DEFAULT_TASK
             if plant.n < (3 if task == "position" else 6):
                 raise UsageError(f"--task {task}: {plant.name} has only {plant.n} joints")
             print(f"robot {plant.chain()}", file=sys.stderr)

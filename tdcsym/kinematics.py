@@ -33,9 +33,12 @@ import numpy as np
 
 from .robot import Robot
 
-__all__ = ["Constants", "constants", "terms", "articulated_body", "Dual", "torus_point", "TASKS"]
+__all__ = ["Constants", "constants", "terms", "articulated_body", "Dual", "torus_point", "TASKS", "DEFAULT_TASK"]
 
 TASKS = ("position", "pose")
+DEFAULT_TASK = "position"
+"""The task of every command and API when none is given (simulate, stability, codegen, prove --urdf, sweeps): one
+default, so that what is exported is what was simulated."""
 
 
 @dataclass(frozen=True, eq=False)

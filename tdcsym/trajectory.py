@@ -208,9 +208,11 @@ def follow_path(num, q0: np.ndarray, X_d: np.ndarray, R_d: np.ndarray | None, t:
                              f"{np.array2string(X_d[k], precision=4)}; residual {np.linalg.norm(e):.2e} after "
                              "50 Newton steps within the joint limits)")
         w = measure(q)
-        if w < MIN_MANIPULABILITY:
-            raise ValueError(f"{label}: the path crosses the singular set at t = {t[k]:.3f} s (manipulability "
-                             f"{w:.2e} < {MIN_MANIPULABILITY:g} at q = {np.array2string(q, precision=4)})")
+        if not w >= MIN_MANIPULABILITY:  # NaN too: the arm's measure where J is exactly singular
+            where = "starts on the singular set" if k == 0 else f"crosses the singular set at t = {t[k]:.3f} s"
+            raise ValueError(f"{label}: the path {where} (manipulability {w if w == w else 0.0:.2e} < "
+                             f"{MIN_MANIPULABILITY:g} at q = {np.array2string(q, precision=4)})"
+                             + ("; move q0 off it" if k == 0 else ""))
         path[k] = q
     return path
 

@@ -9,6 +9,7 @@ import time
 from dataclasses import asdict
 
 from ..derivation import load
+from ..kinematics import DEFAULT_TASK, TASKS
 from . import __doc__ as _DOC
 from .checks import _parse_only, run
 from .mutation import cannot_fail, format_mutants, mutation_report
@@ -48,8 +49,8 @@ def build_parser():
                         "Λ = D* where J is square, D SPD, Ḋ − 2C_mat skew, …), exactly at rational states")
     parser.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link (default: its unique leaf)")
     parser.add_argument("--base", metavar="LINK", help="with --urdf: the chain's first link (default: the root)")
-    parser.add_argument("--task", choices=("position", "pose"), help="with --urdf: the task of J (default: pose "
-                        "for 6 joints, else position)")
+    parser.add_argument("--task", choices=TASKS, help=f"with --urdf: the task of J (default {DEFAULT_TASK}, as "
+                        "everywhere: simulate, stability, codegen)")
     parser.add_argument("--points", type=int, default=3, metavar="N", help="with --urdf: rational states")
     return parser
 
@@ -141,7 +142,7 @@ def _main_urdf(args) -> int:
         robot = Robot.from_urdf(args.urdf, base=args.base, tip=args.tip)
     except (ValueError, OSError) as exc:
         return _fail(f"--urdf {args.urdf!r}: {exc}")
-    task = args.task or ("pose" if robot.n == 6 else "position")
+    task = args.task or DEFAULT_TASK
     t0 = time.perf_counter()
     rows = exact_checks(robot, task, points=args.points)
     failed = sum(not ok for _, ok, _ in rows)

@@ -63,6 +63,8 @@ def bound_line(res: SimResult, alpha_lower: float | None = None) -> str | None:
     cfg = res.config
     if cfg.controller == "pd":
         return None
+    if not cfg.bound:
+        return "bound (41): not computed (--no-bound)"
     b = res.bound_max
     gap = abs(b - 1) if np.isfinite(b) else 1.0  # 0.99999756 must not print as 1.0000
     digits = 4 if gap >= 1e-3 else min(12, 2 - int(np.floor(np.log10(gap or 1e-16))))
@@ -70,9 +72,16 @@ def bound_line(res: SimResult, alpha_lower: float | None = None) -> str | None:
     form = "‖I − D*⁻¹J⁻ᵀK_TJᵀD̄*‖₂" if square else "‖I − J D⁻¹K_T Jᵀ D̄*‖₂ (Λ⁻¹ = J D⁻¹ Jᵀ)"
     verdict41 = "< 1" if b < 1 else "≥ 1" if b >= 1 else "not computed"
     head = f"bound (41): max {form} = {b:.{digits}f} ({verdict41}); "
+    model = f" (of the controller's model: the {cfg.payload[0]:g} kg payload is not in it)" if cfg.payload else ""
     if not isinstance(cfg.alpha, tuple):
+        # d samples of delay: z^(d+1) − z^d + c, Schur stable iff c < 2 sin(π/(2(2d+1))) (lemma 41d); d = 0 is (41)
+        high = res.alpha_range[1] * np.sin(np.pi / (2 * (2 * cfg.delay + 1)))
+        which = f"with {cfg.delay} sample(s) of delay (lemma 41d)" if cfg.delay else "for the whole run"
         low = f"{alpha_lower:.4f} (lag model, 41L)" if alpha_lower is not None else "0"
-        return head + f"α* admissible for the whole run: {low} < α* < {res.alpha_range[1]:.4f}"
+        if alpha_lower is not None and alpha_lower >= high:
+            return head + (f"no α* is admissible {which}: the lag model's lower limit {alpha_lower:.4f} (41L) is above "
+                           f"the upper {high:.4f}{model}")
+        return head + f"α* admissible {which}: {low} < α* < {high:.4f}{model}"
     lam = res.bound["lambda_min_D_star"]
     low = f"{np.nanmin(lam):.4f}" if np.isfinite(lam).any() else "not computed"
     return head + f"min λ_min(D*) over the run {low} (D̄* diagonal)"
@@ -104,6 +113,11 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--radius", type=float, default=d.radius, help="the circle's radius (m)")
     ap.add_argument("--normal", type=float, nargs=3, default=list(d.normal), metavar=("NX", "NY", "NZ"),
                     help="the circle plane's normal")
+    ap.add_argument("--center", type=float, nargs=3, default=None, metavar=("CX", "CY", "CZ"),
+                    help="the circle's centre (m); default: the tool's start point minus radius along the plane")
+    ap.add_argument("--waypoints", metavar="FILE.csv",
+                    help="follow these waypoints instead of the circle: rows t,x,y,z (s, m; t from 0, increasing; "
+                         "a header line allowed), joined by a clamped cubic spline")
     ap.add_argument("--ramp", type=float, default=d.ramp, help="seconds of constant angular acceleration at start")
     ap.add_argument("--duration", type=float, default=None,
                     help="the run's length (s); default one turn (period + ramp/2)")
@@ -125,6 +139,12 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--q0", type=float, nargs="+", default=None,
                     help="start configuration (rad or m, one per joint); default Table 1's, or the robot's")
     ap.add_argument("--max-samples", type=int, default=d.max_samples, help="refuse longer runs")
+    ap.add_argument("--max-substeps", type=int, default=d.max_substeps,
+                    help="refuse a T / plant-dt ratio above this (RK4 steps per sample)")
+    ap.add_argument("--max-memory-mb", type=float, default=d.max_memory_mb,
+                    help="refuse a run whose recorded arrays would exceed this (MB)")
+    ap.add_argument("--metric-dt", type=float, default=None,
+                    help="the sampling of P_error (42) and the rms (s, a whole multiple of T); default T")
     ap.add_argument("--no-bound", dest="bound", action="store_false",
                     help="leave the bound (41) out of the loop (the same run; ~12%% faster)")
     ap.add_argument("--urdf", metavar="FILE", help="simulate this robot instead of the paper's arm")
@@ -186,6 +206,28 @@ def _disturbances(a) -> tuple:
     return tuple(out)
 
 
+def _waypoints(path: str):
+    """``--waypoints FILE.csv`` as ``Waypoints`` (rows t,x,y,z; a header line allowed); UsageError names the file."""
+    from ..cli import UsageError
+    from ..trajectory import Waypoints
+
+    try:
+        with open(path, encoding="utf-8") as fh:
+            lines = [line.strip() for line in fh if line.strip()]
+        rows = []
+        for k, line in enumerate(lines):
+            try:
+                rows.append([float(v) for v in line.split(",")])
+            except ValueError:
+                if k:  # only the first line may be a header
+                    raise ValueError(f"line {k + 1} is not t,x,y,z: {line!r}") from None
+        if any(len(r) != 4 for r in rows):
+            raise ValueError("every row must be t,x,y,z")
+        return Waypoints(tuple(r[0] for r in rows), tuple(tuple(r[1:]) for r in rows))
+    except (OSError, ValueError) as err:
+        raise UsageError(f"--waypoints {path!r}: {err}") from None
+
+
 def config_from_args(a) -> SimConfig:
     """The ``SimConfig`` of parsed ``parser`` options; a bad value raises ``UsageError`` (one line), before any
     work. A robot's chain is named on stderr."""
@@ -220,6 +262,7 @@ def config_from_args(a) -> SimConfig:
         raise UsageError(str(err) if str(err).startswith("--") else f"--payload {a.payload!r}: {err}") from None
     if not (a.step or a.sine or a.chirp) and a.task_space:
         raise UsageError("--task-space needs a --step, --sine or --chirp")
+    path = _waypoints(a.waypoints) if a.waypoints else None
     try:
         return SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
                          kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
@@ -229,7 +272,9 @@ def config_from_args(a) -> SimConfig:
                          robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q, disturbance=disturbance,
                          payload=payload, noise_q=a.noise_q[0] if len(a.noise_q) == 1 else tuple(a.noise_q),
                          noise_qd=a.noise_qd[0] if len(a.noise_qd) == 1 else tuple(a.noise_qd),
-                         quantization=a.quantization, delay=a.delay, seed=a.seed, accel_cutoff=a.accel_cutoff)
+                         quantization=a.quantization, delay=a.delay, seed=a.seed, accel_cutoff=a.accel_cutoff,
+                         center=None if a.center is None else tuple(a.center), trajectory=path,
+                         max_substeps=a.max_substeps, max_memory_mb=a.max_memory_mb, metric_dt=a.metric_dt)
     except ValueError as err:
         raise UsageError(str(err)) from None
 

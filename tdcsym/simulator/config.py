@@ -10,7 +10,7 @@ import numpy as np
 
 from ..control import CONTROLLERS, KT_ON, torque_gain
 from ..disturbance import Disturbance
-from ..kinematics import TASKS
+from ..kinematics import DEFAULT_TASK, TASKS
 from ..params import ArmParameters
 from ..robot import Robot, as_robot
 from ..trajectory import Circle, Waypoints
@@ -85,7 +85,7 @@ class SimConfig:
     """Refuse runs whose buffers are estimated above this many MB."""
     robot: Robot | None = None
     """Any robot (``tdcsym.Robot``) instead of the paper's arm; ``Robot.from_params`` is normalised to ``params``."""
-    task: str = "position"
+    task: str = DEFAULT_TASK
     """The task of a robot: ``"position"`` (m = 3) or ``"pose"`` (m = 6, orientation error vex(R_d Rᵀ)/2)."""
     trajectory: Circle | Waypoints | None = None
     """The desired path: a ``Circle`` or ``Waypoints`` (``tdcsym.trajectory``); default the circle of

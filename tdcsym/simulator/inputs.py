@@ -4,6 +4,7 @@ noise, the runtime parameters, the initial state; and the check that the path ca
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
@@ -11,7 +12,7 @@ import numpy as np
 from ..compiled import numeric
 from ..control import MODEL_BASED
 from ..robot import Robot
-from ..trajectory import Waypoints, check_path
+from ..trajectory import Circle, Waypoints, check_path
 from .config import SimConfig
 from .structure import structure_of
 
@@ -129,15 +130,27 @@ def _inputs(config: SimConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.n
 
 
 def check_reachable(config: SimConfig) -> None:
-    """Refuse ``config`` (ValueError naming the path) if its path leaves the workspace or nears the singular set;
-    a robot's path always, the paper's arm's when a trajectory is given (its default circle is Table 1's)."""
-    if config.robot is not None or config.trajectory is not None:
-        _checked_path(config.plant, config.task, config.path)
+    """Refuse ``config`` (ValueError naming the path) if its path leaves the workspace or nears the singular set,
+    before the run: every robot's, the paper's arm's too (a circle of radius 5 m, or q0 on the singular set)."""
+    _checked_path(config.plant, config.task, config.path)
 
 
 @lru_cache(maxsize=64)
 def _checked_path(robot: Robot, task: str, path) -> None:
-    """The path is reachable and away from the singular set (``trajectory.check_path``, 201 points)."""
+    """The path is reachable and away from the singular set (``trajectory.check_path``, 201 points); a circle that
+    is not is refused with the largest radius of the same circle that is (bisection, to 1 %)."""
+    try:
+        _check_once(robot, task, path)
+    except ValueError as exc:
+        if not isinstance(path, Circle) or "starts on the singular set" in str(exc):
+            raise
+        fits = _largest_radius(robot, task, path)
+        hint = (f"; the same circle fits up to --radius {fits:.3g} m" if fits else
+                "; no circle of this centre and normal fits from q0: try another --q0, --center or --normal")
+        raise ValueError(f"{exc}{hint}") from None
+
+
+def _check_once(robot: Robot, task: str, path) -> None:
     config = SimConfig(robot=robot, task=task, trajectory=path)
     t = np.linspace(0.0, config.duration, 201)
     Xd = trajectory(config, t)[0]
@@ -145,3 +158,22 @@ def _checked_path(robot: Robot, task: str, path) -> None:
     check_path(num, np.asarray(robot.q0), Xd, _orientation_target(config) if task == "pose" else None, t,
                np.array([j.lower for j in robot.joints]), np.array([j.upper for j in robot.joints]),
                f"SimConfig.trajectory ({robot.name}, {task} task)")
+
+
+def _largest_radius(robot: Robot, task: str, path: Circle) -> float | None:
+    """The largest radius ≤ ``path.radius`` at which the circle passes the check (None: not even 1 % of it)."""
+    def fits(radius: float) -> bool:
+        try:
+            _check_once(robot, task, replace(path, radius=radius))
+        except ValueError:
+            return False
+        return True
+
+    lo, hi = 0.0, path.radius
+    if not fits(0.01 * hi):
+        return None
+    lo = 0.01 * hi
+    while hi - lo > 0.01 * lo:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+    return lo

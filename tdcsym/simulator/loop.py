@@ -310,8 +310,9 @@ class _CRunner:
 
     def _call(self, args: list[np.ndarray], n_sub: int, h: float, out: np.ndarray) -> np.ndarray:
         n = args[1].shape[0]
-        call = (lambda: self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h,
-                                out.ctypes.data_as(self._dp)))
+        def call() -> int:
+            return self._f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h, out.ctypes.data_as(self._dp))
+
         rc = interruptible(call, self._lib)
         if rc != 0:
             raise RuntimeError(f"the compiled loop failed (code {rc})")
