@@ -89,8 +89,9 @@ def source_hash(*paths: Path) -> str:
     return h.hexdigest()[:32]
 
 
-def atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` (mode 0600) so that readers see the old file or the new one, never a mix."""
+def atomic_write_bytes(path: Path, data: bytes, private: bool = True) -> None:
+    """Write ``data`` to ``path`` so that readers see the old file or the new one, never a mix: mode 0600 (the
+    cache's), or with ``private=False`` the mode the user's umask gives a new file (a user's result)."""
     path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
     try:
@@ -98,6 +99,10 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+            if not private:
+                mask = os.umask(0)
+                os.umask(mask)
+                os.fchmod(f.fileno(), 0o666 & ~mask)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -100,3 +100,77 @@ def test_center_and_waypoints_options_reach_the_config(tmp_path):
     bad.write_text("0,1,2\n")
     proc = _simulate("--waypoints", str(bad))
     assert proc.returncode == 2 and "--waypoints" in proc.stderr and "t,x,y,z" in proc.stderr
+
+
+def _sweep(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "tdcsym.sweep", *args], capture_output=True, text=True, cwd=cwd)
+
+
+SPEC = """\
+[sweep]
+controller = "tdc"
+T = 0.01
+chunk = 4
+metrics = ["rms_paper"]
+[axes]
+alpha = {{ start = 0.5, stop = 1.5, num = {a} }}
+kT = {{ start = 1.0, stop = 2.0, num = {k} }}
+"""
+
+
+def test_a_sweep_too_large_to_plan_is_one_line_at_once(tmp_path):
+    """num = 1e11 gave a traceback (745 GiB) even with --dry-run; 400 M runs took 22 s to plan before refusing: the
+    first is refused as read, the second in seconds and even with --yes."""
+    huge = tmp_path / "huge.toml"
+    huge.write_text(SPEC.format(a=100_000_000_000, k=2))
+    for extra in (("--dry-run",), ()):
+        proc = _sweep(str(huge), "--out", str(tmp_path / "o"), *extra)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr and len(proc.stderr.splitlines()) == 1
+        assert "axes.alpha.num = 100000000000" in proc.stderr
+    big = tmp_path / "big.toml"
+    big.write_text(SPEC.format(a=20_000, k=20_000))
+    t0 = time.monotonic()
+    proc = _sweep(str(big), "--out", str(tmp_path / "o"), "--yes")
+    assert proc.returncode == 2 and "400000000 runs (alpha 20000 × kT 20000)" in proc.stderr
+    assert time.monotonic() - t0 < 8 and not (tmp_path / "o").exists()
+    assert _sweep(str(big), "--out", str(tmp_path / "o"), "--dry-run").returncode == 0
+
+
+def test_a_sweep_is_sized_by_a_measured_first_chunk_and_owns_its_out(tmp_path):
+    """The run measures the compile and its first runs and projects the sweep from them; a different spec into the
+    same --out is refused unless --overwrite (which removes the stale chunks); results.parquet has the umask's mode;
+    the same spec resumes."""
+    import os
+
+    spec, other, out = tmp_path / "a.toml", tmp_path / "b.toml", tmp_path / "out"
+    spec.write_text(SPEC.format(a=2, k=4))
+    other.write_text(SPEC.format(a=2, k=2))
+    proc = _sweep(str(spec), "--out", str(out), "--no-progress")
+    assert proc.returncode == 0, proc.stderr
+    line = next(x for x in proc.stderr.splitlines() if "measured:" in x)
+    assert "compile" in line and "ms per run" in line and "projected" in line
+    old = os.umask(0)
+    os.umask(old)
+    assert (out / "results.parquet").stat().st_mode & 0o777 == 0o666 & ~old
+    assert len(list((out / "chunks").glob("*.parquet"))) == 2
+    proc = _sweep(str(other), "--out", str(out))
+    assert proc.returncode == 2 and "holds another spec's results" in proc.stderr and "--overwrite" in proc.stderr
+    proc = _sweep(str(other), "--out", str(out), "--overwrite", "--no-progress")
+    assert proc.returncode == 0 and len(list((out / "chunks").glob("*.parquet"))) == 1
+    proc = _sweep(str(other), "--out", str(out), "--no-progress")  # the same spec: resumed, nothing measured
+    assert proc.returncode == 0 and "1 reused" in proc.stdout and "measured:" not in proc.stderr
+
+
+def test_a_specs_robot_path_is_read_from_the_specs_folder(tmp_path):
+    import shutil
+    from pathlib import Path
+
+    folder = tmp_path / "study"
+    folder.mkdir()
+    shutil.copy(Path(__file__).parent / "data" / "rpr_arm.urdf", folder / "arm.urdf")
+    (folder / "spec.toml").write_text('[sweep]\nrobot = "arm.urdf"\ncontroller = "tdc"\nT = 0.01\nradius = 0.02\n'
+                                      '[axes]\nalpha = [0.5, 1.0]\n')
+    proc = _sweep("spec.toml", "--out", str(tmp_path / "o"), "--dry-run", cwd=folder)
+    assert proc.returncode == 0, proc.stderr
+    proc = _sweep(str(folder / "spec.toml"), "--out", str(tmp_path / "o"), "--dry-run", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr

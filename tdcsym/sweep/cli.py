@@ -8,10 +8,10 @@ from pathlib import Path
 
 from ..cli import Parser, Terminated, UsageError, check_dir, guard, prog
 from ..simulator import VERDICTS
-from .execute import check_address, connect, run_sweep
-from .plan import estimate, plan
-from .spec import MAX_HOURS, MAX_RUNS, load_spec
-from .store import failed
+from .execute import check_address, connect, measure, run_sweep
+from .plan import estimate, plan, span
+from .spec import MAX_HOURS, MAX_PLAN_RUNS, MAX_RUNS, load_spec
+from .store import claim_out, failed, path_done
 
 
 def build_parser() -> Parser:
@@ -34,6 +34,8 @@ def build_parser() -> Parser:
     ap.add_argument("--dry-run", action="store_true", help="print the plan (size, time, disk) and stop")
     ap.add_argument("--yes", action="store_true",
                     help=f"run a sweep above {MAX_RUNS} runs or {MAX_HOURS:g} estimated hours")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="replace the results of another spec in --out (refused without it)")
     ap.add_argument("--json", action="store_true", help="print the summary as JSON on stdout")
     ap.add_argument("--no-progress", dest="progress", action="store_false", help="no progress bar on stderr")
     return ap
@@ -64,8 +66,13 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:
             raise UsageError(str(err)) from None
         if a.dry_run:
-            print(json.dumps({"plan": size.as_dict()}, indent=1) if a.json else f"plan: {size.line()}")
+            print(json.dumps({"plan": size.as_dict()}, indent=1) if a.json else f"plan: {size.line()} (--dry-run "
+                  "builds nothing: a run measures its own time first)")
             return 0
+        if size.runs > MAX_PLAN_RUNS:
+            raise UsageError(f"{size.runs} runs ({' × '.join(f'{n} {len(v)}' for n, v in spec.axes.items())}) are "
+                             f"more than the {MAX_PLAN_RUNS} a plan can hold here, even with --yes: split the sweep "
+                             "or coarsen an axis")
         if size.too_big and not a.yes:
             raise UsageError(f"{size.runs} runs, estimated {size.seconds / 3600:.2g} h, exceed the limit of "
                              f"{MAX_RUNS} runs or {MAX_HOURS:g} h; pass --yes to run it (or --dry-run to see the plan)")
@@ -74,6 +81,10 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError as err:
             raise UsageError(str(err)) from None
         check_dir(str(a.out), "--out")
+        try:
+            claim_out(a.out, spec, a.overwrite)
+        except ValueError as err:
+            raise UsageError(str(err)) from None
         client = None
         if a.scheduler is not None:
             try:
@@ -83,6 +94,13 @@ def main(argv: list[str] | None = None) -> int:
         if spec.robot is not None:
             print(f"{name}: robot {spec.robot.chain()}", file=sys.stderr)
         print(f"{name}: plan: {size.line()}", file=sys.stderr)  # every user error is refused before this line
+        todo = [ch for ch in chunks if not (a.resume and path_done(a.out, ch))]
+        if client is None and todo:  # sized by this machine before the runs (a cluster's ETA: its progress)
+            pace = measure(todo)
+            print(f"{name}: {pace.line(size)}", file=sys.stderr)
+            if pace.projected(size) > 3600 * MAX_HOURS and not a.yes:
+                raise UsageError(f"measured here, the sweep would take {span(pace.projected(size))} (over "
+                                 f"{MAX_HOURS:g} h): pass --yes to run it")
         try:
             res = run_sweep(spec, a.out, None, a.workers, a.resume, progress=a.progress, client=client,
                             keep_failed=a.keep_failed)

@@ -5,17 +5,20 @@ from __future__ import annotations
 
 import os
 import signal
+import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from .. import stability
 from ..simulator import precompile, simulate_batch
+from ..simulator.inputs import check_reachable
 from ..simulator.lanes import LANES, lane_runner, simulate_lanes
 from ..simulator.run import _progress
 from ..simulator.structure import structure_of
 from ..stability import sampled_stability
-from .plan import Chunk, plan
+from .plan import Chunk, plan, span
 from .plot import heat_map
 from .spec import SweepSpec, config
 from .store import failed_rows, is_failed, read_chunk, row, write_chunk, write_results
@@ -42,6 +45,63 @@ def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
             parts = list(pool.map(lambda cs: simulate_lanes(cs, metrics_only=True), (configs[:half], configs[half:])))
         results = parts[0] + parts[1]
     return [row(s, r, None, chunk.robot, t) for s, r, t in zip(chunk.settings, results, tests)]
+
+
+@dataclass(frozen=True)
+class Pace:
+    """A sweep's time as measured here before it runs (``measure``): ``compile_seconds`` to build (or load) its
+    compiled objects, ``seconds`` for ``runs`` runs of its first chunk (``steps`` plant steps) on one core."""
+
+    compile_seconds: float
+    seconds: float
+    runs: int
+    steps: float
+
+    def projected(self, size) -> float:
+        """The whole sweep's wall time on ``size.workers`` processes: the measured seconds per plant step (per run
+        for ``predict``) times the estimate's plant steps (runs), plus the compile."""
+        per = self.seconds / self.steps if self.steps else self.seconds / self.runs
+        work = size.plant_steps if self.steps else size.runs
+        return self.compile_seconds + per * work / size.workers
+
+    def line(self, size) -> str:
+        """The measured figures and the projection, as the sweep prints them."""
+        return (f"measured: compile {self.compile_seconds:.1f} s, {1e3 * self.seconds / self.runs:.3g} ms per run "
+                f"({self.runs} runs of the first chunk on one core); projected {span(self.projected(size))} on "
+                f"{size.workers} process{'es' if size.workers > 1 else ''} (the progress line's ETA follows the "
+                "chunks as they finish)")
+
+
+def measure(chunks: list[Chunk], runs: int = 2 * LANES) -> Pace:
+    """Build what the sweep's structures need (timed: a cold cache compiles), then run the first ``runs`` runs of
+    its first chunk (timed), so that the sweep is sized by this machine, not by a model.
+
+    Args:
+        chunks: the plan.
+        runs: how many runs to time.
+    """
+    t0 = time.perf_counter()
+    _prepare(chunks)
+    t1 = time.perf_counter()
+    probe = replace(chunks[0], settings=chunks[0].settings[:runs])
+    run_chunk(probe, threads=1)
+    t2 = time.perf_counter()
+    steps = 0.0 if probe.predict else sum(
+        c.samples * c.substeps for c in (config(s, probe.robot) for s in probe.settings))
+    return Pace(t1 - t0, t2 - t1, len(probe.settings), steps)
+
+
+def _prepare(todo: list[Chunk]) -> None:
+    """Compile (or load) every structure's loop, lanes and test once, here (not once per worker process)."""
+    firsts = [config(ch.settings[0], ch.robot) for ch in todo]  # each chunk holds one structure
+    for c in {(c.plant, c.task): c for c in firsts}.values():
+        check_reachable(c)  # the path check's kinematics
+    if not all(ch.predict for ch in todo):
+        precompile(firsts)
+        for structure in {structure_of(c) for c in firsts}:
+            lane_runner(structure)
+    if any(ch.points for ch in todo):
+        stability.precompile(firsts)
 
 
 def run_sweep(spec: SweepSpec, out: Path, scheduler: str | None = None, workers: int | None = None,
@@ -166,13 +226,7 @@ def _stop(pool: ProcessPoolExecutor) -> None:
 
 def _run_local(todo: list[Chunk], workers: int | None, finished) -> None:
     workers = workers or min(2, os.cpu_count() or 1)
-    firsts = [config(ch.settings[0], ch.robot) for ch in todo]  # each chunk holds one structure
-    if not all(ch.predict for ch in todo):
-        precompile(firsts)
-        for structure in {structure_of(c) for c in firsts}:  # once here, not once per worker process
-            lane_runner(structure)
-    if any(ch.points for ch in todo):
-        stability.precompile(firsts)
+    _prepare(todo)
     if workers <= 1:
         for ch in todo:
             try:

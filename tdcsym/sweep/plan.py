@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from ..build import CODE_HASH
 from ..robot import Robot
 from ..simulator.structure import structure_of
-from .spec import MAX_HOURS, MAX_RUNS, SweepSpec, config
+from .spec import MAX_HOURS, MAX_RUNS, SweepSpec, config, sampled
 
 # Measured on the 2-core development machine (benchmarks/sweep.py, the 480-run example spec): the lanes spend
 # about 1e-7 core-seconds per RK4 plant step of the paper's arm, growing ~n² for n joints; a run's rows take
@@ -70,6 +70,17 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     return chunks
 
 
+def span(t: float) -> str:
+    """A duration as people read it (s, min or h).
+
+    Args:
+        t: seconds.
+    """
+    if t < 120:
+        return f"{t:.2g} s" if t < 10 else f"{t:.0f} s"
+    return f"{t / 60:.0f} min" if t < 7200 else f"{t / 3600:.1f} h"
+
+
 @dataclass(frozen=True)
 class Estimate:
     """A sweep's size before it runs: ``runs``, at least ``chunks`` chunks, ``plant_steps`` RK4 steps in all,
@@ -89,14 +100,10 @@ class Estimate:
 
     def line(self) -> str:
         """The plan in one line (runs, chunks, estimated time and disk), as the sweep prints it first."""
-        def span(t: float) -> str:
-            if t < 120:
-                return f"{t:.2g} s" if t < 10 else f"{t:.0f} s"
-            return f"{t / 60:.0f} min" if t < 7200 else f"{t / 3600:.1f} h"
-
         return (f"{self.runs} runs in ≥ {self.chunks} chunks, {self.plant_steps:.2g} plant steps; estimated "
                 f"{span(self.seconds)} on {self.workers} process{'es' if self.workers > 1 else ''} "
-                f"({span(self.seconds * self.workers)} on one core) and {self.disk_bytes / 1e6:.2g} MB on disk")
+                f"({span(self.seconds * self.workers)} on one core; a model's figure, without the compile) and "
+                f"{self.disk_bytes / 1e6:.2g} MB on disk")
 
     def as_dict(self) -> dict:
         """The estimate as JSON-ready numbers (``--dry-run --json``)."""
@@ -106,7 +113,9 @@ class Estimate:
 
 def estimate(spec: SweepSpec, workers: int = 2) -> Estimate:
     """The size of ``spec`` without building its runs: the plant steps per run at the axes' first values, scaled
-    by each axis's mean over its values (exact where the axes act as factors, as T, period and plant_dt do).
+    by each axis's mean over its values (exact where the axes act as factors, as T, period and plant_dt do; a long
+    axis's mean over ``spec.sampled`` of its values). The time is a model's (``SECONDS_PER_STEP``); the sweep
+    measures its own (``execute.measure``) before it runs.
 
     Args:
         spec: the sweep.
@@ -125,7 +134,8 @@ def estimate(spec: SweepSpec, workers: int = 2) -> Estimate:
     for n in names:
         values = spec.axes[n]
         if len(values) > 1:
-            per_run *= sum(steps({**first, n: v}) for v in values) / len(values) / base
+            some = sampled(values)
+            per_run *= sum(steps({**first, n: v}) for v in some) / len(some) / base
     runs = spec.runs
     joints = 3 if robot is None else robot.n
     if spec.predict:  # the test: ~3 ms per run of the paper's arm (benchmarks/stability.py), no simulation

@@ -36,6 +36,9 @@ LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)"
 # a sweep above either is refused without --yes (a typo in num should not start hours of work)
 MAX_RUNS = 100_000
 MAX_HOURS = 1.0
+MAX_AXIS_VALUES = 1_000_000  # an axis's num above this is refused as it is read, before any array is made
+MAX_PLAN_RUNS = 2_000_000  # the runs a plan can hold in memory here (~2 kB each while it is made), even with --yes
+CHECKED_VALUES = 65  # values of a long range axis validated as the spec is read (the ends, evenly spaced between)
 _SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params", "trajectory", "disturbance"}
 # a disturbance and a payload as sweepable numbers (a TOML file cannot hold a Step object): dis_kind "step"
 # (dis_time, dis_value) or "sine" (dis_value = amplitude, dis_frequency, dis_phase, from dis_time), dis_space
@@ -43,7 +46,7 @@ _SIM_FIELDS = {f.name for f in fields(SimConfig)} - {"params", "trajectory", "di
 _DIS_FIELDS = {"dis_kind", "dis_value", "dis_frequency", "dis_time", "dis_phase", "dis_space", "payload_mass",
                "payload_time"}
 _ARM_FIELDS = {"mass_model"}
-_ROBOT_FIELDS = {"robot", "tip"}  # robot = "path.urdf" (relative to the working directory), tip = "LINK"
+_ROBOT_FIELDS = {"robot", "tip"}  # robot = "path.urdf" (relative to the spec file's folder), tip = "LINK"
 
 
 @dataclass(frozen=True)
@@ -175,6 +178,18 @@ def log_spaced(values) -> bool:
     return bool(spread(np.diff(np.log(v))) < spread(np.diff(v)))
 
 
+def sampled(values: tuple, k: int = CHECKED_VALUES) -> tuple:
+    """At most ``k`` of an axis's ``values``: all of a short axis, else both ends and evenly spaced ones between.
+
+    Args:
+        values: the axis's values.
+        k: how many at most.
+    """
+    if len(values) <= k:
+        return values
+    return tuple(values[i] for i in np.unique(np.linspace(0, len(values) - 1, k).round().astype(int)))
+
+
 def _axis_values(name: str, raw) -> tuple:
     if isinstance(raw, list):
         # vector values (kT per joint, normal) as SimConfig stores them: tuples of floats
@@ -198,6 +213,9 @@ def _axis_values(name: str, raw) -> tuple:
             raise ValueError(f"sweep spec: axes.{name}.scale must be 'linear' or 'log', got {scale!r}")
         if num < 1:
             raise ValueError(f"sweep spec: axes.{name} is an empty range (num = {num})")
+        if num > MAX_AXIS_VALUES:
+            raise ValueError(f"sweep spec: axes.{name}.num = {num} is more than the {MAX_AXIS_VALUES} values an axis "
+                             "can have")
         if scale == "log" and (start <= 0 or stop <= 0):
             raise ValueError(f"sweep spec: axes.{name} log range needs positive start and stop")
         grid = np.geomspace(start, stop, num) if scale == "log" else np.linspace(start, stop, num)
@@ -215,10 +233,13 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     Args:
         source: a TOML file's path, TOML text, or the parsed dict.
     """
+    home = None  # a spec file's folder: its robot path is read from there
     if isinstance(source, dict):
         raw = source
     else:
-        text = Path(source).read_text() if Path(str(source)).exists() else str(source)
+        is_file = Path(str(source)).exists()
+        text = Path(source).read_text() if is_file else str(source)
+        home = Path(source).resolve().parent if is_file else None
         try:
             raw = tomllib.loads(text)
         except tomllib.TOMLDecodeError as err:
@@ -257,6 +278,8 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
             raise ValueError(f"sweep spec: unknown setting sweep.{name}; settings can be {sorted(allowed)}")
         if name in axes:
             raise ValueError(f"sweep spec: {name!r} is both an axis and a fixed setting")
+    if "robot" in fixed and home is not None and isinstance(fixed["robot"], str):
+        fixed["robot"] = str(home / fixed["robot"])  # relative to the spec's folder (an absolute path stays)
     if "robot" in fixed:
         try:
             robot_from(str(fixed["robot"]), fixed.get("tip"))
@@ -283,11 +306,12 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     log_axes = frozenset(n for n, v in axes_raw.items()
                          if (isinstance(v, dict) and v.get("scale") == "log") or log_spaced(axes[n]))
     spec = SweepSpec(axes, fixed, chunk, metrics, map_x, map_y, map_metric, log_axes, predict, points)
-    # every value of every axis must make a valid SimConfig (the others at their first value); the
-    # combinations of axes that only fail together (e.g. T and period) are caught when the plan is made
+    # every value of every axis must make a valid SimConfig (the others at their first value), a long range at
+    # CHECKED_VALUES of its values; every run, and the combinations of axes that only fail together (e.g. T and
+    # period), are checked again when the plan is made, before any run
     robot = spec.robot
     for name in names:
-        for v in axes[name]:
+        for v in sampled(axes[name]):
             try:
                 config({**fixed, **{n: axes[n][0] for n in names}, name: v}, robot)
             except (ValueError, TypeError) as err:

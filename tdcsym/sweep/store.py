@@ -113,5 +113,45 @@ def write_results(out: Path, rows: list[dict]) -> Path:
         rows: every run's row.
     """
     path = out / "results.parquet"
-    atomic_write_bytes(path, _parquet(rows))
+    atomic_write_bytes(path, _parquet(rows), private=False)  # the user's file: their umask's mode
     return path
+
+
+def path_done(out: Path, chunk: Chunk) -> bool:
+    """Whether ``chunk``'s file is in ``out`` (resumable; its rows are checked when read).
+
+    Args:
+        out: the output folder.
+        chunk: the chunk.
+    """
+    return (Path(out) / "chunks" / f"{chunk.id}.parquet").is_file()
+
+
+def claim_out(out: Path, spec, overwrite: bool) -> None:
+    """Record ``spec`` in ``out/spec.json``; refuse (ValueError) a folder that holds another spec's results, or
+    with ``overwrite`` remove them (its chunks, results and map) first. The same spec resumes.
+
+    Args:
+        out: the output folder.
+        spec: the sweep (``SweepSpec``).
+        overwrite: replace another spec's results.
+    """
+    import json
+
+    out = Path(out)
+    mine = json.dumps({"axes": spec.axes, "fixed": spec.fixed, "chunk": spec.chunk, "metrics": spec.metrics,
+                       "map": [spec.map_x, spec.map_y, spec.map_metric], "predict": spec.predict,
+                       "points": spec.points}, sort_keys=True, default=str)
+    record = out / "spec.json"
+    held = record.read_text() if record.is_file() else None
+    stale = [*(out / "chunks").glob("*.parquet"), *(p for p in (out / "results.parquet", out / "map.png")
+                                                      if p.exists())]
+    if held != mine and stale:
+        if not overwrite:
+            why = "another spec's results" if held is not None else "results of an unknown spec"
+            raise ValueError(f"--out {str(out)!r} holds {why} ({len(stale)} files): pass --overwrite to replace "
+                             "them, or choose another --out")
+        for p in stale:
+            p.unlink()
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(record, mine.encode(), private=False)
