@@ -28,6 +28,7 @@ markdown_extensions:
   pymdownx.highlight: {}
   pymdownx.superfences: {}
   pymdownx.details: {}
+  tdcsym.docs.mathstar: {}  # D*, H*, α* in prose stay stars, not emphasis
 plugins:
   search: {}
   autorefs: {}

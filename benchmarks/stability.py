@@ -3,7 +3,7 @@
 1. ``sampled_stability(config)`` (50 points of the desired path) against one ``simulate(config)`` of the same
    configuration — the paper's arm at T = 1 ms and 10 ms, a UR5 (position task). Both warm (compiled, cached);
    the test's first call on a path also does the inverse kinematics and the plant's flow, timed apart ("cold path").
-2. A ``predict = true`` sweep of the 480-run example spec (``benchmarks/sweep_spec.toml``) against simulating the
+2. A ``predict = true`` sweep of the 480-run example spec (``examples/sweep_spec.toml``) against simulating the
    same sweep (``run_sweep``, 2 local processes, no resume).
 3. The plant's flow (``plant_flow``: the RK4 sub-steps and their Jacobians) of a UR5 and a Panda as generated
    (RK4 on the variational equations, the stage Jacobian in blocks ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ) against the former
@@ -72,7 +72,7 @@ def main() -> None:
         print(f"  {name:32s} test {t['test'][0] * 1e3:7.2f} / {t['test'][1] * 1e3:7.2f}   simulate "
               f"{t['simulate'][0] * 1e3:7.2f} / {t['simulate'][1] * 1e3:7.2f}   test/simulate (min) "
               f"{ratio(t['test'][0], t['simulate'][0])}; cold path {cold * 1e3:.1f} ms")
-    text = (HERE / "sweep_spec.toml").read_text()
+    text = (HERE.parent / "examples" / "sweep_spec.toml").read_text()
     simulated = sw.load_spec(text)
     predicted = sw.load_spec(text.replace("chunk = 40", "chunk = 40\npredict = true")
                              .replace('metrics = ["rms_paper", "chatter", "bound_max"]\n', "")

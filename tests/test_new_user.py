@@ -174,3 +174,76 @@ def test_a_specs_robot_path_is_read_from_the_specs_folder(tmp_path):
     assert proc.returncode == 0, proc.stderr
     proc = _sweep(str(folder / "spec.toml"), "--out", str(tmp_path / "o"), "--dry-run", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_the_sites_markdown_keeps_starred_names_stars():
+    """The site's Markdown (mkdocs.yml's extensions, tdcsym.docs.mathstar among them) renders the README, the guide
+    pages and every public docstring with no emphasis made of a starred name; without the extension the README and
+    28 docstrings had it (so the check can fail)."""
+    import importlib
+    import inspect
+    import pkgutil
+    import re
+    from pathlib import Path
+
+    import markdown
+    import yaml
+
+    import tdcsym
+    from tdcsym.docs.mathstar import MathStarExtension, escape_stars
+
+    root = Path(__file__).resolve().parents[1]
+    assert "tdcsym.docs.mathstar" in yaml.safe_load((root / "mkdocs.yml").read_text())["markdown_extensions"]
+    garbled = re.compile(r"(?<![A-Za-z])[A-Za-zα-ωΛμ][\u0300-\u036f]*<em>|<em>[⁻¹²]")
+    texts = [p.read_text() for p in (root / "README.md", *sorted((root / "docs").glob("*.md")))]
+    for m in pkgutil.walk_packages(tdcsym.__path__, "tdcsym."):
+        if not m.name.endswith("__main__"):
+            mod = importlib.import_module(m.name)
+            texts += [inspect.getdoc(o) for o in vars(mod).values() if (inspect.isfunction(o) or inspect.isclass(o))
+                      and o.__module__ == m.name and inspect.getdoc(o)]
+
+    def render(text, ext):
+        return markdown.markdown(text, extensions=["tables", "fenced_code", *ext])
+
+    assert sum(bool(garbled.search(render(t, []))) for t in texts) >= 10
+    assert [t[:60] for t in texts if garbled.search(render(t, [MathStarExtension()]))] == []
+    # emphasis, bold, code and math are left as they are
+    out = render("*A Title* keeps I − D*⁻¹D̄*, **bold** and `D*x*`", [MathStarExtension()])
+    assert "<em>A Title</em>" in out and "D*⁻¹D̄*" in out and "<strong>bold</strong>" in out
+    assert "<code>D*x*</code>" in out
+    assert escape_stars("α* and k_T α*, $D^{*} x*$") == "α\\* and k_T α\\*, $D^{*} x*$"  # math: arithmatex's
+
+
+def test_a_wheel_ships_the_examples_and_runs_them_alone(tmp_path):
+    """Built as a wheel and imported from it alone (no source tree, no editable finder: python -S with only the
+    wheel and the dependencies on the path), `tdcsym.examples --out` copies the derivations, the sweep spec and the
+    notebooks, and `prove --derivation` decides the copied example."""
+    import shutil
+    import site
+    import zipfile
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    src = tmp_path / "src"  # a copy: building writes build/ and an egg-info beside the sources
+    src.mkdir()
+    for name in ("pyproject.toml", "README.md", "LICENSE", "tdcsym", "derivations", "paper_checks", "examples",
+                 "notebooks"):
+        (shutil.copytree if (root / name).is_dir() else shutil.copy)(root / name, src / name)
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", str(src), "--no-deps",
+                            "-w", str(tmp_path / "dist"), "-q"], capture_output=True, text=True)
+    assert build.returncode == 0, build.stderr[-2000:]
+    (wheel,) = (tmp_path / "dist").glob("tdcsym-*.whl")
+    unpacked = tmp_path / "wheel"
+    zipfile.ZipFile(wheel).extractall(unpacked)
+    deps = [p for p in site.getsitepackages() if "site-packages" in p]
+    boot = (f"import sys; sys.path[:0] = [{str(unpacked)!r}, *{deps!r}]; import tdcsym; "
+            f"assert tdcsym.__file__.startswith({str(unpacked)!r}), tdcsym.__file__; ")
+    out = tmp_path / "mine"
+    run = subprocess.run([sys.executable, "-S", "-c", boot + f"from tdcsym.examples import main; "
+                          f"sys.exit(main(['--out', {str(out)!r}]))"], capture_output=True, text=True, cwd=tmp_path)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert (out / "sweep_spec.toml").is_file() and (out / "derivations" / "joint_space_tdc.py").is_file()
+    assert len(list((out / "notebooks").glob("*.ipynb"))) >= 10
+    prove = subprocess.run([sys.executable, "-S", "-c", boot + "from tdcsym.prove.cli import main; "
+                            f"sys.exit(main(['--derivation', {str(out / 'derivations' / 'joint_space_tdc.py')!r}, "
+                            "'--no-instance']))"], capture_output=True, text=True, cwd=tmp_path)
+    assert prove.returncode == 0 and prove.stdout.strip().endswith("0 failed"), prove.stderr[-2000:]

@@ -181,3 +181,15 @@ def test_api_pages_show_the_docstrings(site):
     assert "SimConfig" in text and "validated on construction" in text
     index = (site / "api" / "index.html").read_text()
     assert all(f"api/{m}/" in index or f"{m}/" in index for m in public_modules())
+
+
+def test_no_page_turns_a_starred_name_into_emphasis(site):
+    """D*⁻¹D̄*, H*, α* in prose: Markdown made them D<em>⁻¹D̄</em> on four pages and the API index (issue 39); the
+    built site holds no <em> right after a one-letter name or before a superscript."""
+    import re
+
+    garbled = re.compile(r"(?<![A-Za-z])[A-Za-zα-ωΛμ][\u0300-\u036f]*<em>|<em>[⁻¹²]")
+    bad = {str(p.relative_to(site)): garbled.findall(p.read_text()) for p in site.rglob("*.html")}
+    assert not {k: v for k, v in bad.items() if v}
+    page = (site / "where-tdc-goes-unstable" / "index.html").read_text()
+    assert "I − D*⁻¹D̄*" in page

@@ -21,7 +21,8 @@ def build_parser() -> Parser:
     name = prog("tdcsym.sweep")
     ap = Parser(prog=name, description=doc.splitlines()[0],
                 epilog="Exit codes: 0 every run done; 1 some runs failed (count and first error on stderr); 2 a bad "
-                       "spec or option; 130 Ctrl-C; 143 SIGTERM. Example spec: benchmarks/sweep_spec.toml.")
+                       "spec or option; 130 Ctrl-C; 143 SIGTERM. Example spec: sweep_spec.toml, copied with the other "
+                       "examples by python -m tdcsym.examples --out DIR (examples/ in the source tree).")
     ap.add_argument("spec", type=Path, help="the sweep's TOML spec ([sweep] settings, [axes])")
     ap.add_argument("--out", type=Path, required=True, help="output folder (created if missing)")
     ap.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port); default: a local process pool")
@@ -97,8 +98,9 @@ def main(argv: list[str] | None = None) -> int:
         todo = [ch for ch in chunks if not (a.resume and path_done(a.out, ch))]
         if client is None and todo:  # sized by this machine before the runs (a cluster's ETA: its progress)
             pace = measure(todo)
-            print(f"{name}: {pace.line(size)}", file=sys.stderr)
-            if pace.projected(size) > 3600 * MAX_HOURS and not a.yes:
+            if pace is not None:
+                print(f"{name}: {pace.line(size)}", file=sys.stderr)
+            if pace is not None and pace.projected(size) > 3600 * MAX_HOURS and not a.yes:
                 raise UsageError(f"measured here, the sweep would take {span(pace.projected(size))} (over "
                                  f"{MAX_HOURS:g} h): pass --yes to run it")
         try:

@@ -59,43 +59,61 @@ class Pace:
 
     def projected(self, size) -> float:
         """The whole sweep's wall time on ``size.workers`` processes: the measured seconds per plant step (per run
-        for ``predict``) times the estimate's plant steps (runs), plus the compile."""
+        for ``predict``) times the estimate's plant steps (runs), plus the compile.
+
+        Args:
+            size: the plan's ``Estimate``.
+        """
         per = self.seconds / self.steps if self.steps else self.seconds / self.runs
         work = size.plant_steps if self.steps else size.runs
         return self.compile_seconds + per * work / size.workers
 
     def line(self, size) -> str:
-        """The measured figures and the projection, as the sweep prints them."""
+        """The measured figures and the projection, as the sweep prints them.
+
+        Args:
+            size: the plan's ``Estimate`` (its plant steps and workers).
+        """
         return (f"measured: compile {self.compile_seconds:.1f} s, {1e3 * self.seconds / self.runs:.3g} ms per run "
                 f"({self.runs} runs of the first chunk on one core); projected {span(self.projected(size))} on "
                 f"{size.workers} process{'es' if size.workers > 1 else ''} (the progress line's ETA follows the "
                 "chunks as they finish)")
 
 
-def measure(chunks: list[Chunk], runs: int = 2 * LANES) -> Pace:
+def measure(chunks: list[Chunk], runs: int = 2 * LANES, tries: int = 3) -> Pace | None:
     """Build what the sweep's structures need (timed: a cold cache compiles), then run the first ``runs`` runs of
-    its first chunk (timed), so that the sweep is sized by this machine, not by a model.
+    its first chunk (timed), so that the sweep is sized by this machine, not by a model; None where the first
+    ``tries`` chunks fail (their runs fail again in the sweep, and are recorded there).
 
     Args:
         chunks: the plan.
         runs: how many runs to time.
+        tries: chunks to try.
     """
     t0 = time.perf_counter()
     _prepare(chunks)
     t1 = time.perf_counter()
-    probe = replace(chunks[0], settings=chunks[0].settings[:runs])
-    run_chunk(probe, threads=1)
-    t2 = time.perf_counter()
-    steps = 0.0 if probe.predict else sum(
-        c.samples * c.substeps for c in (config(s, probe.robot) for s in probe.settings))
-    return Pace(t1 - t0, t2 - t1, len(probe.settings), steps)
+    for chunk in chunks[:tries]:
+        probe = replace(chunk, settings=chunk.settings[:runs])
+        start = time.perf_counter()
+        try:
+            run_chunk(probe, threads=1)
+        except Exception:  # e.g. a path out of reach: the sweep records it; time another chunk
+            continue
+        steps = 0.0 if probe.predict else sum(
+            c.samples * c.substeps for c in (config(s, probe.robot) for s in probe.settings))
+        return Pace(t1 - t0, time.perf_counter() - start, len(probe.settings), steps)
+    return None
 
 
 def _prepare(todo: list[Chunk]) -> None:
     """Compile (or load) every structure's loop, lanes and test once, here (not once per worker process)."""
     firsts = [config(ch.settings[0], ch.robot) for ch in todo]  # each chunk holds one structure
     for c in {(c.plant, c.task): c for c in firsts}.values():
-        check_reachable(c)  # the path check's kinematics
+        try:
+            check_reachable(c)  # builds the path check's kinematics
+        except ValueError:  # a path out of reach: its runs fail and are recorded as such in the sweep
+            pass
     if not all(ch.predict for ch in todo):
         precompile(firsts)
         for structure in {structure_of(c) for c in firsts}:
