@@ -128,7 +128,8 @@ def compile_shared(build, name: str, key: str, cc: str, extra_c: str | Callable[
             return so
         cache.clean_stale(folder)
         if announce:
-            print(f"tdcsym: compiling {name} with {Path(cc).name} (once: cached in {folder} for next time)",
+            print(f"tdcsym: compiling {name} ({key[:8]}: one of its variants) with {Path(cc).name} (once: cached in "
+                  f"{folder} for next time)",
                   file=sys.stderr, flush=True)
         with tempfile.TemporaryDirectory(dir=folder) as tmp:
             functions = build()

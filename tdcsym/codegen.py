@@ -184,7 +184,8 @@ def export(out: Path, params: ArmParameters | Robot | None = None, task: str = "
         step = funcs["tdc_step"]
         ins = ", ".join(f"{step.name_in(i)}[{step.nnz_in(i)}]" for i in range(step.n_in()))
         readme = ROBOT_README.format(name=name, robot=params.name, n=params.n, task=task, ins=ins, sizes=sizes,
-                                     p=prefix)
+                                     p=prefix, pose_note=POSE_NOTE if task == "pose" else "",
+                                     loop=_loop(name, params, task, prefix, sz, step.n_in()))
     else:
         readme = README.format(name=name, params=params, sizes=sizes, p=prefix, sz_w=max(1, sz["sz_w"]),
                                sz_w_exact=sz["sz_w"], sz_iw=max(1, sz["sz_iw"]))
@@ -202,8 +203,59 @@ convention: `int f(const double** arg, double** res, casadi_int* iw, double* w, 
 `f_work(&sz_arg, &sz_res, &sz_iw, &sz_w)` (small and fixed: allocate once; no allocation in the loop).
 
 `{p}tdc_step` arguments, in order: {ins}; results: tau, F, Xdot (keep F and Xdot for the next sample; start with
-F_prev = 0, Xdot_prev = J q̇). Work sizes of this export: {sizes}.
+F_prev = 0, Xdot_prev = J q̇). Work sizes of this export: {sizes}.{pose_note}
+
+A real-time loop at the sample time T with the Cartesian TDC of eq. (27) (the gains are examples: set yours):
+
+```c
+{loop}
+```
 """
+
+POSE_NOTE = """
+
+`R_d[9]` is the desired tool orientation, a rotation matrix stored column-major (Fortran order, as CasADi does):
+`R_d[3*j + i]` is row i, column j (so the first three numbers are its first column, the tool's x axis in the base
+frame); `X_d[3]` the desired tool position; `Xd_d[6]`, `Xdd_d[6]` the desired velocity and acceleration, linear
+(m/s, m/s²) then angular (rad/s, rad/s²), in the base frame."""
+
+LOOP = """#include "{name}.h"
+
+#define N {n} /* joints */
+#define M {m} /* task: {task} */
+
+static double F_prev[M], Xdot_prev[M]; /* 0 at a start from rest (else Xdot_prev = J(q0) qd0) */
+static double alpha[M] = {{{alpha}}}, kT[N] = {{{kT}}}, Kp = 100, Kd = 20, T = 0.001;
+static double tau_max[N] = {{{tau_max}}}; /* the joints' effort limits (N·m or N) */{null}
+
+void control_tick(const double q[N], const double qd[N], const double X_d[3],{r_arg}
+                  const double Xd_d[M], const double Xdd_d[M], double tau[N]) {{
+    double F[M], Xdot[M], w[{sz_w}];           /* {p}tdc_step_work(): sz_w = {sz_w_exact} */
+    casadi_int iw[{sz_iw}];
+    const double *arg[{sz_arg}] = {{{args}}};
+    double *res[{sz_res}] = {{tau, F, Xdot}};
+    {p}tdc_step(arg, res, iw, w, 0);             /* no allocation, no locks: real-time safe */
+    for (int i = 0; i < M; ++i) {{ F_prev[i] = F[i]; Xdot_prev[i] = Xdot[i]; }}
+}}"""
+
+
+def _loop(name: str, robot: Robot, task: str, prefix: str, sz: dict, n_in: int) -> str:
+    """The README's loop snippet of a robot's export: the arguments of ``tdc_step`` in its order, the pose task's
+    R_d and a redundant robot's posture gains where it has them, arrays as large as the export's work sizes."""
+    n, m = robot.n, 3 if task == "position" else 6
+    alpha = "1, 1, 1" if m == 3 else "1, 1, 1, 0.01, 0.01, 0.01"
+    limits = ", ".join(f"{e:g}" if e != float("inf") else "1e9" for e in robot.tau_max)
+    redundant = n > m
+    posture = ", ".join(f"{v:g}" for v in robot.q0)
+    null = (f"\nstatic double K_null = 5, k_q = 5, q0[N] = {{{posture}}}; /* the posture the null space keeps */"
+            if redundant else "")
+    args = ["q", "qd", "X_d", *(["R_d"] if m == 6 else []), "Xd_d", "Xdd_d", "F_prev", "Xdot_prev", "alpha", "kT",
+            "&Kp", "&Kd", "&T", "tau_max", *(["&K_null", "&k_q", "q0"] if redundant else [])]
+    assert len(args) == n_in, (args, n_in)  # the snippet names every argument of the step, in its order
+    return LOOP.format(name=name, n=n, m=m, task=task, alpha=alpha, kT=", ".join(["1"] * n), tau_max=limits,
+                       null=null, r_arg=" const double R_d[9]," if m == 6 else "", sz_w=max(1, sz["sz_w"]),
+                       sz_w_exact=sz["sz_w"], sz_iw=max(1, sz["sz_iw"]), sz_arg=max(n_in, sz["sz_arg"]),
+                       sz_res=max(3, sz["sz_res"]), args=", ".join(args), p=prefix)
 
 
 def build_parser():
@@ -242,7 +294,6 @@ def main(argv: list[str] | None = None) -> int:
 
         if a.prefix and not re.fullmatch(r"[A-Za-z_]\w*", a.prefix):
             raise UsageError(f"--prefix {a.prefix!r} is not the start of a C identifier (letters, digits, _)")
-        out = check_dir(str(a.out), "--out")
         if a.urdf is None:
             if a.tip or a.task:
                 raise UsageError("--tip and --task need --urdf FILE")
@@ -250,12 +301,13 @@ def main(argv: list[str] | None = None) -> int:
         else:
             try:
                 plant = Robot.from_urdf(a.urdf, tip=a.tip)
-            except ValueError as err:
+            except (ValueError, OSError) as err:
                 raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
             task = a.task or DEFAULT_TASK
             if plant.n < (3 if task == "position" else 6):
                 raise UsageError(f"--task {task}: {plant.name} has only {plant.n} joints")
             print(f"robot {plant.chain()}", file=sys.stderr)
+        out = check_dir(str(a.out), "--out")  # made only once every option is good: a refusal leaves no folder
         for path in export(out, plant, task, a.prefix):
             print(f"wrote {path}")
         return 0

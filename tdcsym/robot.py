@@ -193,13 +193,14 @@ class Robot:
                 middle is 0, since a straight arm is singular).
 
         Raises:
-            ValueError: no such file, it does not parse, or the chain is ambiguous (the message says which).
+            FileNotFoundError: no such file.
+            ValueError: not a file, it does not parse, or the chain is ambiguous (the message says which).
         """
         from ._urdf import chain_from_urdf  # the reader loads yourdfpy: only when a URDF is read
 
         path = Path(path)
         if not path.exists():
-            raise ValueError(f"URDF file not found: {str(path)!r}")
+            raise FileNotFoundError(f"URDF file not found: {str(path)!r}")
         if not path.is_file():
             raise ValueError(f"URDF {str(path)!r} is not a file")
         # the parsed chain is cached by the file's contents: a warm load skips importing the parser (0.6 s)

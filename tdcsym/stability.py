@@ -629,6 +629,8 @@ def main(argv: list[str] | None = None) -> int:
 
     def work() -> int:
         cfg = config_from_args(a)
+        if a.points > cfg.samples - 1:  # the test has one point per sample at most: never cap a request silently
+            raise UsageError(f"--points {a.points} is more than the run's {cfg.samples - 1} samples after the first")
         try:
             res = sampled_stability(cfg, a.points)
         except ValueError as err:

@@ -81,6 +81,13 @@ def test_robot_export_replays_the_simulation_and_compiles_clean(tmp_path, name, 
     proc = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-c", str(tmp_path / f"{header}.c"),
                            "-o", str(tmp_path / "x.o")], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr[:2000]
+    # the README's loop snippet (every argument of tdc_step in its order) compiles clean against the export
+    readme = (tmp_path / "README.md").read_text()
+    (tmp_path / "loop.c").write_text(readme.split("```c\n")[1].split("```")[0])
+    proc = subprocess.run(["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-I", str(tmp_path), "-c",
+                           str(tmp_path / "loop.c"), "-o", str(tmp_path / "loop.o")], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[:2000]
+    assert ("R_d[3*j + i]" in readme) == (task == "pose") and ("K_null" in readme) == (n > m)
     exe = tmp_path / "harness"
     subprocess.run(["cc", "-O2", "-std=c99", f'-DHEADER="{header}.h"', f"-DPREFIX={robot.name}_", f"-DN={n}",
                     f"-DM={m}", f"-DPOSE={int(m == 6)}", f"-DREDUNDANT={int(n > m)}", "-I", str(tmp_path),

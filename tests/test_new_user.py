@@ -247,3 +247,39 @@ def test_a_wheel_ships_the_examples_and_runs_them_alone(tmp_path):
                             f"sys.exit(main(['--derivation', {str(out / 'derivations' / 'joint_space_tdc.py')!r}, "
                             "'--no-instance']))"], capture_output=True, text=True, cwd=tmp_path)
     assert prove.returncode == 0 and prove.stdout.strip().endswith("0 failed"), prove.stderr[-2000:]
+
+
+def test_the_smaller_things_a_new_user_hit(tmp_path):
+    """Each was silent or a traceback: now said, or refused in one line before the work."""
+    from tdcsym import Robot, SimConfig, simulate
+    from tdcsym.disturbance import Step
+
+    for args, needle in ((["--step", "20:0,10,0"], "starts at t = 20 s, at or after the run's end"),
+                         (["--mass-model", "point", "--urdf", "tests/data/rpr_arm.urdf"], "is the paper's arm's"),
+                         (["--urdf", str(tmp_path / "none.urdf")], "URDF file not found")):
+        proc = _simulate(*args, cwd=__import__("pathlib").Path(__file__).resolve().parents[1])
+        assert proc.returncode == 2 and needle in proc.stderr and "Traceback" not in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.stability", "--points", "100000000"], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2 and "more than the run's 9999 samples" in proc.stderr
+    proc = _simulate("--payload", "2", "--duration", "0.2", "--no-stability")
+    assert "payload 2 kg attached at t = 0 s" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.codegen", "--out", str(tmp_path / "out"), "--urdf",
+                           str(tmp_path / "none.urdf")], capture_output=True, text=True)
+    assert proc.returncode == 2 and not (tmp_path / "out").exists()  # no empty folder left behind
+    try:
+        Robot.from_urdf(tmp_path / "none.urdf")
+    except FileNotFoundError as err:
+        assert "not found" in str(err)
+    else:
+        raise AssertionError("a missing URDF must raise FileNotFoundError")
+    try:
+        SimConfig(disturbance=Step(12.0, 1.0))
+    except ValueError as err:
+        assert "at or after the run's end" in str(err)
+    else:
+        raise AssertionError("a disturbance after the run's end must be refused")
+    text = repr(simulate(SimConfig(t_end=0.05)))
+    assert text.startswith("SimResult(") and len(text) < 200 and "array" not in text
+    assert "filtered" in subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--help"], capture_output=True,
+                                        text=True).stdout.split("--accel ")[1].split("--memory")[0]

@@ -292,7 +292,7 @@ def test_bad_tip_and_file(tmp_path):
     path, _, _ = _urdf_cases()["panda"]
     with pytest.raises(ValueError, match="tip link 'nope'"):
         Robot.from_urdf(path, tip="nope")
-    with pytest.raises(ValueError, match="not found"):
+    with pytest.raises(FileNotFoundError, match="not found"):  # the error a missing file raises (issue 39)
         Robot.from_urdf(tmp_path / "missing.urdf")
     (tmp_path / "junk.urdf").write_text("<robot")
     with pytest.raises(ValueError, match="cannot read URDF"):

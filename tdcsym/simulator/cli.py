@@ -32,15 +32,15 @@ def plot(result: SimResult, path: str) -> None:
     ax.plot(*result.X_d.T, "k--", lw=1, label="desired")
     ax.plot(*result.X.T, "C0", lw=1.2, label="actual")
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="circle tracking")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper right")  # "best" searches every point of a long run, and warns
     ax2 = fig.add_subplot(1, 3, 2)
     ax2.plot(result.t, result.tau, lw=0.8)
     ax2.set(xlabel="t (s)", ylabel="τ (N m or N)", title="joint torques")
-    ax2.legend([f"τ{i + 1}" for i in range(result.tau.shape[1])], fontsize=8)
+    ax2.legend([f"τ{i + 1}" for i in range(result.tau.shape[1])], fontsize=8, loc="upper right")
     ax3 = fig.add_subplot(1, 3, 3)
     ax3.plot(result.t, result.X_d - result.X, lw=0.8)
     ax3.set(xlabel="t (s)", ylabel="error (m)", title="axis errors")
-    ax3.legend(["x", "y", "z"], fontsize=8)
+    ax3.legend(["x", "y", "z"], fontsize=8, loc="upper right")
     status = (f"{result.verdict}, rms_paper = {result.rms_paper:.4f}" if result.stable
               else f"UNSTABLE at t = {result.t_unstable:.2f} s ({result.reason})")
     if result.orientation_rms is not None:
@@ -125,7 +125,8 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--track-tol", type=float, default=None,
                     help="the largest error (m) of a run that tracks; default a quarter of the path's radius")
     ap.add_argument("--accel", default=d.accel, choices=ACCEL,
-                    help="Ẍ(t−T): the difference (Ẋ_k − Ẋ_k−1)/T, or the plant's exact acceleration")
+                    help="Ẍ(t−T): the difference (Ẋ_k − Ẋ_k−1)/T, the plant's exact acceleration, or the difference "
+                         "low-pass filtered (--accel-cutoff)")
     ap.add_argument("--memory", default=d.memory, choices=("commanded", "applied", "torque"),
                     help="the F(t−T) the law remembers: its own command, the applied (saturated) force, or "
                          "J⁻ᵀτ_applied (k_T compounds)")
@@ -235,9 +236,11 @@ def config_from_args(a) -> SimConfig:
 
     if a.tip and not a.urdf:
         raise UsageError("--tip needs --urdf FILE")
+    if a.urdf and a.mass_model != "rod":
+        raise UsageError(f"--mass-model {a.mass_model} is the paper's arm's; a URDF robot's masses are its own")
     try:
         robot = Robot.from_urdf(a.urdf, tip=a.tip) if a.urdf else None
-    except ValueError as err:
+    except (ValueError, OSError) as err:
         raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
     params = ArmParameters(mass_model=a.mass_model)
     try:
@@ -258,6 +261,9 @@ def config_from_args(a) -> SimConfig:
         if a.payload is not None:
             mass, _, time = a.payload.partition(":")
             payload = (float(mass), float(time or 0.0))
+            if not time:
+                print(f"payload {float(mass):g} kg attached at t = 0 s (--payload MASS:TIME attaches it later)",
+                      file=sys.stderr)
     except ValueError as err:
         raise UsageError(str(err) if str(err).startswith("--") else f"--payload {a.payload!r}: {err}") from None
     if not (a.step or a.sine or a.chirp) and a.task_space:

@@ -112,6 +112,12 @@ class SimResult(RunMetrics):
     e_o: np.ndarray | None = None
     """The pose task's orientation error vex(R_d Rᵀ)/2 per sample, or None."""
 
+    def __repr__(self) -> str:
+        """One line: the verdict, the run's size and its main metrics (the arrays are attributes, not printed)."""
+        c = self.config
+        return (f"SimResult({self.verdict!r}, {c.controller} on {c.plant.name}, {len(self.t)} samples over "
+                f"{c.duration:g} s, rms_paper={self.rms_paper!r}, max_error={self.max_error!r})")
+
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
         keys = ("verdict", "follows", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error",
