@@ -254,7 +254,7 @@ def test_the_smaller_things_a_new_user_hit(tmp_path):
     from tdcsym import Robot, SimConfig, simulate
     from tdcsym.disturbance import Step
 
-    for args, needle in ((["--step", "20:0,10,0"], "starts at t = 20 s, at or after the run's end"),
+    for args, needle in ((["--step", "20:0,10,0"], "--step: it starts at t = 20 s, at or after the run's end"),
                          (["--mass-model", "point", "--urdf", "tests/data/rpr_arm.urdf"], "is the paper's arm's"),
                          (["--urdf", str(tmp_path / "none.urdf")], "URDF file not found")):
         proc = _simulate(*args, cwd=__import__("pathlib").Path(__file__).resolve().parents[1])
@@ -273,12 +273,10 @@ def test_the_smaller_things_a_new_user_hit(tmp_path):
         assert "not found" in str(err)
     else:
         raise AssertionError("a missing URDF must raise FileNotFoundError")
-    try:
-        SimConfig(disturbance=Step(12.0, 1.0))
-    except ValueError as err:
-        assert "at or after the run's end" in str(err)
-    else:
-        raise AssertionError("a disturbance after the run's end must be refused")
+    # the API keeps them (a payload after the end shares one compiled loop between cases: notebook 10)
+    assert SimConfig(disturbance=Step(12.0, 1.0), payload=(2.0, 1e3)).payload == (2.0, 1e3)
+    proc = _simulate("--payload", "2:20")
+    assert proc.returncode == 2 and "at or after the run's end" in proc.stderr
     text = repr(simulate(SimConfig(t_end=0.05)))
     assert text.startswith("SimResult(") and len(text) < 200 and "array" not in text
     assert "filtered" in subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--help"], capture_output=True,

@@ -270,19 +270,29 @@ def config_from_args(a) -> SimConfig:
         raise UsageError("--task-space needs a --step, --sine or --chirp")
     path = _waypoints(a.waypoints) if a.waypoints else None
     try:
-        return SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
-                         kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
-                         radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration, track_tol=a.track_tol,
-                         plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start, kT_on=a.kT_on,
-                         mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
-                         robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q, disturbance=disturbance,
-                         payload=payload, noise_q=a.noise_q[0] if len(a.noise_q) == 1 else tuple(a.noise_q),
-                         noise_qd=a.noise_qd[0] if len(a.noise_qd) == 1 else tuple(a.noise_qd),
-                         quantization=a.quantization, delay=a.delay, seed=a.seed, accel_cutoff=a.accel_cutoff,
-                         center=None if a.center is None else tuple(a.center), trajectory=path,
-                         max_substeps=a.max_substeps, max_memory_mb=a.max_memory_mb, metric_dt=a.metric_dt)
+        config = SimConfig(controller=a.controller, T=a.T, alpha=a.alpha[0] if len(a.alpha) == 1 else tuple(a.alpha),
+                           kT=a.kT[0] if len(a.kT) == 1 else tuple(a.kT), Kp=a.Kp, Kd=a.Kd, period=a.period,
+                           radius=a.radius, normal=tuple(a.normal), ramp=a.ramp, t_end=a.duration,
+                           track_tol=a.track_tol, plant_dt=a.plant_dt, accel=a.accel, memory=a.memory, start=a.start,
+                           kT_on=a.kT_on,
+                           mass_error=a.mass_error, params=params, max_samples=a.max_samples, bound=a.bound,
+                           robot=robot, task=a.task, K_null=a.K_null, k_q=a.k_q, disturbance=disturbance,
+                           payload=payload, noise_q=a.noise_q[0] if len(a.noise_q) == 1 else tuple(a.noise_q),
+                           noise_qd=a.noise_qd[0] if len(a.noise_qd) == 1 else tuple(a.noise_qd),
+                           quantization=a.quantization, delay=a.delay, seed=a.seed, accel_cutoff=a.accel_cutoff,
+                           center=None if a.center is None else tuple(a.center), trajectory=path,
+                           max_substeps=a.max_substeps, max_memory_mb=a.max_memory_mb, metric_dt=a.metric_dt)
     except ValueError as err:
         raise UsageError(str(err)) from None
+    # an option that would do nothing is a slip: refused (the API allows it, e.g. to share one compiled loop)
+    for d in config.disturbance or ():
+        if d.onset >= config.duration:
+            raise UsageError(f"--{type(d).__name__.lower()}: it starts at t = {d.onset:g} s, at or after the run's "
+                             f"end (t = {config.duration:g} s): it would do nothing")
+    if config.payload is not None and config.payload[1] >= config.duration:
+        raise UsageError(f"--payload {a.payload}: attached at t = {config.payload[1]:g} s, at or after the run's "
+                         f"end (t = {config.duration:g} s): it would do nothing")
+    return config
 
 
 def build_parser():

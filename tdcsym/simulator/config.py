@@ -191,17 +191,6 @@ class SimConfig:
                              f"got controller {self.controller!r}, kT = {self.kT!r}")
         self._check_extras()
         self._check_size()
-        self._check_onsets()
-
-    def _check_onsets(self) -> None:
-        """A disturbance or payload that starts after the run ends would do nothing: refused, naming it."""
-        for d in self.disturbance or ():
-            if d.onset >= self.duration:
-                raise ValueError(f"SimConfig.disturbance: {type(d).__name__} starts at t = {d.onset:g} s, at or after "
-                                 f"the run's end (t = {self.duration:g} s): it would do nothing")
-        if self.payload is not None and self.payload[1] >= self.duration:
-            raise ValueError(f"SimConfig.payload is attached at t = {self.payload[1]:g} s, at or after the run's end "
-                             f"(t = {self.duration:g} s): it would do nothing")
 
     def _check_extras(self) -> None:
         """The disturbance, payload, noise, quantization, delay and filter options (each named when wrong)."""

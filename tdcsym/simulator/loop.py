@@ -192,8 +192,9 @@ static int tdcsym_work(int (*work)(casadi_int*, casadi_int*, casadi_int*, casadi
 CASADI_SYMBOL_EXPORT volatile int tdcsym_stop = 0;
 #define STOP_EVERY 256
 
-CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const double* par, long n,
-                                    long n_sub, double h, double* outs) {{
+/* the run; with states != NULL also the loop's state before each sample and after the last ((n + 1) rows) */
+static int run(const double* x0, const double* refs, const double* par, long n, long n_sub, double h,
+               double* outs, double* states) {{
   casadi_int zc[4], zr[4];
   tdcsym_work(ctrl_work, zc);
   tdcsym_work(rk4_work, zr);
@@ -210,6 +211,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
   memcpy(state, x0, sizeof(state));
   for (long k = 0; k < n; ++k) {{
     if (k % STOP_EVERY == 0 && tdcsym_stop) {{ FREE_ALL; return 4; }}
+    if (states) memcpy(states + (size_t)N_STATE * k, state, sizeof(state));
     ca_[0] = state; ca_[1] = refs + N_REF * k; ca_[2] = par;
     cr[0] = tau; cr[1] = mem; cr[2] = &halted; cr[3] = outs + N_OUT * k;
     if (ctrl(ca_, cr, iw, w, 0)) {{ FREE_ALL; return 2; }}
@@ -225,8 +227,19 @@ CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const 
     memcpy(state + 2 * N_Q, mem, sizeof(mem));
     state[N_STATE - 1] = 0;
   }}
+  if (states) memcpy(states + (size_t)N_STATE * n, state, sizeof(state));
   FREE_ALL;
   return 0;
+}}
+
+CASADI_SYMBOL_EXPORT int tdcsym_run(const double* x0, const double* refs, const double* par, long n,
+                                    long n_sub, double h, double* outs) {{
+  return run(x0, refs, par, n, n_sub, h, outs, NULL);
+}}
+
+CASADI_SYMBOL_EXPORT int tdcsym_run_states(const double* x0, const double* refs, const double* par, long n,
+                                           long n_sub, double h, double* outs, double* states) {{
+  return run(x0, refs, par, n, n_sub, h, outs, states);
 }}
 """
 
@@ -322,6 +335,23 @@ class _CRunner:
         args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
         return self._call(args, n_sub, h, np.empty((refs.shape[0], self.n_out)))
 
+    def states(self, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, n_sub: int, h: float) -> np.ndarray:
+        """The loop's state before each sample of ``refs`` and after the last ((N + 1, n_state)): the run from
+        ``x0``, as ``__call__`` makes it (``tdcsym_run_states``)."""
+        import ctypes
+
+        f = self._lib.tdcsym_run_states
+        f.argtypes = [self._dp] * 3 + [ctypes.c_long, ctypes.c_long, ctypes.c_double, self._dp, self._dp]
+        f.restype = ctypes.c_int
+        args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
+        n = refs.shape[0]
+        out, states = np.empty((n, self.n_out)), np.empty((n + 1, len(args[0])))
+        rc = interruptible(lambda: f(*(a.ctypes.data_as(self._dp) for a in args), n, n_sub, h,
+                                     out.ctypes.data_as(self._dp), states.ctypes.data_as(self._dp)), self._lib)
+        if rc != 0:
+            raise RuntimeError(f"the compiled loop failed (code {rc})")
+        return states
+
 
 class _VMRunner:
     """The same loop in Python over CasADi's virtual machine (no C compiler: slow, but the same numbers to rounding:
@@ -332,9 +362,18 @@ class _VMRunner:
         self.n_q = self.rk4.size1_in(0) // 2
 
     def __call__(self, x0, refs, par, n_sub, h):
+        return self._run(x0, refs, par, n_sub, h)[0]
+
+    def states(self, x0, refs, par, n_sub, h):
+        """As ``_CRunner.states``."""
+        return self._run(x0, refs, par, n_sub, h)[1]
+
+    def _run(self, x0, refs, par, n_sub, h):
         state = np.array(x0, dtype=float)
         outs = np.empty((refs.shape[0], self.ctrl.size1_out(3)))
+        states = np.empty((refs.shape[0] + 1, len(state)))
         for k in range(refs.shape[0]):
+            states[k] = state
             tau, mem, halted, out = (np.asarray(v).ravel() for v in self.ctrl(state, refs[k], par))
             outs[k] = out
             if halted[0] != 0:
@@ -344,7 +383,8 @@ class _VMRunner:
             for _ in range(n_sub):
                 x = np.asarray(self.rk4(x, tau, h)).ravel()
             state = np.concatenate([x, mem, [0.0]])
-        return outs
+        states[-1] = state
+        return outs, states
 
 
 def _loop_only(config: SimConfig, feed: tuple) -> np.ndarray:

@@ -1,0 +1,141 @@
+"""The exact periodic test: the loop's one-period transition (monodromy) along its own periodic orbit.
+
+For a periodic path (the circle after its ramp; N = period/T samples a turn) the sampled loop x_{k+1} = Φ_k(x_k)
+is a periodic map, and small deviations from a periodic orbit x*_k grow or die by the Floquet multipliers, the
+eigenvalues of the monodromy M = A_N ⋯ A_1 (A_k = ∂Φ_k/∂x at x*_k, ``stability.one_sample_map``): the orbit is
+stable iff ρ(M) < 1 (the sampled loop has no neutral direction: its period is fixed by the path). The nominal
+path of ``stability`` is not exactly the loop's orbit (the zero-order hold, Coulomb friction, a redundant robot's
+self-motion), so the orbit is found by shooting — Newton on x ↦ Φ_N(x) − x with I − M as its Jacobian — from the
+nominal state; where it does not converge, M along the nominal path is reported, and ``method`` says which.
+
+Products are kept scaled (each partial product divided by its largest entry, the logarithm of the scale summed):
+ρ(M) from e^−100 to e^+40000 occurs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .simulator.config import SimConfig
+from .simulator.inputs import parameters, references
+from .simulator.structure import layouts, structure_of
+from .trajectory import Circle
+
+__all__ = ["Floquet", "monodromy", "period_samples", "transition"]
+
+
+@dataclass(frozen=True)
+class Floquet:
+    """The one-period test: ``log_rho`` = log ρ(M) (``rho`` = e^log_rho, inf past the float range), ``rate`` its
+    N-th root per sample, ``offset`` the orbit's distance from the nominal path's state (relative, q and q̇),
+    ``method`` ``"floquet"`` (along the loop's orbit), ``"floquet (nominal path)"`` (shooting did not converge),
+    ``iterations`` of Newton, ``residual`` ‖Φ_N(x) − x‖ / (1 + ‖x‖) at the end, ``samples`` N."""
+
+    log_rho: float
+    rate: float
+    offset: float
+    method: str
+    iterations: int
+    residual: float
+    samples: int
+
+    @property
+    def rho(self) -> float:
+        return float(np.exp(self.log_rho)) if self.log_rho < 700 else float("inf")
+
+
+def period_samples(config: SimConfig) -> tuple[int, int] | None:
+    """(first sample, N) of one whole period of the path at the sample time, or None if the path is not periodic
+    in whole samples (waypoints, a period that is not a whole number of samples). The circle goes on past the run's
+    end, so a run of one turn has its period too.
+
+    Args:
+        config: the configuration (its path and T).
+    """
+    path = config.path
+    if not isinstance(path, Circle):
+        return None
+    n = path.period / config.T
+    first = int(np.ceil(path.ramp / config.T)) + 1  # after the ramp the angular speed is constant
+    if abs(n - round(n)) > 1e-9 * n:
+        return None
+    return first, int(round(n))
+
+
+def _refs(config: SimConfig, first: int, N: int) -> np.ndarray:
+    refs = references(config, np.arange(first, first + N) * config.T)[1].copy()
+    refs[:, layouts(structure_of(config))["ref_base"]:] = 0  # the undisturbed loop
+    return refs
+
+
+def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndarray) -> tuple:
+    """The loop from state ``x0`` over the samples of ``refs``: (the state after them, the scaled product M̂ with
+    M = e^log_scale · M̂, log_scale). The states come from the compiled loop itself (``tdcsym_run_states``), the
+    A_k from ``stability.one_sample_map`` at all of them at once; a run that halts (lost) has no transition (NaN
+    state, log_scale inf).
+
+    Args:
+        config: the configuration.
+        x0: the loop state at the first sample.
+        refs: the references of the samples (``references``, disturbances zeroed).
+        par: the loop's runtime parameters (``simulator.inputs.parameters``).
+    """
+    from .simulator.loop import _runner
+    from .stability import one_sample_map  # the map (its compiled Jacobians) lives with the frozen test
+
+    states = _runner(structure_of(config)).states(x0, refs, par, config.substeps, config.plant_dt)
+    if np.any(states[:, -1] != 0):  # the loop halted (lost): a halted run keeps its state, which is no orbit
+        return np.full_like(states[-1], np.nan), np.eye(len(x0) - 1), np.inf
+    _, A = one_sample_map(config, states[:-1], refs, par)
+    M, log_scale = np.eye(A.shape[1]), 0.0
+    for Ak in A:
+        M = Ak @ M
+        s = np.abs(M).max()
+        if s > 0:
+            M, log_scale = M / s, log_scale + float(np.log(s))
+    return states[-1], M, log_scale
+
+
+def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, iterations: int = 8,
+              tol: float = 1e-10) -> Floquet:
+    """The Floquet test of ``config`` over one period of N samples from sample ``first``, shooting from the nominal
+    state ``x_nominal`` there (``stability._nominal``).
+
+    Args:
+        config: the configuration (its path periodic: ``period_samples``).
+        x_nominal: the nominal loop state at sample ``first`` (with its halt flag, 0).
+        first: the period's first sample.
+        N: samples per period.
+        iterations: Newton steps at most.
+        tol: the relative residual ‖Φ_N(x) − x‖ / (1 + ‖x‖) of a converged orbit.
+    """
+    par = parameters(config)
+    refs = _refs(config, first, N)
+    x = np.asarray(x_nominal, dtype=float).copy()
+    d = len(x) - 1  # the halt flag is not a coordinate
+    best, last = None, np.inf
+    for it in range(iterations + 1):
+        xN, M, log_scale = transition(config, x, refs, par)
+        gap = xN[:d] - x[:d]
+        residual = float(np.linalg.norm(gap) / (1 + np.linalg.norm(x[:d]))) if np.isfinite(log_scale) else np.inf
+        if best is None or residual < best[0]:
+            best = (residual, x.copy(), M, log_scale, it)
+        if residual <= tol or not np.isfinite(residual) or (it and residual <= 1e-6 and residual > 0.5 * last):
+            break  # converged, lost, or stalled at a kink (Coulomb friction, saturation) below 1e-6
+        last = residual
+        full = np.exp(log_scale) * M if log_scale < 700 else None
+        if full is None:
+            break  # an orbit this unstable: its multiplier is already beyond doubt
+        step = np.linalg.lstsq(np.eye(d) - full, gap, rcond=None)[0]
+        x[:d] += step
+    residual, x, M, log_scale, it = best
+    live = np.abs(M).max(axis=0) > 0  # memory nothing reads adds eigenvalues 0 only
+    mu = np.abs(np.linalg.eigvals(M[np.ix_(live, live)])).max() if live.any() else 0.0
+    log_rho = log_scale + float(np.log(mu)) if mu > 0 else -np.inf
+    n2 = 2 * config.n
+    offset = float(np.linalg.norm(x[:n2] - x_nominal[:n2]) / (1 + np.linalg.norm(x_nominal[:n2])))
+    converged = residual <= 1e-6  # Coulomb friction's and saturation's kinks stall Newton near 1e-8
+    return Floquet(log_rho, float(np.exp(log_rho / N)) if np.isfinite(log_rho) else 0.0, offset,
+                   "floquet" if converged else "floquet (nominal path)", it, residual, N)
