@@ -20,10 +20,10 @@ import numpy as np
 
 from .simulator.config import SimConfig
 from .simulator.inputs import parameters, references
+from .simulator.loop import _runner
 from .simulator.structure import layouts, structure_of
-from .trajectory import Circle
 
-__all__ = ["Floquet", "monodromy", "period_samples", "transition"]
+__all__ = ["Floquet", "monodromy", "transition", "window_growth"]
 
 
 @dataclass(frozen=True)
@@ -31,7 +31,8 @@ class Floquet:
     """The one-period test: ``log_rho`` = log ρ(M) (``rho`` = e^log_rho, inf past the float range), ``rate`` its
     N-th root per sample, ``offset`` the orbit's distance from the nominal path's state (relative, q and q̇),
     ``method`` ``"floquet"`` (along the loop's orbit), ``"floquet (nominal path)"`` (shooting did not converge),
-    ``iterations`` of Newton, ``residual`` ‖Φ_N(x) − x‖ / (1 + ‖x‖) at the end, ``samples`` N."""
+    ``iterations`` of Newton, ``residual`` ‖Φ_N(x) − x‖ / (1 + ‖x‖) at the end, ``samples`` N, ``growth`` the
+    largest amplification within the period."""
 
     log_rho: float
     rate: float
@@ -40,28 +41,12 @@ class Floquet:
     iterations: int
     residual: float
     samples: int
+    growth: float = 0.0
+    """The largest amplification within the period (log, ``window_growth``) along the orbit."""
 
     @property
     def rho(self) -> float:
         return float(np.exp(self.log_rho)) if self.log_rho < 700 else float("inf")
-
-
-def period_samples(config: SimConfig) -> tuple[int, int] | None:
-    """(first sample, N) of one whole period of the path at the sample time, or None if the path is not periodic
-    in whole samples (waypoints, a period that is not a whole number of samples). The circle goes on past the run's
-    end, so a run of one turn has its period too.
-
-    Args:
-        config: the configuration (its path and T).
-    """
-    path = config.path
-    if not isinstance(path, Circle):
-        return None
-    n = path.period / config.T
-    first = int(np.ceil(path.ramp / config.T)) + 1  # after the ramp the angular speed is constant
-    if abs(n - round(n)) > 1e-9 * n:
-        return None
-    return first, int(round(n))
 
 
 def _refs(config: SimConfig, first: int, N: int) -> np.ndarray:
@@ -70,44 +55,67 @@ def _refs(config: SimConfig, first: int, N: int) -> np.ndarray:
     return refs
 
 
-def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndarray) -> tuple:
+def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, step) -> tuple:
     """The loop from state ``x0`` over the samples of ``refs``: (the state after them, the scaled product M̂ with
     M = e^log_scale · M̂, log_scale). The states come from the compiled loop itself (``tdcsym_run_states``), the
-    A_k from ``stability.one_sample_map`` at all of them at once; a run that halts (lost) has no transition (NaN
-    state, log_scale inf).
+    A_k from ``step`` (``stability.one_sample_map``) at all of them at once; a run that halts (lost) has no
+    transition (NaN state, log_scale inf). Also the A_k themselves (N, d, d).
 
     Args:
         config: the configuration.
         x0: the loop state at the first sample.
         refs: the references of the samples (``references``, disturbances zeroed).
         par: the loop's runtime parameters (``simulator.inputs.parameters``).
+        step: the one-sample map and its Jacobian at many states, ``(config, states, refs, par) → (next, A)``.
     """
-    from .simulator.loop import _runner
-    from .stability import one_sample_map  # the map (its compiled Jacobians) lives with the frozen test
-
     states = _runner(structure_of(config)).states(x0, refs, par, config.substeps, config.plant_dt)
     if np.any(states[:, -1] != 0):  # the loop halted (lost): a halted run keeps its state, which is no orbit
-        return np.full_like(states[-1], np.nan), np.eye(len(x0) - 1), np.inf
-    _, A = one_sample_map(config, states[:-1], refs, par)
+        return np.full_like(states[-1], np.nan), np.eye(len(x0) - 1), np.inf, None
+    _, A = step(config, states[:-1], refs, par)
     M, log_scale = np.eye(A.shape[1]), 0.0
     for Ak in A:
         M = Ak @ M
         s = np.abs(M).max()
         if s > 0:
             M, log_scale = M / s, log_scale + float(np.log(s))
-    return states[-1], M, log_scale
+    return states[-1], M, log_scale, A
 
 
-def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, iterations: int = 8,
-              tol: float = 1e-10) -> Floquet:
-    """The Floquet test of ``config`` over one period of N samples from sample ``first``, shooting from the nominal
-    state ``x_nominal`` there (``stability._nominal``).
+def window_growth(A: np.ndarray, starts: int = 16) -> float:
+    """The largest growth, log max|Φ(j, i)| (entries), of the transition over any stretch of at most one period
+    that starts at one of ``starts`` evenly spaced samples (the period wraps around): how much a deviation is
+    amplified within a turn before the turn's contraction wins.
 
     Args:
-        config: the configuration (its path periodic: ``period_samples``).
+        A: the one-sample Jacobians of one period (N, d, d).
+        starts: the stretches' first samples.
+    """
+    N, d = A.shape[0], A.shape[1]
+    first = np.unique(np.linspace(0, N - 1, min(starts, N)).round().astype(int))
+    P = np.broadcast_to(np.eye(d), (len(first), d, d)).copy()
+    logs = np.zeros(len(first))
+    best = 0.0
+    for j in range(N):
+        P = A[(first + j) % N] @ P
+        s = np.abs(P).max(axis=(1, 2))
+        s[s == 0] = 1.0
+        P /= s[:, None, None]
+        logs += np.log(s)
+        best = max(best, float(logs.max()))
+    return best
+
+
+def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step, iterations: int = 8,
+              tol: float = 1e-10) -> Floquet:
+    """The Floquet test of ``config`` over one period of N samples from sample ``first``, shooting from the nominal
+    state ``x_nominal`` there (``stability.nominal``).
+
+    Args:
+        config: the configuration (its path periodic: ``SimConfig.period_samples``).
         x_nominal: the nominal loop state at sample ``first`` (with its halt flag, 0).
         first: the period's first sample.
         N: samples per period.
+        step: the one-sample map with its Jacobian (``stability.one_sample_map``).
         iterations: Newton steps at most.
         tol: the relative residual ‖Φ_N(x) − x‖ / (1 + ‖x‖) of a converged orbit.
     """
@@ -117,20 +125,19 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, iter
     d = len(x) - 1  # the halt flag is not a coordinate
     best, last = None, np.inf
     for it in range(iterations + 1):
-        xN, M, log_scale = transition(config, x, refs, par)
+        xN, M, log_scale, A = transition(config, x, refs, par, step)
         gap = xN[:d] - x[:d]
         residual = float(np.linalg.norm(gap) / (1 + np.linalg.norm(x[:d]))) if np.isfinite(log_scale) else np.inf
         if best is None or residual < best[0]:
-            best = (residual, x.copy(), M, log_scale, it)
+            best = (residual, x.copy(), M, log_scale, it, A)
         if residual <= tol or not np.isfinite(residual) or (it and residual <= 1e-6 and residual > 0.5 * last):
             break  # converged, lost, or stalled at a kink (Coulomb friction, saturation) below 1e-6
         last = residual
         full = np.exp(log_scale) * M if log_scale < 700 else None
         if full is None:
             break  # an orbit this unstable: its multiplier is already beyond doubt
-        step = np.linalg.lstsq(np.eye(d) - full, gap, rcond=None)[0]
-        x[:d] += step
-    residual, x, M, log_scale, it = best
+        x[:d] += np.linalg.lstsq(np.eye(d) - full, gap, rcond=None)[0]  # Newton: (I − M) δ = Φ_N(x) − x
+    residual, x, M, log_scale, it, A = best
     live = np.abs(M).max(axis=0) > 0  # memory nothing reads adds eigenvalues 0 only
     mu = np.abs(np.linalg.eigvals(M[np.ix_(live, live)])).max() if live.any() else 0.0
     log_rho = log_scale + float(np.log(mu)) if mu > 0 else -np.inf
@@ -138,4 +145,5 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, iter
     offset = float(np.linalg.norm(x[:n2] - x_nominal[:n2]) / (1 + np.linalg.norm(x_nominal[:n2])))
     converged = residual <= 1e-6  # Coulomb friction's and saturation's kinks stall Newton near 1e-8
     return Floquet(log_rho, float(np.exp(log_rho / N)) if np.isfinite(log_rho) else 0.0, offset,
-                   "floquet" if converged else "floquet (nominal path)", it, residual, N)
+                   "floquet" if converged else "floquet (nominal path)", it, residual, N,
+                   window_growth(A) if A is not None else np.inf)

@@ -33,19 +33,33 @@ import numpy as np
 
 from .build import CODE_HASH, compile_shared, compiler
 from .compiled import numeric
-from .control import MODEL_BASED, NUMPY, recursion_matrix
+from .floquet import monodromy
 from .params import ArmParameters
 from .robot import Robot, as_robot
 from .simulator.config import SimConfig
-from .simulator.inputs import KINEMATICS, _orientation_target, parameters, references, trajectory
-from .simulator.layout import _size
-from .simulator.loop import _parts
+from .simulator.inputs import parameters
+from .simulator.nominal import (
+    C_FLAGS,
+    PATH_TERMS,
+    WORK,
+    c_function,
+    controller_jacobian,
+    ctrl_runner,
+    nominal,
+    nominal_states,
+)
 from .simulator.plant import forward_dynamics, rk4_step
-from .simulator.structure import Structure, layouts, structure_key, structure_of
-from .trajectory import follow_path
+from .simulator.structure import structure_of
 
 __all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flow", "nominal_states", "lower_limit",
-           "precompile", "main"]
+           "precompile", "explain", "main"]
+
+
+TRANSIENT_LIMIT = math.log(1e6)
+"""The within-turn amplification (log) past which a periodic orbit that contracts over the turn is still not called
+stable: a millionfold, so that a 1e-9 deviation (rounding, noise) leaves the linear regime (≥ 1e-3) before the turn
+contracts it. Chosen on the arm and the UR5 (measured: runs that track 5.3–7.6; runs that chatter, started on the
+orbit too, 26.5 and 35)."""
 
 
 @dataclass(frozen=True)
@@ -73,34 +87,63 @@ class SampledStability:
     alpha_lower: float | None
     bound41_max: float
     seconds: float
+    method: str = "frozen"
+    """What decides ``stable``: ``"floquet"`` (the one-period transition along the loop's own periodic orbit,
+    ``tdcsym.floquet``), ``"floquet (nominal path)"`` (its shooting did not converge: along the best state found) or
+    ``"frozen"`` (the path is not periodic, or the test was asked for the frozen profile only: ρ_max < 1)."""
+    floquet_log: float | None = None
+    """log ρ(M) of the one-period transition M (None: not computed)."""
+    floquet_rate: float | None = None
+    """ρ(M)^(1/N), the contraction per sample along the orbit."""
+    orbit_offset: float | None = None
+    """The orbit's distance from the nominal path's state (relative, q and q̇)."""
+    period_samples: int | None = None
+    """N, the samples of one period."""
+    turn_growth: float | None = None
+    """The largest amplification of a deviation within one period along the orbit (log; ``floquet.window_growth``):
+    a periodic test is "stable" only where ρ(M) < 1 and this stays below ``TRANSIENT_LIMIT``."""
+
+    @property
+    def floquet_rho(self) -> float | None:
+        """ρ(M) (inf past the float range; None: not computed)."""
+        if self.floquet_log is None:
+            return None
+        return math.exp(self.floquet_log) if self.floquet_log < 700 else math.inf
 
     def summary(self) -> dict:
         """The scalar results as plain JSON-able values."""
-        return {"stable": self.stable, "rho_max": self.rho_max, "t_worst": self.t_worst,
-                "fraction_unstable": self.fraction_unstable, "growth": self.growth, "window": list(self.window),
-                "margin": self.margin, "alpha_lower": self.alpha_lower, "bound41_max": self.bound41_max,
-                "points": int(len(self.t)),
-                "seconds": self.seconds}
+        def finite(v):
+            return None if v is None or not math.isfinite(v) else v
+
+        return {"stable": self.stable, "method": self.method, "floquet_rho": finite(self.floquet_rho),
+                "floquet_log": finite(self.floquet_log), "floquet_rate": self.floquet_rate,
+                "orbit_offset": self.orbit_offset, "period_samples": self.period_samples,
+                "turn_growth": finite(self.turn_growth), "rho_max": self.rho_max,
+                "t_worst": self.t_worst, "fraction_unstable": self.fraction_unstable, "growth": self.growth,
+                "window": list(self.window), "margin": self.margin, "alpha_lower": self.alpha_lower,
+                "bound41_max": self.bound41_max, "points": int(len(self.t)), "seconds": self.seconds}
 
     def line(self) -> str:
-        """One line: the verdict, ρ_max and where, the unstable share, the growth."""
+        """One line: the verdict and what decided it; the frozen profile (where the loop expands) beside it."""
         word = "stable" if self.stable else "unstable"
-        return (f"{word} (sampled-data test, {len(self.t)} points of the desired path): ρ_max = {self.rho_max:.6f} "
-                f"at t = {self.t_worst:.3f} s; ρ > 1 at {100 * self.fraction_unstable:.0f} % of the path; "
-                f"growth {self.growth:+.3g} (log, over {self.window[0]:.2f}–{self.window[1]:.2f} s)")
+        frozen = (f"ρ_max = {self.rho_max:.6f} at t = {self.t_worst:.3f} s; ρ > 1 at "
+                  f"{100 * self.fraction_unstable:.0f} % of the path")
+        if self.method == "frozen":
+            return (f"{word} (sampled-data test, frozen at {len(self.t)} points of the desired path): {frozen}; "
+                    f"growth {self.growth:+.3g} (log ρ summed over {self.window[0]:.2f}–{self.window[1]:.2f} s)")
+        along = "the loop's periodic orbit" if self.method == "floquet" else (
+            "the nominal path (the orbit was not found)")
+        expands = (" — the loop expands there and contracts more elsewhere: the turn decides"
+                   if self.fraction_unstable > 0 and self.stable else "")
+        amplified = (f"; but within a turn a deviation grows by e^{self.turn_growth:.3g} (over the limit "
+                     f"e^{TRANSIENT_LIMIT:.3g}): it leaves the linear regime first" if self.floquet_log < 0 and
+                     self.turn_growth >= TRANSIENT_LIMIT else "")
+        return (f"{word} (periodic test along {along}, {self.period_samples} samples a turn): ρ(M) = "
+                f"e^{self.floquet_log:+.3g}, {self.floquet_rate:.6f} per sample{amplified}; frozen profile: "
+                f"{frozen}{expands}")
 
 
 # --- the map and its Jacobian ----------------------------------------------------------------------------------
-
-@lru_cache(maxsize=16)
-def _ctrl_jacobian(structure: Structure) -> ca.Function:
-    """``ctrl_jac`` (x, ref, par) → (τ, memory, ∂(τ, memory)/∂x), differentiated from the loop's own ``ctrl``."""
-    ctrl = _parts(structure)["ctrl"]
-    xs, ref, par = ctrl.sx_in()
-    tau, mem, _, _ = ctrl(xs, ref, par)
-    jac = ca.densify(ca.jacobian(ca.vertcat(tau, mem), xs))
-    return ca.Function("ctrl_jac", [xs, ref, par], [tau, mem, jac], ["x", "ref", "par"], ["tau", "mem", "jac"])
-
 
 @lru_cache(maxsize=16)
 def _rk4_jacobian(plant) -> ca.Function:
@@ -136,27 +179,6 @@ def _rk4_jacobian(plant) -> ca.Function:
                        ["x", "tau", "h"], ["x_next", "jac_x", "jac_tau"])
 
 
-# a generated function's work arrays, sized by its own _work (the drivers below start with it): arg and res as long
-# as it asks (sz_arg, sz_res), not only its inputs and outputs: an MX function passes the rest to those it calls
-_WORK = """  casadi_int sz[4];
-  {f}_work(sz, sz + 1, sz + 2, sz + 3);
-  const double** arg = (const double**)malloc(sizeof(double*) * (size_t)(1 + sz[0]));
-  double** res = (double**)malloc(sizeof(double*) * (size_t)(1 + sz[1]));
-  casadi_int* iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(1 + sz[2]));
-  double* w = (double*)malloc(sizeof(double) * (size_t)(1 + sz[3]));
-#define FREE_WORK free(arg); free(res); free(iw); free(w)
-  if (!arg || !res || !iw || !w) {{ FREE_WORK; return 1; }}"""
-
-
-def _c_function(path: str, symbol: str, argtypes: list):
-    """(the library, its function ``symbol`` returning int) through ctypes."""
-    import ctypes
-
-    lib = ctypes.CDLL(path)
-    f = getattr(lib, symbol)
-    f.argtypes = argtypes
-    f.restype = ctypes.c_int
-    return lib, f
 
 
 # The plant's flow over one sample with τ held (zero-order hold), and its sensitivities, at P points: n_sub RK4
@@ -214,7 +236,7 @@ class _FlowRunner:
 
         self.n = n
         dp = ctypes.POINTER(ctypes.c_double)
-        self._lib, self._f = _c_function(path, "tdcsym_flow", [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double,
+        self._lib, self._f = c_function(path, "tdcsym_flow", [dp, dp, ctypes.c_long, ctypes.c_long, ctypes.c_double,
                                                                 dp, dp, dp])
         self._dp = dp
 
@@ -229,11 +251,6 @@ class _FlowRunner:
         return xT, Px.transpose(0, 2, 1), Pu.transpose(0, 2, 1)  # column-major blocks → (P, rows, cols)
 
 
-# -O1: the RK4 Jacobian is large and gcc's -O2/-O3 time grows with the square of a function's size (measured on a
-# UR5's step differentiated at once: -O1 19 s, -O2 211 s)
-_FLAGS = ("-O1",)
-
-
 @lru_cache(maxsize=16)
 def _flow_runner(plant):
     """The compiled flow of ``plant`` (one object per plant), or None without a C compiler."""
@@ -243,75 +260,8 @@ def _flow_runner(plant):
     n = plant.n
     key = "|".join(("flow", CODE_HASH, plant.digest()))
     so = compile_shared(lambda: {"rk4_jac": _rk4_jacobian(plant)}, "tdcsym_flow", key, cc,
-                        extra_c=_FLOW.format(n_q=n, work=_WORK.format(f="rk4_jac")), flags=_FLAGS)
+                        extra_c=_FLOW.format(n_q=n, work=WORK.format(f="rk4_jac")), flags=C_FLAGS)
     return _FlowRunner(str(so), n)
-
-
-# The controller's Jacobian at P states: one call, the GIL released.
-_CTRL = r"""
-#include <stdlib.h>
-#define NS {n_state}
-#define NO {n_out}
-#define NR {n_ref}
-#define NQ {n_q}
-
-CASADI_SYMBOL_EXPORT int tdcsym_ctrl(const double* states, const double* refs, const double* par, long P,
-                                     double* taus, double* mems, double* jacs) {{
-{work}
-  for (long p = 0; p < P; ++p) {{
-    arg[0] = states + NS * p, arg[1] = refs + NR * p, arg[2] = par;
-    res[0] = taus + NQ * p, res[1] = mems + (NO - NQ) * p, res[2] = jacs + (size_t)NO * NS * p;
-    if (ctrl_jac(arg, res, iw, w, 0)) {{ FREE_WORK; return 2; }}
-  }}
-  FREE_WORK;
-  return 0;
-}}
-"""
-
-
-class _CtrlRunner:
-    """``tdcsym_ctrl`` through ctypes."""
-
-    def __init__(self, path: str, n_state: int, n_out: int, n: int):
-        import ctypes
-
-        self.n_state, self.n_out, self.n = n_state, n_out, n
-        dp = ctypes.POINTER(ctypes.c_double)
-        self._lib, self._f = _c_function(path, "tdcsym_ctrl", [dp, dp, dp, ctypes.c_long, dp, dp, dp])
-        self._dp = dp
-
-    def __call__(self, states, refs, par):
-        P = states.shape[0]
-        args = [np.ascontiguousarray(a, dtype=float) for a in (states, refs, par)]
-        tau, mem = np.empty((P, self.n)), np.empty((P, self.n_out - self.n))
-        jac = np.empty((P, self.n_state, self.n_out))
-        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), P,
-                     *(b.ctypes.data_as(self._dp) for b in (tau, mem, jac)))
-        if rc != 0:
-            raise RuntimeError(f"the compiled controller Jacobian failed (code {rc})")
-        return tau, mem, jac.transpose(0, 2, 1)  # column-major blocks → (P, n_out, n_state)
-
-
-@lru_cache(maxsize=16)
-def _ctrl_runner(structure: Structure):
-    """The compiled controller Jacobian (one object per structure), or None without a C compiler."""
-    cc = compiler()
-    if cc is None:
-        return None
-    # the sizes from the layout, so that a cached object is loaded without differentiating the controller (~2 s)
-    lay = layouts(structure)
-    n_state, n = _size(lay["state"]), lay["u"]
-    n_mem = n_state - 2 * structure.plant.n - 1  # the state without q, q̇ and the halt flag
-
-    def build() -> dict[str, ca.Function]:
-        f = _ctrl_jacobian(structure)
-        assert (f.size1_in(0), f.size1_in(1), f.size1_out(0), f.size1_out(1)) == (n_state, lay["ref"], n, n_mem)
-        return {"ctrl_jac": f}
-
-    so = compile_shared(build, f"tdcsym_ctrljac_{structure.controller}", structure_key(structure, "ctrl_jac"), cc,
-                        flags=_FLAGS, extra_c=_CTRL.format(n_state=n_state, n_out=n + n_mem, n_ref=lay["ref"], n_q=n,
-                                                           work=_WORK.format(f="ctrl_jac")))
-    return _CtrlRunner(str(so), n_state, n + n_mem, n)
 
 
 _FLOWS: dict = {}  # (plant, task, n_sub, h, the states' and torques' bytes) → the flow: an α*, k_T sweep reuses it
@@ -353,18 +303,6 @@ def plant_flow(plant: Robot | ArmParameters, task: str, x0: np.ndarray, taus: np
     return out
 
 
-def _ctrl(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray):
-    """(τ (P, n), memory (P, n_mem), ∂(τ, memory)/∂x (P, n + n_mem, n_state)) at P states."""
-    structure = structure_of(config)
-    runner = _ctrl_runner(structure)
-    if runner is not None:
-        return runner(states, refs, par)
-    f = _ctrl_jacobian(structure)  # CasADi's VM: slow, the same numbers to rounding
-    out = [tuple(np.asarray(v) for v in f(x, r, par)) for x, r in zip(states, refs)]
-    return (np.array([o[0].ravel() for o in out]), np.array([o[1].ravel() for o in out]),
-            np.array([o[2] for o in out]))
-
-
 def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray | None = None,
                    taus: np.ndarray | None = None, evaluated: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Φ_k of the compiled loop at P states at once, and its Jacobian.
@@ -391,7 +329,7 @@ def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par:
     refs = np.atleast_2d(np.asarray(refs, dtype=float))
     par = parameters(config) if par is None else np.asarray(par, dtype=float)
     n, d = config.n, states.shape[1] - 1
-    tau, mem, jc = _ctrl(config, states, refs, par) if evaluated is None else evaluated
+    tau, mem, jc = controller_jacobian(config, states, refs, par) if evaluated is None else evaluated
     if taus is not None:
         if np.abs(taus - tau).max() > 1e-9 * max(1.0, np.abs(tau).max()):
             raise ValueError("one_sample_map: the given torques are not the law's at these states")
@@ -404,116 +342,6 @@ def one_sample_map(config: SimConfig, states: np.ndarray, refs: np.ndarray, par:
     return np.hstack([xT, mem, np.zeros((len(states), 1))]), A
 
 
-def nominal_states(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """The nominal loop states and references of ``config`` at the sample indices ``samples`` (each ≥ 1) of its
-    desired path (``refs``: those references, if already computed).
-    """
-    return _nominal(config, samples, refs)[:2]
-
-
-def _nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = None, par: np.ndarray | None = None
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float, tuple]:
-    """(loop states, references) at the sample indices ``samples`` (each ≥ 1) of the desired path: q by inverse
-    kinematics along X_d from q0 (``trajectory.follow_path``), q̇ = J⁺Ẋ_d; Ẋ(t−T) = Ẋ_d(t−T), the exact
-    Ẍ(t−T) = Ẍ_d(t−T), the nominal model's D̂*(t−T), Ĥ*(t−T); and the remembered force F(t−T) that makes the law
-    command the inverse-dynamics torque τ = D q̈ + C + G + friction of the path at t (saturated at ±τ_max; solved
-    by Newton on the law itself, least squares for a redundant robot): the state on the path that the loop holds
-    there. With a computation delay of d samples the torque queue holds the path's torques at t … t + (d−1)T and
-    the law is solved to command the one at t + dT; a filtered estimate holds Ẍ_d(t−T); disturbances and noise are
-    inputs of the loop, zero on the nominal path (the test is of the undisturbed loop they act on).
-    ``refs``, ``par``: the run's references (all N samples) and parameters (``simulator.inputs.references``,
-    ``parameters``), if already made.
-    Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
-    e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, the paper's (41) there, and the law's
-    (τ, memory, Jacobian) at the states)."""
-    samples = np.asarray(samples, dtype=int)
-    if samples.min() < 1:
-        raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
-    plant = config.plant
-    n, m = config.n, config.m
-    d = config.extras.delay  # with a delay the law commands now the torque the path needs d samples later
-    path = _joint_path(plant, config.task, config.path, config.T, config.duration,
-                       tuple(int(k) for k in np.unique(np.concatenate([samples - 1, *(samples + j for j in
-                                                                                       range(d + 1))]))),
-                       None if config.task == "position" else tuple(_orientation_target(config).ravel()))
-    now = np.array([path["index"][int(k)] for k in samples])
-    before = np.array([path["index"][int(k) - 1] for k in samples])
-    later = [np.array([path["index"][int(k) + j] for k in samples]) for j in range(d + 1)]
-    refs = references(config, samples * config.T)[1] if refs is None else refs[samples]
-    refs = refs.copy()
-    # disturbances and noise are inputs: the nominal loop has none
-    refs[:, layouts(structure_of(config))["ref_base"]:] = 0
-    par = parameters(config) if par is None else par
-    P = len(samples)
-    Dhat, Hhat = np.zeros((P, m * m)), np.zeros((P, m))
-    if config.controller in MODEL_BASED:
-        model = numeric(structure_of(config).model, config.task)
-        qp, qdp = path["q"][before], path["qd"][before]
-        Dhat, Hhat = model.Lambda(qp).transpose(0, 2, 1).reshape(P, -1), model.task_bias(qp, qdp)
-    tau_max = config.tau_max_vector
-    queue = [np.clip(path["tau"][later[j]], -tau_max, tau_max) for j in range(d)]  # applied at t, …, t + (d−1)T
-    states = np.hstack([path["q"][now], path["qd"][now], np.zeros((P, m)), path["v"][before], path["a"][before],
-                        Dhat, Hhat, *([path["a"][before]] if config.extras.filtered else []), *queue,
-                        np.zeros((P, 1))])
-    targets = np.clip(path["tau"][later[d]], -tau_max, tau_max)
-    block = slice(2 * n, 2 * n + m)  # F(t−T) in the state
-    tau, mem, jc = _ctrl(config, states, refs, par)
-    # the command: the plant's input, or with a delay the queue's newest entry (the last n of the memory)
-    cmd, dcmd = (mem[:, -n:], jc[:, -n:, block]) if d else (tau, jc[:, :n, block])
-    # the law is affine in F(t−T) away from saturation: one Newton step solves it (PD remembers nothing: B = 0)
-    states[:, block] += (np.linalg.pinv(dcmd) @ (targets - cmd)[:, :, None])[:, :, 0]
-    evaluated = _ctrl(config, states, refs, par)
-    tau = evaluated[0]
-    if d:  # the plant receives the queue's head, exactly the path's torque at t
-        taus = queue[0]
-    else:
-        reached = np.abs(tau - targets).max(axis=1) <= 1e-9 * max(1.0, np.abs(targets).max())
-        taus = np.where(reached[:, None], targets, tau)
-    # (41) on the path: A = I − J D⁻¹ K_T Jᵀ D̄* (= I − D*⁻¹J⁻ᵀK_TJᵀD̄* for a square J; Λ⁻¹ in place of D*⁻¹)
-    J = path["J"][now]
-    gain = path["JDinv"][now] @ (config.kT_torque[:, None] * np.transpose(J, (0, 2, 1)))
-    A = recursion_matrix(gain, np.diag(config.alpha_vector), m, NUMPY)
-    bound41 = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
-    return states, refs, taus, float(path["lam_max"][now].max()), bound41, evaluated
-
-
-# what the nominal path reads of a robot's numerics: an object of its own (as the simulator's start has), without
-# C_mat, μ + p, J̄ — most of the whole object's compile
-PATH_TERMS = (*KINEMATICS, "Jdot", "dynamics", "Lambda", "friction")
-
-
-@lru_cache(maxsize=32)
-def _joint_path(plant, task: str, path, T: float, duration: float, samples: tuple, R_d: tuple | None) -> dict:
-    """The desired path at the sample indices ``samples`` (sorted): arrays, one row per sample, of q, q̇, q̈ (inverse
-    kinematics by continuation from q0 over the samples and a coarse grid, q̇ = J⁺Ẋ_d, q̈ = J⁺(Ẍ_d − J̇q̇)), J,
-    Ẋ_d, Ẍ_d (with ω_d = ω̇_d = 0 for the pose task), τ = D q̈ + C + G + friction (the inverse dynamics), λ_max of
-    D* (Λ for a robot) and J D⁻¹; ``index`` maps a sample to its row. Once per plant, path and timing: an α* or
-    k_T sweep reuses it."""
-    num = numeric(plant, task, PATH_TERMS)
-    config = SimConfig(robot=plant, task=task, trajectory=path, T=T)
-    ks = np.asarray(samples)
-    grid = np.unique(np.concatenate([np.linspace(0.0, duration, 51), ks * T]))
-    Xd, Xd_d, Xd_dd = trajectory(config, grid)
-    lower, upper = (np.array([getattr(j, side) for j in plant.joints]) for side in ("lower", "upper"))
-    R = None if R_d is None else np.asarray(R_d).reshape(3, 3)
-    q_path = follow_path(num, np.asarray(plant.q0), Xd, R, grid, lower, upper, "stability: the desired path")
-    rows = np.searchsorted(grid, ks * T)
-    q, v, a = q_path[rows], Xd_d[rows], Xd_dd[rows]
-    if task == "pose":  # the orientation is held
-        v, a = np.hstack([v, np.zeros_like(v)]), np.hstack([a, np.zeros_like(a)])
-    J = num.J(q)
-    Jp = np.linalg.pinv(J)
-    qd = (Jp @ v[:, :, None])[:, :, 0]
-    qdd = (Jp @ (a - (num.Jdot(q, qd) @ qd[:, :, None])[:, :, 0])[:, :, None])[:, :, 0]
-    D, C, G = num.dynamics(q, qd)
-    M = num.Lambda(q)
-    return {"index": {int(k): i for i, k in enumerate(ks)}, "q": q, "qd": qd, "J": J, "v": v, "a": a,
-            "tau": (D @ qdd[:, :, None])[:, :, 0] + C + G + num.friction(qd),
-            "lam_max": np.linalg.eigvalsh((M + np.transpose(M, (0, 2, 1))) / 2)[:, -1],
-            "JDinv": np.transpose(np.linalg.solve(D, np.transpose(J, (0, 2, 1))), (0, 2, 1))}
-
-
 def precompile(configs) -> None:
     """Compile (or load) the test's code for the structure and plant of each of ``configs``, e.g. before a process
     pool forks: the controller's Jacobian, the plant's flow and the path's numerics.
@@ -522,7 +350,7 @@ def precompile(configs) -> None:
         configs: the configurations.
     """
     for c in configs:
-        _ctrl_runner(structure_of(c))
+        ctrl_runner(structure_of(c))
         _flow_runner(c.plant)
         numeric(c.plant, c.task, PATH_TERMS)
 
@@ -558,15 +386,21 @@ def _growth(log_rho: np.ndarray, per_point: float) -> tuple[float, int, int]:
     return best * per_point, start, end
 
 
-def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
+def sampled_stability(config: SimConfig, points: int = 50, floquet: bool | None = None) -> SampledStability:
     """The sampled-data stability test: the loop's one-sample map linearised at points of the desired path.
+
+    For a periodic path (``SimConfig.period_samples``) ``stable`` is decided by the one-period transition along the
+    loop's own orbit (``tdcsym.floquet``: exact for the periodic loop, to first order); the frozen profile (ρ_k at
+    ``points`` points) says where it expands. Otherwise, or with ``floquet=False``, by ρ_max < 1, in the
+    frozen-time, local sense stated in the module docstring.
 
     Args:
         config: the configuration (a payload or an encoder is refused).
         points: samples of the path tested (≥ 2).
+        floquet: the periodic test (default: for every periodic path; True refuses a path that is not periodic).
 
     Returns:
-        ``SampledStability``: ρ_max < 1 is "stable" in the frozen-time, local sense stated in the module docstring.
+        ``SampledStability``: its ``method`` says what decided ``stable``.
 
     Raises:
         TypeError: ``config`` is not a ``SimConfig``.
@@ -585,7 +419,7 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     N = config.samples
     samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
     par = parameters(config)
-    states, refs, taus, lam, bound41, evaluated = _nominal(config, samples, None, par)
+    states, refs, taus, lam, bound41, evaluated = nominal(config, samples, None, par)
     _, A = one_sample_map(config, states, refs, par, taus, evaluated)
     # coordinates that nothing reads (zero columns at every point: the memory a law does not use) add eigenvalues
     # 0 only (A is block triangular in them): the spectrum of the rest is the spectrum
@@ -596,9 +430,59 @@ def sampled_stability(config: SimConfig, points: int = 50) -> SampledStability:
     log_rho = np.log(np.maximum(rho, 1e-300))
     growth, i0, i1 = _growth(log_rho, (N - 1) / len(samples))
     rho_max = float(rho[worst])
+    period = config.period_samples if floquet is not False else None
+    if floquet and period is None:
+        raise ValueError("the periodic test needs a periodic path (a circle whose period is a whole number of samples)")
+    test = None
+    if period is not None:
+        first, n_period = period
+        start = states if samples[0] == first else nominal(config, np.array([first]), None, par)[0]
+        test = monodromy(config, start[0], first, n_period, one_sample_map)
+    stable = rho_max < 1 if test is None else bool(test.log_rho < 0 and test.growth < TRANSIENT_LIMIT)
+    margin = 1 - rho_max if test is None else 1 - test.rate
+    extra = {} if test is None else dict(method=test.method, floquet_log=test.log_rho, floquet_rate=test.rate,
+                                         orbit_offset=test.offset, period_samples=test.samples,
+                                         turn_growth=test.growth)
     return SampledStability(config, t, rho, rho_max, float(t[worst]), float(np.mean(rho > 1)), float(growth),
-                            (float(t[i0]), float(t[i1])), rho_max < 1, 1 - rho_max, lower_limit(config, lam),
-                            bound41, time.perf_counter() - t0)
+                            (float(t[i0]), float(t[i1])), stable, margin, lower_limit(config, lam),
+                            bound41, time.perf_counter() - t0, **extra)
+
+
+def explain(result, test: SampledStability) -> str | None:
+    """One line on why a run and the test of the same configuration disagree (None where they agree): a stable
+    orbit beside a run that its start-up throws off (or onto another branch), or a test that says "unstable" beside
+    a run that tracks (the frozen profile is local; a redundant robot's posture).
+
+    Args:
+        result: the run (``SimResult``).
+        test: its test (``sampled_stability`` of the same configuration).
+    """
+    tracks = result.verdict == "tracks"
+    if test.stable == tracks:
+        return None
+    if test.stable:
+        if result.branch_change is not None:
+            return (f"why they differ: the orbit is stable, but this run's start-up flipped the joints to another "
+                    f"inverse-kinematics branch at t = {result.branch_change:.2f} s (--start orbit runs the loop on "
+                    "the path)")
+        if result.verdict == "drifts" and result.settle_time is not None:
+            return (f"why they differ: the orbit is stable; this run's start-up leaves the tolerance and is back "
+                    f"within it after {result.settle_time:.2f} s (--start orbit runs the loop alone)")
+        if result.verdict in ("drifts", "lost"):
+            return ("why they differ: the orbit is stable to first order, but this run's start-up leaves its basin "
+                    "(--start orbit runs the loop on the path)")
+        return (f"why they differ: the orbit is stable to first order (a deviation grows by at most "
+                f"e^{test.turn_growth:.3g} within a turn); this run {result.verdict}: saturation or friction, which "
+                "the linearisation smooths, or a start-up outside its basin (--start orbit runs the loop on the path)")
+    if test.method == "frozen":
+        return (f"why they differ: the frozen test is local (ρ > 1 on {100 * test.fraction_unstable:.0f} % of the "
+                "path) and the run tracks; a periodic path (a period of whole samples) gets the exact test")
+    redundant = result.config.n > result.config.m
+    return ("why they differ: " + ("the orbit was not found, so the test is along the nominal path; " if
+                                   test.method != "floquet" else "") +
+            (f"a redundant robot: the growing mode can be the posture's self-motion, which the task does not see "
+             f"(K_null = {result.config.K_null:g}: raise --K-null)" if redundant else
+             "the growth is slow against the run's length"))
 
 
 def build_parser():

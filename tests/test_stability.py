@@ -114,7 +114,11 @@ def test_known_cases(T, alpha, kT, verdict, stable):
     config = SimConfig(T=T, alpha=alpha, kT=kT)
     assert simulate(config).verdict == verdict
     s = sampled_stability(config)
-    assert s.stable is stable and (s.rho_max < 1) is stable and s.margin == pytest.approx(1 - s.rho_max)
+    # a periodic circle: decided along the loop's orbit, its margin per sample; the frozen profile agrees here
+    assert s.stable is stable and (s.rho_max < 1) is stable and s.method.startswith("floquet")
+    assert s.margin == pytest.approx(1 - s.floquet_rate)
+    frozen = sampled_stability(config, floquet=False)
+    assert frozen.method == "frozen" and frozen.margin == pytest.approx(1 - frozen.rho_max)
     assert len(s.rho) == len(s.t) == 50 and 0 <= s.fraction_unstable <= 1
     assert s.rho_max == s.rho.max() and s.t_worst == s.t[np.argmax(s.rho)]
     assert s.window[0] <= s.window[1]
@@ -157,7 +161,7 @@ def test_cli():
     data = json.loads(proc.stdout)
     assert data["stable"] is False and data["rho_max"] > 1 and data["points"] == 50
     proc = _cli("--T", "0.001", "--alpha", "1.1")
-    assert proc.returncode == 0 and proc.stdout.startswith("stable (sampled-data test")
+    assert proc.returncode == 0 and proc.stdout.startswith("stable (periodic test along the loop's periodic orbit")
     assert "lower α* limit" in proc.stdout
     bad = _cli("--T", "-1")
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "SimConfig.T" in bad.stderr

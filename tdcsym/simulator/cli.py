@@ -130,8 +130,10 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--memory", default=d.memory, choices=("commanded", "applied", "torque"),
                     help="the F(t−T) the law remembers: its own command, the applied (saturated) force, or "
                          "J⁻ᵀτ_applied (k_T compounds)")
-    ap.add_argument("--start", default=d.start, choices=("zero", "gravity"),
-                    help="F(−T): zero, or the force holding gravity at q0")
+    ap.add_argument("--start", default=d.start, choices=("zero", "gravity", "orbit"),
+                    help="zero: at rest, F(−T) = 0 (the paper's); gravity: at rest, F(−T) holding gravity at q0; "
+                         "orbit: on the path, at the loop's nominal state (a run without its start-up; a periodic "
+                         "circle)")
     ap.add_argument("--kT-on", default=d.kT_on, choices=KT_ON, help="k_T on the torque (28k) or the command (27k)")
     ap.add_argument("--mass-model", default=d.params.mass_model, choices=("rod", "point"),
                     help="the paper's arm: uniform rods or point masses at the link ends")
@@ -328,7 +330,7 @@ def main(argv: list[str] | None = None) -> int:
         summary = res.summary()
         test = None
         if a.stability:
-            from ..stability import sampled_stability
+            from ..stability import explain, sampled_stability
 
             try:
                 test = sampled_stability(cfg)
@@ -345,6 +347,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{res.verdict}: rms_paper (42) = {res.rms_paper:.5f}, rms = {res.rms:.6f} m, "
                       f"max error = {res.max_error:.5f} m{orientation}, chatter = {res.chatter:.5f}, "
                       f"saturation = {res.saturation:.3f}")
+                startup = res.startup_line()
+                if startup is not None:
+                    print(startup)
             else:
                 print(f"lost (unstable): {res.reason} at t = {res.t_unstable:.3f} s")
             rej = res.rejection
@@ -358,6 +363,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(line)
             if test is not None:
                 print(test.line())
+                why = explain(res, test)
+                if why is not None:
+                    print(why)
         if plot_path:
             plot(res, str(plot_path))
             print(f"wrote {plot_path}", file=sys.stderr if a.json else sys.stdout)

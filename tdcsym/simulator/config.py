@@ -68,7 +68,10 @@ class SimConfig:
     """The F(t−T) the law remembers: ``"commanded"`` (its own), ``"applied"`` (J⁻ᵀK_T⁻¹τ_applied, anti-windup)
     or ``"torque"`` (J⁻ᵀτ_applied: k_T compounds)."""
     start: str = "zero"
-    """F(−T): ``"zero"``, or ``"gravity"`` (the force holding gravity at q0)."""
+    """How the run starts: ``"zero"`` (at rest at q0 with F(−T) = 0, the paper's), ``"gravity"`` (at rest, F(−T) the
+    force holding gravity at q0) or ``"orbit"`` (on the path: the loop's nominal state there — q, q̇, F(−T), Ẋ(−T),
+    the filter's and the delay queue's states, ``simulator.nominal`` — so that a run shows the loop, not its
+    start-up; a periodic circle only)."""
     mass_error: float = 0.0
     """Relative mass error of the model-based laws' nominal model (``dob_model``, ``tdc_model``)."""
     metric_dt: float | None = None
@@ -169,7 +172,7 @@ class SimConfig:
         if self.ramp < 0:
             raise ValueError(f"SimConfig.ramp must be >= 0, got {self.ramp!r}")
         for name, allowed in (("accel", ACCEL), ("memory", ("commanded", "applied", "torque")),
-                              ("start", ("zero", "gravity")), ("kT_on", KT_ON)):
+                              ("start", ("zero", "gravity", "orbit")), ("kT_on", KT_ON)):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"SimConfig.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         object.__setattr__(self, "mass_error", number("mass_error", self.mass_error, "a relative error in (-1, 10)"))
@@ -191,6 +194,10 @@ class SimConfig:
                              f"got controller {self.controller!r}, kT = {self.kT!r}")
         self._check_extras()
         self._check_size()
+        if self.start == "orbit" and (self.period_samples is None or self.period_samples[0] != 1):
+            raise ValueError("SimConfig.start = 'orbit' needs a path periodic from t = 0: a circle without a ramp "
+                             f"whose period is a whole number of samples (period {self.period!r}, ramp "
+                             f"{self.ramp!r}, T {self.T!r}; waypoints have no orbit)")
 
     def _check_extras(self) -> None:
         """The disturbance, payload, noise, quantization, delay and filter options (each named when wrong)."""
@@ -310,6 +317,19 @@ class SimConfig:
     def m(self) -> int:
         """Task dimensions: 3 (position) or 6 (pose: position and orientation)."""
         return 3 if self.task == "position" else 6
+
+    @property
+    def period_samples(self) -> tuple[int, int] | None:
+        """(first sample, N) of one whole period of the path at the sample time: a circle after its ramp, N =
+        period/T; None where the path is not periodic in whole samples (waypoints, a period that is not a whole
+        number of samples). The circle goes on past the run's end, so a run of one turn has its period too."""
+        path = self.path
+        if not isinstance(path, Circle):
+            return None
+        n = path.period / self.T
+        if abs(n - round(n)) > 1e-9 * n:
+            return None
+        return int(math.ceil(path.ramp / self.T)) + 1, int(round(n))  # after the ramp the angular speed is constant
 
     @property
     def path(self) -> Circle | Waypoints:

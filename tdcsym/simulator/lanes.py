@@ -20,9 +20,10 @@ import warnings
 import numpy as np
 
 from ..build import compile_shared, compiler
-from .inputs import _inputs, check_reachable
+from .inputs import check_reachable
 from .layout import _size
 from .loop import _CRunner, _parts
+from .nominal import feed
 from .result import _result, _run_metrics
 from .run import simulate_one
 from .structure import Structure, layouts, structure_key, structure_of
@@ -222,7 +223,7 @@ def simulate_lanes(configs: list, metrics_only: bool = False) -> list:
             continue
         for i in members:
             check_reachable(configs[i])
-        feeds = {i: _inputs(configs[i]) for i in members}
+        feeds = {i: feed(configs[i]) for i in members}
         # runs share a reference only if it is the same array (it depends on the path, not on the gains)
         by_ref: dict = {}
         for i in members:

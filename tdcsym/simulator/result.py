@@ -5,13 +5,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 
+from ..compiled import numeric
 from ..control import NUMPY, diagonal_recursion, isotropic_recursion, recursion_matrix
 from ..symeig import eigvalsh
+from ..trajectory import follow_path
 from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
+from .inputs import KINEMATICS, _orientation_target
 from .layout import OUTPUT, _layouts, _split
 from .structure import structure_of
 
@@ -88,6 +91,10 @@ class RunMetrics:
         return verdict(self.stable, self.chatter, self.saturation, self.max_error, self.config.tolerance)
 
 
+BRANCH_RAD = 0.5
+"""How far (rad or m, in some joint) from the path's inverse kinematics a run counts as on another branch."""
+
+
 @dataclass
 class SimResult(RunMetrics):
     """Arrays per sample k (t, X, X_d, q, qd, tau, F, bound) and the metrics (None if unstable)."""
@@ -112,6 +119,71 @@ class SimResult(RunMetrics):
     e_o: np.ndarray | None = None
     """The pose task's orientation error vex(R_d Rᵀ)/2 per sample, or None."""
 
+    @property
+    def position_error(self) -> np.ndarray:
+        """‖X_d − X‖ of the tool position per sample (m), over the samples the run has (a lost run stops early)."""
+        k = len(self.X)
+        return np.linalg.norm(self.X_d[:k, :3] - self.X[:k, :3], axis=1)
+
+    @property
+    def settle_time(self) -> float | None:
+        """From when on the position error stays within ``config.tolerance`` (s): 0.0 if it always does, None if it
+        is outside at the run's end (or the run was lost)."""
+        err = self.position_error
+        if not self.stable or len(err) == 0 or err[-1] > self.config.tolerance:
+            return None
+        outside = np.nonzero(err > self.config.tolerance)[0]
+        return 0.0 if len(outside) == 0 else float(self.t[outside[-1] + 1])
+
+    @property
+    def transient_peak(self) -> tuple[float, float] | None:
+        """(the largest position error before ``settle_time``, m; when, s): the start-up's worst, or the run's if
+        it never settles; None for a run that stays within the tolerance throughout."""
+        err = self.position_error
+        settle = self.settle_time
+        end = len(err) if settle is None else int(round(settle / self.config.T))
+        if end == 0:
+            return None
+        k = int(np.argmax(err[:end]))
+        return float(err[k]), float(self.t[k])
+
+    @cached_property
+    def branch_change(self) -> float | None:
+        """The first time (s) the joints leave the branch of the desired path's inverse kinematics (continued from
+        q0, at 200 points of the run; e.g. the mirrored elbow): farther than ``BRANCH_RAD`` from it in some joint.
+        None if never, and for a redundant robot (its self-motion is no branch)."""
+        c = self.config
+        if c.n != c.m or len(self.X) < 2:
+            return None
+        k = np.unique(np.linspace(0, len(self.X) - 1, 200).round().astype(int))
+        num = numeric(c.plant, c.task, KINEMATICS)
+        joints = c.plant.joints
+        R = _orientation_target(c) if c.task == "pose" else None
+        try:
+            path = follow_path(num, np.asarray(c.plant.q0), self.X_d[k, :3], R, self.t[k],
+                               np.array([j.lower for j in joints]), np.array([j.upper for j in joints]), "branch")
+        except ValueError:  # the desired path itself cannot be followed there: no branch to compare with
+            return None
+        off = np.nonzero(np.abs(self.q[k] - path).max(axis=1) > BRANCH_RAD)[0]
+        return None if len(off) == 0 else float(self.t[k[off[0]]])
+
+    def startup_line(self) -> str | None:
+        """The start-up in words, e.g. "start-up: 6.1 cm at 0.4 s, within 5 cm after 1.8 s"; None for a run that
+        stays within the tolerance throughout (or was lost)."""
+        if not self.stable:
+            return None
+        peak, tol = self.transient_peak, self.config.tolerance
+        parts = []
+        if peak is not None:
+            settle = self.settle_time
+            after = (f"within {100 * tol:.3g} cm after {settle:.2f} s" if settle is not None else
+                     f"not back within {100 * tol:.3g} cm by the run's end")
+            parts.append(f"start-up: {100 * peak[0]:.3g} cm at {peak[1]:.2f} s, {after}")
+        if self.branch_change is not None:
+            parts.append(f"the joints left the path's inverse-kinematics branch at t = {self.branch_change:.2f} s "
+                         "(e.g. the mirrored elbow)")
+        return "; ".join(parts) or None
+
     def __repr__(self) -> str:
         """One line: the verdict, the run's size and its main metrics (the arrays are attributes, not printed)."""
         c = self.config
@@ -121,7 +193,8 @@ class SimResult(RunMetrics):
     def summary(self) -> dict:
         """The run's metrics as plain JSON-able values (NaN and inf become None)."""
         keys = ("verdict", "follows", "stable", "reason", "t_unstable", "rms_paper", "rms", "max_error",
-                "orientation_rms", "chatter", "saturation", "bound_max", "alpha_range", "torque_rms")
+                "orientation_rms", "chatter", "saturation", "bound_max", "alpha_range", "torque_rms", "settle_time",
+                "transient_peak", "branch_change")
         out = {k: getattr(self, k) for k in keys}
         out["rejection"] = None if self.rejection is None else asdict(self.rejection)
         c = self.config

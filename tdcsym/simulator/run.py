@@ -11,16 +11,17 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 
 from .config import SimConfig
-from .inputs import _inputs, check_reachable
+from .inputs import check_reachable
 from .loop import _loop_only, _runner
+from .nominal import feed
 from .result import SimResult, _result
 from .structure import structure_of
 
 
 def _run(config: SimConfig) -> SimResult:
     check_reachable(config)
-    feed = _inputs(config)
-    return _result(config, feed[0], feed[1], _loop_only(config, feed).T)
+    fed = feed(config)
+    return _result(config, fed[0], fed[1], _loop_only(config, fed).T)
 
 
 def simulate_one(config: SimConfig) -> SimResult:
@@ -68,7 +69,7 @@ def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult
     from concurrent.futures import ThreadPoolExecutor
 
     # inputs and results in this thread (they use the shared numeric() buffers); only the runs in threads
-    feeds = [_inputs(c) for c in configs]
+    feeds = [feed(c) for c in configs]
     with ThreadPoolExecutor(threads) as pool:
         outs = list(pool.map(_loop_only, configs, feeds))
     return [_result(c, f[0], f[1], o.T) for c, f, o in zip(configs, feeds, outs)]

@@ -1,0 +1,142 @@
+"""The exact periodic test (issue 41): the one-period transition along the loop's own orbit, checked against the
+compiled loop itself, and verdicts that agree with runs started on the orbit."""
+
+import numpy as np
+import pytest
+
+from tdcsym import ArmParameters, SimConfig, simulate
+from tdcsym import floquet as fq
+from tdcsym.simulator.inputs import parameters
+from tdcsym.simulator.loop import _runner
+from tdcsym.simulator.structure import structure_of
+from tdcsym.stability import TRANSIENT_LIMIT, explain, nominal, one_sample_map, sampled_stability
+
+# a loop whose multiplier is neither tiny nor large (ρ(M) ≈ e^−5.6 over a turn of 1000 samples), without Coulomb
+# friction: its sgn(q̇) makes the one-turn map jump where a joint's velocity crosses zero (no derivative to compare)
+SLOW = dict(controller="tdc", T=0.01, alpha=1.0, Kp=4.0, Kd=1.0, params=ArmParameters(coulomb=0.0))
+
+
+def _orbit(config):
+    first, N = config.period_samples
+    x = nominal(config, np.array([first]))[0][0]
+    refs, par = fq._refs(config, first, N), parameters(config)
+    d = len(x) - 1
+    for _ in range(6):  # the test's own shooting, as a user would write it
+        xN, M, ls, _ = fq.transition(config, x, refs, par, one_sample_map)
+        x[:d] += np.linalg.solve(np.eye(d) - np.exp(ls) * M, xN[:d] - x[:d])
+    return x, refs, par, np.exp(ls) * M
+
+
+def test_the_monodromy_is_the_derivative_of_the_compiled_one_turn_map():
+    """M (products of one_sample_map's A_k) against central differences of the compiled loop's own one-turn map."""
+    config = SimConfig(**SLOW)
+    x, refs, par, M = _orbit(config)
+    run = _runner(structure_of(config))
+    d = len(x) - 1
+    fd = np.empty((d, d))
+    for j in range(d):
+        h = 1e-6 * (1 + abs(x[j]))
+        up, down = x.copy(), x.copy()
+        up[j] += h
+        down[j] -= h
+        fd[:, j] = (run.states(up, refs, par, config.substeps, config.plant_dt)[-1, :d]
+                    - run.states(down, refs, par, config.substeps, config.plant_dt)[-1, :d]) / (2 * h)
+    scale = np.abs(M).max()
+    assert 1e-4 < scale < 10 and np.abs(M - fd).max() <= 1e-5 * scale
+
+
+def test_a_perturbed_orbit_moves_as_the_monodromy_says():
+    """Started on the orbit plus 1e-6 along M's dominant (complex) mode, the compiled loop — nonlinear, not the
+    linearisation — is after one and after two turns where M δ and M² δ say; ρ(M) is what the test reports."""
+    config = SimConfig(**SLOW)
+    x, refs, par, M = _orbit(config)
+    mu, vecs = np.linalg.eig(M)
+    k = int(np.argmax(np.abs(mu)))
+    d = len(x) - 1
+    delta = np.real(vecs[:, k])
+    delta *= 1e-6 / np.abs(delta).max()
+    start = x.copy()
+    start[:d] += delta
+    run = _runner(structure_of(config))
+    states = run.states(start, np.vstack([refs, refs]), par, config.substeps, config.plant_dt)
+    for turns in (1, 2):
+        want = np.linalg.matrix_power(M, turns) @ delta
+        got = states[turns * len(refs), :d] - x[:d]
+        assert np.abs(got - want).max() <= 1e-3 * np.abs(want).max()
+    s = sampled_stability(config)
+    assert s.method == "floquet" and s.floquet_rho == pytest.approx(abs(mu[k]), rel=1e-6) and s.stable
+
+
+def test_where_the_frozen_profile_expands_the_turn_decides():
+    """α* = 1.6 at T = 10 ms: frozen ρ_max > 1 on part of the path ('unstable' before), yet the orbit contracts
+    (ρ(M) ≈ e^−81, the within-turn growth small); a 3-turn run started on the orbit tracks, and the rest start too."""
+    config = SimConfig(controller="tdc", T=0.01, alpha=1.6)
+    s = sampled_stability(config)
+    assert s.rho_max > 1 and s.fraction_unstable > 0
+    assert s.stable and s.method == "floquet" and s.floquet_log < -50 and s.turn_growth < TRANSIENT_LIMIT
+    assert "the turn decides" in s.line()
+    orbit = simulate(SimConfig(controller="tdc", T=0.01, alpha=1.6, start="orbit", t_end=30.0))
+    assert orbit.verdict == "tracks" and orbit.settle_time == 0.0
+    assert explain(simulate(config), s) is None
+
+
+def test_a_turn_that_contracts_after_amplifying_a_millionfold_is_not_stable():
+    """One sample of delay at α* = 0.95 > λ_min(D*) (lemma 41d: unstable): over the turn the orbit contracts
+    (e^−81) but within it a deviation grows by e^26 — the loop chatters even started on the orbit, and the test
+    says unstable, naming the growth."""
+    config = SimConfig(controller="tdc", T=0.001, alpha=0.95, delay=1)
+    s = sampled_stability(config)
+    assert s.floquet_log < 0 and s.turn_growth > TRANSIENT_LIMIT and not s.stable
+    assert "within a turn a deviation grows" in s.line()
+    assert simulate(SimConfig(controller="tdc", T=0.001, alpha=0.95, delay=1, start="orbit")).verdict == "chatters"
+
+
+def test_a_path_that_is_not_periodic_keeps_the_frozen_test():
+    config = SimConfig(controller="tdc", T=0.007, alpha=1.0)  # 10 s / 7 ms is no whole number of samples
+    assert config.period_samples is None
+    s = sampled_stability(config)
+    assert s.method == "frozen" and s.floquet_log is None and s.stable == (s.rho_max < 1)
+    with pytest.raises(ValueError, match="periodic path"):
+        sampled_stability(config, floquet=True)
+
+
+def test_runs_start_on_the_orbit_and_report_their_start_up():
+    """start='orbit' starts on the loop's nominal state: the rest start's start-up (4.8 mm) is gone; the start-up is
+    reported (settle_time, transient_peak) and a branch change is found (the hold-out T = 7 ms, k_T = 2 arm)."""
+    rest = simulate(SimConfig(T=0.001, alpha=1.1))
+    orbit = simulate(SimConfig(T=0.001, alpha=1.1, start="orbit"))
+    assert orbit.max_error < 0.1 * rest.max_error and orbit.verdict == "tracks"
+    assert orbit.settle_time == 0.0 and orbit.transient_peak is None and orbit.branch_change is None
+    drift = simulate(SimConfig(T=0.003, kT=1.0, alpha=0.05))
+    assert drift.verdict == "drifts" and 0.5 < drift.settle_time < 2.0
+    peak, when = drift.transient_peak
+    assert peak > drift.config.tolerance and when < drift.settle_time
+    assert drift.startup_line().startswith("start-up: ") and "within 5 cm after" in drift.startup_line()
+    flipped = simulate(SimConfig(T=0.007, kT=2.0, alpha=0.02))
+    assert flipped.branch_change is not None and flipped.branch_change < 1.0
+    with pytest.raises(ValueError, match="start = 'orbit' needs a path periodic"):
+        SimConfig(start="orbit", ramp=1.0)
+    summary = drift.summary()
+    assert summary["settle_time"] == drift.settle_time and summary["transient_peak"] == list(drift.transient_peak) \
+        or summary["transient_peak"] == drift.transient_peak
+
+
+def test_the_ur5_case_the_frozen_test_called_unstable_beside_a_run_that_tracks():
+    """The issue's UR5 (α* = 2, radius 0.1 m): frozen ρ_max = 1.0025 ('unstable', exit 1) beside a run that tracks.
+    Along the loop's own orbit (shooting: the nominal path's self-motion is not the posture loop's) ρ(M) ≈ e^−10:
+    stable, as the run; the CLI prints no contradiction."""
+    import subprocess
+    import sys
+
+    from oracle import robots_dir
+
+    urdf = robots_dir() / "ur_description/urdf/ur5_robot.urdf"
+    from tdcsym import Robot
+
+    config = SimConfig(robot=Robot.from_urdf(urdf), alpha=2.0, radius=0.1)
+    s = sampled_stability(config)
+    assert s.rho_max > 1 and s.method == "floquet" and s.stable and -15 < s.floquet_log < -5
+    assert s.orbit_offset > 0.1  # the orbit is far from the inverse kinematics' continuation
+    proc = subprocess.run([sys.executable, "-m", "tdcsym.stability", "--urdf", str(urdf), "--alpha", "2",
+                           "--radius", "0.1"], capture_output=True, text=True)
+    assert proc.returncode == 0 and proc.stdout.startswith("stable (periodic test"), proc.stdout + proc.stderr
