@@ -30,7 +30,8 @@ def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
     ``lanes``, LANES runs at a time in lockstep (``simulator.lanes``; results equal to ``simulate()``'s to
     rounding), split over ``threads`` threads; otherwise one compiled call per run."""
     configs = [config(s, chunk.robot) for s in chunk.settings]
-    tests = [sampled_stability(c, chunk.points) for c in configs] if chunk.points else [None] * len(configs)
+    tests = ([sampled_stability(c, chunk.points, floquet=None if chunk.floquet else False) for c in configs]
+             if chunk.points else [None] * len(configs))
     if chunk.predict:
         return [row(s, None, None, chunk.robot, t) for s, t in zip(chunk.settings, tests)]
     if not lanes:

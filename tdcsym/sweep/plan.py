@@ -31,6 +31,7 @@ class Chunk:
     robot: Robot | None = None
     predict: bool = False  # the sampled-data test only, no simulation
     points: int = 0  # points of the sampled-data test (0: no test)
+    floquet: bool = True  # the test's periodic part, for a periodic path
 
 
 def _settings(c, names, fixed: dict, raw: dict) -> dict:
@@ -64,9 +65,10 @@ def plan(spec: SweepSpec) -> list[Chunk]:
     for runs in groups.values():
         for i in range(0, len(runs), spec.chunk):
             part = tuple(runs[i:i + spec.chunk])
-            what = (spec.predict, spec.points) if spec.stability else ()
+            what = (spec.predict, spec.points, spec.floquet) if spec.stability else ()
             digest = hashlib.sha256(repr((part, CODE_HASH, digest_robot, *what)).encode()).hexdigest()[:24]
-            chunks.append(Chunk(digest, part, robot, spec.predict, spec.points if spec.stability else 0))
+            chunks.append(Chunk(digest, part, robot, spec.predict, spec.points if spec.stability else 0,
+                                spec.floquet))
     return chunks
 
 

@@ -16,16 +16,18 @@ from ..robot import Robot
 from ..simulator import SimConfig
 
 METRICS = ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_max", "t_unstable",
-           "orientation_rms", "rho_max", "fraction_unstable", "growth", "torque_rms", "rejection_rms",
-           "rejection_peak", "settling")
-STABILITY_METRICS = ("rho_max", "fraction_unstable", "growth")  # the sampled-data test (tdcsym.stability)
+           "orientation_rms", "rho_max", "fraction_unstable", "growth", "floquet_log", "turn_growth", "torque_rms",
+           "rejection_rms", "rejection_peak", "settling")
+# the sampled-data test (tdcsym.stability): the frozen profile and, for a periodic path, the periodic test
+STABILITY_METRICS = ("rho_max", "fraction_unstable", "growth", "floquet_log", "turn_growth")
 PREDICT_METRICS = (*STABILITY_METRICS, "bound_max")  # what predict = true computes (bound_max on the desired path)
 UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": "max error, m",
          "chatter": "chatter, mean |Δτ| / τ_max", "saturation": "saturation, fraction of samples at ±τ_max",
          "bound_max": "(41): max_k ‖A_k‖₂", "alpha_max": "admissible α* < 2λ_min(D*)/k_T, kg",
          "t_unstable": "time of instability, s", "orientation_rms": "orientation RMS error, rad",
          "rho_max": "sampled-data test: max_k ρ(∂Φ_k/∂x)", "fraction_unstable": "share of the path with ρ > 1",
-         "growth": "largest Σ log ρ over a stretch of the path", "torque_rms": "torque rms, N·m",
+         "growth": "largest Σ log ρ over a stretch of the path", "floquet_log": "periodic test: log ρ(M) per turn",
+         "turn_growth": "periodic test: largest amplification within a turn (log)", "torque_rms": "torque rms, N·m",
          "rejection_rms": "error rms after the disturbance starts, m", "rejection_peak": "peak error after the "
          "disturbance starts, m", "settling": "settling time back within the tolerance, s"}
 LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)", "radius": "radius (m)",
@@ -76,6 +78,9 @@ class SweepSpec:
     """Only the sampled-data test, no simulation."""
     points: int = 50
     """Path points of the sampled-data test."""
+    floquet: bool = True
+    """The periodic test for a periodic path (``sampled_stability(floquet=…)``); false: the frozen profile alone
+    (~25× cheaper on the paper's arm at T = 10 ms, and the verdict it gives is local)."""
 
     @property
     def stability(self) -> bool:
@@ -261,6 +266,9 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     chunk = sweep.pop("chunk", 50)
     predict = sweep.pop("predict", False)
     points = sweep.pop("points", 50)
+    floquet = sweep.pop("floquet", True)
+    if not isinstance(floquet, bool):
+        raise ValueError(f"sweep spec: sweep.floquet must be true or false, got {floquet!r}")
     if not isinstance(predict, bool):
         raise ValueError(f"sweep spec: sweep.predict must be true or false, got {predict!r}")
     if isinstance(points, bool) or not isinstance(points, int) or points < 2:
@@ -305,7 +313,7 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
         metrics = tuple(m for m in metrics if m in PREDICT_METRICS) or STABILITY_METRICS
     log_axes = frozenset(n for n, v in axes_raw.items()
                          if (isinstance(v, dict) and v.get("scale") == "log") or log_spaced(axes[n]))
-    spec = SweepSpec(axes, fixed, chunk, metrics, map_x, map_y, map_metric, log_axes, predict, points)
+    spec = SweepSpec(axes, fixed, chunk, metrics, map_x, map_y, map_metric, log_axes, predict, points, floquet)
     # every value of every axis must make a valid SimConfig (the others at their first value), a long range at
     # CHECKED_VALUES of its values; every run, and the combinations of axes that only fail together (e.g. T and
     # period), are checked again when the plan is made, before any run

@@ -29,7 +29,7 @@ def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None, t
     if robot is not None:  # which robot, by name and by the hash of its description
         out.update(robot_name=robot.name, robot_digest=robot.digest())
     out.update(stable=None, verdict=None, reason="predicted" if error is None else f"error: {error}",
-               predicted_stable=None, **{m: None for m in METRICS})
+               predicted_stable=None, stability_method=None, **{m: None for m in METRICS})
     if res is not None:
         out.update(stable=res.stable, verdict=res.verdict, reason=res.reason, rms_paper=res.rms_paper, rms=res.rms,
                    max_error=res.max_error, chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
@@ -42,7 +42,8 @@ def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None, t
         out.update(bound_max=test.bound41_max)
     if test is not None:
         out.update(rho_max=test.rho_max, fraction_unstable=test.fraction_unstable, growth=test.growth,
-                   predicted_stable=test.stable)
+                   floquet_log=cell(test.floquet_log), turn_growth=cell(test.turn_growth),
+                   predicted_stable=test.stable, stability_method=test.method)
     return out
 
 
