@@ -144,6 +144,7 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step
     n2 = 2 * config.n
     offset = float(np.linalg.norm(x[:n2] - x_nominal[:n2]) / (1 + np.linalg.norm(x_nominal[:n2])))
     converged = residual <= 1e-6  # Coulomb friction's and saturation's kinks stall Newton near 1e-8
-    return Floquet(log_rho, float(np.exp(log_rho / N)) if np.isfinite(log_rho) else 0.0, offset,
+    rate = float(np.exp(log_rho / N)) if np.isfinite(log_rho) else (0.0 if log_rho < 0 else np.inf)
+    return Floquet(log_rho, rate, offset,
                    "floquet" if converged else "floquet (nominal path)", it, residual, N,
                    window_growth(A) if A is not None else np.inf)

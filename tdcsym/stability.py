@@ -138,9 +138,10 @@ class SampledStability:
         amplified = (f"; but within a turn a deviation grows by e^{self.turn_growth:.3g} (over the limit "
                      f"e^{TRANSIENT_LIMIT:.3g}): it leaves the linear regime first" if self.floquet_log < 0 and
                      self.turn_growth >= TRANSIENT_LIMIT else "")
+        rho = ("∞: the loop is lost within a turn started on the path" if self.floquet_log == math.inf else
+               f"e^{self.floquet_log:+.3g}, {self.floquet_rate:.6f} per sample")
         return (f"{word} (periodic test along {along}, {self.period_samples} samples a turn): ρ(M) = "
-                f"e^{self.floquet_log:+.3g}, {self.floquet_rate:.6f} per sample{amplified}; frozen profile: "
-                f"{frozen}{expands}")
+                f"{rho}{amplified}; frozen profile: {frozen}{expands}")
 
 
 # --- the map and its Jacobian ----------------------------------------------------------------------------------
