@@ -122,9 +122,12 @@ def chain_from_urdf(path: Path, base: str | None, tip: str | None, q0: Sequence[
         walk(base, False)
         # a link fixed beside moving ones (a hand's TCP beside its fingers) is not where the chain ends
         leaves = [name for name in leaves if by_child.get(name) is None or by_child[name].type in _MOVING] or leaves
+        if not leaves:  # e.g. a file cut before its first joint: nothing moves, nothing branches
+            raise ValueError(f"URDF {path.name}: no moving joint below {base!r} (a truncated file, or fixed joints "
+                             "only)")
         if len(leaves) != 1:
             raise ValueError(f"URDF {path.name}: the chain from {base!r} branches (moving leaves: "
-                             f"{', '.join(leaves) or 'none'}); pass tip=LINK (--tip LINK)")
+                             f"{', '.join(leaves)}); pass tip=LINK (--tip LINK)")
         tip = leaves[0]
         fixed_leaves = []
 

@@ -111,16 +111,16 @@ class SampledStability:
         return math.exp(self.floquet_log) if self.floquet_log < 700 else math.inf
 
     def summary(self) -> dict:
-        """The scalar results as plain JSON-able values."""
+        """The scalar results as plain JSON-able values (an infinite ρ(M), rate or growth: None)."""
         def finite(v):
             return None if v is None or not math.isfinite(v) else v
 
         return {"stable": self.stable, "method": self.method, "floquet_rho": finite(self.floquet_rho),
-                "floquet_log": finite(self.floquet_log), "floquet_rate": self.floquet_rate,
+                "floquet_log": finite(self.floquet_log), "floquet_rate": finite(self.floquet_rate),
                 "orbit_offset": self.orbit_offset, "period_samples": self.period_samples,
                 "turn_growth": finite(self.turn_growth), "rho_max": self.rho_max,
                 "t_worst": self.t_worst, "fraction_unstable": self.fraction_unstable, "growth": self.growth,
-                "window": list(self.window), "margin": self.margin, "alpha_lower": self.alpha_lower,
+                "window": list(self.window), "margin": finite(self.margin), "alpha_lower": self.alpha_lower,
                 "bound41_max": self.bound41_max, "points": int(len(self.t)), "seconds": self.seconds}
 
     def line(self) -> str:

@@ -281,3 +281,12 @@ def test_the_smaller_things_a_new_user_hit(tmp_path):
     assert text.startswith("SimResult(") and len(text) < 200 and "array" not in text
     assert "filtered" in subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--help"], capture_output=True,
                                         text=True).stdout.split("--accel ")[1].split("--memory")[0]
+
+
+def test_a_urdf_without_a_moving_joint_says_so(tmp_path):
+    """It said 'the chain branches (moving leaves: none)'."""
+    path = tmp_path / "fixed.urdf"
+    path.write_text('<robot name="x"><link name="base"/><link name="a"/><joint name="j" type="fixed">'
+                    '<parent link="base"/><child link="a"/></joint></robot>\n')
+    proc = _simulate("--urdf", str(path))
+    assert proc.returncode == 2 and "no moving joint below 'base'" in proc.stderr and "branches" not in proc.stderr

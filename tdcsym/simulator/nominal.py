@@ -43,7 +43,13 @@ WORK = """  casadi_int sz[4];
 
 
 def c_function(path: str, symbol: str, argtypes: list):
-    """(the library, its function ``symbol`` returning int) through ctypes."""
+    """(the library, its function ``symbol`` returning int) through ctypes.
+
+    Args:
+        path: the shared object.
+        symbol: the function's name in it.
+        argtypes: its ctypes argument types.
+    """
     import ctypes
 
     lib = ctypes.CDLL(path)
@@ -55,7 +61,11 @@ def c_function(path: str, symbol: str, argtypes: list):
 
 @lru_cache(maxsize=16)
 def ctrl_jacobian(structure: Structure) -> ca.Function:
-    """``ctrl_jac`` (x, ref, par) → (τ, memory, ∂(τ, memory)/∂x), differentiated from the loop's own ``ctrl``."""
+    """``ctrl_jac`` (x, ref, par) → (τ, memory, ∂(τ, memory)/∂x), differentiated from the loop's own ``ctrl``.
+
+    Args:
+        structure: the loop's structure (its law, options and plant).
+    """
     ctrl = _parts(structure)["ctrl"]
     xs, ref, par = ctrl.sx_in()
     tau, mem, _, _ = ctrl(xs, ref, par)
@@ -131,7 +141,14 @@ def ctrl_runner(structure: Structure):
 
 
 def controller_jacobian(config: SimConfig, states: np.ndarray, refs: np.ndarray, par: np.ndarray):
-    """(τ (P, n), memory (P, n_mem), ∂(τ, memory)/∂x (P, n + n_mem, n_state)) at P states."""
+    """(τ (P, n), memory (P, n_mem), ∂(τ, memory)/∂x (P, n + n_mem, n_state)) at P states.
+
+    Args:
+        config: the configuration.
+        states: the loop states (P, n_state).
+        refs: their references (P, width).
+        par: the loop's runtime parameters.
+    """
     structure = structure_of(config)
     runner = ctrl_runner(structure)
     if runner is not None:
@@ -164,7 +181,14 @@ def nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = No
     ``parameters``), if already made.
     Returns (states, refs, the law's torques there — the targets, or the law's own where it cannot reach them,
     e.g. PD — the largest λ_max(D*) (Λ for a robot) at the samples, the paper's (41) there, and the law's
-    (τ, memory, Jacobian) at the states)."""
+    (τ, memory, Jacobian) at the states).
+
+    Args:
+        config: the configuration.
+        samples: the sample indices (each ≥ 1).
+        refs: the run's references, if already made.
+        par: the run's parameters, if already made.
+    """
     samples = np.asarray(samples, dtype=int)
     if samples.min() < 1:
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")

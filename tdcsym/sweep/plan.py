@@ -24,7 +24,7 @@ BYTES_PER_RUN = 150
 class Chunk:
     """One task: ``settings`` (one dict of SimConfig settings per run, as the spec gives them), ``id`` (a hash of
     them, of the code, of the robot's description and of what is computed) and the parsed ``robot`` they run on,
-    if any; ``predict`` and ``points`` as the spec's."""
+    if any; ``predict``, ``points`` and ``floquet`` as the spec's."""
 
     id: str
     settings: tuple
