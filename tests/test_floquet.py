@@ -140,3 +140,14 @@ def test_the_ur5_case_the_frozen_test_called_unstable_beside_a_run_that_tracks()
     proc = subprocess.run([sys.executable, "-m", "tdcsym.stability", "--urdf", str(urdf), "--alpha", "2",
                            "--radius", "0.1"], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.startswith("stable (periodic test"), proc.stdout + proc.stderr
+
+
+def test_a_stable_orbit_beside_a_run_whose_start_up_drifts_is_explained():
+    """α* = 0.0286, T = 1 ms (notebook 08's grid): the orbit is stable, the run from rest drifts (6 cm in its first
+    0.3 s, back within 5 cm after 0.28 s); the CLI says why in one line, and started on the orbit the run tracks."""
+    config = SimConfig(controller="tdc", T=0.001, alpha=0.0286, kT=1.0)
+    s, rest = sampled_stability(config), simulate(config)
+    assert s.stable and rest.verdict == "drifts" and rest.settle_time is not None
+    why = explain(rest, s)
+    assert why.startswith("why they differ: the orbit is stable; this run's start-up leaves the tolerance")
+    assert simulate(SimConfig(controller="tdc", T=0.001, alpha=0.0286, kT=1.0, start="orbit")).verdict == "tracks"
