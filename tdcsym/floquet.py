@@ -59,7 +59,8 @@ def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndar
     """The loop from state ``x0`` over the samples of ``refs``: (the state after them, the scaled product M̂ with
     M = e^log_scale · M̂, log_scale). The states come from the compiled loop itself (``tdcsym_run_states``), the
     A_k from ``step`` (``stability.one_sample_map``) at all of them at once; a run that halts (lost) has no
-    transition (NaN state, log_scale inf). Also the A_k themselves (N, d, d).
+    transition (NaN state, log_scale inf). Also the A_k themselves and the coordinates they read (``live``): M and
+    the A_k are on those coordinates only.
 
     Args:
         config: the configuration.
@@ -70,39 +71,50 @@ def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndar
     """
     states = _runner(structure_of(config)).states(x0, refs, par, config.substeps, config.plant_dt)
     if np.any(states[:, -1] != 0):  # the loop halted (lost): a halted run keeps its state, which is no orbit
-        return np.full_like(states[-1], np.nan), np.eye(len(x0) - 1), np.inf, None
+        return np.full_like(states[-1], np.nan), np.eye(len(x0) - 1), np.inf, None, np.ones(len(x0) - 1, bool)
     _, A = step(config, states[:-1], refs, par)
-    M, log_scale = np.eye(A.shape[1]), 0.0
-    for Ak in A:
-        M = Ak @ M
-        s = np.abs(M).max()
-        if s > 0:
-            M, log_scale = M / s, log_scale + float(np.log(s))
-    return states[-1], M, log_scale, A
+    # the coordinates some A_k reads: memory no law reads (zero columns throughout) only follows the rest, so the
+    # product on the others is the whole spectrum's (less eigenvalues 0), at a fraction of the cost
+    live = np.abs(A).max(axis=(0, 1)) > 0
+    A = A[:, live][:, :, live]
+    M, log_scale, _ = _pairwise(A)
+    return states[-1], M, log_scale, A, live
 
 
-def window_growth(A: np.ndarray, starts: int = 16) -> float:
-    """The largest growth, log max|Φ(j, i)| (entries), of the transition over any stretch of at most one period
-    that starts at one of ``starts`` evenly spaced samples (the period wraps around): how much a deviation is
-    amplified within a turn before the turn's contraction wins.
-
-    Args:
-        A: the one-sample Jacobians of one period (N, d, d).
-        starts: the stretches' first samples.
-    """
-    N, d = A.shape[0], A.shape[1]
-    first = np.unique(np.linspace(0, N - 1, min(starts, N)).round().astype(int))
-    P = np.broadcast_to(np.eye(d), (len(first), d, d)).copy()
-    logs = np.zeros(len(first))
+def _pairwise(A: np.ndarray) -> tuple[np.ndarray, float, float]:
+    """A[N−1] ⋯ A[0] by a pairwise tree, each partial product scaled to its largest entry (its log kept):
+    (the scaled product, its log scale, the largest log max|·| of any block of the tree — a stretch of 2^l samples
+    at a multiple of 2^l)."""
+    P = np.array(A, dtype=float)
+    logs = np.zeros(len(P))
     best = 0.0
-    for j in range(N):
-        P = A[(first + j) % N] @ P
+    while True:
         s = np.abs(P).max(axis=(1, 2))
         s[s == 0] = 1.0
         P /= s[:, None, None]
         logs += np.log(s)
         best = max(best, float(logs.max()))
-    return best
+        if len(P) == 1:
+            return P[0], float(logs[0]), best
+        odd = len(P) % 2
+        pairs = P[1:len(P) - odd:2] @ P[0:len(P) - odd:2]  # later @ earlier
+        pair_logs = logs[1:len(P) - odd:2] + logs[0:len(P) - odd:2]
+        P = np.concatenate([pairs, P[-1:]]) if odd else pairs
+        logs = np.concatenate([pair_logs, logs[-1:]]) if odd else pair_logs
+
+
+def window_growth(A: np.ndarray, shifts: int = 4) -> float:
+    """The largest growth (log max|Φ(j, i)|, entries) of the transition over the stretches of a pairwise tree of the
+    period, the period also started at ``shifts`` evenly spaced samples (so that a stretch across a block's edge, or
+    the period's end, lies inside a block of one of them): how much a deviation is amplified within a turn before
+    the turn's contraction wins.
+
+    Args:
+        A: the one-sample Jacobians of one period (N, d, d).
+        shifts: the starts of the period tried.
+    """
+    N = len(A)
+    return max(_pairwise(np.roll(A, -int(k * N / shifts), axis=0))[2] for k in range(shifts))
 
 
 def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step, iterations: int = 8,
@@ -125,18 +137,23 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step
     d = len(x) - 1  # the halt flag is not a coordinate
     best, last = None, np.inf
     for it in range(iterations + 1):
-        xN, M, log_scale, A = transition(config, x, refs, par, step)
+        xN, M, log_scale, A, live = transition(config, x, refs, par, step)
         gap = xN[:d] - x[:d]
         residual = float(np.linalg.norm(gap) / (1 + np.linalg.norm(x[:d]))) if np.isfinite(log_scale) else np.inf
         if best is None or residual < best[0]:
             best = (residual, x.copy(), M, log_scale, it, A)
         if residual <= tol or not np.isfinite(residual) or (it and residual <= 1e-6 and residual > 0.5 * last):
             break  # converged, lost, or stalled at a kink (Coulomb friction, saturation) below 1e-6
+        if it >= 2 and residual > 10 * best[0]:
+            break  # diverging (an unstable orbit, a kink far from it): the best state found decides
         last = residual
         full = np.exp(log_scale) * M if log_scale < 700 else None
         if full is None:
             break  # an orbit this unstable: its multiplier is already beyond doubt
-        x[:d] += np.linalg.lstsq(np.eye(d) - full, gap, rcond=None)[0]  # Newton: (I − M) δ = Φ_N(x) − x
+        read = np.nonzero(live)[0]
+        x[read] += np.linalg.lstsq(np.eye(len(read)) - full, gap[read], rcond=None)[0]  # Newton: (I − M) δ = Φ − x
+        unread = np.nonzero(~live)[0]
+        x[unread] = xN[unread]  # what nothing reads follows the rest: its value after the turn is the orbit's
     residual, x, M, log_scale, it, A = best
     live = np.abs(M).max(axis=0) > 0  # memory nothing reads adds eigenvalues 0 only
     mu = np.abs(np.linalg.eigvals(M[np.ix_(live, live)])).max() if live.any() else 0.0

@@ -58,8 +58,8 @@ __all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flo
 TRANSIENT_LIMIT = math.log(1e6)
 """The within-turn amplification (log) past which a periodic orbit that contracts over the turn is still not called
 stable: a millionfold, so that a 1e-9 deviation (rounding, noise) leaves the linear regime (≥ 1e-3) before the turn
-contracts it. Chosen on the arm and the UR5 (measured: runs that track 5.3–7.6; runs that chatter, started on the
-orbit too, 26.5 and 35)."""
+contracts it. Chosen on the arm (``floquet.window_growth``, measured: runs that track 4.4–7.0; runs that chatter,
+started on the orbit too, 21.4 and 25.5)."""
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,14 @@ def _orbit(config):
     refs, par = fq._refs(config, first, N), parameters(config)
     d = len(x) - 1
     for _ in range(6):  # the test's own shooting, as a user would write it
-        xN, M, ls, _ = fq.transition(config, x, refs, par, one_sample_map)
-        x[:d] += np.linalg.solve(np.eye(d) - np.exp(ls) * M, xN[:d] - x[:d])
-    return x, refs, par, np.exp(ls) * M
+        xN, M, ls, _, live = fq.transition(config, x, refs, par, one_sample_map)
+        read = np.nonzero(live)[0]
+        x[read] += np.linalg.solve(np.eye(len(read)) - np.exp(ls) * M, xN[read] - x[read])
+        x[np.nonzero(~live)[0]] = xN[np.nonzero(~live)[0]]
+    full = np.zeros((d, d))  # M on every coordinate: what nothing reads has zero columns
+    xN, M, ls, A, live = fq.transition(config, x, refs, par, one_sample_map)
+    full[np.ix_(live, live)] = np.exp(ls) * M
+    return x, refs, par, full
 
 
 def test_the_monodromy_is_the_derivative_of_the_compiled_one_turn_map():
