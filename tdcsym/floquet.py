@@ -6,10 +6,12 @@ eigenvalues of the monodromy M = A_N ⋯ A_1 (A_k = ∂Φ_k/∂x at x*_k, ``stab
 stable iff ρ(M) < 1 (the sampled loop has no neutral direction: its period is fixed by the path). The nominal
 path of ``stability`` is not exactly the loop's orbit (the zero-order hold, Coulomb friction, a redundant robot's
 self-motion), so the orbit is found by shooting — Newton on x ↦ Φ_N(x) − x with I − M as its Jacobian — from the
-nominal state; where it does not converge, M along the nominal path is reported, and ``method`` says which.
+nominal state; where it does not converge, M along the best state it found is reported (the nominal one where
+Newton diverges from the start), and ``method`` says which. ``stability`` calls the orbit stable where ρ(M) < 1 and
+the amplification within the turn (``window_growth``) stays below its ``TRANSIENT_LIMIT``.
 
-Products are kept scaled (each partial product divided by its largest entry, the logarithm of the scale summed):
-ρ(M) from e^−100 to e^+40000 occurs.
+Products are taken by a pairwise tree, each partial product divided by its largest entry and the logarithm of the
+scale summed: ρ(M) from e^−100 to e^+40000 occurs.
 """
 
 from __future__ import annotations
@@ -30,9 +32,9 @@ __all__ = ["Floquet", "monodromy", "transition", "window_growth"]
 class Floquet:
     """The one-period test: ``log_rho`` = log ρ(M) (``rho`` = e^log_rho, inf past the float range), ``rate`` its
     N-th root per sample, ``offset`` the orbit's distance from the nominal path's state (relative, q and q̇),
-    ``method`` ``"floquet"`` (along the loop's orbit), ``"floquet (nominal path)"`` (shooting did not converge),
-    ``iterations`` of Newton, ``residual`` ‖Φ_N(x) − x‖ / (1 + ‖x‖) at the end, ``samples`` N, ``growth`` the
-    largest amplification within the period."""
+    ``method`` ``"floquet"`` (along the loop's orbit) or ``"floquet (nominal path)"`` (shooting did not converge: at
+    the best state found), ``iterations`` of Newton, ``residual`` ‖Φ_N(x) − x‖ / (1 + ‖x‖) at the end, ``samples``
+    N, ``growth`` the largest amplification within the period."""
 
     log_rho: float
     rate: float
@@ -120,7 +122,7 @@ def window_growth(A: np.ndarray, shifts: int = 4) -> float:
 def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step, iterations: int = 8,
               tol: float = 1e-10) -> Floquet:
     """The Floquet test of ``config`` over one period of N samples from sample ``first``, shooting from the nominal
-    state ``x_nominal`` there (``stability.nominal``).
+    state ``x_nominal`` there (``simulator.nominal.nominal``).
 
     Args:
         config: the configuration (its path periodic: ``SimConfig.period_samples``).
