@@ -249,15 +249,14 @@ def _resolved(rec, forcing: sp.Expr, x_prev, equations: dict, derivation: Deriva
     derivation solves it for (where it never does: each letter no definition names, the plant's q̈, never the
     command u := …), so q̈(t−T) in r is read as ζ(t−T) + u(t−T) when ζ = q̈ − u. Substitution only, no ideal: the
     plant's and the law's relations together would let the forcing take equal forms that show or hide the state."""
-    x, delayed = rec.lhs, derivation.delayed
+    x, delayed, shift = rec.lhs, derivation.delayed, derivation.symbols.shift
     named = {e.lhs for e in equations.values() if e.kind == "definition" and isinstance(e.lhs, sp.Symbol)}
     subs = {}
-    for e in equations.values():
-        if e.kind == "definition" and e.lhs in named - {x, x_prev}:
+    for e in equations.values():  # the state x itself is kept: its delayed twin is the letter read for
+        if e.kind == "definition" and e.lhs in named and e.lhs != x:
             subs[e.lhs] = e.rhs
-            if e.lhs in derivation.symbols.shift and _delayable(e.rhs, derivation):
-                subs[derivation.symbols.shift[e.lhs]] = delayed(e.rhs)
-    subs.pop(x_prev, None)
+            if e.lhs in shift and _delayable(e.rhs, derivation):
+                subs[shift[e.lhs]] = delayed(e.rhs)
     for _ in range(len(subs) + 1):  # definitions of definitions; a cycle stops at the bound
         new = forcing.xreplace(subs)
         if new == forcing:
@@ -265,9 +264,9 @@ def _resolved(rec, forcing: sp.Expr, x_prev, equations: dict, derivation: Deriva
         forcing = new
     state = [e for e in equations.values() if e.kind == "definition" and e.lhs == x and _delayable(e.rhs, derivation)]
     solved = _solved_for(rec, equations, {e.number for e in state})
+    back = {v: k for k, v in shift.items()}
     for e in state:
         statement = sp.Eq(x_prev, delayed(e.rhs), evaluate=False)
-        back = {v: k for k, v in derivation.symbols.shift.items()}
         letters = solved or sorted((s for s in statement.rhs.free_symbols & set(back) if back[s] not in named), key=str)
         for letter in (s for s in letters if s in forcing.free_symbols):
             try:
