@@ -119,6 +119,33 @@ def window_growth(A: np.ndarray, shifts: int = 4) -> float:
     return max(_pairwise(np.roll(A, -int(k * N / shifts), axis=0))[2] for k in range(shifts))
 
 
+def _residual(x: np.ndarray, xN: np.ndarray) -> float:
+    """‖Φ_N(x) − x‖ / (1 + ‖x‖), the halt flag left out."""
+    return float(np.linalg.norm(xN[:-1] - x[:-1]) / (1 + np.linalg.norm(x[:-1])))
+
+
+def _forward(config: SimConfig, x: np.ndarray, refs: np.ndarray, par: np.ndarray, tol: float,
+             turns: int = 3) -> np.ndarray:
+    """Shooting's start: ``x`` moved on by whole turns of the compiled loop while each turn draws it in at least
+    10× (the residual after it a tenth of the residual before) — a contracting orbit does so in a turn or two
+    (ρ(M) is often e^−50 or less), at a run's cost, where a Newton step costs the plant's flow too (≈ 10× more);
+    a turn that does not (an unstable orbit, a slow one, a halt) is not taken."""
+    run = _runner(structure_of(config))
+
+    def turn(state):
+        after = run.states(state, refs, par, config.substeps, config.plant_dt)[-1]
+        return after, (_residual(state, after) if after[-1] == 0 else np.inf)
+
+    after, residual = turn(x)
+    for _ in range(turns):
+        if residual <= tol:
+            break
+        later, then = turn(after)
+        if not then < 0.1 * residual:
+            break
+        x, after, residual = after, later, then
+    return x
+
 def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step, iterations: int = 8,
               tol: float = 1e-10) -> Floquet:
     """The Floquet test of ``config`` over one period of N samples from sample ``first``, shooting from the nominal
@@ -135,13 +162,12 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step
     """
     par = parameters(config)
     refs = _refs(config, first, N)
-    x = np.asarray(x_nominal, dtype=float).copy()
-    d = len(x) - 1  # the halt flag is not a coordinate
+    x = _forward(config, np.asarray(x_nominal, dtype=float), refs, par, tol)
     best, last = None, np.inf
     for it in range(iterations + 1):
         xN, M, log_scale, A, live = transition(config, x, refs, par, step)
-        gap = xN[:d] - x[:d]
-        residual = float(np.linalg.norm(gap) / (1 + np.linalg.norm(x[:d]))) if np.isfinite(log_scale) else np.inf
+        residual = _residual(x, xN) if np.isfinite(log_scale) else np.inf
+        gap = xN[:-1] - x[:-1]
         if best is None or residual < best[0]:
             best = (residual, x.copy(), M, log_scale, it, A)
         if residual <= tol or not np.isfinite(residual) or (it and residual <= 1e-6 and residual > 0.5 * last):

@@ -24,7 +24,9 @@ the test, never used to decide it. ``python -m tdcsym.stability`` takes the simu
 from __future__ import annotations
 
 import math
+import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -245,10 +247,21 @@ class _FlowRunner:
         P, n = x0.shape[0], self.n
         args = [np.ascontiguousarray(a, dtype=float) for a in (x0, taus)]
         xT, Px, Pu = np.empty((P, 2 * n)), np.empty((P, 2 * n, 2 * n)), np.empty((P, n, 2 * n))
-        rc = self._f(*(a.ctypes.data_as(self._dp) for a in args), P, n_sub, h,
-                     *(b.ctypes.data_as(self._dp) for b in (xT, Px, Pu)))
-        if rc != 0:
-            raise RuntimeError(f"the compiled plant flow failed (code {rc})")
+
+        def part(lo: int, hi: int) -> int:
+            return self._f(*(a[lo:hi].ctypes.data_as(self._dp) for a in args), hi - lo, n_sub, h,
+                           *(b[lo:hi].ctypes.data_as(self._dp) for b in (xT, Px, Pu)))
+
+        # the points are independent and ctypes releases the GIL: a turn's thousands of points on every core
+        cores = min(len(os.sched_getaffinity(0)), 8) if P >= 1000 else 1
+        edges = np.linspace(0, P, cores + 1).astype(int)
+        if cores > 1:
+            with ThreadPoolExecutor(cores) as pool:
+                codes = list(pool.map(part, edges[:-1], edges[1:]))
+        else:
+            codes = [part(0, P)]
+        if any(codes):
+            raise RuntimeError(f"the compiled plant flow failed (code {max(codes)})")
         return xT, Px.transpose(0, 2, 1), Pu.transpose(0, 2, 1)  # column-major blocks → (P, rows, cols)
 
 
