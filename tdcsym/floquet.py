@@ -25,7 +25,7 @@ from .simulator.inputs import parameters, references
 from .simulator.loop import _runner
 from .simulator.structure import layouts, structure_of
 
-__all__ = ["Floquet", "monodromy", "transition", "window_growth"]
+__all__ = ["Floquet", "finite", "monodromy", "transition", "window_growth"]
 
 
 @dataclass(frozen=True)
@@ -105,19 +105,21 @@ def _pairwise(A: np.ndarray) -> tuple[np.ndarray, float, float]:
         logs = np.concatenate([pair_logs, logs[-1:]]) if odd else pair_logs
 
 
-def window_growth(A: np.ndarray, shifts: int = 4) -> float:
+def window_growth(A: np.ndarray, shifts: int = 4, wrap: bool = True) -> float:
     """The largest growth (log max|Φ(j, i)|, entries) of the transition over the stretches of a pairwise tree of the
-    period, the period also started at ``shifts`` evenly spaced samples (so that a stretch across a block's edge, or
-    the period's end, lies inside a block of one of them): how much a deviation is amplified within a turn before
-    the turn's contraction wins.
+    samples, the tree also started at ``shifts`` evenly spaced samples (so that a stretch across a block's edge, or
+    the period's end, lies inside a block of one of them): how much a deviation is amplified within a turn (or a
+    run) before the contraction wins.
 
     Args:
-        A: the one-sample Jacobians of one period (N, d, d).
-        shifts: the starts of the period tried.
+        A: the one-sample Jacobians (N, d, d) of one period (or of a stretch of a run).
+        shifts: the starts tried.
+        wrap: the samples are a period (a start past 0 wraps its end around); else a stretch of a run (a start past
+            0 drops the samples before it).
     """
     N = len(A)
-    return max(_pairwise(np.roll(A, -int(k * N / shifts), axis=0))[2] for k in range(shifts))
-
+    starts = [int(k * N / shifts) for k in range(shifts)]
+    return max(_pairwise(np.roll(A, -k, axis=0) if wrap else A[k:])[2] for k in starts)
 
 def _residual(x: np.ndarray, xN: np.ndarray) -> float:
     """‖Φ_N(x) − x‖ / (1 + ‖x‖), the halt flag left out."""
@@ -193,3 +195,45 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step
     return Floquet(log_rho, rate, offset,
                    "floquet" if converged else "floquet (nominal path)", it, residual, N,
                    window_growth(A) if A is not None else np.inf)
+
+
+CHUNK = 8192
+"""Samples of a run's transition held at once (``finite``): its A_k take d²·8 bytes each."""
+
+
+def finite(config: SimConfig, x_start: np.ndarray, first: int, N: int, step) -> Floquet:
+    """The test of a run that is not periodic: the transition Φ(N, 0) of the compiled loop from ``x_start``
+    (the nominal state at sample ``first``) over its N samples, the A_k along the run's own states. ``log_rho`` is
+    log ρ(Φ(N, 0)) (``rate`` its N-th root) and ``growth`` the largest amplification over the stretches of a
+    pairwise tree (``window_growth``, 4 starts) within chunks of ``CHUNK`` samples; ``method`` ``"finite"``. A
+    finite run has no orbit and no asymptotics: "stable" is then a statement about this run (its deviations die
+    by its end and none grows past the limit on the way).
+
+    Args:
+        config: the configuration.
+        x_start: the nominal loop state at sample ``first`` (with its halt flag, 0).
+        first: the run's first sample tested.
+        N: its samples.
+        step: the one-sample map with its Jacobian (``stability.one_sample_map``).
+    """
+    par = parameters(config)
+    x = np.asarray(x_start, dtype=float).copy()
+    total, log_total, growth, d = None, 0.0, 0.0, len(x) - 1
+    for lo in range(0, N, CHUNK):
+        refs = _refs(config, first + lo, min(CHUNK, N - lo))
+        x, M, log_scale, A, live = transition(config, x, refs, par, step)
+        if A is None:  # lost
+            return Floquet(np.inf, np.inf, 0.0, "finite", 0, np.inf, N, np.inf)
+        full = np.zeros((d, d))  # on every coordinate: the live ones differ between chunks
+        full[np.ix_(live, live)] = M
+        growth = max(growth, window_growth(A, wrap=False))
+        if total is not None:
+            full = full @ total
+        scale = np.abs(full).max()
+        total, log_total = full / (scale if scale > 0 else 1.0), log_total + log_scale + (
+            np.log(scale) if scale > 0 else -np.inf)
+        growth = max(growth, log_total)
+    mu = np.abs(np.linalg.eigvals(total)).max()
+    log_rho = log_total + float(np.log(mu)) if mu > 0 and np.isfinite(log_total) else -np.inf
+    rate = float(np.exp(log_rho / N)) if np.isfinite(log_rho) else (0.0 if log_rho < 0 else np.inf)
+    return Floquet(log_rho, rate, 0.0, "finite", 0, 0.0, N, growth)

@@ -35,7 +35,7 @@ import numpy as np
 
 from .build import CODE_HASH, compile_shared, compiler
 from .compiled import numeric
-from .floquet import monodromy
+from .floquet import finite, monodromy
 from .params import ArmParameters
 from .robot import Robot, as_robot
 from .simulator.config import SimConfig
@@ -47,6 +47,7 @@ from .simulator.nominal import (
     c_function,
     controller_jacobian,
     ctrl_runner,
+    joint_path,
     nominal,
     nominal_states,
 )
@@ -54,7 +55,7 @@ from .simulator.plant import forward_dynamics, rk4_step
 from .simulator.structure import structure_of
 
 __all__ = ["SampledStability", "sampled_stability", "one_sample_map", "plant_flow", "nominal_states", "lower_limit",
-           "precompile", "explain", "main"]
+           "path_lower_limit", "precompile", "explain", "main"]
 
 
 TRANSIENT_LIMIT = math.log(1e6)
@@ -91,16 +92,20 @@ class SampledStability:
     seconds: float
     method: str = "frozen"
     """What decides ``stable``: ``"floquet"`` (the one-period transition along the loop's own periodic orbit,
-    ``tdcsym.floquet``), ``"floquet (nominal path)"`` (its shooting did not converge: along the best state found) or
-    ``"frozen"`` (the path is not periodic, or the test was asked for the frozen profile only: ρ_max < 1)."""
+    ``tdcsym.floquet``), ``"floquet (nominal path)"`` (its shooting did not converge: along the best state found),
+    ``"finite"`` (a path that is not periodic: the transition over the run from the nominal state, ``floquet.finite``)
+    or ``"frozen"`` (the test was asked for the frozen profile only: ρ_max < 1)."""
     floquet_log: float | None = None
-    """log ρ(M) of the one-period transition M (None: not computed)."""
+    """log ρ(M) of the one-period transition M (``"finite"``: of the run's transition; None: not computed)."""
     floquet_rate: float | None = None
     """ρ(M)^(1/N), the contraction per sample along the orbit."""
     orbit_offset: float | None = None
     """The orbit's distance from the nominal path's state (relative, q and q̇)."""
+    orbit_residual: float | None = None
+    """‖Φ_N(x) − x‖ / (1 + ‖x‖) at the state the periodic test used: ≤ 1e-6 on an orbit found; larger where the
+    shooting did not converge (e.g. a loop whose state does not return after a turn although its task does)."""
     period_samples: int | None = None
-    """N, the samples of one period."""
+    """N, the samples of one period (``"finite"``: of the run tested)."""
     turn_growth: float | None = None
     """The largest amplification of a deviation within one period along the orbit (log; ``floquet.window_growth``):
     a periodic test is "stable" only where ρ(M) < 1 and this stays below ``TRANSIENT_LIMIT``."""
@@ -119,7 +124,8 @@ class SampledStability:
 
         return {"stable": self.stable, "method": self.method, "floquet_rho": finite(self.floquet_rho),
                 "floquet_log": finite(self.floquet_log), "floquet_rate": finite(self.floquet_rate),
-                "orbit_offset": self.orbit_offset, "period_samples": self.period_samples,
+                "orbit_offset": self.orbit_offset, "orbit_residual": finite(self.orbit_residual),
+                "period_samples": self.period_samples,
                 "turn_growth": finite(self.turn_growth), "rho_max": self.rho_max,
                 "t_worst": self.t_worst, "fraction_unstable": self.fraction_unstable, "growth": self.growth,
                 "window": list(self.window), "margin": finite(self.margin), "alpha_lower": self.alpha_lower,
@@ -133,8 +139,13 @@ class SampledStability:
         if self.method == "frozen":
             return (f"{word} (sampled-data test, frozen at {len(self.t)} points of the desired path): {frozen}; "
                     f"growth {self.growth:+.3g} (log ρ summed over {self.window[0]:.2f}–{self.window[1]:.2f} s)")
+        if self.method == "finite":
+            return (f"{word} (over this run, which is not periodic: the transition of its {self.period_samples} "
+                    f"samples from the nominal state): ρ = e^{self.floquet_log:+.3g}, the largest growth within it "
+                    f"e^{self.turn_growth:.3g} (limit e^{TRANSIENT_LIMIT:.3g}); frozen profile: {frozen}")
         along = "the loop's periodic orbit" if self.method == "floquet" else (
-            "the nominal path (the orbit was not found)")
+            f"the best state found: no periodic orbit was found, a turn leaves the loop's state "
+            f"{self.orbit_residual:.2g} off (relative)")
         expands = (" — the loop expands there and contracts more elsewhere: the turn decides"
                    if self.fraction_unstable > 0 and self.stable else "")
         amplified = (f"; but within a turn a deviation grows by e^{self.turn_growth:.3g} (over the limit "
@@ -386,6 +397,27 @@ def lower_limit(config: SimConfig, lam_max: float) -> float | None:
     return config.Kp / config.Kd * config.T * lam_max / float(config.kT_torque.max())
 
 
+def _points(config: SimConfig, points: int) -> np.ndarray:
+    """The samples of the path the test linearises at: ``points`` evenly spaced over the run (sample 0 excluded)."""
+    N = config.samples
+    return np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
+
+
+def path_lower_limit(config: SimConfig, points: int = 50) -> float | None:
+    """``lower_limit`` at the test's own points of the desired path (the same value the test reports as
+    ``alpha_lower``), without the test: for the bound line of a run that is not tested.
+
+    Args:
+        config: the configuration.
+        points: the path's points (as ``sampled_stability``).
+    """
+    if config.controller not in ("tdc", "dob_nonmodel"):
+        return None
+    samples = _points(config, points)
+    path = joint_path(config, samples)
+    return lower_limit(config, float(path["lam_max"][[path["index"][int(k)] for k in samples]].max()))
+
+
 def _growth(log_rho: np.ndarray, per_point: float) -> tuple[float, int, int]:
     """The largest sum of log ρ over consecutive points (Kadane), times the samples each point stands for."""
     best, start, end = -math.inf, 0, 0
@@ -404,14 +436,16 @@ def sampled_stability(config: SimConfig, points: int = 50, floquet: bool | None 
     """The sampled-data stability test: the loop's one-sample map linearised at points of the desired path.
 
     For a periodic path (``SimConfig.period_samples``) ``stable`` is decided by the one-period transition along the
-    loop's own orbit (``tdcsym.floquet``: exact for the periodic loop, to first order); the frozen profile (ρ_k at
-    ``points`` points) says where it expands. Otherwise, or with ``floquet=False``, by ρ_max < 1, in the
-    frozen-time, local sense stated in the module docstring.
+    loop's own orbit (``tdcsym.floquet``: exact for the periodic loop, to first order); for a path that is not, by
+    the transition over the run from the nominal state (``method = "finite"``: a statement about this run); the
+    frozen profile (ρ_k at ``points`` points) says where it expands. With ``floquet=False``, by ρ_max < 1 alone,
+    in the frozen-time, local sense stated in the module docstring.
 
     Args:
         config: the configuration (a payload or an encoder is refused).
         points: samples of the path tested (≥ 2).
-        floquet: the periodic test (default: for every periodic path; True refuses a path that is not periodic).
+        floquet: the transition tests (default: the periodic one for a periodic path, else the finite one; True
+            refuses a path that is not periodic; False: the frozen profile alone).
 
     Returns:
         ``SampledStability``: its ``method`` says what decided ``stable``.
@@ -431,7 +465,7 @@ def sampled_stability(config: SimConfig, points: int = 50, floquet: bool | None 
                          "configuration without them")
     t0 = time.perf_counter()
     N = config.samples
-    samples = np.unique(np.round(np.linspace(1, N - 1, min(points, N - 1))).astype(int))
+    samples = _points(config, points)
     par = parameters(config)
     states, refs, taus, lam, bound41, evaluated = nominal(config, samples, None, par)
     _, A = one_sample_map(config, states, refs, par, taus, evaluated)
@@ -452,11 +486,14 @@ def sampled_stability(config: SimConfig, points: int = 50, floquet: bool | None 
         first, n_period = period
         start = states if samples[0] == first else nominal(config, np.array([first]), None, par)[0]
         test = monodromy(config, start[0], first, n_period, one_sample_map)
+    elif floquet is None:  # samples[0] is the run's first sample after the start
+        test = finite(config, states[0], int(samples[0]), N - int(samples[0]), one_sample_map)
     stable = rho_max < 1 if test is None else bool(test.log_rho < 0 and test.growth < TRANSIENT_LIMIT)
     margin = 1 - rho_max if test is None else 1 - test.rate
     extra = {} if test is None else dict(method=test.method, floquet_log=test.log_rho, floquet_rate=test.rate,
-                                         orbit_offset=test.offset, period_samples=test.samples,
-                                         turn_growth=test.growth)
+                                         orbit_offset=None if test.method == "finite" else test.offset,
+                                         orbit_residual=None if test.method == "finite" else test.residual,
+                                         period_samples=test.samples, turn_growth=test.growth)
     return SampledStability(config, t, rho, rho_max, float(t[worst]), float(np.mean(rho > 1)), float(growth),
                             (float(t[i0]), float(t[i1])), stable, margin, lower_limit(config, lam),
                             bound41, time.perf_counter() - t0, **extra)
@@ -474,6 +511,12 @@ def explain(result, test: SampledStability) -> str | None:
     tracks = result.verdict == "tracks"
     if test.stable == tracks:
         return None
+    if test.method == "finite":  # no orbit and no --start orbit: the test starts on the path, the run at rest
+        return ("why they differ: the test follows this path from its nominal state (a run that is not periodic: "
+                + (f"deviations die by its end), the run starts at rest and {result.verdict}: its start-up"
+                   if test.stable else
+                   f"a deviation grows by e^{test.turn_growth:.3g}), the run tracks: the growth is in directions "
+                   "its error does not see, or its start-up damps it"))
     if test.stable:
         if result.branch_change is not None:
             return (f"why they differ: the orbit is stable, but this run's start-up flipped the joints to another "
@@ -492,7 +535,8 @@ def explain(result, test: SampledStability) -> str | None:
         return (f"why they differ: the frozen test is local (ρ > 1 on {100 * test.fraction_unstable:.0f} % of the "
                 "path) and the run tracks; a periodic path (a period of whole samples) gets the exact test")
     redundant = result.config.n > result.config.m
-    return ("why they differ: " + ("the orbit was not found, so the test is along the nominal path; " if
+    return ("why they differ: " + (f"no periodic orbit was found (a turn leaves the state {test.orbit_residual:.2g} "
+                                   "off), so the test is along the best state found; " if
                                    test.method != "floquet" else "") +
             (f"a redundant robot: the growing mode can be the posture's self-motion, which the task does not see "
              f"(K_null = {result.config.K_null:g}: raise --K-null)" if redundant else

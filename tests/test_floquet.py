@@ -11,7 +11,7 @@ from tdcsym.simulator.loop import _runner
 from tdcsym.simulator.structure import structure_of
 from tdcsym.stability import TRANSIENT_LIMIT, explain, nominal, one_sample_map, sampled_stability
 
-# a loop whose multiplier is neither tiny nor large (ρ(M) ≈ e^−5.6 over a turn of 1000 samples), without Coulomb
+# a loop whose multiplier is neither tiny nor large (ρ(M) ≈ e^−0.60 over a turn of 1000 samples), without Coulomb
 # friction: its sgn(q̇) makes the one-turn map jump where a joint's velocity crosses zero (no derivative to compare)
 SLOW = dict(controller="tdc", T=0.01, alpha=1.0, Kp=4.0, Kd=1.0, params=ArmParameters(coulomb=0.0))
 
@@ -96,13 +96,73 @@ def test_a_turn_that_contracts_after_amplifying_a_millionfold_is_not_stable():
     assert simulate(SimConfig(controller="tdc", T=0.001, alpha=0.95, delay=1, start="orbit")).verdict == "chatters"
 
 
-def test_a_path_that_is_not_periodic_keeps_the_frozen_test():
-    config = SimConfig(controller="tdc", T=0.007, alpha=1.0)  # 10 s / 7 ms is no whole number of samples
+def test_a_path_that_is_not_periodic_gets_the_transition_over_the_run():
+    """10 s / 7 ms is no whole number of samples: the run's own transition decides ("finite"), and agrees with the
+    run at both ends (α* = 1 tracks, α* = 1.9 chatters); it is the product of the one-sample maps along the run's
+    states, checked against the compiled loop (a perturbation along its top singular direction)."""
+    config = SimConfig(controller="tdc", T=0.007, alpha=1.0, params=ArmParameters(coulomb=0.0))
     assert config.period_samples is None
     s = sampled_stability(config)
-    assert s.method == "frozen" and s.floquet_log is None and s.stable == (s.rho_max < 1)
+    assert s.method == "finite" and s.period_samples == config.samples - 1 and s.orbit_offset is None
+    assert s.stable and s.floquet_log < -10 and "which is not periodic" in s.line()
+    assert simulate(config).verdict == "tracks" and explain(simulate(config), s) is None
+    wild = SimConfig(controller="tdc", T=0.007, alpha=1.9)
+    w = sampled_stability(wild)
+    assert not w.stable and w.turn_growth > TRANSIENT_LIMIT and simulate(wild).verdict == "chatters"
+    frozen = sampled_stability(config, floquet=False)
+    assert frozen.method == "frozen" and frozen.floquet_log is None and frozen.stable == (frozen.rho_max < 1)
     with pytest.raises(ValueError, match="periodic path"):
         sampled_stability(config, floquet=True)
+    # the first 40 samples' transition against the compiled loop itself (the state the test starts from)
+    x = nominal(config, np.array([1]))[0][0]
+    refs, par = fq._refs(config, 1, 40), parameters(config)
+    _, M, ls, _, live = fq.transition(config, x, refs, par, one_sample_map)
+    full = np.zeros((len(x) - 1,) * 2)
+    full[np.ix_(live, live)] = np.exp(ls) * M
+    u, sv, vt = np.linalg.svd(full)
+    run = _runner(structure_of(config))
+    start = x.copy()
+    h = 1e-6
+    start[:-1] += h * vt[0]
+    moved = run.states(start, refs, par, config.substeps, config.plant_dt)[-1, :-1] \
+        - run.states(x, refs, par, config.substeps, config.plant_dt)[-1, :-1]
+    assert sv[0] > 0.1 and np.abs(moved - h * sv[0] * u[:, 0]).max() <= 1e-4 * h * sv[0]
+
+
+def test_the_multiplier_agrees_with_the_qr_method():
+    """An independent route to ρ(M): the discrete QR method (Lyapunov exponents) over 12 turns of the orbit's A_k,
+    no product formed: the dominant multipliers are a complex pair, and the first two exponents' increment over a
+    turn is log |μ1| + log |μ2| = 2 log ρ(M)."""
+    config = SimConfig(**SLOW)
+    x, refs, par, M = _orbit(config)
+    A = fq.transition(config, x, refs, par, one_sample_map)[3]  # the live block, as the test uses
+    Q, logs = np.eye(A.shape[1]), []
+    for _ in range(12):  # the third multiplier is e^−2.8 below the pair: 10 turns reach 1e-12
+        total = np.zeros(A.shape[1])
+        for Ak in A:
+            Q, R = np.linalg.qr(Ak @ Q)
+            total += np.log(np.abs(np.diag(R)))
+        logs.append(total)
+    s = sampled_stability(config)
+    live = np.abs(M).max(axis=0) > 0
+    mu = np.linalg.eigvals(M[np.ix_(live, live)])
+    mu = mu[np.argsort(-np.abs(mu))]
+    assert mu[0] == pytest.approx(np.conj(mu[1])) and abs(mu[0].imag) > 0  # the dominant multipliers: a pair
+    # the first two columns' exponents over the last turn: log |μ1| + log |μ2| = 2 log ρ(M)
+    assert (logs[-1][0] + logs[-1][1]) / 2 == pytest.approx(s.floquet_log, abs=1e-9)
+    assert (logs[-2][0] + logs[-2][1]) / 2 == pytest.approx(s.floquet_log, abs=1e-9)
+
+
+def test_the_lower_limit_is_printed_the_same_with_and_without_the_test():
+    import subprocess
+    import sys
+
+    lines = []
+    for extra in ([], ["--no-stability"]):
+        out = subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--alpha", "1.2", "--delay", "1", *extra],
+                             capture_output=True, text=True).stdout
+        lines.append(next(line for line in out.splitlines() if line.startswith("bound (41)")))
+    assert lines[0] == lines[1] and "(lag model, 41L) < α* < 0.8750" in lines[0], lines
 
 
 def test_runs_start_on_the_orbit_and_report_their_start_up():

@@ -329,9 +329,9 @@ def main(argv: list[str] | None = None) -> int:
             raise UsageError(str(err)) from None
         summary = res.summary()
         test = None
-        if a.stability:
-            from ..stability import explain, sampled_stability
+        from ..stability import explain, path_lower_limit, sampled_stability
 
+        if a.stability:
             try:
                 test = sampled_stability(cfg)
             except ValueError as err:  # the desired path cannot be followed by inverse kinematics
@@ -358,7 +358,10 @@ def main(argv: list[str] | None = None) -> int:
                 before = "" if rej.rms_before is None else f" (before: {rej.rms_before:.6f} m)"
                 print(f"rejection from t = {rej.onset:g} s over {rej.window:g} s: rms = {rej.rms:.6f} m{before}, "
                       f"peak = {rej.peak:.5f} m, {settle}; torque rms = {res.torque_rms:.3f} N·m")
-            line = bound_line(res, None if test is None else test.alpha_lower)
+            # the lag model's lower limit at the test's own points: the same line with and without the test
+            lower = test.alpha_lower if test is not None else (
+                path_lower_limit(cfg) if cfg.bound and not cfg.extras.payload and res.stable else None)
+            line = bound_line(res, lower)
             if line is not None:
                 print(line)
             if test is not None:

@@ -192,13 +192,9 @@ def nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = No
     samples = np.asarray(samples, dtype=int)
     if samples.min() < 1:
         raise ValueError("nominal_states: sample indices must be ≥ 1 (sample 0 has the start's memory)")
-    plant = config.plant
     n, m = config.n, config.m
     d = config.extras.delay  # with a delay the law commands now the torque the path needs d samples later
-    path = _joint_path(plant, config.task, config.path, config.T, config.duration,
-                       tuple(int(k) for k in np.unique(np.concatenate([samples - 1, *(samples + j for j in
-                                                                                       range(d + 1))]))),
-                       None if config.task == "position" else tuple(_orientation_target(config).ravel()))
+    path = joint_path(config, samples)
     now = np.array([path["index"][int(k)] for k in samples])
     before = np.array([path["index"][int(k) - 1] for k in samples])
     later = [np.array([path["index"][int(k) + j] for k in samples]) for j in range(d + 1)]
@@ -238,6 +234,21 @@ def nominal(config: SimConfig, samples: np.ndarray, refs: np.ndarray | None = No
     A = recursion_matrix(gain, np.diag(config.alpha_vector), m, NUMPY)
     bound41 = float(np.linalg.norm(A, 2, axis=(1, 2)).max())
     return states, refs, taus, float(path["lam_max"][now].max()), bound41, evaluated
+
+
+def joint_path(config: SimConfig, samples: np.ndarray) -> dict:
+    """The desired path in the joints (``_joint_path``) at the samples ``samples``, the one before each and, with
+    a delay of d samples, the d after: what ``nominal`` reads there.
+
+    Args:
+        config: the configuration.
+        samples: the sample indices (each ≥ 1).
+    """
+    d = config.extras.delay
+    around = np.unique(np.concatenate([samples - 1, *(samples + j for j in range(d + 1))]))
+    return _joint_path(config.plant, config.task, config.path, config.T, config.duration,
+                       tuple(int(k) for k in around),
+                       None if config.task == "position" else tuple(_orientation_target(config).ravel()))
 
 
 # what the nominal path reads of a robot's numerics: an object of its own (as the simulator's start has), without
