@@ -170,12 +170,16 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step
         xN, M, log_scale, A, live = transition(config, x, refs, par, step)
         residual = _residual(x, xN) if np.isfinite(log_scale) else np.inf
         gap = xN[:-1] - x[:-1]
+        if best is None:
+            first_residual = residual
         if best is None or residual < best[0]:
             best = (residual, x.copy(), M, log_scale, it, A)
         if residual <= tol or not np.isfinite(residual) or (it and residual <= 1e-6 and residual > 0.5 * last):
             break  # converged, lost, or stalled at a kink (Coulomb friction, saturation) below 1e-6
         if it >= 2 and residual > 10 * best[0]:
             break  # diverging (an unstable orbit, a kink far from it): the best state found decides
+        if it >= 3 and residual > 1e-2 * first_residual:
+            break  # Newton converges fast or not at all: a state that does not return (no orbit near)
         last = residual
         full = np.exp(log_scale) * M if log_scale < 700 else None
         if full is None:

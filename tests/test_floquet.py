@@ -216,3 +216,30 @@ def test_a_stable_orbit_beside_a_run_whose_start_up_drifts_is_explained():
     why = explain(rest, s)
     assert why.startswith("why they differ: the orbit is stable; this run's start-up leaves the tolerance")
     assert simulate(SimConfig(controller="tdc", T=0.001, alpha=0.0286, kT=1.0, start="orbit")).verdict == "tracks"
+
+
+@pytest.mark.parametrize("name, task, alpha, stable", [
+    ("panda", "position", 1.0, True), ("panda", "position", 2.0, False),
+    ("ur5", "pose", (1, 1, 1, 0.01, 0.01, 0.01), True), ("panda", "pose", (1, 1, 1, 0.01, 0.01, 0.01), True)])
+def test_redundant_and_pose_cases_agree_with_runs_started_on_the_orbit(name, task, alpha, stable):
+    """The issue's other robots (radius 0.1 m): the periodic test's verdict is the verdict of a 3-turn run started
+    on the orbit and of the rest start (both 'tracks' where stable, 'chatters' where not); where the shooting finds no
+    orbit (the UR5's pose loop: its wrist's state does not return after a turn while the task does) the line says
+    how far a turn leaves the state, and the verdict is still the runs'."""
+    from dataclasses import replace
+
+    from oracle import robots_dir
+
+    from tdcsym import Robot
+
+    robot = (Robot.from_urdf(robots_dir() / "ur_description/urdf/ur5_robot.urdf") if name == "ur5" else
+             Robot.from_urdf(robots_dir() / "panda_description/urdf/panda.urdf", tip="panda_hand_tcp"))
+    config = SimConfig(robot=robot, task=task, alpha=alpha, radius=0.1)
+    s = sampled_stability(config)
+    assert s.method.startswith("floquet") and s.stable == stable
+    if s.method != "floquet":
+        assert s.orbit_residual > 1e-6 and "a turn leaves the loop's state" in s.line()
+    rest = simulate(config)
+    orbit = simulate(replace(config, start="orbit", t_end=3 * config.path.period))
+    want = "tracks" if stable else "chatters"
+    assert rest.verdict == want and orbit.verdict == want and explain(rest, s) is None
