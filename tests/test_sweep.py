@@ -346,3 +346,33 @@ dis_frequency = [1.0, 4.0]
                         ("payload_time = 1.0", "payload_time needs payload_mass")):
         with pytest.raises(ValueError, match=needle):
             load_spec(f"[sweep]\nT = 0.001\nt_end = 2.0\n{bad}\n[axes]\nalpha = [1.0, 1.1]\n")
+
+
+def test_a_start_axis_and_the_start_up_in_the_rows(tmp_path):
+    """start = ["zero", "orbit"] as an axis: each row carries its start-up (settle_time, transient_peak,
+    branch_change) equal to the single run's; started on the orbit the start-up is gone."""
+    spec = sw.load_spec("""
+[sweep]
+controller = "tdc"
+T = 0.003
+period = 9.0
+kT = 1.0
+chunk = 4
+metrics = ["max_error", "settle_time", "transient_peak", "branch_change"]
+map = { x = "alpha", y = "start", metric = "max_error" }
+
+[axes]
+alpha = [0.05, 1.0]
+start = ["zero", "orbit"]
+""")
+    rows = sw.run_sweep(spec, tmp_path, workers=1, progress=False)["rows"]
+    assert len(rows) == 4
+    for r in rows:
+        one = simulate(SimConfig(controller="tdc", T=0.003, period=9.0, kT=1.0, alpha=r["alpha"], start=r["start"]))
+        peak = None if one.transient_peak is None else one.transient_peak[0]
+        assert (r["settle_time"], r["branch_change"]) == (one.settle_time, one.branch_change)
+        # the rows' outputs are strided views of the same numbers: the norm may round in another order
+        assert r["transient_peak"] == (None if peak is None else pytest.approx(peak, rel=1e-14))
+    drift = next(r for r in rows if r["alpha"] == 0.05 and r["start"] == "zero")
+    assert drift["settle_time"] > 0.5 and drift["transient_peak"] > 0.05
+    assert all(r["settle_time"] == 0.0 and r["transient_peak"] is None for r in rows if r["start"] == "orbit")

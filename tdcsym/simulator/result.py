@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, fields
-from functools import cached_property, lru_cache
+from functools import lru_cache
 
 import numpy as np
 
@@ -14,7 +14,7 @@ from ..control import NUMPY, diagonal_recursion, isotropic_recursion, recursion_
 from ..symeig import eigvalsh
 from ..trajectory import follow_path
 from .config import CHATTER_LIMIT, REASONS, SATURATION_LIMIT, SimConfig
-from .inputs import KINEMATICS, _orientation_target
+from .inputs import KINEMATICS, _orientation_target, trajectory
 from .layout import OUTPUT, _layouts, _split
 from .structure import structure_of
 
@@ -79,6 +79,16 @@ class RunMetrics:
     """The torque's rms over joints and samples (N m): a law's noise sensitivity."""
     rejection: Rejection | None
     """How the disturbance is rejected (``Rejection``); None without one, or if unstable."""
+    settle_time: float | None
+    """From when on the position error stays within ``config.tolerance`` (s): 0.0 if it always does, None if it
+    is outside at the run's end (or the run was lost)."""
+    transient_peak: tuple[float, float] | None
+    """(the largest position error before ``settle_time``, m; when, s): the start-up's worst, or the run's if it
+    never settles; None for a run that stays within the tolerance throughout (or was lost)."""
+    branch_change: float | None
+    """The first time (s) the joints leave the branch of the desired path's inverse kinematics (continued from q0,
+    at 200 points of the run; e.g. the mirrored elbow): farther than ``BRANCH_RAD`` from it in some joint. None if
+    never, and for a redundant robot (its self-motion is no branch)."""
 
     @property
     def follows(self) -> bool:
@@ -124,48 +134,6 @@ class SimResult(RunMetrics):
         """‖X_d − X‖ of the tool position per sample (m), over the samples the run has (a lost run stops early)."""
         k = len(self.X)
         return np.linalg.norm(self.X_d[:k, :3] - self.X[:k, :3], axis=1)
-
-    @property
-    def settle_time(self) -> float | None:
-        """From when on the position error stays within ``config.tolerance`` (s): 0.0 if it always does, None if it
-        is outside at the run's end (or the run was lost)."""
-        err = self.position_error
-        if not self.stable or len(err) == 0 or err[-1] > self.config.tolerance:
-            return None
-        outside = np.nonzero(err > self.config.tolerance)[0]
-        return 0.0 if len(outside) == 0 else float(self.t[outside[-1] + 1])
-
-    @property
-    def transient_peak(self) -> tuple[float, float] | None:
-        """(the largest position error before ``settle_time``, m; when, s): the start-up's worst, or the run's if
-        it never settles; None for a run that stays within the tolerance throughout."""
-        err = self.position_error
-        settle = self.settle_time
-        end = len(err) if settle is None else int(round(settle / self.config.T))
-        if end == 0:
-            return None
-        k = int(np.argmax(err[:end]))
-        return float(err[k]), float(self.t[k])
-
-    @cached_property
-    def branch_change(self) -> float | None:
-        """The first time (s) the joints leave the branch of the desired path's inverse kinematics (continued from
-        q0, at 200 points of the run; e.g. the mirrored elbow): farther than ``BRANCH_RAD`` from it in some joint.
-        None if never, and for a redundant robot (its self-motion is no branch)."""
-        c = self.config
-        if c.n != c.m or len(self.X) < 2:
-            return None
-        k = np.unique(np.linspace(0, len(self.X) - 1, 200).round().astype(int))
-        num = numeric(c.plant, c.task, KINEMATICS)
-        joints = c.plant.joints
-        R = _orientation_target(c) if c.task == "pose" else None
-        try:
-            path = follow_path(num, np.asarray(c.plant.q0), self.X_d[k, :3], R, self.t[k],
-                               np.array([j.lower for j in joints]), np.array([j.upper for j in joints]), "branch")
-        except ValueError:  # the desired path itself cannot be followed there: no branch to compare with
-            return None
-        off = np.nonzero(np.abs(self.q[k] - path).max(axis=1) > BRANCH_RAD)[0]
-        return None if len(off) == 0 else float(self.t[k[off[0]]])
 
     def startup_line(self) -> str | None:
         """The start-up in words, e.g. "start-up: 6.1 cm at 0.4 s, within 5 cm after 1.8 s"; None for a run that
@@ -290,7 +258,8 @@ def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple
     err = Xd - y["X"]
     tmax = config.tau_max_vector
     metrics = dict(rms_paper=None, rms=None, max_error=None, axis_rms=None, chatter=None, saturation=None,
-                   orientation_rms=None, torque_rms=None, rejection=None)
+                   orientation_rms=None, torque_rms=None, rejection=None, settle_time=None,
+                   transient_peak=None, branch_change=None)
     if stable:
         sq = np.sum(err**2, axis=1)
         dtau = np.abs(np.diff(y["tau"], axis=0))
@@ -303,11 +272,53 @@ def _metrics(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> tuple
             metrics["orientation_rms"] = float(np.sqrt(np.mean(np.sum(y["e_o"] ** 2, axis=1))))
         metrics["torque_rms"] = float(np.sqrt(np.mean(y["tau"] ** 2)))
         metrics["rejection"] = rejection(config, t, np.sqrt(sq))
+        metrics.update(_startup(config, t, Xd, y))
     metrics.update(stable=stable, reason="stable" if stable else REASONS[int(flags[k_bad])],
                    t_unstable=None if stable else float(t[k_bad]),
                    bound_max=float(np.max(bound["norm2"][valid])) if k_bad else float("nan"),
                    alpha_range=(0.0, float(np.min(bound["alpha_max"][valid]))) if k_bad else (0.0, float("nan")))
     return metrics, bound
+
+
+def _startup(config: SimConfig, t: np.ndarray, Xd: np.ndarray, y: dict) -> dict:
+    """The start-up of a stable run: ``settle_time``, ``transient_peak``, ``branch_change`` (RunMetrics)."""
+    err = np.linalg.norm(Xd[:, :3] - y["X"][:, :3], axis=1)
+    tol = config.tolerance
+    outside = np.nonzero(err > tol)[0]
+    settle = None if err[-1] > tol else (0.0 if len(outside) == 0 else float(t[outside[-1] + 1]))
+    end = len(err) if settle is None else int(round(settle / config.T))
+    k = int(np.argmax(err[:end])) if end else 0
+    return dict(settle_time=settle, transient_peak=(float(err[k]), float(t[k])) if end else None,
+                branch_change=_branch_change(config, t, y["q"]))
+
+
+def _branch_change(config: SimConfig, t: np.ndarray, q: np.ndarray) -> float | None:
+    if config.n != config.m:
+        return None
+    k = np.unique(np.linspace(0, len(t) - 1, 200).round().astype(int))
+    path = _branch(config.plant, config.task, config.path, config.T, len(t),
+                   None if config.task == "position" else tuple(_orientation_target(config).ravel()))
+    if path is None:  # the desired path itself cannot be followed there: no branch to compare with
+        return None
+    off = np.nonzero(np.abs(q[k] - path).max(axis=1) > BRANCH_RAD)[0]
+    return None if len(off) == 0 else float(t[k[off[0]]])
+
+
+@lru_cache(maxsize=32)
+def _branch(plant, task: str, path, T: float, N: int, R_d: tuple | None) -> np.ndarray | None:
+    """The desired path's inverse kinematics (continued from q0) at the 200 points of a run of N samples that
+    ``branch_change`` compares with: once per plant and path (a sweep's runs share it)."""
+    k = np.unique(np.linspace(0, N - 1, 200).round().astype(int))
+    t = k * T
+    Xd = trajectory(SimConfig(robot=plant, task=task, trajectory=path, T=T), t)[0]
+    num = numeric(plant, task, KINEMATICS)
+    joints = plant.joints
+    R = None if R_d is None else np.asarray(R_d).reshape(3, 3)
+    try:
+        return follow_path(num, np.asarray(plant.q0), Xd[:, :3], R, t, np.array([j.lower for j in joints]),
+                           np.array([j.upper for j in joints]), "branch")
+    except ValueError:
+        return None
 
 
 def onset(config: SimConfig) -> float | None:

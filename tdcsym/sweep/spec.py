@@ -17,7 +17,7 @@ from ..simulator import SimConfig
 
 METRICS = ("rms_paper", "rms", "max_error", "chatter", "saturation", "bound_max", "alpha_max", "t_unstable",
            "orientation_rms", "rho_max", "fraction_unstable", "growth", "floquet_log", "turn_growth", "torque_rms",
-           "rejection_rms", "rejection_peak", "settling")
+           "rejection_rms", "rejection_peak", "settling", "settle_time", "transient_peak", "branch_change")
 # the sampled-data test (tdcsym.stability): the frozen profile and, for a periodic path, the periodic test
 STABILITY_METRICS = ("rho_max", "fraction_unstable", "growth", "floquet_log", "turn_growth")
 PREDICT_METRICS = (*STABILITY_METRICS, "bound_max")  # what predict = true computes (bound_max on the desired path)
@@ -29,7 +29,10 @@ UNITS = {"rms_paper": "P_error of (42), m", "rms": "RMS error, m", "max_error": 
          "growth": "largest Σ log ρ over a stretch of the path", "floquet_log": "periodic test: log ρ(M) per turn",
          "turn_growth": "periodic test: largest amplification within a turn (log)", "torque_rms": "torque rms, N·m",
          "rejection_rms": "error rms after the disturbance starts, m", "rejection_peak": "peak error after the "
-         "disturbance starts, m", "settling": "settling time back within the tolerance, s"}
+         "disturbance starts, m", "settling": "settling time back within the tolerance, s",
+         "settle_time": "start-up: from when on the error stays within the tolerance, s",
+         "transient_peak": "start-up: the largest error before settle_time, m",
+         "branch_change": "start-up: when the joints left the path's inverse-kinematics branch, s"}
 LABELS = {"alpha": "α* (kg)", "kT": "k_T", "T": "T (s)", "period": "period (s)", "radius": "radius (m)",
           "Kp": "K_P (1/s²)", "Kd": "K_D (1/s)", "mass_model": "mass model", "plant_dt": "plant step (s)",
           "dis_value": "disturbance amplitude (N·m or N)", "dis_frequency": "disturbance frequency (Hz)",

@@ -34,7 +34,8 @@ def row(settings: dict, res: RunMetrics | None, error: str | None, robot=None, t
         out.update(stable=res.stable, verdict=res.verdict, reason=res.reason, rms_paper=res.rms_paper, rms=res.rms,
                    max_error=res.max_error, chatter=res.chatter, saturation=res.saturation, bound_max=res.bound_max,
                    alpha_max=res.alpha_range[1], t_unstable=res.t_unstable, orientation_rms=res.orientation_rms,
-                   torque_rms=res.torque_rms)
+                   torque_rms=res.torque_rms, settle_time=res.settle_time, branch_change=res.branch_change,
+                   transient_peak=None if res.transient_peak is None else res.transient_peak[0])
         if res.rejection is not None:
             out.update(rejection_rms=res.rejection.rms, rejection_peak=res.rejection.peak,
                        settling=res.rejection.settling)
