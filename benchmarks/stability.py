@@ -1,16 +1,19 @@
 """The sampled-data stability test against what it replaces, in one process, interleaved rounds, min and median:
 
-1. ``sampled_stability(config)`` (50 points of the desired path) against one ``simulate(config)`` of the same
-   configuration — the paper's arm at T = 1 ms and 10 ms, a UR5 (position task). Both warm (compiled, cached);
-   the test's first call on a path also does the inverse kinematics and the plant's flow, timed apart ("cold path").
-2. A ``predict = true`` sweep of the 480-run example spec (``examples/sweep_spec.toml``) against simulating the
-   same sweep (``run_sweep``, 2 local processes, no resume).
+1. ``sampled_stability(config)`` — the periodic test (shooting for the loop's orbit, the one-turn transition
+   along it) and the frozen profile alone (``floquet=False``) — against one ``simulate(config)`` of the same
+   configuration: the paper's arm at T = 1 ms and 10 ms, a UR5 (position task). All warm (compiled, cached); the
+   periodic test is timed at a new α* each call (as inside an α*, k_T sweep: nothing of its orbit is reused);
+   the test's first call on a path (the inverse kinematics too) is timed apart ("cold path").
+2. A ``predict = true`` sweep of the 480-run example spec (``examples/sweep_spec.toml``), with the periodic test
+   and with the frozen profile alone (``floquet = false``), against simulating the same sweep (``run_sweep``, 2
+   local processes, no resume).
 3. The plant's flow (``plant_flow``: the RK4 sub-steps and their Jacobians) of a UR5 and a Panda as generated
    (RK4 on the variational equations, the stage Jacobian in blocks ∂ẋ/∂q, ∂ẋ/∂q̇, ∂ẋ/∂τ) against the former
    generation (the whole step differentiated at once, rebuilt here): the cold compile (each in an empty cache
    folder, once) and 200 points × 10 sub-steps (rounds).
 
-Run: ``python benchmarks/stability.py`` (``--flow``: section 3 alone).
+Run: ``python benchmarks/stability.py`` (``--flow``: section 3 alone; ``--no-flow``: sections 1 and 2).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import os
 import sys
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 from unittest import mock
 
@@ -30,6 +34,7 @@ from tdcsym import stability as st
 from tdcsym import sweep as sw
 from tdcsym.compiled import compile_shared, compiler
 from tdcsym.simulator import plant_rk4
+from tdcsym.simulator.nominal import _joint_path
 from tdcsym.trajectory import Circle
 
 HERE = Path(__file__).resolve().parent
@@ -64,30 +69,38 @@ def main() -> None:
     print("1. the test (50 points) against one simulation of the same configuration, ms (min / median)")
     for name, cfg in cases.items():
         st._FLOWS.clear()
-        st._joint_path.cache_clear()
+        _joint_path.cache_clear()
         t0 = time.perf_counter()
         st.sampled_stability(cfg)
         cold = time.perf_counter() - t0
-        t = rounds({"test": lambda c=cfg: st.sampled_stability(c), "simulate": lambda c=cfg: simulate(c)})
-        print(f"  {name:32s} test {t['test'][0] * 1e3:7.2f} / {t['test'][1] * 1e3:7.2f}   simulate "
-              f"{t['simulate'][0] * 1e3:7.2f} / {t['simulate'][1] * 1e3:7.2f}   test/simulate (min) "
-              f"{ratio(t['test'][0], t['simulate'][0])}; cold path {cold * 1e3:.1f} ms")
+        alphas = iter(np.linspace(0.9, 1.1, 1000) * cfg.alpha)  # a new α* each call: a sweep's point
+        t = rounds({"periodic": lambda c=cfg, a=alphas: st.sampled_stability(replace(c, alpha=float(next(a)))),
+                    "frozen": lambda c=cfg: st.sampled_stability(c, floquet=False),
+                    "simulate": lambda c=cfg: simulate(c)})
+        print(f"  {name:32s} periodic {t['periodic'][0] * 1e3:7.1f} / {t['periodic'][1] * 1e3:7.1f}   frozen "
+              f"{t['frozen'][0] * 1e3:6.1f} / {t['frozen'][1] * 1e3:6.1f}   simulate {t['simulate'][0] * 1e3:6.1f} / "
+              f"{t['simulate'][1] * 1e3:6.1f}   periodic/simulate (min) {ratio(t['periodic'][0], t['simulate'][0])}, "
+              f"frozen/simulate {ratio(t['frozen'][0], t['simulate'][0])}; cold path {cold * 1e3:.0f} ms")
     text = (HERE.parent / "examples" / "sweep_spec.toml").read_text()
     simulated = sw.load_spec(text)
-    predicted = sw.load_spec(text.replace("chunk = 40", "chunk = 40\npredict = true")
-                             .replace('metrics = ["rms_paper", "chatter", "bound_max"]\n', "")
-                             .replace('metric = "rms"', 'metric = "rho_max"'))
+    predict = (text.replace('metrics = ["rms_paper", "chatter", "bound_max"]\n', "")
+               .replace('metric = "rms"', 'metric = "rho_max"'))
+    predicted = sw.load_spec(predict.replace("chunk = 40", "chunk = 40\npredict = true"))
+    frozen = sw.load_spec(predict.replace("chunk = 40", "chunk = 40\npredict = true\nfloquet = false"))
 
     def run(spec):
         with tempfile.TemporaryDirectory() as tmp:
             return sw.run_sweep(spec, tmp, workers=2, resume=False, progress=False)
 
-    t = rounds({"predict": lambda: run(predicted), "simulate": lambda: run(simulated)}, n=5)
-    print(f"2. the {simulated.runs}-run example sweep, s (min / median): predict {t['predict'][0]:.2f} / "
-          f"{t['predict'][1]:.2f}, simulate {t['simulate'][0]:.2f} / {t['simulate'][1]:.2f}; predict/simulate "
-          f"(min) {ratio(t['predict'][0], t['simulate'][0])}")
+    t = rounds({"periodic": lambda: run(predicted), "frozen": lambda: run(frozen),
+                "simulate": lambda: run(simulated)}, n=int(os.environ.get("SWEEP_ROUNDS", "3")))
+    print(f"2. the {simulated.runs}-run example sweep, s (min / median): predict (periodic) {t['periodic'][0]:.2f} / "
+          f"{t['periodic'][1]:.2f}, predict (frozen) {t['frozen'][0]:.2f} / {t['frozen'][1]:.2f}, simulate "
+          f"{t['simulate'][0]:.2f} / {t['simulate'][1]:.2f}; periodic/simulate (min) "
+          f"{ratio(t['periodic'][0], t['simulate'][0])}, frozen/simulate {ratio(t['frozen'][0], t['simulate'][0])}")
 
-    flows(ur5)
+    if "--no-flow" not in sys.argv:
+        flows(ur5)
 
 
 def _whole_step(plant) -> ca.Function:

@@ -6,6 +6,7 @@ Conventions: those of ``tdcsym.robot`` (URDF's and Pinocchio's)."""
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,6 +161,12 @@ class Joint:
 def _compose(a: tuple, b: tuple) -> tuple:
     """Frames as (R, p): a then b."""
     return a[0] @ b[0], a[1] + a[0] @ b[1]
+
+
+def is_gripper(*names: str) -> bool:
+    """A gripper's or a finger's joint (by its name or its body's): never taken as an arm joint by default (its
+    bodies are merged at their neutral position, as every body beyond the tip)."""
+    return bool(re.search("gripper|finger", " ".join(names), re.IGNORECASE))
 
 
 def _default_q0(lower: float, upper: float) -> float:

@@ -12,7 +12,8 @@ neutral position (joint values 0), as Pinocchio's ``buildReducedModel`` does. Th
 frame of the last body.
 
 Constructors: ``Robot.from_params(ArmParameters)`` (the paper's 3-link arm), ``Robot.from_urdf(path, base=,
-tip=, q0=)`` (parsed with yourdfpy; meshes are never read), ``Robot.from_dh(links, convention=)``. Every bad
+tip=, q0=)`` (parsed with yourdfpy; meshes are never read), ``Robot.from_mjcf(path_or_xml, tip=, base=)`` (MuJoCo's
+compiled model), ``Robot.from_dh(links, convention=)``; ``Robot.to_mjcf()`` writes any chain as MJCF. Every bad
 description raises ``ValueError`` naming the link or joint.
 """
 
@@ -215,6 +216,39 @@ class Robot:
         key = cache.digest(hashlib.sha256(content).hexdigest(), base, tip, None if q0 is None else
                            tuple(float(v) for v in q0), version("yourdfpy"), _CODE_HASH)
         return cache.cached("urdf", key, lambda: cls(**chain_from_urdf(path, base, tip, q0)), to_json, from_json)
+
+    @classmethod
+    def from_mjcf(cls, source: str | Path, tip: str | None = None, base: str | None = None) -> Robot:
+        """The chain of a MuJoCo model — an MJCF file, MJCF text (a string starting with '<'), or any file MuJoCo
+        loads (a URDF) — read from MuJoCo's own compiled model (``mujoco.MjModel``; ``tdcsym._mjcf`` says how
+        its frames, armature, damping, frictionloss, ranges and actuator limits map). Needs ``tdcsym[mujoco]``.
+
+        Args:
+            source: the file, or MJCF text.
+            tip: the chain's last body (default: the unique last moving body).
+            base: its first body (default: the world).
+
+        Raises:
+            FileNotFoundError: no such file.
+            ImportError: MuJoCo is not installed (one line naming the extra).
+            ValueError: MuJoCo cannot compile it, the chain branches without ``tip``, a free or ball joint on the
+                chain, a moving body without mass (the message says which).
+        """
+        from ._mjcf import chain_from_mjcf
+
+        return cls(**chain_from_mjcf(source, base, tip))
+
+    def to_mjcf(self, timestep: float | None = None, options: str = "") -> str:
+        """This chain as MJCF text (``tdcsym._mjcf.mjcf_of``): every robot — the paper's arm, a URDF's, a DH
+        table's — runs on MuJoCo. ``Robot.from_mjcf`` of it is this chain again.
+
+        Args:
+            timestep: the plant's step (s), with MuJoCo's RK4 integrator; None: MuJoCo's defaults.
+            options: more ``<option>`` content, verbatim (e.g. ``<flag contact="disable"/>``).
+        """
+        from ._mjcf import mjcf_of
+
+        return mjcf_of(self, timestep, options)
 
     @classmethod
     def from_dh(cls, links: Sequence[DHLink], convention: str = "standard", name: str = "dh_robot",
