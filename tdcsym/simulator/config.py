@@ -19,6 +19,7 @@ from .layout import LoopExtras, _layouts, _size
 MAX_QD, MAX_ERROR, MIN_DET = 50.0, 0.5, 1e-6
 CHATTER_LIMIT, SATURATION_LIMIT = 0.01, 0.5
 VERDICTS = ("tracks", "drifts", "chatters", "saturated", "lost")
+PHYSICS = ("tdcsym", "mujoco")
 ACCEL = ("difference", "exact", "filtered")
 MAX_DELAY = 100  # samples of computation delay (the torque queue is part of the loop's state)
 TRACK_FRACTION = 0.25  # the default track_tol: a quarter of the path's radius (0.05 m on the paper's circle)
@@ -123,6 +124,13 @@ class SimConfig:
     """The seed of the measurement noise."""
     accel_cutoff: float | None = None
     """The cutoff (Hz) of ``accel="filtered"``'s low-pass, β = 1 − e^(−2π f_c T)."""
+    physics: str = "tdcsym"
+    """The plant: ``"tdcsym"`` (the loop's own RK4 on the robot's equations) or ``"mujoco"`` (MuJoCo steps it:
+    ``simulator.mujoco_loop``; the controller's models stay the ``Robot``'s). Needs ``tdcsym[mujoco]``."""
+    mjcf: str | None = None
+    """A MuJoCo scene (MJCF file) as the plant: the robot with whatever else (a table, objects, contacts), its
+    joints found by the robot's joint names, its timestep ``plant_dt``; implies ``physics="mujoco"``. None: the
+    robot's own MJCF (``Robot.to_mjcf``: RK4, contacts and joint-limit constraints off, as tdcsym's plant)."""
 
     def __post_init__(self) -> None:
         def number(name: str, v, what: str = "a finite number") -> float:
@@ -194,10 +202,28 @@ class SimConfig:
                              f"got controller {self.controller!r}, kT = {self.kT!r}")
         self._check_extras()
         self._check_size()
+        self._check_physics()
         if self.start == "orbit" and (self.period_samples is None or self.period_samples[0] != 1):
             raise ValueError("SimConfig.start = 'orbit' needs a path periodic from t = 0: a circle without a ramp "
                              f"whose period is a whole number of samples (period {self.period!r}, ramp "
                              f"{self.ramp!r}, T {self.T!r}; waypoints have no orbit)")
+
+    def _check_physics(self) -> None:
+        """``physics`` and ``mjcf``: MuJoCo installed, the scene readable, before any run."""
+        if self.mjcf is not None:
+            object.__setattr__(self, "mjcf", str(self.mjcf))
+            object.__setattr__(self, "physics", "mujoco")
+        if self.physics not in PHYSICS:
+            raise ValueError(f"SimConfig.physics must be one of {PHYSICS}, got {self.physics!r}")
+        if self.physics == "mujoco":
+            from importlib.util import find_spec
+
+            if find_spec("mujoco") is None:
+                raise ValueError("SimConfig.physics = 'mujoco' needs MuJoCo: pip install 'tdcsym[mujoco]'")
+            extras = self.extras
+            if extras.payload:
+                raise ValueError("SimConfig.physics = 'mujoco' does not take a payload yet: weld it into the scene "
+                                 "(mjcf=) instead")
 
     def _check_extras(self) -> None:
         """The disturbance, payload, noise, quantization, delay and filter options (each named when wrong)."""

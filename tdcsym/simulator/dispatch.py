@@ -58,8 +58,12 @@ def simulate(config: SimConfig | Sequence[SimConfig], engine: str = "auto",
     for c in configs:
         if not isinstance(c, SimConfig):
             raise TypeError(f"simulate expects SimConfigs, got an item of type {type(c).__name__}")
+    mujoco = any(c.physics == "mujoco" for c in configs)  # the lanes step tdcsym's plant only
     if engine == "auto":
-        engine = "lanes" if len(configs) >= 2 * LANES else "threads"
+        engine = "lanes" if len(configs) >= 2 * LANES and not mujoco else "threads"
+    if engine == "lanes" and mujoco:
+        raise ValueError("engine 'lanes' steps tdcsym's plant: runs with physics = 'mujoco' take 'threads', "
+                         "'single' or 'processes'")
     if engine == "single":
         return [simulate_one(c) for c in configs]
     if engine == "threads":

@@ -21,7 +21,17 @@ from .structure import structure_of
 def _run(config: SimConfig) -> SimResult:
     check_reachable(config)
     fed = feed(config)
-    return _result(config, fed[0], fed[1], _loop_only(config, fed).T)
+    return _result(config, fed[0], fed[1], _plant_loop(config, fed).T)
+
+
+def _plant_loop(config: SimConfig, fed: tuple):
+    """The run on tdcsym's plant (``loop._loop_only``) or MuJoCo's (``mujoco_loop``; ``SimConfig.physics``)."""
+    if config.physics == "mujoco":
+        from .mujoco_loop import mujoco_runner  # MuJoCo is optional: loaded only for its runs
+
+        _, _, refs, par, x0 = fed
+        return mujoco_runner(config)(x0, refs, par, config.substeps, config.plant_dt)
+    return _loop_only(config, fed)
 
 
 def simulate_one(config: SimConfig) -> SimResult:
@@ -71,7 +81,7 @@ def simulate_batch(configs: list[SimConfig], threads: int = 2) -> list[SimResult
     # inputs and results in this thread (they use the shared numeric() buffers); only the runs in threads
     feeds = [feed(c) for c in configs]
     with ThreadPoolExecutor(threads) as pool:
-        outs = list(pool.map(_loop_only, configs, feeds))
+        outs = list(pool.map(_plant_loop, configs, feeds))
     return [_result(c, f[0], f[1], o.T) for c, f, o in zip(configs, feeds, outs)]
 
 

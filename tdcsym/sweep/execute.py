@@ -34,7 +34,7 @@ def run_chunk(chunk: Chunk, threads: int = 2, lanes: bool = True) -> list[dict]:
              if chunk.points else [None] * len(configs))
     if chunk.predict:
         return [row(s, None, None, chunk.robot, t) for s, t in zip(chunk.settings, tests)]
-    if not lanes:
+    if not lanes or any(c.physics == "mujoco" for c in configs):  # the lanes step tdcsym's plant only
         results = simulate_batch(configs, threads)
     elif threads <= 1 or len(configs) < 2 * LANES:
         results = simulate_lanes(configs, metrics_only=True)
