@@ -11,7 +11,7 @@ from ..control import CONTROLLERS, KT_ON
 from ..kinematics import TASKS
 from ..params import ArmParameters
 from ..robot import Robot
-from .config import ACCEL, SimConfig
+from .config import ACCEL, PHYSICS, SimConfig
 from .dispatch import simulate
 from .result import SimResult
 
@@ -151,8 +151,13 @@ def parser(prog: str, description: str, epilog: str, plot: bool = True):
     ap.add_argument("--no-bound", dest="bound", action="store_false",
                     help="leave the bound (41) out of the loop (the same run; ~12%% faster)")
     ap.add_argument("--urdf", metavar="FILE", help="simulate this robot instead of the paper's arm")
-    ap.add_argument("--tip", metavar="LINK", help="with --urdf: the chain's last link (default: the one moving "
-                                                  "leaf, grippers skipped)")
+    ap.add_argument("--tip", metavar="LINK", help="with --urdf or --mjcf: the chain's last link (default: the one "
+                                                  "moving leaf, grippers skipped)")
+    ap.add_argument("--physics", default=d.physics, choices=PHYSICS,
+                    help="the plant: tdcsym's own equations, or MuJoCo stepping them (needs tdcsym[mujoco])")
+    ap.add_argument("--mjcf", metavar="FILE",
+                    help="a MuJoCo scene as the plant (implies --physics mujoco; its timestep must be --plant-dt); "
+                         "without --urdf the robot is read from it too")
     ap.add_argument("--task", default=d.task, choices=TASKS, help="position (m = 3) or pose (m = 6)")
     dis = ap.add_argument_group("disturbances, measurement and computation (what a DOB is for)")
     dis.add_argument("--step", metavar="TIME:VALUE[,…]", action="append", default=[],
@@ -236,14 +241,19 @@ def config_from_args(a) -> SimConfig:
     work. A robot's chain is named on stderr."""
     from ..cli import UsageError
 
-    if a.tip and not a.urdf:
-        raise UsageError("--tip needs --urdf FILE")
-    if a.urdf and a.mass_model != "rod":
+    if a.tip and not (a.urdf or a.mjcf):
+        raise UsageError("--tip needs --urdf FILE or --mjcf FILE")
+    if (a.urdf or a.mjcf) and a.mass_model != "rod":
         raise UsageError(f"--mass-model {a.mass_model} is the paper's arm's; a URDF robot's masses are its own")
     try:
         robot = Robot.from_urdf(a.urdf, tip=a.tip) if a.urdf else None
     except (ValueError, OSError) as err:
         raise UsageError(f"--urdf {a.urdf!r}: {err}") from None
+    if a.mjcf and robot is None:
+        try:
+            robot = Robot.from_mjcf(a.mjcf, tip=a.tip)
+        except (ValueError, OSError, ImportError) as err:
+            raise UsageError(f"--mjcf {a.mjcf!r}: {err}") from None
     params = ArmParameters(mass_model=a.mass_model)
     try:
         if a.q0 is not None:
@@ -283,7 +293,12 @@ def config_from_args(a) -> SimConfig:
                            noise_qd=a.noise_qd[0] if len(a.noise_qd) == 1 else tuple(a.noise_qd),
                            quantization=a.quantization, delay=a.delay, seed=a.seed, accel_cutoff=a.accel_cutoff,
                            center=None if a.center is None else tuple(a.center), trajectory=path,
-                           max_substeps=a.max_substeps, max_memory_mb=a.max_memory_mb, metric_dt=a.metric_dt)
+                           max_substeps=a.max_substeps, max_memory_mb=a.max_memory_mb, metric_dt=a.metric_dt,
+                           physics=a.physics, mjcf=a.mjcf)
+        if config.physics == "mujoco":  # the scene read and its joints matched before the run
+            from .mujoco_loop import mujoco_model
+
+            mujoco_model(config)
     except ValueError as err:
         raise UsageError(str(err)) from None
     # an option that would do nothing is a slip: refused (the API allows it, e.g. to share one compiled loop)
@@ -365,7 +380,8 @@ def main(argv: list[str] | None = None) -> int:
             if line is not None:
                 print(line)
             if test is not None:
-                print(test.line())
+                # the test linearises tdcsym's plant: on MuJoCo's it is a prediction for another engine's plant
+                print(("on tdcsym's plant (the run is MuJoCo's): " if cfg.physics == "mujoco" else "") + test.line())
                 why = explain(res, test)
                 if why is not None:
                     print(why)

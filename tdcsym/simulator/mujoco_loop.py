@@ -37,10 +37,10 @@ typedef void (*step_t)(const void*, void*);
 /* set from Python on Ctrl-C (another thread): the run stops at its next check */
 CASADI_SYMBOL_EXPORT volatile int tdcsym_stop = 0;
 
-CASADI_SYMBOL_EXPORT int tdcsym_mj_run(void* ctrl_p, void* work_p, void* step_p, const void* m, void* d, double* qpos, double* qvel,
-                  double* qfrc, const int* qadr, const int* dadr, long n_q, long n_state, long n_ref, long n_out,
-                  long n_u, const double* x0, const double* refs, const double* par, long n, long n_sub,
-                  double* outs, double* states) {
+CASADI_SYMBOL_EXPORT int tdcsym_mj_run(void* ctrl_p, void* work_p, void* step_p, const void* m, void* d,
+                  double* qpos, double* qvel, double* qfrc, const int* qadr, const int* dadr, long n_q,
+                  long n_state, long n_ref, long n_out, long n_u, const double* x0, const double* refs,
+                  const double* par, long n, long n_sub, double* outs, double* states) {
   ctrl_t ctrl = (ctrl_t)ctrl_p;
   step_t step = (step_t)step_p;
   casadi_int sz[4];
