@@ -376,3 +376,23 @@ start = ["zero", "orbit"]
     drift = next(r for r in rows if r["alpha"] == 0.05 and r["start"] == "zero")
     assert drift["settle_time"] > 0.5 and drift["transient_peak"] > 0.05
     assert all(r["settle_time"] == 0.0 and r["transient_peak"] is None for r in rows if r["start"] == "orbit")
+
+
+def test_physics_as_an_axis_locally_and_on_dask(tmp_path, cluster):
+    """physics = ["tdcsym", "mujoco"]: the MuJoCo rows run on MuJoCo (not on the lanes, which step tdcsym's plant)
+    and equal the single runs; the Dask workers give the same rows; the two engines' rms agree to 2 % (the arm's
+    Coulomb friction is a constraint in MuJoCo)."""
+    pytest.importorskip("mujoco")
+    _, client = cluster
+    spec = sw.load_spec(SPEC.replace('kT = [1, 2, 4]', 'physics = ["tdcsym", "mujoco"]')
+                        .replace('y = "kT"', 'y = "physics"').replace("num = 5", "num = 2"))
+    local = sw.run_sweep(spec, tmp_path / "local", workers=1, progress=False)["rows"]
+    remote = sw.run_sweep(spec, tmp_path / "dask", client=client, progress=False)["rows"]
+    key = lambda rows: sorted((r["alpha"], r["physics"], r["rms"], r["verdict"]) for r in rows)  # noqa: E731
+    assert key(local) == key(remote) and len(local) == 4
+    for r in local:
+        one = simulate(SimConfig(controller="tdc", T=0.01, period=1.0, alpha=r["alpha"], physics=r["physics"]))
+        assert r["rms"] == pytest.approx(one.rms, rel=1e-12) and r["verdict"] == one.verdict
+    by = {(r["alpha"], r["physics"]): r["rms"] for r in local}
+    for a in {r["alpha"] for r in local}:
+        assert by[(a, "mujoco")] == pytest.approx(by[(a, "tdcsym")], rel=0.02)
