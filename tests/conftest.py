@@ -14,7 +14,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 # minutes); its own reordering sorts by the number of tests, which put the long ones last.
 _FIRST = ("08_where_tdc_goes_unstable.ipynb", "test_paper_checks.py", "test_site.py", "test_stability.py",
           "test_codegen.py", "test_prove.py", "test_hardening.py", "test_disturbance.py", "test_robots.py",
-          "10_disturbances_and_noise.ipynb")
+          "10_disturbances_and_noise.ipynb", "11_an_independent_plant_mujoco.ipynb")
 
 
 def pytest_collection_modifyitems(config, items):
