@@ -19,15 +19,18 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-import mujoco
-import numpy as np
-
-from tdcsym import ArmParameters, Robot, SimConfig, simulate
-from tdcsym.simulator.mujoco_loop import mujoco_model
-
 HERE = Path(__file__).resolve().parent
+# run as a script, this file's folder is sys.path[0], and this file is "mujoco": the engine must win
+sys.path[:] = [p for p in sys.path if Path(p or ".").resolve() != HERE]
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from tdcsym import ArmParameters, Robot, SimConfig, simulate  # noqa: E402
+from tdcsym.simulator.mujoco_loop import mujoco_model  # noqa: E402
+
 sys.path.insert(0, str(HERE.parent / "tests"))
-sys.path.insert(0, str(HERE))
+sys.path.append(str(HERE))  # after the engine: numeric.ratio
 from numeric import ratio  # noqa: E402
 
 

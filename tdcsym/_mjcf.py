@@ -21,6 +21,8 @@ limited, the effort limit from the joint's ``actuatorfrcrange``, its actuators' 
 from __future__ import annotations
 
 import math
+import os
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -33,7 +35,11 @@ _KIND = {_HINGE: "revolute", _SLIDE: "prismatic"}
 
 
 def mujoco_module():
-    """``mujoco``, or a one-line error naming the extra that installs it."""
+    """``mujoco``, or a one-line error naming the extra that installs it. On a machine without a display MuJoCo's
+    renderer is pointed at EGL (headless OpenGL) unless ``MUJOCO_GL`` says otherwise: MuJoCo picks it once, when
+    it is first imported, and only a rendered frame (``simulator.cli.scene_frame``) needs it."""
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY") and "mujoco" not in sys.modules:
+        os.environ["MUJOCO_GL"] = "egl"
     try:
         import mujoco
     except ImportError:
@@ -263,7 +269,8 @@ def _wxyz(R: np.ndarray) -> np.ndarray:
 
 def mjcf_of(robot, timestep: float | None = None, options: str = "") -> str:
     """The MJCF text of a chain (``Robot.to_mjcf``): one body per joint at its origin, the joint at the body's
-    origin (MuJoCo's anchor 0, reference 0), the inertial at the com with the full inertia, a motor per joint
+    origin (MuJoCo's anchor 0, reference 0), the inertial at the com with the full inertia, a capsule to the next
+    frame to be seen (massless, no contact), a motor per joint
     (``ctrlrange`` ±effort where finite), a site ``tool`` at the tool frame, gravity; ``timestep`` and RK4 where
     given. MuJoCo requires every moving body's inertia to be positive: a body with a zero principal moment (the
     paper's slender rods, its point masses) gets ``boundinertia`` = 1e-12 kg m² (said in the file).
@@ -282,7 +289,9 @@ def mjcf_of(robot, timestep: float | None = None, options: str = "") -> str:
     lines.append(f'  <option gravity="{_fmt(robot.gravity)}"{step}>{options}</option>')
     lines.append("  <worldbody>")
     indent = "    "
-    for j in robot.joints:
+    # the next frame each body carries: the next joint's origin, the tool after the last body
+    ends = [j.origin_translation for j in robot.joints[1:]] + [robot.tool_translation]
+    for j, end in zip(robot.joints, ends):
         lines.append(f'{indent}<body name="{j.body.name or j.name}" pos="{_fmt(j.origin_translation)}" '
                      f'quat="{_fmt(_wxyz(j.origin_rotation))}">')
         kind = "hinge" if j.type == "revolute" else "slide"
@@ -296,6 +305,9 @@ def mjcf_of(robot, timestep: float | None = None, options: str = "") -> str:
         I = np.asarray(j.body.inertia)
         lines.append(f'{indent}  <inertial pos="{_fmt(j.body.com)}" mass="{j.body.mass!r}" fullinertia="'
                      f'{_fmt([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]])}"/>')
+        if np.linalg.norm(end) > 1e-9:  # to be seen (a rendered frame): no mass, no contact
+            lines.append(f'{indent}  <geom type="capsule" fromto="0 0 0 {_fmt(end)}" size="0.02" mass="0" '
+                         'contype="0" conaffinity="0" group="1" rgba="0.6 0.6 0.7 1"/>')
         indent += "  "
     lines.append(f'{indent}<site name="tool" pos="{_fmt(robot.tool_translation)}" '
                  f'quat="{_fmt(_wxyz(robot.tool_rotation))}"/>')

@@ -120,7 +120,15 @@ def test_without_mujoco_one_line_names_the_extra(monkeypatch):
         SimConfig(physics="mujoco")
 
 
-def test_the_cli_runs_on_mujoco():
+def test_the_cli_runs_on_mujoco_and_plots_the_scene(tmp_path):
+    """The figure gets a fourth panel, the scene rendered offscreen (EGL on a machine without a display), or one
+    line on stderr saying why not; the run and the figure either way."""
+    out = tmp_path / "run.png"
     proc = subprocess.run([sys.executable, "-m", "tdcsym.simulate", "--physics", "mujoco", "--alpha", "1.1",
-                           "--no-stability"], capture_output=True, text=True)
+                           "--no-stability", "--plot", str(out)], capture_output=True, text=True)
     assert proc.returncode == 0 and proc.stdout.startswith("tracks"), proc.stdout + proc.stderr
+    import matplotlib.image
+
+    width = matplotlib.image.imread(out).shape[1]
+    rendered = "scene not rendered" not in proc.stderr
+    assert width == (17 if rendered else 13) * 110, (width, proc.stderr)

@@ -17,6 +17,30 @@ from .result import SimResult
 
 # --- command line ----------------------------------------------------------------------------------
 
+def scene_frame(result: SimResult):
+    """An offscreen frame (H, W, 3) of a MuJoCo run's scene at its last sample, or one line saying why there is
+    none (no OpenGL for MuJoCo here: ``MUJOCO_GL=egl`` or ``osmesa`` picks a headless one)."""
+    from .._mjcf import mujoco_module
+    from .mujoco_loop import mujoco_model
+
+    mujoco = mujoco_module()
+    model, qadr, _ = mujoco_model(result.config)
+    data = mujoco.MjData(model)
+    data.qpos[qadr] = result.q[-1]
+    mujoco.mj_forward(model, data)
+    camera = mujoco.MjvCamera()
+    camera.lookat[:] = np.mean(result.X_d[:, :3], axis=0)
+    camera.distance = 4 * float(np.ptp(result.X_d[:, :3], axis=0).max()) + 0.5
+    camera.azimuth, camera.elevation = 135, -25
+    try:
+        with mujoco.Renderer(model, 300, 400) as renderer:
+            renderer.update_scene(data, camera=camera)
+            return renderer.render()
+    except Exception as err:  # noqa: BLE001 — GL fails in many ways (no display, no EGL, no OSMesa): say which, go on
+        why = " ".join(str(err).split())[:160]
+        return f"scene not rendered ({type(err).__name__}: {why}); MUJOCO_GL=egl or osmesa picks a headless OpenGL"
+
+
 def plot(result: SimResult, path: str) -> None:
     """The paper's Figs. 6/7/11 for one run (circle tracking, joint torques, axis errors), saved to ``path``.
 
@@ -27,17 +51,22 @@ def plot(result: SimResult, path: str) -> None:
     from matplotlib.figure import Figure  # saved without pyplot: the user's backend is left alone
 
     c = result.config
-    fig = Figure(figsize=(13, 4.2))
-    ax = fig.add_subplot(1, 3, 1, projection="3d")
+    frame = scene_frame(result) if c.physics == "mujoco" else None
+    if isinstance(frame, str):
+        print(frame, file=sys.stderr)
+        frame = None
+    panels = 3 if frame is None else 4
+    fig = Figure(figsize=(13 if frame is None else 17, 4.2))
+    ax = fig.add_subplot(1, panels, 1, projection="3d")
     ax.plot(*result.X_d.T, "k--", lw=1, label="desired")
     ax.plot(*result.X.T, "C0", lw=1.2, label="actual")
     ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m)", title="circle tracking")
     ax.legend(fontsize=8, loc="upper right")  # "best" searches every point of a long run, and warns
-    ax2 = fig.add_subplot(1, 3, 2)
+    ax2 = fig.add_subplot(1, panels, 2)
     ax2.plot(result.t, result.tau, lw=0.8)
     ax2.set(xlabel="t (s)", ylabel="τ (N m or N)", title="joint torques")
     ax2.legend([f"τ{i + 1}" for i in range(result.tau.shape[1])], fontsize=8, loc="upper right")
-    ax3 = fig.add_subplot(1, 3, 3)
+    ax3 = fig.add_subplot(1, panels, 3)
     ax3.plot(result.t, result.X_d - result.X, lw=0.8)
     ax3.set(xlabel="t (s)", ylabel="error (m)", title="axis errors")
     ax3.legend(["x", "y", "z"], fontsize=8, loc="upper right")
@@ -45,7 +74,13 @@ def plot(result: SimResult, path: str) -> None:
               else f"UNSTABLE at t = {result.t_unstable:.2f} s ({result.reason})")
     if result.orientation_rms is not None:
         status += f", orientation rms = {result.orientation_rms:.4f} rad"
-    fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha}, k_T = {c.kT}; {status}")
+    if frame is not None:
+        ax4 = fig.add_subplot(1, panels, 4)
+        ax4.imshow(frame)
+        ax4.set_axis_off()
+        ax4.set_title(f"MuJoCo scene at t = {result.t[len(result.q) - 1]:.2f} s")
+    fig.suptitle(f"{c.controller}: T = {c.T:g} s, α* = {c.alpha}, k_T = {c.kT}; {status}"
+                 + (" (MuJoCo plant)" if c.physics == "mujoco" else ""))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
 

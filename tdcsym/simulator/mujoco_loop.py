@@ -18,6 +18,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .._mjcf import mujoco_module
 from ..build import compile_shared, compiler
 from .config import SimConfig
 from .layout import _size
@@ -112,7 +113,7 @@ def mujoco_model(config: SimConfig):
         ValueError: an unreadable scene, a timestep that is not ``plant_dt``, robot joints the scene lacks (or of
             another kind).
     """
-    import mujoco
+    mujoco = mujoco_module()
 
     model = _model(config.plant, config.mjcf, config.plant_dt)
     qadr, dadr, missing = [], [], []
@@ -150,7 +151,7 @@ class _MujocoRunner:
         self._lib, self._run_c = _driver()
 
     def _run(self, x0, refs, par, n_sub, with_states: bool):
-        import mujoco
+        mujoco = mujoco_module()
 
         data = mujoco.MjData(self.model)  # a fresh plant per run: runs on threads share the model only
         args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
@@ -186,7 +187,7 @@ def _libmujoco() -> str:
     """The ``libmujoco`` the Python package ships (beside its ``__init__.py``): already loaded by ``import mujoco``."""
     from pathlib import Path
 
-    import mujoco
+    mujoco = mujoco_module()
 
     here = Path(mujoco.__file__).parent
     found = sorted(here.glob("libmujoco.so*")) or sorted(here.glob("libmujoco*.dylib"))
