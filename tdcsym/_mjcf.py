@@ -267,7 +267,11 @@ def _wxyz(R: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
-def mjcf_of(robot, timestep: float | None = None, options: str = "") -> str:
+PAYLOAD = "tdcsym_payload"
+"""The body ``mjcf_of(payload=True)`` welds at the tool point: a point mass, its mass set per sample by the loop."""
+
+
+def mjcf_of(robot, timestep: float | None = None, options: str = "", payload: bool = False) -> str:
     """The MJCF text of a chain (``Robot.to_mjcf``): one body per joint at its origin, the joint at the body's
     origin (MuJoCo's anchor 0, reference 0), the inertial at the com with the full inertia, a capsule to the next
     frame to be seen (massless, no contact), a motor per joint
@@ -279,6 +283,8 @@ def mjcf_of(robot, timestep: float | None = None, options: str = "") -> str:
         robot: the chain.
         timestep: the plant's step (s), with ``integrator="RK4"``; None: MuJoCo's defaults.
         options: more ``<option>`` attributes or children, verbatim (e.g. ``<flag contact="disable"/>``).
+        payload: weld a body ``PAYLOAD`` at the tool point (mass 1e-9 kg until the loop sets it: a payload
+            attached at a time, ``SimConfig.payload``).
     """
     lines = [f'<mujoco model="{robot.name}">', '  <compiler angle="radian" autolimits="true"/>']
     moments = [np.linalg.eigvalsh(np.asarray(j.body.inertia)) for j in robot.joints]
@@ -311,6 +317,9 @@ def mjcf_of(robot, timestep: float | None = None, options: str = "") -> str:
         indent += "  "
     lines.append(f'{indent}<site name="tool" pos="{_fmt(robot.tool_translation)}" '
                  f'quat="{_fmt(_wxyz(robot.tool_rotation))}"/>')
+    if payload:  # a point mass (the inertia MuJoCo's bound asks for, 1e-12 kg m², is no moment of it)
+        lines.append(f'{indent}<body name="{PAYLOAD}" pos="{_fmt(robot.tool_translation)}"><inertial pos="0 0 0" '
+                     'mass="1e-9" diaginertia="1e-12 1e-12 1e-12"/></body>')
     for _ in robot.joints:
         indent = indent[:-2]
         lines.append(f"{indent}</body>")

@@ -238,17 +238,18 @@ class Robot:
 
         return cls(**chain_from_mjcf(source, base, tip))
 
-    def to_mjcf(self, timestep: float | None = None, options: str = "") -> str:
+    def to_mjcf(self, timestep: float | None = None, options: str = "", payload: bool = False) -> str:
         """This chain as MJCF text (``tdcsym._mjcf.mjcf_of``): every robot — the paper's arm, a URDF's, a DH
         table's — runs on MuJoCo. ``Robot.from_mjcf`` of it is this chain again.
 
         Args:
             timestep: the plant's step (s), with MuJoCo's RK4 integrator; None: MuJoCo's defaults.
             options: more ``<option>`` content, verbatim (e.g. ``<flag contact="disable"/>``).
+            payload: weld a massless body at the tool point for a payload (``tdcsym._mjcf.PAYLOAD``).
         """
         from ._mjcf import mjcf_of
 
-        return mjcf_of(self, timestep, options)
+        return mjcf_of(self, timestep, options, payload)
 
     @classmethod
     def from_dh(cls, links: Sequence[DHLink], convention: str = "standard", name: str = "dh_robot",

@@ -55,6 +55,15 @@ def test_robots_on_mujoco_are_the_robots(name, tip):
     assert dq < 1e-8 and dtau < 1e-8
 
 
+def test_a_payload_on_mujoco():
+    """A 2 kg payload attached at t = 3 s: on MuJoCo a body welded at the tool point whose mass the loop sets each
+    sample (u = (τ, m_p)); the same run as tdcsym's point mass (measured 1.2e-15 rad); on a scene it is refused."""
+    dq, dtau = _same(SimConfig(T=0.001, alpha=1.1, params=SMOOTH, payload=(2.0, 3.0)))
+    assert dq < 1e-8 and dtau < 1e-8
+    with pytest.raises(ValueError, match="weld the payload into the scene"):
+        SimConfig(payload=(2.0, 3.0), mjcf="scene.xml")
+
+
 def test_where_the_plants_differ_coulomb_friction():
     """With the paper's Coulomb friction (0.5 N·m) the engines differ: tdcsym integrates 0.5·sign(q̇), MuJoCo
     solves frictionloss as a constraint (it holds a joint at rest, smooths the reversal) — 4.6e-4 rad at most

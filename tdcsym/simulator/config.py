@@ -220,10 +220,9 @@ class SimConfig:
 
             if find_spec("mujoco") is None:
                 raise ValueError("SimConfig.physics = 'mujoco' needs MuJoCo: pip install 'tdcsym[mujoco]'")
-            extras = self.extras
-            if extras.payload:
-                raise ValueError("SimConfig.physics = 'mujoco' does not take a payload yet: weld it into the scene "
-                                 "(mjcf=) instead")
+            if self.payload is not None and self.mjcf is not None:
+                raise ValueError("SimConfig.payload on a scene (mjcf=): weld the payload into the scene instead (the "
+                                 "robot's own MJCF carries one at the tool)")
 
     def _check_extras(self) -> None:
         """The disturbance, payload, noise, quantization, delay and filter options (each named when wrong)."""

@@ -13,12 +13,13 @@ are not the robot's (a gripper's fingers, free objects) start at the scene's ref
 
 from __future__ import annotations
 
+import copy
 import ctypes
 from functools import lru_cache
 
 import numpy as np
 
-from .._mjcf import mujoco_module
+from .._mjcf import PAYLOAD, mujoco_module
 from ..build import compile_shared, compiler
 from .config import SimConfig
 from .layout import _size
@@ -39,7 +40,8 @@ typedef void (*step_t)(const void*, void*);
 CASADI_SYMBOL_EXPORT volatile int tdcsym_stop = 0;
 
 CASADI_SYMBOL_EXPORT int tdcsym_mj_run(void* ctrl_p, void* work_p, void* step_p, const void* m, void* d,
-                  double* qpos, double* qvel, double* qfrc, const int* qadr, const int* dadr, long n_q,
+                  double* qpos, double* qvel, double* qfrc, double* payload_mass, const int* qadr,
+                  const int* dadr, long n_q,
                   long n_state, long n_ref, long n_out, long n_u, const double* x0, const double* refs,
                   const double* par, long n, long n_sub, double* outs, double* states) {
   ctrl_t ctrl = (ctrl_t)ctrl_p;
@@ -66,6 +68,7 @@ CASADI_SYMBOL_EXPORT int tdcsym_mj_run(void* ctrl_p, void* work_p, void* step_p,
     if (ctrl(arg, res, iw, w, 0)) { FREE_ALL; return 2; }
     if (halted != 0) { state[n_state - 1] = 1; continue; }
     for (long i = 0; i < n_q; ++i) qfrc[dadr[i]] = tau[i];  /* held over the sample */
+    if (payload_mass && n_u > n_q) *payload_mass = tau[n_q];  /* u = (τ, m_p): the payload's mass now */
     for (long i = 0; i < n_sub; ++i) step(m, d);
     for (long i = 0; i < n_q; ++i) { state[i] = qpos[qadr[i]]; state[n_q + i] = qvel[dadr[i]]; }
     memcpy(state + 2 * n_q, mem, sizeof(double) * (size_t)(n_state - 2 * n_q - 1));
@@ -94,11 +97,11 @@ def _driver():
 
 
 @lru_cache(maxsize=8)
-def _model(robot, mjcf: str | None, plant_dt: float):
+def _model(robot, mjcf: str | None, plant_dt: float, payload: bool):
     from .._mjcf import load_model
 
     if mjcf is None:
-        return load_model(robot.to_mjcf(timestep=plant_dt, options=SIM_OPTIONS))
+        return load_model(robot.to_mjcf(timestep=plant_dt, options=SIM_OPTIONS, payload=payload))
     model = load_model(mjcf)
     if abs(model.opt.timestep - plant_dt) > 1e-12 * plant_dt:
         raise ValueError(f"SimConfig.mjcf {mjcf!r}: its timestep {model.opt.timestep!r} is not plant_dt = "
@@ -115,7 +118,7 @@ def mujoco_model(config: SimConfig):
     """
     mujoco = mujoco_module()
 
-    model = _model(config.plant, config.mjcf, config.plant_dt)
+    model = _model(config.plant, config.mjcf, config.plant_dt, config.payload is not None)
     qadr, dadr, missing = [], [], []
     for j in config.plant.joints:
         i = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j.name)
@@ -153,7 +156,15 @@ class _MujocoRunner:
     def _run(self, x0, refs, par, n_sub, with_states: bool):
         mujoco = mujoco_module()
 
-        data = mujoco.MjData(self.model)  # a fresh plant per run: runs on threads share the model only
+        # a fresh plant per run: runs on threads share the model only — but a payload's mass is the model's, so a
+        # run with one steps a copy of its own
+        payload = None
+        model = self.model
+        if self.n_u > self.n_q:
+            model = copy.copy(self.model)
+            body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, PAYLOAD)
+            payload = model.body_mass[body:body + 1]  # a view: the loop writes the model's own entry
+        data = mujoco.MjData(model)
         args = [np.ascontiguousarray(a, dtype=float) for a in (x0, refs, par)]
         n = refs.shape[0]
         outs = np.empty((n, self.n_out))
@@ -164,8 +175,8 @@ class _MujocoRunner:
             return ptr(a.ctypes.data) if a is not None else ptr(0)
 
         call = lambda: self._run_c(  # noqa: E731
-            ptr(self._ctrl), ptr(self._work), ptr(self._step), ptr(self.model._address), ptr(data._address),
-            arr(data.qpos), arr(data.qvel), arr(data.qfrc_applied), arr(self.qadr), arr(self.dadr),
+            ptr(self._ctrl), ptr(self._work), ptr(self._step), ptr(model._address), ptr(data._address),
+            arr(data.qpos), arr(data.qvel), arr(data.qfrc_applied), arr(payload), arr(self.qadr), arr(self.dadr),
             ctypes.c_long(self.n_q), ctypes.c_long(self.n_state), ctypes.c_long(self.n_ref),
             ctypes.c_long(self.n_out), ctypes.c_long(self.n_u), *(arr(a) for a in args), ctypes.c_long(n),
             ctypes.c_long(n_sub), arr(outs), arr(states))
@@ -205,7 +216,7 @@ def mujoco_runner(config: SimConfig) -> _MujocoRunner:
     Raises:
         ValueError: as ``mujoco_model``; no C compiler.
     """
-    key = (config.plant, config.mjcf, config.plant_dt, structure_of(config))
+    key = (config.plant, config.mjcf, config.plant_dt, config.payload is not None, structure_of(config))
     if key not in _RUNNERS:
         _RUNNERS[key] = _MujocoRunner(config)
     return _RUNNERS[key]
