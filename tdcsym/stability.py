@@ -577,6 +577,9 @@ def main(argv: list[str] | None = None) -> int:
             res = sampled_stability(cfg, a.points)
         except ValueError as err:
             raise UsageError(str(err)) from None
+        if cfg.physics == "mujoco":  # the test is of tdcsym's plant: said, not silently swapped
+            print(f"{name}: the test linearises tdcsym's plant, not MuJoCo's (--physics mujoco runs in "
+                  "python -m tdcsym.simulate)", file=sys.stderr)
         if a.json:
             print(json.dumps(res.summary(), indent=1))
         else:
