@@ -292,14 +292,20 @@ def bound_intervals(sw: dict) -> dict:
 
 
 def test_intervals(sw: dict) -> dict:
-    """Per case, three predictions of where the run is good (follows the circle, no chatter) against the
-    simulations on the same α* grid: (41) along the run, the sampled-data test (``tdcsym.stability``, 50 points
-    of the desired path, no simulation) and the lag formula 41L with (41)'s upper end; each as the α* interval it
-    calls stable, its agreement with the simulation, and its confusion counts (predicted × simulated).
+    """Per case, four predictions of where the run is good (follows the circle, no chatter) against the
+    simulations on the same α* grid: (41) along the run, the sampled-data test (``tdcsym.stability``, no
+    simulation: its periodic verdict, the one-turn transition along the loop's own orbit, and its frozen profile
+    alone, max_k ρ < 1 at 50 points of the desired path) and the lag formula 41L with (41)'s upper end; each as the
+    α* interval it calls stable, its agreement with the simulation, and its confusion counts (predicted ×
+    simulated). Each is also scored against runs started on the orbit (``start="orbit"``, three turns: the loop
+    without the rest start's start-up) where the path is periodic in whole samples.
 
     Args:
         sw: the sweep.
     """
+    from dataclasses import replace
+
+    from tdcsym import simulate
     from tdcsym.stability import sampled_stability
 
     out = {}
@@ -307,18 +313,29 @@ def test_intervals(sw: dict) -> dict:
         alphas, results = s["alpha"], s["results"]
         good = np.array([follows(r) and not chatters(r) for r in results])
         tests = [sampled_stability(r.config) for r in results]
+        periodic = (results[0].config.period_samples or (0,))[0] == 1  # start = "orbit" needs it
+        orbit = (np.array([follows(o) and not chatters(o) for o in simulate(
+            [replace(r.config, start="orbit", t_end=3 * r.config.path.period) for r in results])])
+            if periodic else None)
         bound = np.array([r.bound_max for r in results]) < 1
-        rho = np.array([t.stable for t in tests])
         low = tests[0].alpha_lower
         formula = bound & (alphas > low)
-        preds = {"(41)": bound, "sampled-data test": rho, "41L formula and (41)": formula}
+        preds = {"(41)": bound, "sampled-data test": np.array([t.stable for t in tests]),
+                 "frozen profile": np.array([t.rho_max < 1 for t in tests]), "41L formula and (41)": formula}
+
+        def score(p: np.ndarray, truth: np.ndarray) -> dict:
+            return dict(agree=float(np.mean(p == truth)),
+                        confusion={"stable & good": int(np.sum(p & truth)),
+                                   "stable & not good": int(np.sum(p & ~truth)),
+                                   "unstable & good": int(np.sum(~p & truth)),
+                                   "unstable & not good": int(np.sum(~p & ~truth))})
+
         out[case] = dict(simulated=_interval(good, alphas), lower_formula=low, kT=s["kT"], T=s["T"],
+                         orbit=None if orbit is None else _interval(orbit, alphas),
+                         methods=sorted({t.method for t in tests}),
                          seconds=float(np.median([t.seconds for t in tests])),
-                         **{name: dict(interval=_interval(p, alphas), agree=float(np.mean(p == good)),
-                                       confusion={"stable & good": int(np.sum(p & good)),
-                                                  "stable & not good": int(np.sum(p & ~good)),
-                                                  "unstable & good": int(np.sum(~p & good)),
-                                                  "unstable & not good": int(np.sum(~p & ~good))})
+                         **{name: dict(interval=_interval(p, alphas), **score(p, good),
+                                       orbit_agree=None if orbit is None else score(p, orbit)["agree"])
                             for name, p in preds.items()})
     return out
 

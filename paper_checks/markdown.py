@@ -99,20 +99,27 @@ def _table7_lines(t7: dict) -> list[str]:
 
 
 def _test_lines(tested: dict) -> list[str]:
-    """Section 4b: the three predictions against the simulations, per case, with their confusion counts."""
+    """Section 4b: the four predictions against the simulations, per case, with their confusion counts and their
+    agreement with runs started on the orbit."""
     def show(i):
         return f"[{i[0]:g}, {i[1]:g}]" if i else "none"
 
     lines = ["| case | simulated good | predictor | stable for α* in | agreement | stable & good | stable & not "
-             "good | unstable & good | unstable & not good |", "|---|---|---|---|---|---|---|---|---|"]
+             "good | unstable & good | unstable & not good | agreement with orbit starts |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for case, c in tested.items():
-        for name in ("(41)", "sampled-data test", "41L formula and (41)"):
+        for name in ("(41)", "sampled-data test", "frozen profile", "41L formula and (41)"):
             p = c[name]
             k = p["confusion"]
+            orbit = "—" if p["orbit_agree"] is None else f"{p['orbit_agree']:.2f}"
             lines.append(f"| {case} | {show(c['simulated'])} | {name} | {show(p['interval'])} | {p['agree']:.2f} | "
                          f"{k['stable & good']} | {k['stable & not good']} | {k['unstable & good']} | "
-                         f"{k['unstable & not good']} |")
-    lines += ["", "The lag formula's lower limit (41L, α* > (K_P/K_D)·T·λ_max(D*)/k_T on the desired path): "
+                         f"{k['unstable & not good']} | {orbit} |")
+    lines += ["", "Runs started on the orbit (three turns) are good for α* in: "
+              + ", ".join(f"{case} {show(c['orbit'])}" for case, c in tested.items() if c["orbit"] is not None)
+              + "; what decided the test: "
+              + ", ".join(f"{case} {'/'.join(c['methods'])}" for case, c in tested.items())
+              + ".", "", "The lag formula's lower limit (41L, α* > (K_P/K_D)·T·λ_max(D*)/k_T on the desired path): "
               + ", ".join(f"{case} {c['lower_formula']:.4g}" for case, c in tested.items())
               + "; the sampled-data test's median cost per α*: "
               + ", ".join(f"{case} {1e3 * c['seconds']:.1f} ms" for case, c in tested.items()) + "."]
@@ -212,8 +219,12 @@ def markdown(a, d, rows, t7, intervals, figs, reduced, extra) -> str:
           "scaled by 10.", ""]
     L += ["## 4b. Where TDC really goes unstable: the sampled-data test against the simulations", "",
           "The loop's own one-sample map (controller, saturation, zero-order hold, RK4 sub-steps), linearised by "
-          "AD at 50 points of the desired path without simulating (`tdcsym.stability`): stable where "
-          "max_k ρ(∂Φ_k/∂x) < 1. 'Good' is the paper's rule as above (follows the circle, no chatter).", ""]
+          "AD (`tdcsym.stability`). The sampled-data test's verdict is periodic: the one-turn transition "
+          "(monodromy) along the loop's own periodic orbit, found by shooting, stable where its spectral radius is "
+          "< 1 and no deviation grows 10⁶-fold within the turn. The frozen profile alone (max_k ρ(∂Φ_k/∂x) < 1 at "
+          "50 points of the desired path) is the earlier test. 'Good' is the paper's rule as above (follows the "
+          "circle, no chatter), from the rest start; the last column scores each prediction against runs started "
+          "on the orbit instead (the loop without its start-up).", ""]
     L += _test_lines(extra["tested"]) + [""]
     L += ["## 5. The paper's internal consistency", "", "| check | the paper prints | verdict |", "|---|---|---|"]
     L += [f"| {c} | {p} | {v} |" for c, p, v in consistency(t7)]
