@@ -83,19 +83,25 @@ def dask_cluster(tmp_path_factory):
 
 
 def _key(rows):
-    keep = ("alpha", "kT", "stable", "verdict", "rms", "rms_paper", "bound_max", "chatter", "robot_digest")
+    keep = ("alpha", "kT", "physics", "stable", "verdict", "rms", "rms_paper", "bound_max", "chatter", "robot_digest")
     return sorted(tuple(str(r.get(k)) for k in keep) for r in rows)
 
 
-@pytest.mark.parametrize("which", ["arm", "robot"])
+@pytest.mark.parametrize("which", ["arm", "robot", "mujoco"])
 def test_cli_on_a_real_dask_cluster_equals_the_local_run(tmp_path, dask_cluster, which):
+    """The same rows from separately started workers as locally: the arm, a robot whose URDF the workers never
+    see, and physics as an axis (MuJoCo on the workers)."""
+    if which == "mujoco":
+        pytest.importorskip("mujoco")
     spec = tmp_path / "s.toml"
-    spec.write_text(SPEC)
-    spec = spec if which == "arm" else _robot_spec(tmp_path)
+    spec.write_text(SPEC if which != "mujoco" else
+                    '[sweep]\ncontroller = "tdc"\nT = 0.01\nperiod = 1.0\nchunk = 2\n[axes]\nalpha = [0.5, 1.0]\n'
+                    'physics = ["tdcsym", "mujoco"]\n')
+    spec = spec if which != "robot" else _robot_spec(tmp_path)
     remote = _sweep(spec, "--out", tmp_path / "dask", "--scheduler", dask_cluster, "--json")
     assert remote.returncode == 0, remote.stderr[-2000:]
     summary = json.loads(remote.stdout)
-    assert summary["failed"] == 0 and summary["runs"] == (15 if which == "arm" else 3)
+    assert summary["failed"] == 0 and summary["runs"] == {"arm": 15, "robot": 3, "mujoco": 4}[which]
     local = _sweep(spec, "--out", tmp_path / "local", "--workers", "2")
     assert local.returncode == 0, local.stderr[-2000:]
     assert _key(_rows(tmp_path / "dask")) == _key(_rows(tmp_path / "local"))  # row for row

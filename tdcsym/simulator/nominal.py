@@ -264,7 +264,7 @@ def _joint_path(plant, task: str, path, T: float, duration: float, samples: tupl
     D* (Λ for a robot) and J D⁻¹; ``index`` maps a sample to its row. Once per plant, path and timing: an α* or
     k_T sweep reuses it."""
     num = numeric(plant, task, PATH_TERMS)
-    config = SimConfig(robot=plant, task=task, trajectory=path, T=T)
+    config = SimConfig(robot=plant, task=task, trajectory=path, T=T, plant_dt=T)
     ks = np.asarray(samples)
     grid = np.unique(np.concatenate([np.linspace(0.0, duration, 51), ks * T]))
     Xd, Xd_d, Xd_dd = trajectory(config, grid)

@@ -310,7 +310,7 @@ def _branch(plant, task: str, path, T: float, N: int, R_d: tuple | None) -> np.n
     ``branch_change`` compares with: once per plant and path (a sweep's runs share it)."""
     k = np.unique(np.linspace(0, N - 1, 200).round().astype(int))
     t = k * T
-    Xd = trajectory(SimConfig(robot=plant, task=task, trajectory=path, T=T), t)[0]
+    Xd = trajectory(SimConfig(robot=plant, task=task, trajectory=path, T=T, plant_dt=T), t)[0]
     num = numeric(plant, task, KINEMATICS)
     joints = plant.joints
     R = None if R_d is None else np.asarray(R_d).reshape(3, 3)
