@@ -19,7 +19,11 @@ from .result import SimResult
 
 def scene_frame(result: SimResult):
     """An offscreen frame (H, W, 3) of a MuJoCo run's scene at its last sample, or one line saying why there is
-    none (no OpenGL for MuJoCo here: ``MUJOCO_GL=egl`` or ``osmesa`` picks a headless one)."""
+    none (no OpenGL for MuJoCo here: ``MUJOCO_GL=egl`` or ``osmesa`` picks a headless one).
+
+    Args:
+        result: a run with ``physics="mujoco"``.
+    """
     from .._mjcf import mujoco_module
     from .mujoco_loop import mujoco_model
 
