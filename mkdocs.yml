@@ -62,5 +62,6 @@ nav:
   - Your derivation: your-derivation.md
   - Where TDC goes unstable: where-tdc-goes-unstable.md
   - Disturbances, noise and delay: disturbances.md
+  - An independent plant (MuJoCo): mujoco.md
   - Performance: performance.md
   - Command line: cli.md
