@@ -100,6 +100,18 @@ def test_a_scene_as_the_plant(tmp_path):
     assert res.config.physics == "mujoco" and res.verdict == "tracks"
 
 
+def test_a_scenes_own_actuators_are_off(tmp_path):
+    """A scene's actuators (here position servos, as a Menagerie arm has, which at ctrl = 0 pull each joint to 0)
+    are switched off: the controller drives the joints. The same run as on the robot's own MJCF."""
+    text = Robot.from_params(SMOOTH).to_mjcf(timestep=1e-4).replace(
+        "</actuator>", '<position joint="j2" kp="500"/><position joint="j3" kp="500"/></actuator>')
+    scene = tmp_path / "servos.xml"
+    scene.write_text(text)
+    config = SimConfig(T=0.001, alpha=1.1, params=SMOOTH, t_end=3.0)
+    own, servos = simulate(replace(config, physics="mujoco")), simulate(replace(config, mjcf=str(scene)))
+    assert np.abs(own.q - servos.q).max() < 1e-8
+
+
 @pytest.mark.parametrize("kind, needle", [
     ("timestep", "its timestep 0.0002 is not plant_dt = 0.0001"),
     ("joints", "the robot's joint(s) j3 are not hinge joints of the scene (by name)"),

@@ -7,8 +7,9 @@ MuJoCo header and costs the controller and MuJoCo's steps alone.
 
 The plant is the robot's own MJCF (``Robot.to_mjcf``: RK4, contacts and joint-limit constraints off, the same
 armature, damping and friction — tdcsym's plant in another engine, for sim-to-sim) or a scene (``SimConfig.mjcf``:
-the robot's joints found by name; its integrator, contacts and limits as the file says). Joints of the scene that
-are not the robot's (a gripper's fingers, free objects) start at the scene's reference and move as MuJoCo says.
+the robot's joints found by name; its integrator, contacts and limits as the file says; its own actuators switched
+off, since the controller drives the joints). Joints of the scene that are not the robot's (a gripper's fingers, free
+objects) start at the scene's reference and move as MuJoCo says.
 """
 
 from __future__ import annotations
@@ -106,6 +107,9 @@ def _model(robot, mjcf: str | None, plant_dt: float, payload: bool):
     if abs(model.opt.timestep - plant_dt) > 1e-12 * plant_dt:
         raise ValueError(f"SimConfig.mjcf {mjcf!r}: its timestep {model.opt.timestep!r} is not plant_dt = "
                          f"{plant_dt!r} (set <option timestep=\"{plant_dt!r}\"/> or plant_dt)")
+    # the controller drives the joints (qfrc_applied): the scene's own actuators (a Menagerie arm's position
+    # servos, which at ctrl = 0 pull every joint to 0) are switched off
+    model.opt.disableflags |= int(mujoco_module().mjtDisableBit.mjDSBL_ACTUATION)
     return model
 
 
