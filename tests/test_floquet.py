@@ -32,9 +32,17 @@ def _orbit(config):
     return x, refs, par, full
 
 
-def test_the_monodromy_is_the_derivative_of_the_compiled_one_turn_map():
-    """M (products of one_sample_map's A_k) against central differences of the compiled loop's own one-turn map."""
-    config = SimConfig(**SLOW)
+# PD needs gains that hold the arm against gravity (it contracts e^−29 over 10 s: a 2 s turn keeps M resolvable by
+# differences); one sample of delay needs a shorter sample (T = 10 ms delayed is lost)
+@pytest.mark.parametrize("extra", [{}, {"controller": "pd", "Kp": 100.0, "Kd": 20.0, "period": 2.0},
+                                   {"controller": "dob_nonmodel"}, {"controller": "dob_model", "mass_error": 0.2},
+                                   {"controller": "tdc_model"}, {"delay": 1, "alpha": 0.3, "T": 0.002},
+                                   {"accel": "filtered", "accel_cutoff": 20.0}],
+                         ids=["tdc", "pd", "dob_nonmodel", "dob_model", "tdc_model", "delay", "filtered"])
+def test_the_monodromy_is_the_derivative_of_the_compiled_one_turn_map(extra):
+    """M (products of one_sample_map's A_k) against central differences of the compiled loop's own one-turn map,
+    for every law, a computation delay (its queue in the state) and the filtered Ẍ estimate (its filter state)."""
+    config = SimConfig(**{**SLOW, **extra})
     x, refs, par, M = _orbit(config)
     run = _runner(structure_of(config))
     d = len(x) - 1
@@ -47,7 +55,11 @@ def test_the_monodromy_is_the_derivative_of_the_compiled_one_turn_map():
         fd[:, j] = (run.states(up, refs, par, config.substeps, config.plant_dt)[-1, :d]
                     - run.states(down, refs, par, config.substeps, config.plant_dt)[-1, :d]) / (2 * h)
     scale = np.abs(M).max()
-    assert 1e-4 < scale < 10 and np.abs(M - fd).max() <= 1e-5 * scale
+    # memory no A_k reads (zero columns: e.g. the model's Ĥ*(t−T) where the law computes Ĥ* afresh) only follows
+    # the rest: M leaves its rows out (they add eigenvalues 0); the loop itself must not depend on it either
+    live = fq.transition(config, x, refs, par, one_sample_map)[4]
+    assert np.abs(fd[:, ~live]).max(initial=0.0) <= 1e-9 * scale
+    assert 1e-4 < scale < 10 and np.abs(M - fd)[np.ix_(live, live)].max() <= 1e-5 * scale
 
 
 def test_a_perturbed_orbit_moves_as_the_monodromy_says():
