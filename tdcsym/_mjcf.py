@@ -25,6 +25,8 @@ import os
 import sys
 from dataclasses import replace
 from pathlib import Path
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 
@@ -34,7 +36,7 @@ _HINGE, _SLIDE, _BALL, _FREE = 3, 2, 1, 0  # mujoco.mjtJoint
 _KIND = {_HINGE: "revolute", _SLIDE: "prismatic"}
 
 
-def mujoco_module():
+def mujoco_module() -> ModuleType:
     """``mujoco``, or a one-line error naming the extra that installs it. On a machine without a display MuJoCo's
     renderer is pointed at EGL (headless OpenGL) unless ``MUJOCO_GL`` says otherwise: MuJoCo picks it once, when
     it is first imported, and only a rendered frame (``simulator.cli.scene_frame``) needs it."""
@@ -47,7 +49,7 @@ def mujoco_module():
     return mujoco
 
 
-def load_model(source: str | Path):
+def load_model(source: str | Path) -> Any:
     """``mujoco.MjModel`` of an MJCF (or URDF) file, or of MJCF text (a string starting with '<').
 
     Raises:
@@ -271,7 +273,7 @@ PAYLOAD = "tdcsym_payload"
 """The body ``mjcf_of(payload=True)`` welds at the tool point: a point mass, its mass set per sample by the loop."""
 
 
-def mjcf_of(robot, timestep: float | None = None, options: str = "", payload: bool = False) -> str:
+def mjcf_of(robot: Any, timestep: float | None = None, options: str = "", payload: bool = False) -> str:
     """The MJCF text of a chain (``Robot.to_mjcf``): one body per joint at its origin, the joint at the body's
     origin (MuJoCo's anchor 0, reference 0), the inertial at the com with the full inertia, a capsule to the next
     frame to be seen (massless, no contact), a motor per joint

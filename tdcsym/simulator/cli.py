@@ -17,7 +17,7 @@ from .result import SimResult
 
 # --- command line ----------------------------------------------------------------------------------
 
-def scene_frame(result: SimResult):
+def scene_frame(result: SimResult) -> np.ndarray | str:
     """An offscreen frame (H, W, 3) of a MuJoCo run's scene at its last sample, or one line saying why there is
     none (no OpenGL for MuJoCo here: ``MUJOCO_GL=egl`` or ``osmesa`` picks a headless one).
 

@@ -113,7 +113,7 @@ def _model(robot, mjcf: str | None, plant_dt: float, payload: bool):
     return model
 
 
-def mujoco_model(config: SimConfig):
+def mujoco_model(config: SimConfig) -> tuple:
     """(the ``mujoco.MjModel`` of ``config``'s plant, the robot's joints' qpos and dof addresses in it).
 
     Raises:
