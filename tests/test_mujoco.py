@@ -50,8 +50,9 @@ def test_delay_noise_and_a_disturbance_on_mujoco():
 @pytest.mark.parametrize("name, tip", [("ur_description/urdf/ur5_robot.urdf", None),
                                        ("panda_description/urdf/panda.urdf", "panda_hand_tcp")])
 def test_robots_on_mujoco_are_the_robots(name, tip):
+    """The UR5 and the Panda over the 10 s circle: q within 1e-8 rad (measured 3.1e-15 and 3.0e-15)."""
     robot = Robot.from_urdf(robots_dir() / name, tip=tip)
-    dq, dtau = _same(SimConfig(robot=robot, alpha=1.0, radius=0.1, t_end=4.0))
+    dq, dtau = _same(SimConfig(robot=robot, alpha=1.0, radius=0.1))
     assert dq < 1e-8 and dtau < 1e-8
 
 
