@@ -29,6 +29,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from functools import lru_cache
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -502,7 +503,8 @@ def sampled_stability(config: SimConfig, points: int = 50, floquet: bool | None 
 def explain(result, test: SampledStability) -> str | None:
     """One line on why a run and the test of the same configuration disagree (None where they agree): a stable
     orbit beside a run that its start-up throws off (or onto another branch), or a test that says "unstable" beside
-    a run that tracks (the frozen profile is local; a redundant robot's posture).
+    a run that tracks (the frozen profile is local; a redundant robot's posture); a run on a MuJoCo scene, which is
+    not the plant the test linearised.
 
     Args:
         result: the run (``SimResult``).
@@ -511,6 +513,10 @@ def explain(result, test: SampledStability) -> str | None:
     tracks = result.verdict == "tracks"
     if test.stable == tracks:
         return None
+    if result.config.mjcf is not None:  # another plant than the one linearised: its own MJCF is the same one
+        return (f"why they differ: the test linearises tdcsym's plant (the Robot's model); this run's plant is the "
+                f"MuJoCo scene {Path(result.config.mjcf).name}, whose armature, friction, contacts or limits the "
+                "model lacks — they move the stable range")
     if test.method == "finite":  # no orbit and no --start orbit: the test starts on the path, the run at rest
         return ("why they differ: the test follows this path from its nominal state (a run that is not periodic: "
                 + (f"deviations die by its end), the run starts at rest and {result.verdict}: its start-up"

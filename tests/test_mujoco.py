@@ -154,3 +154,22 @@ def test_the_cli_runs_on_mujoco_and_plots_the_scene(tmp_path):
     width = matplotlib.image.imread(out).shape[1]
     rendered = "scene not rendered" not in proc.stderr
     assert width == (17 if rendered else 13) * 110, (width, proc.stderr)
+
+
+def test_a_scene_the_test_did_not_linearise_is_named(tmp_path):
+    """Armature 0.5 kg m², 3 N·m of dry friction, 3× damping in the scene: at α* = 2.5 (T = 1 ms) the test of
+    tdcsym's plant says unstable, the scene's run tracks (armature raises λ(D*)); the CLI's line says why."""
+    import re as _re
+
+    from tdcsym.stability import explain, sampled_stability
+
+    text = Robot.from_params(SMOOTH).to_mjcf(timestep=1e-4)
+    for attr, value in (("armature", 0.5), ("frictionloss", 3.0), ("damping", 0.9)):
+        text = _re.sub(f'{attr}="[^"]*"', f'{attr}="{value}"', text)
+    scene = tmp_path / "rough.xml"
+    scene.write_text(text)
+    config = SimConfig(T=0.001, alpha=2.5, params=SMOOTH)
+    test, run = sampled_stability(config), simulate(replace(config, mjcf=str(scene)))
+    assert not test.stable and run.verdict == "tracks"
+    assert explain(run, test).startswith("why they differ: the test linearises tdcsym's plant")
+    assert explain(simulate(config), test) is None  # on tdcsym's plant the two agree
