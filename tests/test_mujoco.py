@@ -133,13 +133,14 @@ def test_bad_scenes_are_refused_before_the_run(tmp_path, kind, needle):
     assert proc.returncode == 2 and want in lines[-1] and "Traceback" not in proc.stderr and not out.exists(), lines
 
 
-def test_without_mujoco_one_line_names_the_extra(monkeypatch):
-    import importlib.util
-
-    real = importlib.util.find_spec
-    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "mujoco" else real(name, *a))
-    with pytest.raises(ValueError, match=r"needs MuJoCo: pip install 'tdcsym\[mujoco\]'"):
-        SimConfig(physics="mujoco")
+@pytest.mark.parametrize("args", [["--physics", "mujoco"], ["--mjcf", "scene.xml"]])
+def test_without_mujoco_one_line_names_the_extra(args):
+    """MuJoCo made unimportable in the CLI's process: one line naming the extra, exit 2, before any work."""
+    code = ("import sys; sys.modules['mujoco'] = None; from tdcsym.simulator.cli import main; "
+            f"sys.exit(main({args!r}))")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "pip install 'tdcsym[mujoco]'" in lines[0], proc.stderr
 
 
 def test_the_cli_runs_on_mujoco_and_plots_the_scene(tmp_path):

@@ -216,10 +216,12 @@ class SimConfig:
         if self.physics not in PHYSICS:
             raise ValueError(f"SimConfig.physics must be one of {PHYSICS}, got {self.physics!r}")
         if self.physics == "mujoco":
-            from importlib.util import find_spec
+            from .._mjcf import mujoco_module
 
-            if find_spec("mujoco") is None:
-                raise ValueError("SimConfig.physics = 'mujoco' needs MuJoCo: pip install 'tdcsym[mujoco]'")
+            try:
+                mujoco_module()
+            except ImportError:
+                raise ValueError("SimConfig.physics = 'mujoco' needs MuJoCo: pip install 'tdcsym[mujoco]'") from None
             if self.payload is not None and self.mjcf is not None:
                 raise ValueError("SimConfig.payload on a scene (mjcf=): weld the payload into the scene instead (the "
                                  "robot's own MJCF carries one at the tool)")
