@@ -15,7 +15,6 @@ Run: ``python benchmarks/mujoco.py``.
 from __future__ import annotations
 
 import sys
-import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -31,20 +30,7 @@ from tdcsym.simulator.mujoco_loop import mujoco_model  # noqa: E402
 
 sys.path.insert(0, str(HERE.parent / "tests"))
 sys.path.append(str(HERE))  # after the engine: numeric.ratio
-from numeric import ratio  # noqa: E402
-
-
-def rounds(fns: dict, n: int = 7) -> dict:
-    """Seconds per call of each function, in rounds alternating their order: {name: (min, median)}."""
-    times = {k: [] for k in fns}
-    for f in fns.values():
-        f()
-    for r in range(n):
-        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
-            t0 = time.perf_counter()
-            fns[k]()
-            times[k].append(time.perf_counter() - t0)
-    return {k: (min(v), float(np.median(v))) for k, v in times.items()}
+from numeric import ratio, rounds  # noqa: E402
 
 
 def alone(config: SimConfig, taus: np.ndarray) -> None:

@@ -11,6 +11,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 import timeit
 from pathlib import Path
 
@@ -36,6 +37,19 @@ def interleaved(fns: dict, rounds: int = 7, n: int = 20000) -> dict:
     for r in range(rounds):
         for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
             times[k].append(timeit.timeit(fns[k], number=n) / n * 1e6)
+    return {k: (min(v), float(np.median(v))) for k, v in times.items()}
+
+
+def rounds(fns: dict, n: int = 7) -> dict:
+    """Seconds per call of each function, in rounds alternating their order: {name: (min, median)}."""
+    times = {k: [] for k in fns}
+    for f in fns.values():
+        f()
+    for r in range(n):
+        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
+            t0 = time.perf_counter()
+            fns[k]()
+            times[k].append(time.perf_counter() - t0)
     return {k: (min(v), float(np.median(v))) for k, v in times.items()}
 
 

@@ -40,20 +40,7 @@ from tdcsym.trajectory import Circle
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "tests"))
 sys.path.insert(0, str(HERE))
-from numeric import ratio  # noqa: E402
-
-
-def rounds(fns: dict, n: int = 7) -> dict:
-    """Seconds per call of each function, in rounds alternating their order: {name: (min, median)}."""
-    times = {k: [] for k in fns}
-    for f in fns.values():
-        f()
-    for r in range(n):
-        for k in (list(fns) if r % 2 == 0 else list(fns)[::-1]):
-            t0 = time.perf_counter()
-            fns[k]()
-            times[k].append(time.perf_counter() - t0)
-    return {k: (min(v), float(np.median(v))) for k, v in times.items()}
+from numeric import ratio, rounds  # noqa: E402
 
 
 def main() -> None:

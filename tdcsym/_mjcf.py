@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .chain import Body, Joint, _compose, _default_q0, is_gripper
+from .chain import Body, Joint, _compose, _default_q0, existing_file, is_gripper
 
 _HINGE, _SLIDE, _BALL, _FREE = 3, 2, 1, 0  # mujoco.mjtJoint
 _KIND = {_HINGE: "revolute", _SLIDE: "prismatic"}
@@ -59,11 +59,7 @@ def load_model(source: str | Path) -> Any:
     mujoco = mujoco_module()
     text = isinstance(source, str) and source.lstrip().startswith("<")
     if not text:
-        path = Path(source)
-        if not path.exists():
-            raise FileNotFoundError(f"MJCF file not found: {str(path)!r}")
-        if not path.is_file():
-            raise ValueError(f"MJCF {str(path)!r} is not a file")
+        existing_file(source, "MJCF")
     try:
         return mujoco.MjModel.from_xml_string(source) if text else mujoco.MjModel.from_xml_path(str(source))
     except ValueError as err:

@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -161,6 +162,25 @@ class Joint:
 def _compose(a: tuple, b: tuple) -> tuple:
     """Frames as (R, p): a then b."""
     return a[0] @ b[0], a[1] + a[0] @ b[1]
+
+
+def existing_file(path, kind: str) -> Path:
+    """``path`` as a Path, or the one-line error a robot reader raises: ``kind`` file not found, or not a file.
+
+    Args:
+        path: the file.
+        kind: what it should be ("URDF", "MJCF").
+
+    Raises:
+        FileNotFoundError: no such file.
+        ValueError: it is not a file.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{kind} file not found: {str(path)!r}")
+    if not path.is_file():
+        raise ValueError(f"{kind} {str(path)!r} is not a file")
+    return path
 
 
 def is_gripper(*names: str) -> bool:

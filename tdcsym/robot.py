@@ -29,7 +29,20 @@ from pathlib import Path
 
 import numpy as np
 
-from .chain import _EYE, _ZERO, JOINT_TYPES, Body, Joint, Mat3, Vec, _compose, _default_q0, _rotation, _vec
+from .chain import (
+    _EYE,
+    _ZERO,
+    JOINT_TYPES,
+    Body,
+    Joint,
+    Mat3,
+    Vec,
+    _compose,
+    _default_q0,
+    _rotation,
+    _vec,
+    existing_file,
+)
 from .params import ArmParameters
 
 __all__ = ["Body", "DHLink", "Joint", "Robot", "JOINT_TYPES"]
@@ -199,11 +212,7 @@ class Robot:
         """
         from ._urdf import chain_from_urdf  # the reader loads yourdfpy: only when a URDF is read
 
-        path = Path(path)
-        if not path.exists():
-            raise FileNotFoundError(f"URDF file not found: {str(path)!r}")
-        if not path.is_file():
-            raise ValueError(f"URDF {str(path)!r} is not a file")
+        path = existing_file(path, "URDF")
         # the parsed chain is cached by the file's contents: a warm load skips importing the parser (0.6 s)
         from importlib.metadata import version
 
