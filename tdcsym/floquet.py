@@ -57,7 +57,8 @@ def _refs(config: SimConfig, first: int, N: int) -> np.ndarray:
     return refs
 
 
-def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, step) -> tuple:
+def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndarray, step,
+               states: np.ndarray | None = None) -> tuple:
     """The loop from state ``x0`` over the samples of ``refs``: (the state after them, the scaled product M̂ with
     M = e^log_scale · M̂, log_scale). The states come from the compiled loop itself (``tdcsym_run_states``), the
     A_k from ``step`` (``stability.one_sample_map``) at all of them at once; a run that halts (lost) has no
@@ -70,8 +71,10 @@ def transition(config: SimConfig, x0: np.ndarray, refs: np.ndarray, par: np.ndar
         refs: the references of the samples (``references``, disturbances zeroed).
         par: the loop's runtime parameters (``simulator.inputs.parameters``).
         step: the one-sample map and its Jacobian at many states, ``(config, states, refs, par) → (next, A)``.
+        states: the loop's states of this run, if already run (``_forward``'s last turn).
     """
-    states = _runner(structure_of(config)).states(x0, refs, par, config.substeps, config.plant_dt)
+    if states is None:
+        states = _runner(structure_of(config)).states(x0, refs, par, config.substeps, config.plant_dt)
     if np.any(states[:, -1] != 0):  # the loop halted (lost): a halted run keeps its state, which is no orbit
         return np.full_like(states[-1], np.nan), np.eye(len(x0) - 1), np.inf, None, np.ones(len(x0) - 1, bool)
     _, A = step(config, states[:-1], refs, par)
@@ -127,26 +130,28 @@ def _residual(x: np.ndarray, xN: np.ndarray) -> float:
 
 
 def _forward(config: SimConfig, x: np.ndarray, refs: np.ndarray, par: np.ndarray, tol: float,
-             turns: int = 3) -> np.ndarray:
+             turns: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Shooting's start: ``x`` moved on by whole turns of the compiled loop while each turn draws it in at least
     10× (the residual after it a tenth of the residual before) — a contracting orbit does so in a turn or two
     (ρ(M) is often e^−50 or less), at a run's cost, where a Newton step costs the plant's flow too (≈ 10× more);
-    a turn that does not (an unstable orbit, a slow one, a halt) is not taken."""
+    a turn that does not (an unstable orbit, a slow one, a halt) is not taken. Returns (the start, the loop's
+    states over the turn from it: ``transition`` needs them and need not run them again)."""
     run = _runner(structure_of(config))
 
     def turn(state):
-        after = run.states(state, refs, par, config.substeps, config.plant_dt)[-1]
-        return after, (_residual(state, after) if after[-1] == 0 else np.inf)
+        states = run.states(state, refs, par, config.substeps, config.plant_dt)
+        after = states[-1]
+        return states, (_residual(state, after) if after[-1] == 0 else np.inf)
 
-    after, residual = turn(x)
+    states, residual = turn(x)
     for _ in range(turns):
         if residual <= tol:
             break
-        later, then = turn(after)
+        later, then = turn(states[-1])
         if not then < 0.1 * residual:
             break
-        x, after, residual = after, later, then
-    return x
+        x, states, residual = states[-1], later, then
+    return x, states
 
 def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step, iterations: int = 8,
               tol: float = 1e-10) -> Floquet:
@@ -164,10 +169,11 @@ def monodromy(config: SimConfig, x_nominal: np.ndarray, first: int, N: int, step
     """
     par = parameters(config)
     refs = _refs(config, first, N)
-    x = _forward(config, np.asarray(x_nominal, dtype=float), refs, par, tol)
+    x, states = _forward(config, np.asarray(x_nominal, dtype=float), refs, par, tol)
+    x = x.copy()  # Newton moves it in place: never the caller's nominal state (the offset is measured from it)
     best, last = None, np.inf
     for it in range(iterations + 1):
-        xN, M, log_scale, A, live = transition(config, x, refs, par, step)
+        xN, M, log_scale, A, live = transition(config, x, refs, par, step, states if it == 0 else None)
         residual = _residual(x, xN) if np.isfinite(log_scale) else np.inf
         gap = xN[:-1] - x[:-1]
         if best is None:
