@@ -255,3 +255,13 @@ def test_redundant_and_pose_cases_agree_with_runs_started_on_the_orbit(name, tas
     orbit = simulate(replace(config, start="orbit", t_end=3 * config.path.period))
     want = "tracks" if stable else "chatters"
     assert rest.verdict == want and orbit.verdict == want and explain(rest, s) is None
+
+
+def test_the_shooting_leaves_the_nominal_state_alone():
+    """Newton moves its own copy: the caller's nominal state is unchanged, and the orbit's offset is measured from
+    it (the shooting once moved that very array, and measured the offset from its own last iterate)."""
+    config = SimConfig(**SLOW)
+    x = nominal(config, np.array([config.period_samples[0]]))[0][0]
+    kept = x.copy()
+    f = fq.monodromy(config, x, *config.period_samples, one_sample_map)
+    assert np.array_equal(x, kept) and f.offset > 0
